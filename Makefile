@@ -1,0 +1,37 @@
+# The same targets run locally, in pre-commit and in CI (.ci/run calls `make install test`).
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PYTHON ?= python3
+
+.PHONY: install lint test test-rust test-python bench all fmt
+
+install:
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q -U pip
+	$(PY) -m pip install -q -e ".[test]"
+
+fmt:
+	cargo fmt --all
+	$(PY) -m ruff check --fix python tests benchmarks examples
+	$(PY) -m ruff format python tests benchmarks examples
+
+lint:
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(PY) -m ruff check python tests benchmarks examples
+	$(PY) -m ruff format --check python tests benchmarks examples
+	$(PY) -m mypy.stubtest posefield._core --allowlist python/posefield/stubtest-allowlist.txt
+
+test-rust:
+	cargo test -p posefield-core
+
+test-python:
+	$(PY) -m pytest -q
+
+test: lint test-rust test-python
+
+bench:
+	cargo bench -p posefield-core
+	$(PY) benchmarks/library_fk.py
+
+all: install test

@@ -1,0 +1,63 @@
+//! Writing a file so that it is either complete or absent: write a temporary file next to the
+//! target, flush it to disk, then rename it over the target (atomic on POSIX file systems).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// Writes `bytes` to `path` atomically. A file already at `path` stays intact until the new one
+/// is complete; an interrupted write leaves at most a hidden `.tmp` file behind, never a partial
+/// `path`.
+pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = temp_path(path);
+    let result = (|| -> std::io::Result<()> {
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(source) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, source));
+    }
+    Ok(())
+}
+
+/// `dir/.name.<pid>.tmp` beside `path`, so the rename never crosses file systems.
+pub fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let tmp = format!(".{name}.{}.tmp", std::process::id());
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.join(tmp),
+        _ => PathBuf::from(tmp),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn replaces_whole_file() {
+        let dir = std::env::temp_dir().join(format!("posefield-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("a.txt");
+        super::write(&path, b"first").unwrap();
+        super::write(&path, b"second").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"second");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1, "no temporary file left behind");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn missing_directory_is_an_error_naming_the_path() {
+        let err = super::write(std::path::Path::new("/nonexistent-dir/x.bvh"), b"x").unwrap_err();
+        assert!(
+            err.to_string().starts_with("/nonexistent-dir/x.bvh"),
+            "{err}"
+        );
+    }
+}

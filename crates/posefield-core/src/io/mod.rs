@@ -1,0 +1,4 @@
+//! Files: the only place that knows paths and formats. Core math never sees a path.
+
+pub mod atomic;
+pub mod bvh;

@@ -1,0 +1,182 @@
+//! Poses and forward kinematics.
+//!
+//! A [`Pose`] holds every joint's local rotation and local translation (the rest offset, or the
+//! value of the joint's position channels). Forward kinematics composes them down the hierarchy:
+//! `world_from_joint = world_from_parent * parent_from_joint`.
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::skeleton::Skeleton;
+
+/// A rigid transform: rotate, then translate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Transform {
+    /// Unit quaternion.
+    pub rotation: DQuat,
+    /// Translation.
+    pub translation: DVec3,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Transform::IDENTITY
+    }
+}
+
+impl Transform {
+    /// No rotation, no translation.
+    pub const IDENTITY: Transform = Transform {
+        rotation: DQuat::IDENTITY,
+        translation: DVec3::ZERO,
+    };
+
+    /// A transform from its parts.
+    pub fn new(rotation: DQuat, translation: DVec3) -> Self {
+        Transform {
+            rotation,
+            translation,
+        }
+    }
+
+    /// `self * other`: apply `other`, then `self`.
+    #[inline]
+    pub fn mul(&self, other: &Transform) -> Transform {
+        Transform {
+            rotation: self.rotation * other.rotation,
+            translation: self.translation + self.rotation * other.translation,
+        }
+    }
+
+    /// The inverse transform.
+    #[inline]
+    pub fn inverse(&self) -> Transform {
+        let r = self.rotation.conjugate();
+        Transform {
+            rotation: r,
+            translation: -(r * self.translation),
+        }
+    }
+
+    /// Maps a point.
+    #[inline]
+    pub fn point(&self, p: DVec3) -> DVec3 {
+        self.translation + self.rotation * p
+    }
+
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.rotation.is_finite() && self.translation.is_finite()
+    }
+}
+
+/// Which space joint transforms are expressed in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Space {
+    /// The parent joint's space.
+    Local,
+    /// The character root's (hips') space.
+    Model,
+    /// The file's global space.
+    World,
+}
+
+/// Local rotations and translations of every joint of one skeleton.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Local rotation of each joint (unit quaternions).
+    pub rotations: Vec<DQuat>,
+    /// Local translation of each joint (rig units).
+    pub translations: Vec<DVec3>,
+}
+
+impl Pose {
+    /// The skeleton's rest pose: no rotation, translations at the rest offsets.
+    pub fn rest(skeleton: &Skeleton) -> Pose {
+        Pose {
+            rotations: vec![DQuat::IDENTITY; skeleton.len()],
+            translations: skeleton.offsets().to_vec(),
+        }
+    }
+
+    /// Number of joints.
+    pub fn len(&self) -> usize {
+        self.rotations.len()
+    }
+
+    /// True for a pose of no joints.
+    pub fn is_empty(&self) -> bool {
+        self.rotations.is_empty()
+    }
+
+    /// Joint transforms in `space`.
+    pub fn transforms(&self, skeleton: &Skeleton, space: Space) -> Vec<Transform> {
+        let mut out = vec![Transform::IDENTITY; self.len()];
+        transforms_into(
+            skeleton,
+            &self.rotations,
+            &self.translations,
+            space,
+            &mut out,
+        );
+        out
+    }
+
+    /// Joint positions in `space`.
+    pub fn positions(&self, skeleton: &Skeleton, space: Space) -> Vec<DVec3> {
+        self.transforms(skeleton, space)
+            .into_iter()
+            .map(|t| t.translation)
+            .collect()
+    }
+
+    /// True when every value is finite and every rotation is a unit quaternion.
+    pub fn is_valid(&self) -> bool {
+        self.rotations
+            .iter()
+            .all(|q| q.is_finite() && (q.length() - 1.0).abs() < 1e-6)
+            && self.translations.iter().all(|t| t.is_finite())
+    }
+}
+
+/// `world_from_joint` for every joint, from local rotations and translations.
+#[inline]
+pub fn world_from_joints(
+    parents: &[Option<usize>],
+    rotations: &[DQuat],
+    translations: &[DVec3],
+    out: &mut [Transform],
+) {
+    for j in 0..parents.len() {
+        let local = Transform::new(rotations[j], translations[j]);
+        out[j] = match parents[j] {
+            Some(p) => out[p].mul(&local),
+            None => local,
+        };
+    }
+}
+
+/// Joint transforms in `space` written to `out` (one per joint).
+pub fn transforms_into(
+    skeleton: &Skeleton,
+    rotations: &[DQuat],
+    translations: &[DVec3],
+    space: Space,
+    out: &mut [Transform],
+) {
+    match space {
+        Space::Local => {
+            for j in 0..skeleton.len() {
+                out[j] = Transform::new(rotations[j], translations[j]);
+            }
+        }
+        Space::World => world_from_joints(skeleton.parents(), rotations, translations, out),
+        Space::Model => {
+            world_from_joints(skeleton.parents(), rotations, translations, out);
+            let model_from_world = out[skeleton.roles().root].inverse();
+            for t in out.iter_mut() {
+                *t = model_from_world.mul(t);
+            }
+        }
+    }
+}

@@ -1,0 +1,21 @@
+//! Thin PyO3 bindings of posefield-core: extract arguments, release the GIL, call the core,
+//! convert the result. No logic lives here.
+
+mod convert;
+mod errors;
+mod motion;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<motion::PySkeleton>()?;
+    m.add_class::<motion::PyPose>()?;
+    m.add_class::<motion::PyMotion>()?;
+    m.add_function(wrap_pyfunction!(motion::load_motion, m)?)?;
+    m.add_function(wrap_pyfunction!(motion::load_motions, m)?)?;
+    m.add_function(wrap_pyfunction!(motion::parse_bvh, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

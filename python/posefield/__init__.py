@@ -1,0 +1,46 @@
+"""posefield: characters that reach for moving targets in natural poses, guided by motion capture.
+
+    >>> import posefield
+    >>> motion = posefield.load_motion("tests/data/arm_yup_cm.bvh")
+    >>> motion.skeleton.roles["right_hand"]
+    'RightHand'
+    >>> motion.world_positions().shape
+    (3, 20, 3)
+
+The heavy lifting happens in the Rust core (``posefield._core``); this package adds the command
+line, plots, the viewer and orchestration.
+"""
+
+from posefield._core import (
+    BvhError,
+    DatabaseError,
+    FileError,
+    InvalidInputError,
+    MismatchError,
+    Motion,
+    Pose,
+    PosefieldError,
+    RigError,
+    Skeleton,
+    __version__,
+    load_motion,
+    load_motions,
+    parse_bvh,
+)
+
+__all__ = [
+    "BvhError",
+    "DatabaseError",
+    "FileError",
+    "InvalidInputError",
+    "MismatchError",
+    "Motion",
+    "Pose",
+    "PosefieldError",
+    "RigError",
+    "Skeleton",
+    "__version__",
+    "load_motion",
+    "load_motions",
+    "parse_bvh",
+]

@@ -1,0 +1,48 @@
+"""Shared fixtures: where the repository, its test data and ../shared are."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO / "tests" / "data"
+SHARED = REPO.parent / "shared"
+LIBRARY = SHARED / "motion" / "bandai-namco"
+
+
+def library_clips() -> list[Path]:
+    """Every clip of the shared library, sorted (empty when ../shared is absent)."""
+    return sorted(LIBRARY.glob("dataset-*/*.bvh")) if LIBRARY.exists() else []
+
+
+def validation_clips() -> list[Path]:
+    """The suggested validation split: dataset-2 clip ids 009 and 010."""
+    return [p for p in library_clips() if p.parent.name == "dataset-2" and p.stem[-3:] in ("009", "010")]
+
+
+def training_clips() -> list[Path]:
+    held_out = set(validation_clips())
+    return [p for p in library_clips() if p not in held_out]
+
+
+# CI sets POSEFIELD_REQUIRE_SHARED=1: there a missing library fails the run instead of skipping.
+if os.environ.get("POSEFIELD_REQUIRE_SHARED") == "1" and not LIBRARY.exists():
+    raise RuntimeError(f"POSEFIELD_REQUIRE_SHARED=1 but {LIBRARY} does not exist")
+
+needs_library = pytest.mark.skipif(not LIBRARY.exists(), reason="../shared/motion/bandai-namco not found")
+
+
+def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
+    """Runs `posefield ARGS` in a fresh interpreter, as a user would."""
+    return subprocess.run(
+        [sys.executable, "-m", "posefield.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+    )
