@@ -259,13 +259,15 @@ fn parse_hierarchy(cur: &mut Cursor) -> Result<Hierarchy> {
                 }
                 return Ok(h);
             }
-            _ => return Err(cur.error_at(
-                line,
-                format!(
+            _ => {
+                return Err(cur.error_at(
+                    line,
+                    format!(
                     "expected ROOT, JOINT, OFFSET, CHANNELS, End Site, '}}' or MOTION, found '{}'",
                     show(tok)
                 ),
-            )),
+                ))
+            }
         }
     }
 }
