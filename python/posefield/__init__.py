@@ -12,6 +12,7 @@ line, plots, the viewer and orchestration.
 """
 
 from posefield._core import (
+    Builder,
     BvhError,
     DatabaseError,
     FileError,
@@ -19,6 +20,7 @@ from posefield._core import (
     MismatchError,
     Motion,
     Pose,
+    PoseDatabase,
     PosefieldError,
     RigError,
     Skeleton,
@@ -27,8 +29,10 @@ from posefield._core import (
     load_motions,
     parse_bvh,
 )
+from posefield.build import build_database, load_database
 
 __all__ = [
+    "Builder",
     "BvhError",
     "DatabaseError",
     "FileError",
@@ -36,10 +40,13 @@ __all__ = [
     "MismatchError",
     "Motion",
     "Pose",
+    "PoseDatabase",
     "PosefieldError",
     "RigError",
     "Skeleton",
     "__version__",
+    "build_database",
+    "load_database",
     "load_motion",
     "load_motions",
     "parse_bvh",

@@ -25,19 +25,21 @@
 //! assert!((positions[1].y - 160.0).abs() < 1e-9);
 //! ```
 
-// pub mod database;
+pub mod archive;
+pub mod database;
 pub mod error;
 // pub mod eval;
 pub mod io;
 pub mod math;
 pub mod motion;
-// pub mod offline;
+pub mod offline;
 pub mod pose;
 pub mod rig;
 pub mod roles;
 pub mod skeleton;
 // pub mod solver;
 
+pub use database::{Candidate, PoseDatabase};
 pub use error::{Error, Result};
 pub use motion::Motion;
 pub use pose::{Pose, Space, Transform};

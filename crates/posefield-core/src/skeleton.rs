@@ -70,6 +70,17 @@ impl Hierarchy {
         self.names.is_empty()
     }
 
+    /// A short fingerprint of the joint names and parents: equal for clips of one rig.
+    pub fn rig_id(&self) -> String {
+        let mut hasher = blake3::Hasher::new();
+        for (name, parent) in self.names.iter().zip(&self.parents) {
+            hasher.update(name.as_bytes());
+            hasher.update(&[0]);
+            hasher.update(&parent.map_or(u64::MAX, |p| p as u64).to_le_bytes());
+        }
+        hasher.finalize().to_hex()[..12].to_string()
+    }
+
     /// Checks the invariants the rest of the core relies on.
     pub fn validate(&self) -> Result<()> {
         let n = self.names.len();
@@ -254,13 +265,7 @@ impl Skeleton {
 
     /// A short fingerprint of the joint names and parents, for "which rig is this" messages.
     pub fn rig_id(&self) -> String {
-        let mut hasher = blake3::Hasher::new();
-        for (name, parent) in self.hierarchy.names.iter().zip(&self.hierarchy.parents) {
-            hasher.update(name.as_bytes());
-            hasher.update(&[0]);
-            hasher.update(&parent.map_or(u64::MAX, |p| p as u64).to_le_bytes());
-        }
-        hasher.finalize().to_hex()[..12].to_string()
+        self.hierarchy.rig_id()
     }
 
     /// The same skeleton with other rest offsets (for instance the median over a library).

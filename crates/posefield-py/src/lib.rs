@@ -2,6 +2,7 @@
 //! convert the result. No logic lives here.
 
 mod convert;
+mod database;
 mod errors;
 mod motion;
 
@@ -16,6 +17,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(motion::load_motion, m)?)?;
     m.add_function(wrap_pyfunction!(motion::load_motions, m)?)?;
     m.add_function(wrap_pyfunction!(motion::parse_bvh, m)?)?;
+    m.add_class::<database::PyPoseDatabase>()?;
+    m.add_class::<database::PyBuilder>()?;
+    m.add_function(wrap_pyfunction!(database::find_clips, m)?)?;
+    m.add_function(wrap_pyfunction!(database::survey_rigs, m)?)?;
+    m.add_function(wrap_pyfunction!(database::hash_file, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

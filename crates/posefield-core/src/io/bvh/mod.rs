@@ -53,6 +53,29 @@ pub fn parse(bytes: &[u8], file: &str, overrides: &RigOverrides) -> Result<Motio
     Motion::new(skeleton, raw.frame_time, rotations, translations)
 }
 
+/// Reads only the joint hierarchy of a BVH file (the first part of the file where possible):
+/// enough to tell which rig a clip is of without parsing its frames.
+pub fn read_hierarchy(path: impl AsRef<Path>) -> Result<Hierarchy> {
+    use std::io::Read;
+    let path = path.as_ref();
+    let label = path.display().to_string();
+    let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut head = Vec::with_capacity(1 << 16);
+    (&mut file)
+        .take(1 << 18)
+        .read_to_end(&mut head)
+        .map_err(|e| Error::io(path, e))?;
+    if memchr::memmem::find(&head, b"MOTION").is_none() {
+        file.read_to_end(&mut head)
+            .map_err(|e| Error::io(path, e))?;
+    }
+    let hierarchy = read::parse_header(&head, &label)?;
+    hierarchy
+        .validate()
+        .map_err(|e| Error::Rig(format!("{label}: {e}")))?;
+    Ok(hierarchy)
+}
+
 /// Writes `motion` to `path` atomically.
 pub fn save(motion: &Motion, path: impl AsRef<Path>) -> Result<()> {
     crate::io::atomic::write(path.as_ref(), to_string(motion).as_bytes())

@@ -159,6 +159,24 @@ pub(crate) fn parse(data: &[u8], file: &str) -> Result<RawBvh> {
     })
 }
 
+/// Parses only the HIERARCHY section (up to and including the `MOTION` keyword).
+pub(crate) fn parse_header(data: &[u8], file: &str) -> Result<Hierarchy> {
+    let mut cur = Cursor {
+        data,
+        pos: 0,
+        line: 1,
+        file,
+    };
+    if data.iter().all(u8::is_ascii_whitespace) {
+        return Err(cur.error("the file is empty; expected 'HIERARCHY'"));
+    }
+    if data.starts_with(&[0xEF, 0xBB, 0xBF]) {
+        cur.pos = 3;
+    }
+    cur.expect("HIERARCHY")?;
+    parse_hierarchy(&mut cur)
+}
+
 fn parse_hierarchy(cur: &mut Cursor) -> Result<Hierarchy> {
     let mut h = Hierarchy::default();
     let mut stack: Vec<usize> = Vec::new();

@@ -1,0 +1,271 @@
+//! The pose database file: a standard safetensors container (readable with the `safetensors`
+//! Python package too) holding the pose arrays, plus one metadata entry `posefield` with the
+//! header (rig, settings, sources) and a blake3 checksum over header and tensors.
+//!
+//! Written atomically; loading checks the format version first (a newer file gets a clear
+//! message), then the checksum, then every shape and index.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::{DQuat, DVec3};
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
+
+use crate::database::{Header, PoseArrays, PoseDatabase};
+use crate::error::{Error, Result};
+use crate::offline::FORMAT_VERSION;
+
+/// The metadata key holding posefield's envelope.
+const KEY: &str = "posefield";
+
+#[derive(Serialize)]
+struct EnvelopeOut<'a> {
+    format_version: u32,
+    checksum: String,
+    header: &'a RawValue,
+}
+
+#[derive(Deserialize)]
+struct EnvelopeIn<'a> {
+    format_version: u32,
+    checksum: String,
+    #[serde(borrow)]
+    header: &'a RawValue,
+}
+
+struct Tensor {
+    name: &'static str,
+    dtype: Dtype,
+    shape: Vec<usize>,
+    data: Vec<u8>,
+}
+
+fn f32_bytes(values: impl Iterator<Item = f64>) -> Vec<u8> {
+    values.flat_map(|v| (v as f32).to_le_bytes()).collect()
+}
+
+fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
+    let a = db.arrays();
+    let (p, j, e, c) = (
+        db.len(),
+        db.skeleton().len(),
+        db.effectors().len(),
+        db.num_cells(),
+    );
+    let quats = |q: &[DQuat]| f32_bytes(q.iter().flat_map(|q| [q.x, q.y, q.z, q.w]));
+    let vecs = |v: &[DVec3]| f32_bytes(v.iter().flat_map(|v| [v.x, v.y, v.z]));
+    let t = |name, dtype, shape: Vec<usize>, data| Tensor {
+        name,
+        dtype,
+        shape,
+        data,
+    };
+    vec![
+        t("rotations", Dtype::F32, vec![p, j, 4], quats(&a.rotations)),
+        t("effectors", Dtype::F32, vec![p, e, 3], vecs(&a.effectors)),
+        t(
+            "root_heights",
+            Dtype::F32,
+            vec![p],
+            f32_bytes(a.root_heights.iter().copied()),
+        ),
+        t("root_tilts", Dtype::F32, vec![p, 4], quats(&a.root_tilts)),
+        t(
+            "origins",
+            Dtype::U32,
+            vec![p, 2],
+            a.origins
+                .iter()
+                .flatten()
+                .flat_map(|v| v.to_le_bytes())
+                .collect(),
+        ),
+        t(
+            "cell_keys",
+            Dtype::I32,
+            vec![c, 3],
+            a.cell_keys
+                .iter()
+                .flatten()
+                .flat_map(|v| v.to_le_bytes())
+                .collect(),
+        ),
+        t(
+            "cell_starts",
+            Dtype::U32,
+            vec![c + 1],
+            a.cell_starts.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        ),
+    ]
+}
+
+/// blake3 over the header text and every tensor (name, dtype, shape, bytes) in name order.
+fn checksum<'a>(
+    header: &str,
+    tensors: impl Iterator<Item = (&'a str, Dtype, &'a [usize], &'a [u8])>,
+) -> String {
+    let mut all: Vec<_> = tensors.collect();
+    all.sort_by(|a, b| a.0.cmp(b.0));
+    let mut h = blake3::Hasher::new();
+    h.update(header.as_bytes());
+    for (name, dtype, shape, data) in all {
+        h.update(name.as_bytes());
+        h.update(format!("{dtype:?}{shape:?}").as_bytes());
+        h.update(&(data.len() as u64).to_le_bytes());
+        h.update(data);
+    }
+    h.finalize().to_hex().to_string()
+}
+
+/// The database as file bytes.
+pub fn to_bytes(db: &PoseDatabase) -> Result<Vec<u8>> {
+    let header_json = serde_json::to_string(db.header())
+        .map_err(|e| Error::database("pose database", e.to_string()))?;
+    let tensors = tensors(db);
+    let sum = checksum(
+        &header_json,
+        tensors
+            .iter()
+            .map(|t| (t.name, t.dtype, t.shape.as_slice(), t.data.as_slice())),
+    );
+    let raw = RawValue::from_string(header_json)
+        .map_err(|e| Error::database("pose database", e.to_string()))?;
+    let envelope = EnvelopeOut {
+        format_version: db.header().format_version,
+        checksum: sum,
+        header: &raw,
+    };
+    let meta = serde_json::to_string(&envelope)
+        .map_err(|e| Error::database("pose database", e.to_string()))?;
+    let views: Vec<(&str, TensorView)> = tensors
+        .iter()
+        .map(|t| TensorView::new(t.dtype, t.shape.clone(), &t.data).map(|v| (t.name, v)))
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|e| Error::database("pose database", e.to_string()))?;
+    // One metadata key only: safetensors writes its metadata map in hash order, and a single
+    // entry keeps the file byte-identical from build to build.
+    let metadata = HashMap::from([(KEY.to_string(), meta)]);
+    safetensors::serialize(views, Some(metadata))
+        .map_err(|e| Error::database("pose database", e.to_string()))
+}
+
+/// Writes the database to `path` atomically.
+pub fn save(db: &PoseDatabase, path: &Path) -> Result<()> {
+    crate::io::atomic::write(path, &to_bytes(db)?)
+}
+
+/// Reads a database file.
+pub fn load(path: &Path) -> Result<PoseDatabase> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    from_bytes(&bytes, &path.display().to_string())
+}
+
+/// Reads database bytes; `label` names the file in errors.
+pub fn from_bytes(bytes: &[u8], label: &str) -> Result<PoseDatabase> {
+    let err = |m: String| Error::database(label, m);
+    let st = SafeTensors::deserialize(bytes).map_err(|e| {
+        err(format!(
+            "not a pose database, or truncated or corrupted ({e})"
+        ))
+    })?;
+    let (_, meta) =
+        SafeTensors::read_metadata(bytes).map_err(|e| err(format!("unreadable header ({e})")))?;
+    let text = meta
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(KEY))
+        .ok_or_else(|| err("a safetensors file, but not a posefield pose database".into()))?;
+    let envelope: EnvelopeIn =
+        serde_json::from_str(text).map_err(|e| err(format!("corrupted header ({e})")))?;
+    let supported = FORMAT_VERSION;
+    if envelope.format_version > supported {
+        return Err(err(format!(
+            "written by a newer posefield (format {}); this version reads format {supported}: upgrade posefield",
+            envelope.format_version
+        )));
+    }
+    let stored: Vec<(String, TensorView)> = st.tensors();
+    let sum = checksum(
+        envelope.header.get(),
+        stored
+            .iter()
+            .map(|(n, v)| (n.as_str(), v.dtype(), v.shape(), v.data())),
+    );
+    if sum != envelope.checksum {
+        return Err(err("checksum mismatch: the file is corrupted".into()));
+    }
+    let header: Header = serde_json::from_str(envelope.header.get())
+        .map_err(|e| err(format!("corrupted header ({e})")))?;
+    let arrays = read_arrays(&st, &header).map_err(err)?;
+    PoseDatabase::new(header, arrays).map_err(|e| match e {
+        Error::Database { message, .. } => err(message),
+        other => other,
+    })
+}
+
+fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArrays, String> {
+    let get = |name: &str,
+               dtype: Dtype,
+               width: &[usize]|
+     -> std::result::Result<(Vec<u8>, usize), String> {
+        let t = st
+            .tensor(name)
+            .map_err(|_| format!("tensor '{name}' is missing"))?;
+        let shape = t.shape();
+        if t.dtype() != dtype || shape.len() != width.len() + 1 || shape[1..] != *width {
+            return Err(format!(
+                "tensor '{name}' has dtype {:?} shape {shape:?}, expected {dtype:?} (n, {width:?})",
+                t.dtype()
+            ));
+        }
+        Ok((t.data().to_vec(), shape[0]))
+    };
+    let f32s = |b: &[u8]| {
+        b.chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+            .collect::<Vec<_>>()
+    };
+    let u32s = |b: &[u8]| {
+        b.chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect::<Vec<_>>()
+    };
+    let quats = |v: Vec<f64>| {
+        v.chunks_exact(4)
+            .map(|c| DQuat::from_xyzw(c[0], c[1], c[2], c[3]))
+            .collect::<Vec<_>>()
+    };
+    let vecs = |v: Vec<f64>| {
+        v.chunks_exact(3)
+            .map(|c| DVec3::new(c[0], c[1], c[2]))
+            .collect::<Vec<_>>()
+    };
+    let (j, e) = (header.skeleton.len(), header.effectors.len());
+    let (rot, p) = get("rotations", Dtype::F32, &[j, 4])?;
+    let (eff, p_e) = get("effectors", Dtype::F32, &[e, 3])?;
+    let (heights, p_h) = get("root_heights", Dtype::F32, &[])?;
+    let (tilts, p_t) = get("root_tilts", Dtype::F32, &[4])?;
+    let (origins, p_o) = get("origins", Dtype::U32, &[2])?;
+    let (keys, _) = get("cell_keys", Dtype::I32, &[3])?;
+    let (starts, _) = get("cell_starts", Dtype::U32, &[])?;
+    if [p_e, p_h, p_t, p_o].iter().any(|&n| n != p) {
+        return Err("tensors disagree on the number of poses".into());
+    }
+    Ok(PoseArrays {
+        rotations: quats(f32s(&rot)),
+        effectors: vecs(f32s(&eff)),
+        root_heights: f32s(&heights),
+        root_tilts: quats(f32s(&tilts)),
+        origins: u32s(&origins)
+            .chunks_exact(2)
+            .map(|c| [c[0], c[1]])
+            .collect(),
+        cell_keys: keys
+            .chunks_exact(12)
+            .map(|c| [0, 4, 8].map(|o| i32::from_le_bytes([c[o], c[o + 1], c[o + 2], c[o + 3]])))
+            .collect(),
+        cell_starts: u32s(&starts),
+    })
+}

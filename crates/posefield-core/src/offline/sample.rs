@@ -1,0 +1,355 @@
+//! The map step: one clip's frames as aligned, cell-assigned pose samples.
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{list_choices, Error, Result};
+use crate::motion::Motion;
+use crate::pose::{transforms_into, Space, Transform};
+use crate::roles::Role;
+use crate::skeleton::Skeleton;
+
+/// A grid cell: effector position (root space, cm) divided by the cell size, floored.
+pub type CellKey = [i32; 3];
+
+/// What the build needs to know about the rig, resolved once from the skeleton.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RigPlan {
+    /// Effector joints; the first picks the cell.
+    pub effectors: Vec<usize>,
+    /// Joints whose root-space positions make the pose feature (body joints but the root).
+    pub feature_joints: Vec<usize>,
+    /// Joints that play left and right thighs (or shoulders on legless rigs), for the heading.
+    pub heading_pair: Option<(usize, usize)>,
+    /// Foot and toe joints, for the floor height.
+    pub feet: Vec<usize>,
+}
+
+impl RigPlan {
+    /// Resolves effector names (joint names or role names such as `right_hand`).
+    pub fn new(skeleton: &Skeleton, effectors: &[String]) -> Result<RigPlan> {
+        let roles = skeleton.roles();
+        let effectors = effectors
+            .iter()
+            .map(|name| resolve_effector(skeleton, name))
+            .collect::<Result<Vec<_>>>()?;
+        let feature_joints: Vec<usize> = roles
+            .body_joints()
+            .into_iter()
+            .filter(|&j| j != roles.root)
+            .collect();
+        let pair = |a: Role, b: Role| roles.get(a).zip(roles.get(b));
+        use crate::roles::Side::{Left, Right};
+        let heading_pair = pair(Role::Thigh(Left), Role::Thigh(Right))
+            .or_else(|| pair(Role::UpperArm(Left), Role::UpperArm(Right)));
+        let feet = roles
+            .limbs
+            .iter()
+            .flat_map(|l| [l[6], l[7]])
+            .flatten()
+            .collect();
+        Ok(RigPlan {
+            effectors,
+            feature_joints,
+            heading_pair,
+            feet,
+        })
+    }
+}
+
+/// A joint by name or by role, which must lie below the character root.
+pub fn resolve_effector(skeleton: &Skeleton, name: &str) -> Result<usize> {
+    let roles = skeleton.roles();
+    let joint = skeleton
+        .find(name)
+        .or_else(|| Role::parse(name).and_then(|r| roles.get(r)));
+    let Some(joint) = joint else {
+        let role_names: Vec<String> = roles.assigned().iter().map(|(r, _)| r.name()).collect();
+        return Err(Error::invalid(format!(
+            "effector '{name}' is neither a joint nor a role of this rig; roles: {}; joints: {}",
+            list_choices(role_names.iter().map(String::as_str)),
+            list_choices(skeleton.names().iter().map(String::as_str))
+        )));
+    };
+    if joint == roles.root || !skeleton.is_ancestor(roles.root, joint) {
+        return Err(Error::invalid(format!(
+            "effector '{name}' ({}) must lie below the character root '{}'",
+            skeleton.name(joint),
+            skeleton.name(roles.root)
+        )));
+    }
+    Ok(joint)
+}
+
+/// One library frame, aligned in the root's space.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseSample {
+    /// Order-independent sampling key, from the clip's content and the frame.
+    pub priority: u64,
+    /// Index of the clip in the build's sorted source list.
+    pub clip: u32,
+    /// Frame in the clip.
+    pub frame: u32,
+    /// Cell of the first effector.
+    pub cell: CellKey,
+    /// Height of the root above the clip's floor, rig units.
+    pub root_height: f32,
+    /// Root rotation relative to its heading (yaw removed): tilt and roll, `x, y, z, w`.
+    pub root_tilt: [f32; 4],
+    /// Local rotations of every joint, `x, y, z, w` (the root's and those above it: identity).
+    pub rotations: Vec<[f32; 4]>,
+    /// Effector positions in root space, rig units.
+    pub effectors: Vec<[f32; 3]>,
+    /// Pose feature: root-space positions of the feature joints, cm.
+    pub feature: Vec<f32>,
+}
+
+/// SplitMix64: a tiny, well-studied mixer; enough for sampling keys and k-means seeding.
+pub(crate) fn splitmix64(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+/// The map step: samples of every `stride`-th frame of `motion`.
+pub fn clip_samples(
+    motion: &Motion,
+    plan: &RigPlan,
+    clip: u32,
+    clip_hash: &[u8; 32],
+    cell_size_cm: f64,
+    stride: usize,
+) -> Vec<PoseSample> {
+    let skeleton = motion.skeleton();
+    let joints = skeleton.len();
+    let root = skeleton.roles().root;
+    let cm = skeleton.cm_per_unit();
+    let up = skeleton.up().vector();
+    let below_root: Vec<bool> = (0..joints)
+        .map(|j| j != root && skeleton.is_ancestor(root, j))
+        .collect();
+    let hash64 = u64::from_le_bytes(clip_hash[..8].try_into().unwrap_or([0; 8]));
+    let floor = floor_height(motion, plan);
+    let mut world = vec![Transform::IDENTITY; joints];
+    let mut samples = Vec::with_capacity(motion.num_frames() / stride.max(1) + 1);
+    for f in (0..motion.num_frames()).step_by(stride.max(1)) {
+        let (rot, trans) = (motion.frame_rotations(f), motion.frame_translations(f));
+        transforms_into(skeleton, rot, trans, Space::World, &mut world);
+        let world_from_root = world[root];
+        let root_from_world = world_from_root.inverse();
+        let model = |j: usize| root_from_world.point(world[j].translation);
+        let effectors: Vec<[f32; 3]> = plan
+            .effectors
+            .iter()
+            .map(|&e| model(e).as_vec3().to_array())
+            .collect();
+        let first = model(plan.effectors[0]) * cm / cell_size_cm;
+        let cell = [
+            first.x.floor() as i32,
+            first.y.floor() as i32,
+            first.z.floor() as i32,
+        ];
+        let feature = plan
+            .feature_joints
+            .iter()
+            .flat_map(|&j| (model(j) * cm).as_vec3().to_array())
+            .collect();
+        let rotations = (0..joints)
+            .map(|j| {
+                if below_root[j] {
+                    rot[j].as_quat().to_array()
+                } else {
+                    [0.0, 0.0, 0.0, 1.0]
+                }
+            })
+            .collect();
+        let heading = heading_rotation(&world, plan, up, skeleton);
+        let tilt = (heading.conjugate() * world_from_root.rotation).normalize();
+        samples.push(PoseSample {
+            priority: splitmix64(hash64 ^ splitmix64(f as u64)),
+            clip,
+            frame: f as u32,
+            cell,
+            root_height: (world_from_root.translation.dot(up) - floor) as f32,
+            root_tilt: tilt.as_quat().to_array(),
+            rotations,
+            effectors,
+            feature,
+        });
+    }
+    samples
+}
+
+/// The clip's floor: a low percentile of its lowest foot point (robust to jumps).
+fn floor_height(motion: &Motion, plan: &RigPlan) -> f64 {
+    if plan.feet.is_empty() {
+        return 0.0;
+    }
+    let up = motion.skeleton().up().vector();
+    let joints = motion.skeleton().len();
+    let world = motion.positions(Space::World);
+    let mut lows: Vec<f64> = world
+        .chunks(joints)
+        .map(|frame| {
+            plan.feet
+                .iter()
+                .map(|&j| frame[j].dot(up))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    if lows.is_empty() {
+        return 0.0;
+    }
+    lows.sort_by(f64::total_cmp);
+    lows[lows.len() / 20]
+}
+
+/// Rotation about `up` that turns the rig's reference forward into the body's forward (the
+/// left-to-right thigh line crossed with up).
+pub fn heading_rotation(
+    world: &[Transform],
+    plan: &RigPlan,
+    up: DVec3,
+    skeleton: &Skeleton,
+) -> DQuat {
+    let Some((left, right)) = plan.heading_pair else {
+        return yaw_only(world[skeleton.roles().root].rotation, up);
+    };
+    let across = world[left].translation - world[right].translation;
+    let forward = across.cross(up);
+    let forward = forward - up * forward.dot(up);
+    if forward.length() < 1e-9 {
+        return yaw_only(world[skeleton.roles().root].rotation, up);
+    }
+    DQuat::from_rotation_arc(reference_forward(up), forward.normalize())
+}
+
+/// +Z for Y-up rigs, -Y for Z-up rigs (the same direction after turning Y-up into Z-up).
+pub fn reference_forward(up: DVec3) -> DVec3 {
+    if up.z.abs() > 0.5 {
+        DVec3::NEG_Y
+    } else {
+        DVec3::Z
+    }
+}
+
+fn yaw_only(q: DQuat, up: DVec3) -> DQuat {
+    let f = q * reference_forward(up);
+    let f = f - up * f.dot(up);
+    if f.length() < 1e-9 {
+        return DQuat::IDENTITY;
+    }
+    DQuat::from_rotation_arc(reference_forward(up), f.normalize())
+}
+
+impl PoseSample {
+    /// Little-endian bytes, for shipping samples between processes (distributed builds).
+    pub fn encode(samples: &[PoseSample], out: &mut Vec<u8>) {
+        let (j, e, f) = samples.first().map_or((0, 0, 0), |s| {
+            (s.rotations.len(), s.effectors.len(), s.feature.len())
+        });
+        out.extend_from_slice(b"PFS1");
+        for n in [j, e, f, samples.len()] {
+            out.extend_from_slice(&(n as u64).to_le_bytes());
+        }
+        for s in samples {
+            out.extend_from_slice(&s.priority.to_le_bytes());
+            out.extend_from_slice(&s.clip.to_le_bytes());
+            out.extend_from_slice(&s.frame.to_le_bytes());
+            for c in s.cell {
+                out.extend_from_slice(&c.to_le_bytes());
+            }
+            let floats = std::iter::once(s.root_height)
+                .chain(s.root_tilt)
+                .chain(s.rotations.iter().flatten().copied())
+                .chain(s.effectors.iter().flatten().copied())
+                .chain(s.feature.iter().copied());
+            for v in floats {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+
+    /// Reads what [`PoseSample::encode`] wrote.
+    pub fn decode(bytes: &[u8]) -> Result<Vec<PoseSample>> {
+        let bad = || Error::invalid("pose sample bytes are truncated or not from posefield");
+        let mut r = Reader { bytes, pos: 0 };
+        if r.take(4).ok_or_else(bad)? != b"PFS1" {
+            return Err(bad());
+        }
+        let mut dims = [0usize; 4];
+        for d in &mut dims {
+            *d = usize::try_from(r.u64().ok_or_else(bad)?).map_err(|_| bad())?;
+        }
+        let [j, e, f, n] = dims;
+        let record = 8 + 4 + 4 + 12 + 4 * (5 + 4 * j + 3 * e + f);
+        if n.checked_mul(record)
+            .is_none_or(|total| total != bytes.len() - r.pos)
+        {
+            return Err(bad());
+        }
+        let mut out = Vec::with_capacity(n);
+        for _ in 0..n {
+            let priority = r.u64().ok_or_else(bad)?;
+            let clip = r.u32().ok_or_else(bad)?;
+            let frame = r.u32().ok_or_else(bad)?;
+            let cell = [
+                r.i32().ok_or_else(bad)?,
+                r.i32().ok_or_else(bad)?,
+                r.i32().ok_or_else(bad)?,
+            ];
+            let v: Vec<f32> = (0..5 + 4 * j + 3 * e + f)
+                .map(|_| r.f32())
+                .collect::<Option<_>>()
+                .ok_or_else(bad)?;
+            let four = |c: &[f32]| [c[0], c[1], c[2], c[3]];
+            let (rot_end, eff_end) = (5 + 4 * j, 5 + 4 * j + 3 * e);
+            let root_height = v[0];
+            let root_tilt = four(&v[1..5]);
+            let rotations = v[5..rot_end].chunks_exact(4).map(four).collect();
+            let effectors = v[rot_end..eff_end]
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect();
+            let feature = v[eff_end..].to_vec();
+            out.push(PoseSample {
+                priority,
+                clip,
+                frame,
+                cell,
+                root_height,
+                root_tilt,
+                rotations,
+                effectors,
+                feature,
+            });
+        }
+        Ok(out)
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Option<&[u8]> {
+        let s = self.bytes.get(self.pos..self.pos + n)?;
+        self.pos += n;
+        Some(s)
+    }
+    fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+    fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+    fn i32(&mut self) -> Option<i32> {
+        Some(i32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+    fn f32(&mut self) -> Option<f32> {
+        Some(f32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+}

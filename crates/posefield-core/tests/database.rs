@@ -1,0 +1,211 @@
+//! Pose database: build, retrieval, the file format and its failure modes.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+use posefield_core::io::library::{find_clips, read_clip};
+use posefield_core::offline::{BuildSettings, Builder};
+use posefield_core::{archive, Candidate, Error, PoseDatabase};
+use proptest::prelude::*;
+
+fn shared_dataset2() -> Option<PathBuf> {
+    let p = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/motion/bandai-namco/dataset-2"
+    ));
+    p.exists().then_some(p)
+}
+
+/// A database from the first `n` clips of dataset-2 (in the order given).
+fn build(clips: &[posefield_core::io::library::ClipFile], settings: BuildSettings) -> PoseDatabase {
+    let (first, _) = read_clip(&clips[0], &Default::default()).unwrap();
+    let mut builder = Builder::new(settings, first.skeleton()).unwrap();
+    let mut sorted = clips.to_vec();
+    sorted.sort();
+    let batch = clips
+        .iter()
+        .map(|c| {
+            let index = sorted.iter().position(|s| s == c).unwrap() as u32;
+            let (m, s) = read_clip(c, &Default::default()).unwrap();
+            (index, m, s)
+        })
+        .collect();
+    builder.add_many(batch).unwrap();
+    builder.finish().unwrap()
+}
+
+fn small_library() -> Option<Vec<posefield_core::io::library::ClipFile>> {
+    let dir = shared_dataset2()?;
+    let clips = find_clips(&[dir]).unwrap();
+    Some(clips.into_iter().step_by(35).collect())
+}
+
+#[test]
+fn build_is_deterministic_and_order_independent() {
+    let Some(clips) = small_library() else { return };
+    let a = archive::to_bytes(&build(&clips, BuildSettings::default())).unwrap();
+    let mut reversed = clips.clone();
+    reversed.reverse();
+    let b = archive::to_bytes(&build(&reversed, BuildSettings::default())).unwrap();
+    assert!(a == b, "same inputs, other order: byte-identical");
+    let other = BuildSettings {
+        seed: 1,
+        ..Default::default()
+    };
+    let c = archive::to_bytes(&build(&clips, other)).unwrap();
+    assert!(a != c, "the seed matters");
+}
+
+#[test]
+fn stored_poses_are_real_library_frames_in_their_cells() {
+    let Some(clips) = small_library() else { return };
+    let db = build(&clips, BuildSettings::default());
+    assert!(
+        db.len() > 50 && db.num_cells() > 10,
+        "{} poses {} cells",
+        db.len(),
+        db.num_cells()
+    );
+    let cell = db.cell_size();
+    let a = db.arrays();
+    for c in 0..db.num_cells() {
+        let key = a.cell_keys[c];
+        let (s, e) = (a.cell_starts[c] as usize, a.cell_starts[c + 1] as usize);
+        assert!(e - s <= 8);
+        for p in s..e {
+            let eff = db.effector_positions(p)[0];
+            let k = (eff / cell).floor();
+            assert_eq!([k.x as i32, k.y as i32, k.z as i32], key);
+            // The effector stored equals FK of the stored rotations (a real, consistent pose).
+            let hand = db.effectors()[0];
+            assert!(
+                (db.model_positions(p)[hand] - eff).length() < 0.5,
+                "pose {p}"
+            );
+        }
+    }
+    // The pose comes from the clip and frame it says it does.
+    let [clip, frame] = a.origins[0];
+    let source = &db.header().sources[clip as usize];
+    let found = clips.iter().find(|c| c.label == source.path).unwrap();
+    let (m, _) = read_clip(found, &Default::default()).unwrap();
+    let q = m.frame_rotations(frame as usize);
+    let hand_parent = db.skeleton().parent(db.effectors()[0]).unwrap();
+    let stored = db.rotations(0)[hand_parent];
+    assert!(posefield_core::math::angle_between(stored, q[hand_parent]) < 1e-5);
+}
+
+#[test]
+fn file_round_trip_and_failure_modes() {
+    let Some(clips) = small_library() else { return };
+    let db = build(&clips, BuildSettings::default());
+    let bytes = archive::to_bytes(&db).unwrap();
+    let back = archive::from_bytes(&bytes, "x.pfdb").unwrap();
+    assert_eq!(back.header(), db.header());
+    assert!(
+        archive::to_bytes(&back).unwrap() == bytes,
+        "load then save is the identity"
+    );
+
+    let is_db_error = |r: Result<PoseDatabase, Error>, what: &str| match r {
+        Err(Error::Database { path, message }) => {
+            assert_eq!(path, "x.pfdb");
+            assert!(message.contains(what), "{message} should say {what}");
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("loaded a broken file"),
+    };
+    is_db_error(
+        archive::from_bytes(&bytes[..bytes.len() - 100], "x.pfdb"),
+        "truncated",
+    );
+    let mut flipped = bytes.clone();
+    let last = flipped.len() - 10;
+    flipped[last] ^= 0x40;
+    is_db_error(archive::from_bytes(&flipped, "x.pfdb"), "checksum");
+    let text = String::from_utf8_lossy(&bytes[8..200]).into_owned();
+    assert!(text.contains(r#"\"format_version\":1"#), "{text}");
+    let mut bumped = bytes.clone();
+    let at = find(&bumped, br#"\"format_version\":1"#).unwrap() + br#"\"format_version\":"#.len();
+    bumped[at] = b'9';
+    is_db_error(
+        archive::from_bytes(&bumped, "x.pfdb"),
+        "newer posefield (format 9)",
+    );
+    is_db_error(
+        archive::from_bytes(b"hello", "x.pfdb"),
+        "not a pose database",
+    );
+}
+
+fn find(haystack: &[u8], needle: &[u8]) -> Option<usize> {
+    haystack.windows(needle.len()).position(|w| w == needle)
+}
+
+fn brute_force(db: &PoseDatabase, target: DVec3, radius: f64) -> Vec<Candidate> {
+    (0..db.len())
+        .filter_map(|p| {
+            let d = db.effector_positions(p)[0].distance(target);
+            (d <= radius).then_some(Candidate {
+                pose: p as u32,
+                distance: d,
+            })
+        })
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+    #[test]
+    fn candidates_are_exactly_the_poses_within_the_radius(
+        x in -80.0f64..80.0, y in -60.0f64..100.0, z in -60.0f64..80.0, r in 0.0f64..40.0
+    ) {
+        let db = test_db();
+        let target = DVec3::new(x, y, z);
+        let mut got = Vec::new();
+        db.candidates(target, r, &mut got);
+        let mut got: Vec<u32> = got.iter().map(|c| c.pose).collect();
+        got.sort();
+        let want: Vec<u32> = brute_force(db, target, r).iter().map(|c| c.pose).collect();
+        prop_assert_eq!(got, want);
+    }
+}
+
+fn test_db() -> &'static PoseDatabase {
+    static DB: std::sync::OnceLock<PoseDatabase> = std::sync::OnceLock::new();
+    DB.get_or_init(|| match small_library() {
+        Some(clips) => build(&clips, BuildSettings::default()),
+        None => {
+            let data = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data"));
+            build(
+                &find_clips(&[data.join("arm_yup_cm.bvh")]).unwrap(),
+                BuildSettings::default(),
+            )
+        }
+    })
+}
+
+#[test]
+fn settings_are_checked() {
+    let bad = BuildSettings {
+        cell_size_cm: 0.0,
+        ..Default::default()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("cell size"));
+    let data = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data"));
+    let clips = find_clips(&[data.join("arm_yup_cm.bvh")]).unwrap();
+    let (m, _) = read_clip(&clips[0], &Default::default()).unwrap();
+    let s = BuildSettings {
+        effectors: vec!["left_pinky".into()],
+        ..Default::default()
+    };
+    let err = Builder::new(s, m.skeleton()).err().unwrap().to_string();
+    assert!(
+        err.contains("effector 'left_pinky'") && err.contains("right_hand"),
+        "{err}"
+    );
+}

@@ -1,0 +1,367 @@
+//! PoseDatabase and the offline builder for Python.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use posefield_core as core;
+use posefield_core::io::{bvh, library};
+use posefield_core::offline::{BuildSettings, Builder};
+use posefield_core::{archive, PoseDatabase};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+
+use crate::convert::vecs;
+use crate::errors::{IntoPy, InvalidInputError};
+use crate::motion::{overrides, PyPose, PySkeleton};
+
+/// A read-only pose database: representative library poses in a grid of cells by effector
+/// position in the character root's space.
+#[pyclass(name = "PoseDatabase", module = "posefield._core", frozen)]
+#[derive(Clone)]
+pub struct PyPoseDatabase {
+    pub inner: Arc<PoseDatabase>,
+}
+
+type IndicesAndDistances<'py> = (Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>);
+
+fn json_to_py<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+#[pymethods]
+impl PyPoseDatabase {
+    /// Reads a database file (checks version, checksum and shapes).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let db = py.detach(|| archive::load(&path)).py_err()?;
+        Ok(PyPoseDatabase {
+            inner: Arc::new(db),
+        })
+    }
+
+    /// Writes the database atomically.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| archive::save(&self.inner, &path)).py_err()
+    }
+
+    /// The rig.
+    #[getter]
+    fn skeleton(&self) -> PySkeleton {
+        PySkeleton {
+            inner: self.inner.skeleton().clone(),
+        }
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+
+    /// Number of cells.
+    #[getter]
+    fn num_cells(&self) -> usize {
+        self.inner.num_cells()
+    }
+
+    /// Effector joint names; the first picks the cell.
+    #[getter]
+    fn effectors(&self) -> Vec<String> {
+        let s = self.inner.skeleton();
+        self.inner
+            .effectors()
+            .iter()
+            .map(|&j| s.name(j).to_string())
+            .collect()
+    }
+
+    /// The header as a dict: format version, settings, sources, neutral pose, frames.
+    #[getter]
+    fn header<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(self.inner.header())
+            .map_err(|e| InvalidInputError::new_err(e.to_string()))?;
+        json_to_py(py, &text)
+    }
+
+    /// Cell edge, cm.
+    #[getter]
+    fn cell_size_cm(&self) -> f64 {
+        self.inner.header().settings.cell_size_cm
+    }
+
+    /// Index of the neutral pose (the stored pose nearest the mean).
+    #[getter]
+    fn neutral(&self) -> usize {
+        self.inner.neutral()
+    }
+
+    /// Stored pose `i`.
+    fn pose(&self, i: usize) -> PyResult<PyPose> {
+        if i >= self.inner.len() {
+            return Err(InvalidInputError::new_err(format!(
+                "pose {i} out of range for a database of {} poses",
+                self.inner.len()
+            )));
+        }
+        Ok(PyPose {
+            inner: self.inner.pose(i),
+            skeleton: self.inner.skeleton().clone(),
+        })
+    }
+
+    /// Effector positions of every pose in root space, shape (poses, effectors, 3), rig units.
+    #[getter]
+    fn effector_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let e = self.inner.effectors().len();
+        vecs(
+            py,
+            &self.inner.arrays().effectors,
+            &[self.inner.len(), e, 3],
+        )
+    }
+
+    /// Root-space joint positions of every pose, shape (poses, joints, 3), rig units.
+    #[getter]
+    fn model_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let j = self.inner.skeleton().len();
+        let all: Vec<_> = (0..self.inner.len())
+            .flat_map(|i| self.inner.model_positions(i).to_vec())
+            .collect();
+        vecs(py, &all, &[self.inner.len(), j, 3])
+    }
+
+    /// Cell keys, shape (cells, 3): effector position (cm) divided by the cell size, floored.
+    #[getter]
+    fn cell_keys<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
+        let flat: Vec<i64> = self
+            .inner
+            .arrays()
+            .cell_keys
+            .iter()
+            .flatten()
+            .map(|&k| k as i64)
+            .collect();
+        PyArray1::from_vec(py, flat).reshape(vec![self.inner.num_cells(), 3])
+    }
+
+    /// Poses per cell, shape (cells,).
+    #[getter]
+    fn cell_counts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let s = &self.inner.arrays().cell_starts;
+        PyArray1::from_vec(py, s.windows(2).map(|w| (w[1] - w[0]) as i64).collect())
+    }
+
+    /// Source (clip index into header["sources"], frame) of each pose, shape (poses, 2).
+    #[getter]
+    fn origins<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
+        let flat: Vec<i64> = self
+            .inner
+            .arrays()
+            .origins
+            .iter()
+            .flatten()
+            .map(|&k| k as i64)
+            .collect();
+        PyArray1::from_vec(py, flat).reshape(vec![self.inner.len(), 2])
+    }
+
+    /// Every stored pose whose effector lies within `radius_cm` of `target` (root space, rig
+    /// units). Returns (pose indices, distances in cm).
+    fn candidates<'py>(
+        &self,
+        py: Python<'py>,
+        target: [f64; 3],
+        radius_cm: f64,
+    ) -> PyResult<IndicesAndDistances<'py>> {
+        let cm = self.inner.skeleton().cm_per_unit();
+        if !(target.iter().all(|v| v.is_finite()) && radius_cm.is_finite() && radius_cm >= 0.0) {
+            return Err(InvalidInputError::new_err(
+                "target must be finite and the radius a non-negative number of cm",
+            ));
+        }
+        let mut found = Vec::new();
+        self.inner
+            .candidates(glam::DVec3::from_array(target), radius_cm / cm, &mut found);
+        let idx = found.iter().map(|c| c.pose as i64).collect();
+        let dist = found.iter().map(|c| c.distance * cm).collect();
+        Ok((PyArray1::from_vec(py, idx), PyArray1::from_vec(py, dist)))
+    }
+
+    /// The stored pose whose effector is nearest `target` (root space): (index, distance cm).
+    fn nearest(&self, target: [f64; 3]) -> PyResult<(usize, f64)> {
+        if !target.iter().all(|v| v.is_finite()) {
+            return Err(InvalidInputError::new_err("target must be finite"));
+        }
+        let c = self.inner.nearest(glam::DVec3::from_array(target));
+        Ok((
+            c.pose as usize,
+            c.distance * self.inner.skeleton().cm_per_unit(),
+        ))
+    }
+
+    /// Bytes the runtime holds for this database.
+    #[getter]
+    fn memory_bytes(&self) -> usize {
+        self.inner.memory_bytes()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "PoseDatabase({} poses in {} cells, effectors {:?})",
+            self.inner.len(),
+            self.inner.num_cells(),
+            self.effectors()
+        )
+    }
+}
+
+/// The offline build, fed clips in batches.
+#[pyclass(name = "Builder", module = "posefield._core")]
+pub struct PyBuilder {
+    inner: Option<Builder>,
+}
+
+#[pymethods]
+impl PyBuilder {
+    #[new]
+    #[pyo3(signature = (skeleton, effectors = vec!["right_hand".to_string()], cell_size_cm = 10.0,
+                        poses_per_cell = 8, stride = 1, samples_per_cell = 512, seed = 0))]
+    fn new(
+        skeleton: &PySkeleton,
+        effectors: Vec<String>,
+        cell_size_cm: f64,
+        poses_per_cell: usize,
+        stride: usize,
+        samples_per_cell: usize,
+        seed: u64,
+    ) -> PyResult<Self> {
+        let settings = BuildSettings {
+            effectors,
+            cell_size_cm,
+            poses_per_cell,
+            stride,
+            samples_per_cell,
+            seed,
+            ..Default::default()
+        };
+        Ok(PyBuilder {
+            inner: Some(Builder::new(settings, &skeleton.inner).py_err()?),
+        })
+    }
+
+    /// Reads, hashes and maps `paths` in parallel and adds them as clips `indices` (their
+    /// positions in the sorted source list). Returns (label, error class name, message) for the
+    /// clips that failed; those are not added.
+    #[pyo3(signature = (paths, labels, indices, units = None, up = None, mapping = None))]
+    fn add_files(
+        &mut self,
+        py: Python<'_>,
+        paths: Vec<PathBuf>,
+        labels: Vec<String>,
+        indices: Vec<u32>,
+        units: Option<&str>,
+        up: Option<&str>,
+        mapping: Option<PathBuf>,
+    ) -> PyResult<Vec<(String, String, String)>> {
+        let o = overrides(units, up, mapping)?;
+        let builder = self
+            .inner
+            .as_mut()
+            .ok_or_else(|| InvalidInputError::new_err("the build is already finished"))?;
+        if paths.len() != labels.len() || paths.len() != indices.len() {
+            return Err(InvalidInputError::new_err(
+                "paths, labels and indices must have the same length",
+            ));
+        }
+        py.detach(|| {
+            let mapped: Vec<_> = paths
+                .par_iter()
+                .zip(&labels)
+                .zip(&indices)
+                .map(|((path, label), &index)| {
+                    let clip = library::ClipFile {
+                        label: label.clone(),
+                        path: path.clone(),
+                    };
+                    let (motion, source) = library::read_clip(&clip, &o)?;
+                    let samples = builder.samples(index, &motion, &source)?;
+                    Ok::<_, core::Error>((
+                        index,
+                        source,
+                        motion.skeleton().offsets().to_vec(),
+                        samples,
+                    ))
+                })
+                .collect();
+            let mut failures = Vec::new();
+            for (result, label) in mapped.into_iter().zip(labels) {
+                match result {
+                    Ok((index, source, offsets, samples)) => {
+                        builder.add_samples(index, source, offsets, samples)
+                    }
+                    Err(e) => failures.push((label, error_class(&e).to_string(), e.to_string())),
+                }
+            }
+            Ok(failures)
+        })
+    }
+
+    /// (cells, poses held, frames seen) so far.
+    #[getter]
+    fn progress(&self) -> (usize, usize, u64) {
+        self.inner.as_ref().map_or((0, 0, 0), Builder::progress)
+    }
+
+    /// k-means per cell and assembly; the builder cannot be used afterwards.
+    fn finish(&mut self, py: Python<'_>) -> PyResult<PyPoseDatabase> {
+        let builder = self
+            .inner
+            .take()
+            .ok_or_else(|| InvalidInputError::new_err("the build is already finished"))?;
+        let db = py.detach(|| builder.finish()).py_err()?;
+        Ok(PyPoseDatabase {
+            inner: Arc::new(db),
+        })
+    }
+}
+
+/// The Python exception class name for a core error.
+fn error_class(e: &core::Error) -> &'static str {
+    match e {
+        core::Error::Bvh { .. } => "BvhError",
+        core::Error::Io { .. } => "FileError",
+        core::Error::Rig(_) => "RigError",
+        core::Error::Database { .. } => "DatabaseError",
+        core::Error::InvalidInput(_) => "InvalidInputError",
+        core::Error::Mismatch(_) => "MismatchError",
+    }
+}
+
+/// Every `.bvh` under `inputs` (folders recursively), sorted: (label, path) pairs.
+#[pyfunction]
+pub fn find_clips(inputs: Vec<PathBuf>) -> PyResult<Vec<(String, PathBuf)>> {
+    Ok(library::find_clips(&inputs)
+        .py_err()?
+        .into_iter()
+        .map(|c| (c.label, c.path))
+        .collect())
+}
+
+/// Rig id of each file from its hierarchy alone, in parallel: (rig id or None, error or None).
+#[pyfunction]
+pub fn survey_rigs(py: Python<'_>, paths: Vec<PathBuf>) -> Vec<(Option<String>, Option<String>)> {
+    py.detach(|| {
+        paths
+            .par_iter()
+            .map(|p| match bvh::read_hierarchy(p) {
+                Ok(h) => (Some(h.rig_id()), None),
+                Err(e) => (None, Some(e.to_string())),
+            })
+            .collect()
+    })
+}
+
+/// blake3 of a file's bytes, hex.
+#[pyfunction]
+pub fn hash_file(py: Python<'_>, path: PathBuf) -> PyResult<String> {
+    py.detach(|| library::hash_file(&path)).py_err()
+}

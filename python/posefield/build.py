@@ -1,0 +1,177 @@
+"""Offline: a motion library becomes a pose database file (`posefield build`).
+
+    >>> from posefield.build import build_database
+    >>> report = build_database(["tests/data/arm_yup_cm.bvh"], "/tmp/tiny.pfdb", progress=False)
+    >>> report["poses"] > 0
+    True
+
+Python only orchestrates: it finds the clips, picks the rig, feeds the Rust builder in batches
+(parsing, alignment, cell assignment and k-means all run in the core, in parallel) and reports.
+Memory stays bounded by the core's per-cell reservoirs, whatever the library size.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from posefield import _core
+from posefield._core import (
+    Builder,
+    InvalidInputError,
+    MismatchError,
+    PoseDatabase,
+    PosefieldError,
+    find_clips,
+    load_motion,
+    survey_rigs,
+)
+
+#: Clips parsed per batch: enough for both cores, small enough to report progress often.
+BATCH = 16
+
+
+def choose_rig(clips: list[tuple[str, Path]], skip_bad: bool) -> tuple[list[tuple[str, Path]], list[dict[str, str]]]:
+    """Keeps the clips of the library's majority rig; the others are errors or, with
+    `skip_bad`, reported as skipped."""
+    survey = survey_rigs([path for _, path in clips])
+    skipped: list[dict[str, str]] = []
+    rigs: dict[str, list[tuple[str, Path]]] = {}
+    for clip, (rig, error) in zip(clips, survey, strict=True):
+        if rig is None:
+            if not skip_bad:
+                raise PosefieldError(f"{error} (pass --skip-bad to build from the other clips)")
+            skipped.append({"file": str(clip[1]), "reason": str(error)})
+            continue
+        rigs.setdefault(rig, []).append(clip)
+    if not rigs:
+        raise InvalidInputError("no readable clip in the library")
+    counts = Counter({rig: len(members) for rig, members in rigs.items()})
+    main_rig = max(rigs, key=lambda r: (counts[r], -min(clips.index(c) for c in rigs[r])))
+    if len(rigs) > 1:
+        others = [r for r in rigs if r != main_rig]
+        if not skip_bad:
+            parts = [f"rig {r} ({counts[r]} clips, e.g. {rigs[r][0][1]})" for r in [main_rig, *others]]
+            raise MismatchError(
+                f"the library mixes {len(rigs)} rigs: {'; '.join(parts)}. A pose database holds one rig: "
+                f"build one per rig, or pass --skip-bad to keep rig {main_rig}"
+            )
+        for r in others:
+            for _, path in rigs[r]:
+                skipped.append({"file": str(path), "reason": f"another rig ({r}) than the library's ({main_rig})"})
+    return rigs[main_rig], skipped
+
+
+def build_database(
+    inputs: Sequence[str | Path],
+    output: str | Path | None,
+    *,
+    effectors: Iterable[str] = ("right_hand",),
+    cell_size_cm: float = 10.0,
+    poses_per_cell: int = 8,
+    stride: int = 1,
+    samples_per_cell: int = 512,
+    seed: int = 0,
+    skip_bad: bool = False,
+    units: str | None = None,
+    up: str | None = None,
+    mapping: str | Path | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Builds a pose database from BVH files and folders; writes it to `output` (atomically)
+    unless that is None. Returns a summary (clips, frames, cells, poses, bytes, seconds,
+    skipped) with the database under "database"."""
+    start = time.perf_counter()
+    clips = find_clips([Path(p) for p in inputs])
+    if not clips:
+        raise InvalidInputError(f"no .bvh files found in {', '.join(map(str, inputs))}")
+    accepted, skipped = choose_rig(clips, skip_bad)
+    overrides = {"units": units, "up": up, "mapping": None if mapping is None else Path(mapping)}
+    first = _first_readable(accepted, overrides, skip_bad)
+    builder = Builder(
+        first.skeleton,
+        effectors=list(effectors),
+        cell_size_cm=cell_size_cm,
+        poses_per_cell=poses_per_cell,
+        stride=stride,
+        samples_per_cell=samples_per_cell,
+        seed=seed,
+    )
+    failed = _feed(builder, accepted, overrides, skip_bad, progress)
+    skipped += failed
+    db = builder.finish()
+    size = 0
+    if output is not None:
+        db.save(Path(output))
+        size = Path(output).stat().st_size
+    header = db.header
+    return {
+        "output": None if output is None else str(output),
+        "clips": len(header["sources"]),
+        "frames": header["frames"],
+        "cells": db.num_cells,
+        "poses": len(db),
+        "bytes": size,
+        "seconds": round(time.perf_counter() - start, 3),
+        "effectors": db.effectors,
+        "skipped": skipped,
+        "database": db,
+    }
+
+
+def _first_readable(accepted, overrides, skip_bad: bool):
+    """The first clip that parses: its skeleton sets up the builder (the others are checked
+    against it). With `skip_bad`, broken clips before it are left to the feed to report."""
+    for _, path in accepted:
+        try:
+            return load_motion(path, **overrides)
+        except PosefieldError as e:
+            if not skip_bad:
+                raise type(e)(f"{e} (pass --skip-bad to build from the other clips)") from None
+    raise InvalidInputError("no readable clip in the library")
+
+
+def _feed(builder: Builder, accepted, overrides, skip_bad: bool, progress: bool) -> list[dict[str, str]]:
+    skipped: list[dict[str, str]] = []
+    bar = _progress(len(accepted)) if progress else None
+    try:
+        for at in range(0, len(accepted), BATCH):
+            batch = accepted[at : at + BATCH]
+            labels = [label for label, _ in batch]
+            paths = [path for _, path in batch]
+            failures = builder.add_files(paths, labels, list(range(at, at + len(batch))), **overrides)
+            if failures and not skip_bad:
+                _, kind, message = failures[0]
+                error = getattr(_core, kind, PosefieldError)
+                raise error(f"{message} (pass --skip-bad to build from the other clips)")
+            by_label = dict(zip(labels, paths, strict=True))
+            skipped += [{"file": str(by_label[label]), "reason": message} for label, _, message in failures]
+            if bar is not None:
+                bar[0].update(bar[1], advance=len(batch))
+    finally:
+        if bar is not None:
+            bar[0].stop()
+    return skipped
+
+
+def _progress(total: int):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    bar = Progress(
+        TextColumn("building"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("clips"),
+        TimeElapsedColumn(),
+        transient=True,
+    )
+    bar.start()
+    return bar, bar.add_task("build", total=total)
+
+
+def load_database(path: str | Path) -> PoseDatabase:
+    """Reads a pose database file."""
+    return PoseDatabase.load(Path(path))
