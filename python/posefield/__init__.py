@@ -24,12 +24,14 @@ from posefield._core import (
     PosefieldError,
     RigError,
     Skeleton,
+    Solver,
     __version__,
     load_motion,
     load_motions,
     parse_bvh,
 )
 from posefield.build import build_database, load_database
+from posefield.evaluate import evaluate
 
 __all__ = [
     "Builder",
@@ -44,8 +46,10 @@ __all__ = [
     "PosefieldError",
     "RigError",
     "Skeleton",
+    "Solver",
     "__version__",
     "build_database",
+    "evaluate",
     "load_database",
     "load_motion",
     "load_motions",

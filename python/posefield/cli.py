@@ -85,6 +85,75 @@ def cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress_bar(label: str, enabled: bool):
+    """A rich progress bar (or nothing) and an update callback (done, total)."""
+    if not enabled:
+        return None, None
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    bar = Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), transient=True)
+    task = bar.add_task(label, total=None)
+    bar.start()
+    return bar, lambda done, total: bar.update(task, completed=done, total=total)
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    from posefield._files import write_text
+    from posefield.evaluate import evaluate, format_report, plot_report
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    bar, update = _progress_bar("evaluating", not args.quiet and sys.stderr.isatty())
+    try:
+        report = evaluate(
+            args.database, args.clips, methods=methods, max_clips=args.max_clips, seed=args.seed,
+            effector=args.effector, progress=update,
+        )
+    finally:
+        if bar is not None:
+            bar.stop()
+    if args.json:
+        write_text(args.json, json.dumps(report, indent=1) + "\n")
+    if args.plot:
+        plot_report(report, args.plot)
+    print(format_report(report))
+    if args.json:
+        print(f"report: {args.json}")
+    if args.plot:
+        print(f"plot: {args.plot}")
+    return 0
+
+
+def cmd_reach(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from posefield._core import PoseDatabase
+    from posefield.reach import reach, read_path, shape_path
+
+    db = PoseDatabase.load(args.database)
+    if args.path is not None:
+        targets = read_path(args.path, args.path_units, db)
+    else:
+        centre = None
+        if args.centre is not None:
+            centre = np.asarray(args.centre, dtype=float) * {"cm": 1, "m": 100, "inches": 2.54, "mm": 0.1}[
+                args.path_units
+            ] / db.skeleton.cm_per_unit
+        targets = shape_path(
+            db, args.shape, centre=centre, size_cm=args.size_cm, seconds=args.seconds, fps=args.fps,
+            cycles=args.cycles,
+        )
+    settings = {} if args.effector is None else {"effector": args.effector}
+    motion, summary = reach(db, targets, method=args.method, fps=args.fps, **settings)
+    motion.save_bvh(args.output)
+    r = summary["residual_cm"]
+    print(
+        f"{args.output}: {summary['frames']} frames at {summary['fps']:g} fps, {summary['effector']} "
+        f"within {r['median']:.3f} cm (median), {r['max']:.3f} cm (max); "
+        f"{summary['out_of_reach_frames']} frames out of reach"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="posefield",
@@ -117,6 +186,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     _rig_options(p)
     p.set_defaults(run=cmd_build)
+
+    p = sub.add_parser("eval", help="the evaluation protocol on held-out clips")
+    p.add_argument("database", type=Path, help="pose database (.pfdb)")
+    p.add_argument("clips", nargs="+", type=Path, metavar="CLIPS", help="held-out BVH files or folders")
+    p.add_argument("--json", type=Path, help="write the protocol's JSON report here")
+    p.add_argument("--methods", default="apf,dls,nearest", help="comma-separated: apf, dls, nearest")
+    p.add_argument("--max-clips", type=int, help="evaluate this many clips, drawn with --seed")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--effector", help="effector joint or role (default: the database's first)")
+    p.add_argument("--plot", type=Path, metavar="PNG", help="draw the methods side by side")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=cmd_eval)
+
+    p = sub.add_parser("reach", help="animate the character following a target path, as BVH")
+    p.add_argument("database", type=Path, help="pose database (.pfdb)")
+    source = p.add_mutually_exclusive_group(required=True)
+    source.add_argument("--path", type=Path, help="CSV of world targets x, y, z per frame")
+    source.add_argument("--shape", choices=["circle", "line", "figure8"], help="a generated path")
+    p.add_argument("-o", "--output", type=Path, required=True, help="the BVH file to write")
+    p.add_argument("--path-units", default="cm", choices=["cm", "m", "inches", "mm"], help="units of --path/--centre")
+    p.add_argument("--centre", type=float, nargs=3, metavar=("X", "Y", "Z"), help="shape centre, world")
+    p.add_argument("--size-cm", type=float, default=25.0, help="shape size (default 25)")
+    p.add_argument("--seconds", type=float, default=4.0, help="duration of one pass (default 4)")
+    p.add_argument("--cycles", type=float, default=1.0, help="passes over the shape (default 1)")
+    p.add_argument("--fps", type=float, default=30.0, help="frame rate (default 30)")
+    p.add_argument("--method", default="apf", choices=["apf", "dls", "nearest"])
+    p.add_argument("--effector", help="effector joint or role (default: the database's first)")
+    p.set_defaults(run=cmd_reach)
     return parser
 
 

@@ -54,6 +54,7 @@ fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
         db.effectors().len(),
         db.num_cells(),
     );
+    let h = db.header().settings.history_s.len();
     let quats = |q: &[DQuat]| f32_bytes(q.iter().flat_map(|q| [q.x, q.y, q.z, q.w]));
     let vecs = |v: &[DVec3]| f32_bytes(v.iter().flat_map(|v| [v.x, v.y, v.z]));
     let t = |name, dtype, shape: Vec<usize>, data| Tensor {
@@ -65,6 +66,7 @@ fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
     vec![
         t("rotations", Dtype::F32, vec![p, j, 4], quats(&a.rotations)),
         t("effectors", Dtype::F32, vec![p, e, 3], vecs(&a.effectors)),
+        t("history", Dtype::F32, vec![p, e, h, 3], vecs(&a.history)),
         t(
             "root_heights",
             Dtype::F32,
@@ -245,17 +247,20 @@ fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArr
     let (j, e) = (header.skeleton.len(), header.effectors.len());
     let (rot, p) = get("rotations", Dtype::F32, &[j, 4])?;
     let (eff, p_e) = get("effectors", Dtype::F32, &[e, 3])?;
+    let h = header.settings.history_s.len();
+    let (hist, p_v) = get("history", Dtype::F32, &[e, h, 3])?;
     let (heights, p_h) = get("root_heights", Dtype::F32, &[])?;
     let (tilts, p_t) = get("root_tilts", Dtype::F32, &[4])?;
     let (origins, p_o) = get("origins", Dtype::U32, &[2])?;
     let (keys, _) = get("cell_keys", Dtype::I32, &[3])?;
     let (starts, _) = get("cell_starts", Dtype::U32, &[])?;
-    if [p_e, p_h, p_t, p_o].iter().any(|&n| n != p) {
+    if [p_e, p_v, p_h, p_t, p_o].iter().any(|&n| n != p) {
         return Err("tensors disagree on the number of poses".into());
     }
     Ok(PoseArrays {
         rotations: quats(f32s(&rot)),
         effectors: vecs(f32s(&eff)),
+        history: vecs(f32s(&hist)),
         root_heights: f32s(&heights),
         root_tilts: quats(f32s(&tilts)),
         origins: u32s(&origins)

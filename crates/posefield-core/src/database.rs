@@ -54,6 +54,9 @@ pub struct PoseArrays {
     pub rotations: Vec<DQuat>,
     /// Effector positions in root space, `poses × effectors`, rig units.
     pub effectors: Vec<DVec3>,
+    /// Past effector positions in each pose's root space, `poses × effectors × lags`, rig units
+    /// (lags in seconds: `settings.history_s`).
+    pub history: Vec<DVec3>,
     /// Root height above the floor, rig units.
     pub root_heights: Vec<f64>,
     /// Root rotation relative to its heading.
@@ -149,6 +152,13 @@ impl PoseDatabase {
         &self.arrays.effectors[i * e..(i + 1) * e]
     }
 
+    /// Where effector `e` of stored pose `i` was at each history lag, in the pose's root space.
+    pub fn effector_history(&self, i: usize, e: usize) -> &[DVec3] {
+        let h = self.header.settings.history_s.len();
+        let at = (i * self.header.effectors.len() + e) * h;
+        &self.arrays.history[at..at + h]
+    }
+
     /// Stored pose `i` as a pose of the database's skeleton.
     pub fn pose(&self, i: usize) -> Pose {
         Pose {
@@ -206,11 +216,39 @@ impl PoseDatabase {
         best
     }
 
+    /// The `k` stored poses whose first effector is nearest `target`, nearest first. `out` is
+    /// cleared first.
+    pub fn nearest_k(&self, target: DVec3, k: usize, out: &mut Vec<Candidate>) {
+        out.clear();
+        let e = self.header.effectors.len();
+        out.extend(
+            self.arrays
+                .effectors
+                .iter()
+                .step_by(e)
+                .enumerate()
+                .map(|(p, pos)| Candidate {
+                    pose: p as u32,
+                    distance: pos.distance(target),
+                }),
+        );
+        let k = k.min(out.len());
+        if k == 0 {
+            out.clear();
+            return;
+        }
+        if k < out.len() {
+            out.select_nth_unstable_by(k - 1, |a, b| a.distance.total_cmp(&b.distance));
+            out.truncate(k);
+        }
+        out.sort_by(|a, b| a.distance.total_cmp(&b.distance));
+    }
+
     /// Bytes the pose arrays take in memory (what the runtime holds, derived data included).
     pub fn memory_bytes(&self) -> usize {
         let a = &self.arrays;
         32 * a.rotations.len()
-            + 24 * (a.effectors.len() + self.model.len())
+            + 24 * (a.effectors.len() + a.history.len() + self.model.len())
             + 40 * a.root_heights.len()
             + 8 * a.origins.len()
             + 16 * a.cell_keys.len()
@@ -227,6 +265,7 @@ fn validate(header: &Header, a: &PoseArrays) -> crate::Result<()> {
     }
     if a.rotations.len() != poses * j
         || a.effectors.len() != poses * e
+        || a.history.len() != poses * e * header.settings.history_s.len()
         || a.root_heights.len() != poses
         || a.root_tilts.len() != poses
     {
@@ -246,6 +285,7 @@ fn validate(header: &Header, a: &PoseArrays) -> crate::Result<()> {
     let unit = |q: &DQuat| q.is_finite() && (q.length() - 1.0).abs() < 1e-4;
     let finite = a.rotations.iter().all(unit)
         && a.effectors.iter().all(|v| v.is_finite())
+        && a.history.iter().all(|v| v.is_finite())
         && a.root_heights.iter().all(|h| h.is_finite())
         && a.root_tilts.iter().all(unit);
     if !finite {

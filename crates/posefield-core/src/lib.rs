@@ -28,7 +28,8 @@
 pub mod archive;
 pub mod database;
 pub mod error;
-// pub mod eval;
+pub mod eval;
+pub mod field;
 pub mod io;
 pub mod math;
 pub mod motion;
@@ -37,7 +38,7 @@ pub mod pose;
 pub mod rig;
 pub mod roles;
 pub mod skeleton;
-// pub mod solver;
+pub mod solver;
 
 pub use database::{Candidate, PoseDatabase};
 pub use error::{Error, Result};

@@ -5,6 +5,7 @@ mod convert;
 mod database;
 mod errors;
 mod motion;
+mod solver;
 
 use pyo3::prelude::*;
 
@@ -22,6 +23,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(database::find_clips, m)?)?;
     m.add_function(wrap_pyfunction!(database::survey_rigs, m)?)?;
     m.add_function(wrap_pyfunction!(database::hash_file, m)?)?;
+    m.add_class::<solver::PySolver>()?;
+    m.add_function(wrap_pyfunction!(solver::track_clip, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

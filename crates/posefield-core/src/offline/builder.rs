@@ -105,6 +105,7 @@ impl Builder {
             &hash,
             self.settings.cell_size_cm,
             self.settings.stride,
+            &self.settings.history_s,
         ))
     }
 
@@ -253,11 +254,9 @@ pub fn assemble(
             arrays
                 .rotations
                 .extend(s.rotations.iter().map(|&q| quat(q)));
-            arrays.effectors.extend(
-                s.effectors
-                    .iter()
-                    .map(|e| DVec3::from_array(e.map(f64::from))),
-            );
+            let vec3 = |v: &[f32; 3]| DVec3::from_array(v.map(f64::from));
+            arrays.effectors.extend(s.effectors.iter().map(vec3));
+            arrays.history.extend(s.history.iter().map(vec3));
             arrays.root_heights.push(s.root_height as f64);
             arrays.root_tilts.push(quat(s.root_tilt));
             arrays.origins.push([s.clip, s.frame]);
@@ -276,15 +275,16 @@ pub fn assemble(
         effectors: plan.effectors.clone(),
         settings,
         sources,
-        neutral: nearest_to_mean(&features),
+        neutral: nearest_to_mean(&features, 3 * plan.feature_joints.len()),
         frames,
     };
     PoseDatabase::new(header, arrays)
 }
 
-/// Index of the feature vector nearest the mean of all of them.
-fn nearest_to_mean(features: &[Vec<f32>]) -> usize {
-    let dim = features[0].len();
+/// Index of the pose whose body shape (the first `dim` feature values: root-space body joint
+/// positions, without the effector path) is nearest the mean shape.
+fn nearest_to_mean(features: &[Vec<f32>], dim: usize) -> usize {
+    let dim = dim.min(features[0].len());
     let mut mean = vec![0.0f64; dim];
     for f in features {
         for (m, &x) in mean.iter_mut().zip(f) {
@@ -293,7 +293,8 @@ fn nearest_to_mean(features: &[Vec<f32>]) -> usize {
     }
     mean.iter_mut().for_each(|m| *m /= features.len() as f64);
     let d = |f: &Vec<f32>| {
-        f.iter()
+        f[..dim]
+            .iter()
             .zip(&mean)
             .map(|(&x, m)| (x as f64 - m).powi(2))
             .sum::<f64>()

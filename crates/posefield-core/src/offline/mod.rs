@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 pub use builder::{assemble, median_skeleton, Builder, SourceClip, FORMAT_VERSION};
 pub use kmeans::representatives;
 pub use reservoir::CellReservoir;
-pub use sample::{clip_samples, CellKey, PoseSample, RigPlan};
+pub use sample::{clip_samples, resolve_effector, CellKey, PoseSample, RigPlan};
 
 /// How a pose database is built. Every field has a unit and a default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,6 +40,14 @@ pub struct BuildSettings {
     pub seed: u64,
     /// Lloyd iterations at most. Default 30.
     pub kmeans_iterations: usize,
+    /// How far back, in seconds, each stored pose remembers where its effectors were (in the
+    /// pose's root space): the recent path that tells a wave from a reach. Default 1/15, 1/6, 1/3.
+    #[serde(default = "default_history")]
+    pub history_s: Vec<f64>,
+}
+
+fn default_history() -> Vec<f64> {
+    vec![1.0 / 15.0, 1.0 / 6.0, 1.0 / 3.0]
 }
 
 impl Default for BuildSettings {
@@ -52,6 +60,7 @@ impl Default for BuildSettings {
             samples_per_cell: 512,
             seed: 0,
             kmeans_iterations: 30,
+            history_s: default_history(),
         }
     }
 }
@@ -71,6 +80,17 @@ impl BuildSettings {
         }
         if self.poses_per_cell == 0 || self.stride == 0 || self.samples_per_cell == 0 {
             return bad("poses per cell, stride and samples per cell must be at least 1".into());
+        }
+        if self.history_s.len() > 8
+            || self
+                .history_s
+                .iter()
+                .any(|&h| !(h.is_finite() && h > 0.0 && h < 10.0))
+        {
+            return bad(format!(
+                "history lags must be at most 8 values in (0, 10) s, got {:?}",
+                self.history_s
+            ));
         }
         if self.samples_per_cell < self.poses_per_cell {
             return bad(format!(

@@ -93,6 +93,7 @@ mod tests {
             root_tilt: [0.0, 0.0, 0.0, 1.0],
             rotations: vec![],
             effectors: vec![],
+            history: vec![],
             feature: vec![],
         }
     }

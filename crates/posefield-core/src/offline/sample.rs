@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{list_choices, Error, Result};
 use crate::motion::Motion;
-use crate::pose::{transforms_into, Space, Transform};
+use crate::pose::{Space, Transform};
 use crate::roles::Role;
 use crate::skeleton::Skeleton;
 
@@ -100,6 +100,9 @@ pub struct PoseSample {
     pub rotations: Vec<[f32; 4]>,
     /// Effector positions in root space, rig units.
     pub effectors: Vec<[f32; 3]>,
+    /// Where each effector was `history_s` seconds ago, in this frame's root space, rig units
+    /// (`effectors × lags`, effector-major; clamped at the clip's start).
+    pub history: Vec<[f32; 3]>,
     /// Pose feature: root-space positions of the feature joints, cm.
     pub feature: Vec<f32>,
 }
@@ -120,6 +123,7 @@ pub fn clip_samples(
     clip_hash: &[u8; 32],
     cell_size_cm: f64,
     stride: usize,
+    history_s: &[f64],
 ) -> Vec<PoseSample> {
     let skeleton = motion.skeleton();
     let joints = skeleton.len();
@@ -130,12 +134,19 @@ pub fn clip_samples(
         .map(|j| j != root && skeleton.is_ancestor(root, j))
         .collect();
     let hash64 = u64::from_le_bytes(clip_hash[..8].try_into().unwrap_or([0; 8]));
-    let floor = floor_height(motion, plan);
-    let mut world = vec![Transform::IDENTITY; joints];
-    let mut samples = Vec::with_capacity(motion.num_frames() / stride.max(1) + 1);
-    for f in (0..motion.num_frames()).step_by(stride.max(1)) {
-        let (rot, trans) = (motion.frame_rotations(f), motion.frame_translations(f));
-        transforms_into(skeleton, rot, trans, Space::World, &mut world);
+    let all = motion.transforms(Space::World);
+    let floor = floor_height(&all, joints, plan, up);
+    let frames = motion.num_frames();
+    let dt = motion.frame_time();
+    let lags: Vec<usize> = history_s
+        .iter()
+        .map(|&s| ((s / dt).round() as usize).max(1))
+        .collect();
+    let all_frames = &all;
+    let mut samples = Vec::with_capacity(frames / stride.max(1) + 1);
+    for f in (0..frames).step_by(stride.max(1)) {
+        let world = &all[f * joints..(f + 1) * joints];
+        let rot = motion.frame_rotations(f);
         let world_from_root = world[root];
         let root_from_world = world_from_root.inverse();
         let model = |j: usize| root_from_world.point(world[j].translation);
@@ -144,16 +155,38 @@ pub fn clip_samples(
             .iter()
             .map(|&e| model(e).as_vec3().to_array())
             .collect();
+        // Past effector positions seen from this frame's root: the path a solver has followed.
+        let history: Vec<[f32; 3]> = plan
+            .effectors
+            .iter()
+            .flat_map(|&e| {
+                lags.iter().map(move |&lag| {
+                    let past = &all_frames[f.saturating_sub(lag) * joints..];
+                    root_from_world
+                        .point(past[e].translation)
+                        .as_vec3()
+                        .to_array()
+                })
+            })
+            .collect();
         let first = model(plan.effectors[0]) * cm / cell_size_cm;
         let cell = [
             first.x.floor() as i32,
             first.y.floor() as i32,
             first.z.floor() as i32,
         ];
+        // The feature k-means clusters on: the body's shape, and the first effector's recent path
+        // relative to where it is (so that a cell keeps poses reached from different directions).
+        let here = model(plan.effectors[0]);
+        let path = history[..lags.len()]
+            .iter()
+            .map(|p| (DVec3::from_array(p.map(f64::from)) - here) * cm);
         let feature = plan
             .feature_joints
             .iter()
-            .flat_map(|&j| (model(j) * cm).as_vec3().to_array())
+            .map(|&j| model(j) * cm)
+            .chain(path)
+            .flat_map(|v| v.as_vec3().to_array())
             .collect();
         let rotations = (0..joints)
             .map(|j| {
@@ -164,7 +197,7 @@ pub fn clip_samples(
                 }
             })
             .collect();
-        let heading = heading_rotation(&world, plan, up, skeleton);
+        let heading = heading_rotation(world, plan, up, skeleton);
         let tilt = (heading.conjugate() * world_from_root.rotation).normalize();
         samples.push(PoseSample {
             priority: splitmix64(hash64 ^ splitmix64(f as u64)),
@@ -175,6 +208,7 @@ pub fn clip_samples(
             root_tilt: tilt.as_quat().to_array(),
             rotations,
             effectors,
+            history,
             feature,
         });
     }
@@ -182,25 +216,19 @@ pub fn clip_samples(
 }
 
 /// The clip's floor: a low percentile of its lowest foot point (robust to jumps).
-fn floor_height(motion: &Motion, plan: &RigPlan) -> f64 {
-    if plan.feet.is_empty() {
+fn floor_height(world: &[Transform], joints: usize, plan: &RigPlan, up: DVec3) -> f64 {
+    if plan.feet.is_empty() || world.is_empty() {
         return 0.0;
     }
-    let up = motion.skeleton().up().vector();
-    let joints = motion.skeleton().len();
-    let world = motion.positions(Space::World);
     let mut lows: Vec<f64> = world
         .chunks(joints)
         .map(|frame| {
             plan.feet
                 .iter()
-                .map(|&j| frame[j].dot(up))
+                .map(|&j| frame[j].translation.dot(up))
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
-    if lows.is_empty() {
-        return 0.0;
-    }
     lows.sort_by(f64::total_cmp);
     lows[lows.len() / 20]
 }
@@ -246,11 +274,16 @@ fn yaw_only(q: DQuat, up: DVec3) -> DQuat {
 impl PoseSample {
     /// Little-endian bytes, for shipping samples between processes (distributed builds).
     pub fn encode(samples: &[PoseSample], out: &mut Vec<u8>) {
-        let (j, e, f) = samples.first().map_or((0, 0, 0), |s| {
-            (s.rotations.len(), s.effectors.len(), s.feature.len())
+        let dims = samples.first().map_or([0; 4], |s| {
+            [
+                s.rotations.len(),
+                s.effectors.len(),
+                s.history.len(),
+                s.feature.len(),
+            ]
         });
-        out.extend_from_slice(b"PFS1");
-        for n in [j, e, f, samples.len()] {
+        out.extend_from_slice(b"PFS2");
+        for n in dims.into_iter().chain([samples.len()]) {
             out.extend_from_slice(&(n as u64).to_le_bytes());
         }
         for s in samples {
@@ -264,6 +297,7 @@ impl PoseSample {
                 .chain(s.root_tilt)
                 .chain(s.rotations.iter().flatten().copied())
                 .chain(s.effectors.iter().flatten().copied())
+                .chain(s.history.iter().flatten().copied())
                 .chain(s.feature.iter().copied());
             for v in floats {
                 out.extend_from_slice(&v.to_le_bytes());
@@ -275,20 +309,32 @@ impl PoseSample {
     pub fn decode(bytes: &[u8]) -> Result<Vec<PoseSample>> {
         let bad = || Error::invalid("pose sample bytes are truncated or not from posefield");
         let mut r = Reader { bytes, pos: 0 };
-        if r.take(4).ok_or_else(bad)? != b"PFS1" {
+        if r.take(4).ok_or_else(bad)? != b"PFS2" {
             return Err(bad());
         }
-        let mut dims = [0usize; 4];
+        let mut dims = [0usize; 5];
         for d in &mut dims {
             *d = usize::try_from(r.u64().ok_or_else(bad)?).map_err(|_| bad())?;
         }
-        let [j, e, f, n] = dims;
-        let record = 8 + 4 + 4 + 12 + 4 * (5 + 4 * j + 3 * e + f);
+        let [j, e, h, f, n] = dims;
+        let floats = [5, 4 * j, 3 * e, 3 * h, f]
+            .iter()
+            .try_fold(0usize, |acc, &x| acc.checked_add(x))
+            .ok_or_else(bad)?;
+        let record = floats
+            .checked_mul(4)
+            .and_then(|x| x.checked_add(28))
+            .ok_or_else(bad)?;
         if n.checked_mul(record)
             .is_none_or(|total| total != bytes.len() - r.pos)
         {
             return Err(bad());
         }
+        let triples = |v: &[f32]| {
+            v.chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect::<Vec<_>>()
+        };
         let mut out = Vec::with_capacity(n);
         for _ in 0..n {
             let priority = r.u64().ok_or_else(bad)?;
@@ -299,30 +345,24 @@ impl PoseSample {
                 r.i32().ok_or_else(bad)?,
                 r.i32().ok_or_else(bad)?,
             ];
-            let v: Vec<f32> = (0..5 + 4 * j + 3 * e + f)
+            let v: Vec<f32> = (0..floats)
                 .map(|_| r.f32())
                 .collect::<Option<_>>()
                 .ok_or_else(bad)?;
             let four = |c: &[f32]| [c[0], c[1], c[2], c[3]];
-            let (rot_end, eff_end) = (5 + 4 * j, 5 + 4 * j + 3 * e);
-            let root_height = v[0];
-            let root_tilt = four(&v[1..5]);
-            let rotations = v[5..rot_end].chunks_exact(4).map(four).collect();
-            let effectors = v[rot_end..eff_end]
-                .chunks_exact(3)
-                .map(|c| [c[0], c[1], c[2]])
-                .collect();
-            let feature = v[eff_end..].to_vec();
+            let (rot_end, eff_end, hist_end) =
+                (5 + 4 * j, 5 + 4 * j + 3 * e, 5 + 4 * j + 3 * e + 3 * h);
             out.push(PoseSample {
                 priority,
                 clip,
                 frame,
                 cell,
-                root_height,
-                root_tilt,
-                rotations,
-                effectors,
-                feature,
+                root_height: v[0],
+                root_tilt: four(&v[1..5]),
+                rotations: v[5..rot_end].chunks_exact(4).map(four).collect(),
+                effectors: triples(&v[rot_end..eff_end]),
+                history: triples(&v[eff_end..hist_end]),
+                feature: v[hist_end..].to_vec(),
             });
         }
         Ok(out)

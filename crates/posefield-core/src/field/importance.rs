@@ -1,0 +1,157 @@
+//! Candidate importance: near the target, near the current pose, and (near arm singularities)
+//! near the target above all.
+
+use glam::DVec3;
+
+use super::FieldData;
+use crate::database::Candidate;
+
+/// How importance is computed. Lengths in rig units.
+#[derive(Clone, Copy, Debug)]
+pub struct ImportanceParams {
+    /// Candidates whose effector is farther than this beyond the nearest one get no weight.
+    pub radius: f64,
+    /// Pose closeness scale: a candidate this far (RMS over the shape joints) from the current
+    /// pose weighs `e^-1/2` of one that matches it.
+    pub pose_sigma: f64,
+    /// 0 (comfortable arm) to 1 (straight or folded arm): how much target satisfaction wins over
+    /// closeness to the current pose.
+    pub singularity: f64,
+    /// Path closeness scale: a candidate whose effector came by a path this far (RMS over the
+    /// history lags) from the target's recent path weighs `e^-1/2` of one that came the same way.
+    pub history_sigma: f64,
+    /// At most this many candidates keep a weight (a soft cut: the weight of the first one left
+    /// out is subtracted from all, so the cut never jumps).
+    pub top_k: usize,
+}
+
+/// A candidate and its normalised importance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Weighted {
+    /// Stored pose index.
+    pub pose: u32,
+    /// Importance, summing to 1 over the list.
+    pub weight: f64,
+}
+
+/// Normalised importance of `candidates` given the current pose's shape-joint positions.
+/// `out` is cleared first; it stays empty only when `candidates` is.
+pub fn importance(
+    candidates: &[Candidate],
+    field: &FieldData,
+    current_shape: &[DVec3],
+    history: Option<&[DVec3]>,
+    params: &ImportanceParams,
+    out: &mut Vec<Weighted>,
+) {
+    out.clear();
+    let Some(nearest) = candidates.iter().map(|c| c.distance).min_by(f64::total_cmp) else {
+        return;
+    };
+    let s = params.singularity.clamp(0.0, 1.0);
+    // Near a singularity the target kernel sharpens and pose closeness counts for less.
+    let target_power = 1.0 + 2.0 * s;
+    let pose_scale = (1.0 - 0.8 * s) / (2.0 * params.pose_sigma * params.pose_sigma);
+    let n_shape = current_shape.len().max(1) as f64;
+    let history_scale = 1.0
+        / (2.0 * params.history_sigma * params.history_sigma * field.lags_s.len().max(1) as f64);
+    let mut best = f64::NEG_INFINITY;
+    for c in candidates {
+        let u = (c.distance - nearest) / params.radius;
+        if u >= 1.0 {
+            continue;
+        }
+        let kernel = (1.0 - u * u).powi(2);
+        let shape = field.shape_of(c.pose as usize);
+        let d2: f64 = shape
+            .iter()
+            .zip(current_shape)
+            .map(|(a, b)| a.distance_squared(*b))
+            .sum::<f64>()
+            / n_shape;
+        let mut log_w = target_power * kernel.max(1e-300).ln() - pose_scale * d2;
+        if let Some(path) = history {
+            let stored = field.history_of(c.pose as usize);
+            let d2: f64 = stored
+                .iter()
+                .zip(path)
+                .map(|(a, b)| a.distance_squared(*b))
+                .sum();
+            log_w -= history_scale * d2;
+        }
+        best = best.max(log_w);
+        out.push(Weighted {
+            pose: c.pose,
+            weight: log_w,
+        });
+    }
+    for w in out.iter_mut() {
+        w.weight = (w.weight - best).exp();
+    }
+    soft_top_k(out, params.top_k);
+    let total: f64 = out.iter().map(|w| w.weight).sum();
+    if total > 0.0 && total.is_finite() {
+        out.iter_mut().for_each(|w| w.weight /= total);
+    } else {
+        out.clear();
+    }
+}
+
+/// Keeps the `k` largest weights, minus the (k+1)-th largest: continuous in the weights.
+fn soft_top_k(weights: &mut Vec<Weighted>, k: usize) {
+    if k == 0 || weights.len() <= k {
+        return;
+    }
+    weights.select_nth_unstable_by(k, |a, b| b.weight.total_cmp(&a.weight));
+    let cut = weights[k].weight;
+    weights.truncate(k);
+    for w in weights.iter_mut() {
+        w.weight -= cut;
+    }
+    weights.retain(|w| w.weight > 0.0);
+}
+
+/// 0 for a comfortably bent arm, rising smoothly to 1 as the arm straightens (extension above
+/// 90% of its reach) or folds (hand within 25% of the reach from the shoulder).
+pub fn arm_singularity(extension: f64) -> f64 {
+    let straight = smoothstep(0.9, 0.99, extension);
+    let folded = 1.0 - smoothstep(0.15, 0.3, extension);
+    straight.max(folded)
+}
+
+fn smoothstep(a: f64, b: f64, x: f64) -> f64 {
+    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn soft_top_k_is_continuous() {
+        let mk = |ws: &[f64]| {
+            ws.iter()
+                .enumerate()
+                .map(|(i, &w)| Weighted {
+                    pose: i as u32,
+                    weight: w,
+                })
+                .collect::<Vec<_>>()
+        };
+        let mut a = mk(&[0.9, 0.5, 0.3, 0.3 + 1e-9]);
+        soft_top_k(&mut a, 3);
+        // The third and fourth nearly tie: the one kept has almost no weight left.
+        let tail: f64 = a.iter().filter(|w| w.pose >= 2).map(|w| w.weight).sum();
+        assert!(tail < 1e-8, "{a:?}");
+        assert_eq!(a.len(), 3);
+    }
+
+    #[test]
+    fn singularity_is_high_when_straight_or_folded() {
+        assert_eq!(arm_singularity(0.6), 0.0);
+        assert!(arm_singularity(1.0) > 0.99);
+        assert!(arm_singularity(0.1) > 0.99);
+        assert!(arm_singularity(0.95) > 0.3 && arm_singularity(0.95) < 0.7);
+    }
+}

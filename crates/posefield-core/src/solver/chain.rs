@@ -1,0 +1,223 @@
+//! Damped least-squares IK on a joint chain (for a hand: clavicle, upper arm, forearm).
+//!
+//! Every chain joint is a ball joint: its Jacobian block maps a root-space angular velocity `ω`
+//! to the effector velocity `ω × r` (`r` from the joint to the effector). So `J W Jᵀ` is the
+//! 3×3 sum of `w (|r|² I − r rᵀ)` and one iteration costs one 3×3 solve however long the chain;
+//! the update of joint `k` is `ω_k = w_k r_k × y` with `y = (J W Jᵀ + λ² I)⁻¹ e`. Joint weights
+//! `w` let a chain prefer some joints (a clavicle moves less than a shoulder).
+
+use glam::{DMat3, DQuat, DVec3};
+
+use crate::math;
+use crate::pose::Transform;
+use crate::skeleton::Skeleton;
+
+/// Most joints a chain may have (a hand chain has 3; a spine-extended one about 6).
+pub const MAX_CHAIN: usize = 12;
+
+/// An effector and the joints that move it.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    /// The effector joint.
+    pub effector: usize,
+    /// Joints that rotate, from the base outward.
+    pub joints: Vec<usize>,
+    /// The joint the chain hangs from (its transform is fixed during a solve).
+    pub base: usize,
+    /// Weight of each joint in the solve (higher moves more).
+    pub weights: Vec<f64>,
+    /// Local translation of each chain joint, then of the effector.
+    translations: Vec<DVec3>,
+    /// Sum of the link lengths from the first joint to the effector.
+    pub reach: f64,
+}
+
+/// What an IK solve did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IkReport {
+    /// Iterations run.
+    pub iterations: usize,
+    /// Distance from effector to target at the end (rig units).
+    pub residual: f64,
+}
+
+/// How a DLS solve runs.
+#[derive(Clone, Copy, Debug)]
+pub struct DlsParams {
+    /// Damping λ (rig units): larger is steadier near singularities, slower to converge.
+    pub damping: f64,
+    /// Stop when the effector is this close (rig units).
+    pub tolerance: f64,
+    /// Iterations at most.
+    pub max_iterations: usize,
+    /// Largest joint rotation per iteration (radians): keeps a far target from flinging the arm.
+    pub max_step: f64,
+}
+
+impl Chain {
+    /// The chain from `first` down to `effector` (`first` an ancestor of `effector`, not the
+    /// effector itself). `weights` per joint from `first` outward; missing ones are 1.
+    pub fn new(
+        skeleton: &Skeleton,
+        first: usize,
+        effector: usize,
+        weights: &[f64],
+    ) -> Option<Chain> {
+        let path = skeleton.chain(first, effector)?;
+        let joints: Vec<usize> = path[..path.len() - 1].to_vec();
+        if joints.is_empty() || joints.len() > MAX_CHAIN {
+            return None;
+        }
+        let base = skeleton.parent(first)?;
+        let translations: Vec<DVec3> = path.iter().map(|&j| skeleton.offsets()[j]).collect();
+        let reach = translations[1..].iter().map(|t| t.length()).sum();
+        let weights = (0..joints.len())
+            .map(|k| weights.get(k).copied().unwrap_or(1.0))
+            .collect();
+        Some(Chain {
+            effector,
+            joints,
+            base,
+            weights,
+            translations,
+            reach,
+        })
+    }
+
+    /// Root-space transforms of the chain joints (into `out`) and the effector position.
+    #[inline]
+    pub fn forward(&self, base: &Transform, rotations: &[DQuat], out: &mut [Transform]) -> DVec3 {
+        let mut parent = *base;
+        for (k, &j) in self.joints.iter().enumerate() {
+            parent = parent.mul(&Transform::new(rotations[j], self.translations[k]));
+            out[k] = parent;
+        }
+        parent.point(self.translations[self.joints.len()])
+    }
+
+    /// Runs DLS iterations moving `rotations` (the whole pose's local rotations) until the
+    /// effector is within tolerance of `target` (root space) or the budget is spent.
+    /// `gain(error)` scales each step (1 is plain DLS).
+    pub fn solve(
+        &self,
+        base: &Transform,
+        rotations: &mut [DQuat],
+        target: DVec3,
+        params: &DlsParams,
+        gain: impl Fn(f64) -> f64,
+    ) -> IkReport {
+        let n = self.joints.len();
+        let mut frames = [Transform::IDENTITY; MAX_CHAIN];
+        let lambda2 = params.damping * params.damping;
+        let mut report = IkReport::default();
+        loop {
+            let effector = self.forward(base, rotations, &mut frames[..n]);
+            let error = target - effector;
+            report.residual = error.length();
+            if report.residual <= params.tolerance || report.iterations >= params.max_iterations {
+                return report;
+            }
+            report.iterations += 1;
+            let mut a = DMat3::from_diagonal(DVec3::splat(lambda2));
+            let mut r = [DVec3::ZERO; MAX_CHAIN];
+            for k in 0..n {
+                r[k] = effector - frames[k].translation;
+                let rk = r[k];
+                let w = self.weights[k];
+                a +=
+                    DMat3::from_diagonal(DVec3::splat(w * rk.length_squared())) - outer(rk, rk * w);
+            }
+            let y = a.inverse() * (error * gain(report.residual).clamp(0.0, 1.0));
+            if !y.is_finite() {
+                return report;
+            }
+            for k in 0..n {
+                let mut omega = r[k].cross(y) * self.weights[k];
+                let angle = omega.length();
+                if angle > params.max_step {
+                    omega *= params.max_step / angle;
+                }
+                let parent_rotation = if k == 0 {
+                    base.rotation
+                } else {
+                    frames[k - 1].rotation
+                };
+                let j = self.joints[k];
+                let local = parent_rotation.conjugate() * omega;
+                rotations[j] = (math::exp(local) * rotations[j]).normalize();
+            }
+        }
+    }
+}
+
+fn outer(a: DVec3, b: DVec3) -> DMat3 {
+    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::bvh;
+
+    fn arm() -> (Skeleton, Vec<DQuat>, Chain) {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../tests/data/arm_yup_cm.bvh"
+        );
+        let m = bvh::read(path, &Default::default()).unwrap();
+        let s = m.skeleton().clone();
+        let first = s.joint("RightShoulder").unwrap();
+        let hand = s.joint("RightHand").unwrap();
+        let chain = Chain::new(&s, first, hand, &[]).unwrap();
+        (s, m.frame_rotations(0).to_vec(), chain)
+    }
+
+    fn base(s: &Skeleton, rotations: &[DQuat], chain: &Chain) -> Transform {
+        let mut t = vec![Transform::IDENTITY; s.len()];
+        crate::pose::world_from_joints(s.parents(), rotations, s.offsets(), &mut t);
+        t[s.roles().root].inverse().mul(&t[chain.base])
+    }
+
+    #[test]
+    fn reaches_reachable_targets() {
+        let (s, mut rot, chain) = arm();
+        let params = DlsParams {
+            damping: 1.0,
+            tolerance: 1e-4,
+            max_iterations: 100,
+            max_step: 0.5,
+        };
+        let b = base(&s, &rot, &chain);
+        assert_eq!(chain.joints.len(), 3);
+        assert!((chain.reach - 70.0).abs() < 1e-9);
+        for target in [
+            DVec3::new(-40.0, 20.0, 30.0),
+            DVec3::new(-30.0, 80.0, -10.0),
+            DVec3::new(-10.0, 10.0, 40.0),
+        ] {
+            let report = chain.solve(&b, &mut rot, target, &params, |_| 1.0);
+            assert!(report.residual < 1e-4, "{target}: {report:?}");
+            let mut f = [Transform::IDENTITY; MAX_CHAIN];
+            assert!((chain.forward(&b, &rot, &mut f) - target).length() < 1e-4);
+        }
+        assert!(rot.iter().all(|q| (q.length() - 1.0).abs() < 1e-9));
+    }
+
+    #[test]
+    fn unreachable_targets_stretch_toward_them_without_nan() {
+        let (s, mut rot, chain) = arm();
+        let params = DlsParams {
+            damping: 1.0,
+            tolerance: 1e-4,
+            max_iterations: 50,
+            max_step: 0.5,
+        };
+        let b = base(&s, &rot, &chain);
+        let far = DVec3::new(-500.0, 45.0, 0.0);
+        let report = chain.solve(&b, &mut rot, far, &params, |_| 1.0);
+        let shoulder = b.point(s.offsets()[chain.joints[0]]);
+        let best = (far - shoulder).length() - chain.reach;
+        assert!(report.residual < best + 1.0, "{report:?} vs {best}");
+        assert!(rot.iter().all(|q| q.is_finite()));
+    }
+}

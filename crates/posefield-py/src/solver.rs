@@ -1,0 +1,312 @@
+//! Solver and the evaluation inner loop for Python.
+
+use std::sync::Arc;
+
+use glam::{DQuat, DVec3};
+use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn};
+use posefield_core::eval;
+use posefield_core::pose::Transform;
+use posefield_core::solver::{Method, Solver, SolverSettings};
+use posefield_core::Motion;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{quats, to_vecs};
+use crate::database::PyPoseDatabase;
+use crate::errors::{IntoPy, InvalidInputError};
+use crate::motion::{PyMotion, PyPose};
+
+/// Settings from keyword arguments (names as in `SolverSettings`), unknown names rejected.
+fn settings(method: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<SolverSettings> {
+    let mut value = serde_json::to_value(SolverSettings::default())
+        .map_err(|e| InvalidInputError::new_err(e.to_string()))?;
+    value["method"] = serde_json::Value::String(Method::parse(method).py_err()?.name().into());
+    if let Some(kwargs) = kwargs {
+        let known: Vec<String> = value
+            .as_object()
+            .map(|o| o.keys().cloned().collect())
+            .unwrap_or_default();
+        for (key, v) in kwargs.iter() {
+            let key: String = key.extract()?;
+            if !known.contains(&key) || key == "method" {
+                return Err(InvalidInputError::new_err(format!(
+                    "unknown solver setting '{key}'; settings are: {}",
+                    known
+                        .iter()
+                        .filter(|k| *k != "method")
+                        .cloned()
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+            let json = if let Ok(b) = v.extract::<bool>() {
+                serde_json::Value::Bool(b)
+            } else if let Ok(i) = v.extract::<i64>() {
+                serde_json::Value::from(i)
+            } else if let Ok(f) = v.extract::<f64>() {
+                serde_json::Number::from_f64(f)
+                    .map(serde_json::Value::Number)
+                    .ok_or_else(|| {
+                        InvalidInputError::new_err(format!("setting {key} must be a finite number"))
+                    })?
+            } else if let Ok(s) = v.extract::<String>() {
+                serde_json::Value::String(s)
+            } else if v.is_none() {
+                serde_json::Value::Null
+            } else {
+                return Err(InvalidInputError::new_err(format!(
+                    "setting {key} has an unsupported type"
+                )));
+            };
+            value[&key] = json;
+        }
+    }
+    serde_json::from_value(value)
+        .map_err(|e| InvalidInputError::new_err(format!("bad solver setting: {e}")))
+}
+
+fn root_from(root: Option<PyReadonlyArrayDyn<'_, f64>>) -> PyResult<Option<Transform>> {
+    let Some(root) = root else { return Ok(None) };
+    let values: Vec<f64> = root.as_array().iter().copied().collect();
+    match values.len() {
+        7 => Ok(Some(Transform::new(
+            DQuat::from_xyzw(values[3], values[4], values[5], values[6]),
+            DVec3::new(values[0], values[1], values[2]),
+        ))),
+        16 => {
+            // A 4x4 matrix, row-major (numpy's layout): rotation in the upper 3x3, translation in
+            // the last column.
+            let m =
+                glam::DMat4::from_cols_array(&values.try_into().unwrap_or([0.0; 16])).transpose();
+            let (_, rotation, translation) = m.to_scale_rotation_translation();
+            Ok(Some(Transform::new(rotation, translation)))
+        }
+        n => Err(InvalidInputError::new_err(format!(
+            "root must be 7 numbers (x, y, z, qx, qy, qz, qw) or a 4x4 matrix, got {n} values"
+        ))),
+    }
+}
+
+fn target_from(target: PyReadonlyArrayDyn<'_, f64>) -> PyResult<DVec3> {
+    let v: Vec<f64> = target.as_array().iter().copied().collect();
+    if v.len() != 3 {
+        return Err(InvalidInputError::new_err(format!(
+            "target must be 3 numbers, got {}",
+            v.len()
+        )));
+    }
+    Ok(DVec3::new(v[0], v[1], v[2]))
+}
+
+/// Potential-field guided IK that keeps its state across steps.
+#[pyclass(name = "Solver", module = "posefield._core")]
+pub struct PySolver {
+    inner: Solver,
+    last: Option<posefield_core::solver::Solution>,
+}
+
+#[pymethods]
+impl PySolver {
+    /// A solver on `db`; `method` is "apf", "dls" or "nearest"; keyword settings as in
+    /// `SolverSettings` (e.g. `max_iterations=20`, `radius_cm=15`).
+    #[new]
+    #[pyo3(signature = (db, method = "apf", **kwargs))]
+    fn new(
+        db: &PyPoseDatabase,
+        method: &str,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let s = settings(method, kwargs)?;
+        Ok(PySolver {
+            inner: Solver::new(Arc::clone(&db.inner), s).py_err()?,
+            last: None,
+        })
+    }
+
+    /// The settings as a dict.
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(self.inner.settings())
+            .map_err(|e| InvalidInputError::new_err(e.to_string()))?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
+    /// Back to the neutral pose (or `pose`) and the default root.
+    #[pyo3(signature = (pose = None))]
+    fn reset(&mut self, pose: Option<&PyPose>) -> PyResult<()> {
+        self.last = None;
+        self.inner.reset(pose.map(|p| &p.inner)).py_err()
+    }
+
+    /// One time step toward `target` (world, rig units). `root`: the root's world transform as
+    /// (x, y, z, qx, qy, qz, qw) or a 4x4 matrix; by default the root stays. Returns the pose.
+    #[pyo3(signature = (target, root = None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        target: PyReadonlyArrayDyn<'_, f64>,
+        root: Option<PyReadonlyArrayDyn<'_, f64>>,
+    ) -> PyResult<PyPose> {
+        let (target, root) = (target_from(target)?, root_from(root)?);
+        let solution = py.detach(|| self.inner.step(target, root)).py_err()?;
+        self.last = Some(solution);
+        Ok(PyPose {
+            inner: self.inner.pose(),
+            skeleton: self.inner.database().skeleton().clone(),
+        })
+    }
+
+    /// Steps through `targets` (frames, 3), with `roots` (frames, 7) if given; returns a motion
+    /// at `frame_time` (default the settings' frame time).
+    #[pyo3(signature = (targets, roots = None, frame_time = None))]
+    fn follow(
+        &mut self,
+        py: Python<'_>,
+        targets: PyReadonlyArrayDyn<'_, f64>,
+        roots: Option<PyReadonlyArrayDyn<'_, f64>>,
+        frame_time: Option<f64>,
+    ) -> PyResult<PyMotion> {
+        let (targets, _) = to_vecs(&targets, "targets")?;
+        let roots: Option<Vec<Transform>> = match roots {
+            Some(r) => {
+                let values: Vec<f64> = r.as_array().iter().copied().collect();
+                if values.len() != 7 * targets.len() {
+                    return Err(InvalidInputError::new_err(
+                        "roots must have shape (frames, 7): x, y, z, qx, qy, qz, qw",
+                    ));
+                }
+                Some(
+                    values
+                        .chunks_exact(7)
+                        .map(|c| {
+                            Transform::new(
+                                DQuat::from_xyzw(c[3], c[4], c[5], c[6]),
+                                DVec3::new(c[0], c[1], c[2]),
+                            )
+                        })
+                        .collect(),
+                )
+            }
+            None => None,
+        };
+        let frame_time = frame_time.unwrap_or(self.inner.settings().frame_time_s);
+        let inner = &mut self.inner;
+        let motion = py.detach(|| -> posefield_core::Result<Motion> {
+            let mut poses = Vec::with_capacity(targets.len());
+            for (f, &t) in targets.iter().enumerate() {
+                inner.step(t, roots.as_ref().map(|r| r[f]))?;
+                poses.push(inner.pose());
+            }
+            Motion::from_poses(inner.database().skeleton().clone(), frame_time, &poses)
+        });
+        Ok(PyMotion {
+            inner: motion.py_err()?,
+        })
+    }
+
+    /// The current pose.
+    #[getter]
+    fn pose(&self) -> PyPose {
+        PyPose {
+            inner: self.inner.pose(),
+            skeleton: self.inner.database().skeleton().clone(),
+        }
+    }
+
+    /// The effector's world position now.
+    #[getter]
+    fn effector_position(&mut self) -> [f64; 3] {
+        self.inner.effector_position().to_array()
+    }
+
+    /// The effector joint's name.
+    #[getter]
+    fn effector(&self) -> String {
+        self.inner
+            .database()
+            .skeleton()
+            .name(self.inner.chain().effector)
+            .to_string()
+    }
+
+    /// The root's world transform now: (x, y, z, qx, qy, qz, qw).
+    #[getter]
+    fn root(&self) -> [f64; 7] {
+        let r = self.inner.root();
+        [
+            r.translation.x,
+            r.translation.y,
+            r.translation.z,
+            r.rotation.x,
+            r.rotation.y,
+            r.rotation.z,
+            r.rotation.w,
+        ]
+    }
+
+    /// What the last step did: iterations, residual_cm, reached, candidates (None before any).
+    #[getter]
+    fn last_step<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(s) = self.last else { return Ok(None) };
+        let d = PyDict::new(py);
+        d.set_item("iterations", s.iterations)?;
+        d.set_item("residual_cm", s.residual_cm)?;
+        d.set_item("reached", s.reached)?;
+        d.set_item("candidates", s.candidates)?;
+        Ok(Some(d))
+    }
+
+    /// The current candidates and their importance: (pose indices, weights).
+    #[getter]
+    fn candidates<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>) {
+        let w = self.inner.weights();
+        (
+            PyArray1::from_vec(py, w.iter().map(|w| w.pose as i64).collect()),
+            PyArray1::from_vec(py, w.iter().map(|w| w.weight).collect()),
+        )
+    }
+}
+
+/// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`).
+#[pyfunction]
+#[pyo3(signature = (db, motion, method = "apf", label = "clip", keep_rotations = false, **kwargs))]
+pub fn track_clip<'py>(
+    py: Python<'py>,
+    db: &PyPoseDatabase,
+    motion: &PyMotion,
+    method: &str,
+    label: &str,
+    keep_rotations: bool,
+    kwargs: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut s = settings(method, kwargs)?;
+    s.frame_time_s = motion.inner.frame_time();
+    let mut solver = Solver::new(Arc::clone(&db.inner), s).py_err()?;
+    let track = py
+        .detach(|| eval::track_clip(&mut solver, &motion.inner, label))
+        .py_err()?;
+    let d = PyDict::new(py);
+    let f64s = |v: Vec<f64>| PyArray1::from_vec(py, v);
+    let bools = |v: Vec<bool>| PyArray1::from_vec(py, v);
+    let frames = track.step_us.len();
+    d.set_item("effector_error_cm", f64s(track.effector_error_cm))?;
+    d.set_item("mpjpe_cm", f64s(track.mpjpe_cm))?;
+    d.set_item("mpjpe_upper_cm", f64s(track.mpjpe_upper_cm))?;
+    d.set_item("rot_speed_deg", f64s(track.rot_speed_deg))?;
+    d.set_item("pops", bools(track.pops))?;
+    d.set_item(
+        "reference_rot_speed_deg",
+        f64s(track.reference_rot_speed_deg),
+    )?;
+    d.set_item("reference_pops", bools(track.reference_pops))?;
+    d.set_item("step_us", f64s(track.step_us))?;
+    if keep_rotations {
+        let j = db.inner.skeleton().len();
+        let r: Bound<'py, PyArrayDyn<f64>> = quats(py, &track.rotations, &[frames, j, 4])?;
+        d.set_item("rotations", r)?;
+    }
+    Ok(d)
+}

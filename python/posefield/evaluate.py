@@ -1,0 +1,186 @@
+"""The evaluation protocol of ../shared/docs/evaluation-protocol.md (`posefield eval`).
+
+    >>> from posefield.evaluate import evaluate
+    >>> report = evaluate("poses.pfdb", ["held_out_clips/"], methods=["apf", "dls"])  # doctest: +SKIP
+    >>> report["methods"]["apf"]["mpjpe_upper_cm"]  # doctest: +SKIP
+
+For every clip and frame the root is set from the clip, the target is the clip's own effector
+position, and each method's solver carries its state over from the previous frame, starting at the
+database's neutral pose. The per-frame loop runs in the core (``_core.track_clip``); this module
+samples clips, pools frames over clips and writes the protocol's JSON.
+
+Pooling: effector errors, MPJPE and solve times are pooled over every frame of every clip;
+rotation speeds and pops over every frame that has a previous frame (each clip's first frame has
+none). Rotation speed is measured on the local rotations of the body joints below the root (the
+root's own motion is given, not solved); the reference is the clip itself, measured the same way.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from posefield._core import InvalidInputError, PoseDatabase, find_clips, load_motions, track_clip
+
+PROTOCOL_VERSION = 1
+METHODS = ("apf", "dls", "nearest")
+#: Clips loaded (in parallel, in the core) at a time.
+BATCH = 16
+
+
+def sample_clips(inputs: Sequence[str | Path], max_clips: int | None = None, seed: int = 0) -> list[Path]:
+    """The clips under `inputs` (folders recursively), sorted; `max_clips` of them drawn with
+    `seed` when given (the same draw for the same inputs, whatever the file system order)."""
+    clips = [Path(path) for _, path in find_clips([Path(p) for p in inputs])]
+    if not clips:
+        raise InvalidInputError(f"no .bvh files found in {', '.join(map(str, inputs))}")
+    if max_clips is not None and max_clips < len(clips):
+        clips = sorted(random.Random(seed).sample(clips, max_clips))
+    return clips
+
+
+def _stats(values: np.ndarray) -> dict[str, float]:
+    return {
+        "median": float(np.median(values)),
+        "p95": float(np.percentile(values, 95)),
+        "max": float(np.max(values)),
+    }
+
+
+def summarize(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
+    """The protocol's metrics of one method, pooled over the clips' per-frame arrays."""
+    cat = lambda key, skip_first=False: np.concatenate([t[key][1:] if skip_first else t[key] for t in tracks])  # noqa: E731
+    pops, reference_pops = cat("pops", True), cat("reference_pops", True)
+    steps = cat("step_us")
+    moving = max(len(pops), 1)
+    return {
+        "effector_error_cm": _stats(cat("effector_error_cm")),
+        "mpjpe_cm": float(cat("mpjpe_cm").mean()),
+        "mpjpe_upper_cm": float(cat("mpjpe_upper_cm").mean()),
+        "rot_speed_p99_deg": float(np.percentile(cat("rot_speed_deg", True), 99)) if len(pops) else 0.0,
+        "pops_per_1000": float(1000 * pops.sum() / moving),
+        "pops_excess_per_1000": float(1000 * (pops & ~reference_pops).sum() / moving),
+        "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
+    }
+
+
+def reference_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, float]:
+    """Smoothness of the clips themselves."""
+    speed = np.concatenate([t["reference_rot_speed_deg"][1:] for t in tracks])
+    pops = np.concatenate([t["reference_pops"][1:] for t in tracks])
+    return {
+        "rot_speed_p99_deg": float(np.percentile(speed, 99)) if len(speed) else 0.0,
+        "pops_per_1000": float(1000 * pops.sum() / max(len(pops), 1)),
+    }
+
+
+def evaluate(
+    database: str | Path,
+    clips: Sequence[str | Path],
+    *,
+    methods: Sequence[str] = METHODS,
+    max_clips: int | None = None,
+    seed: int = 0,
+    effector: str | None = None,
+    settings: dict[str, dict[str, Any]] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Runs the protocol; returns the JSON-ready report. `settings` maps a method to solver
+    settings (keyword arguments of `posefield.Solver`)."""
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods:
+        raise InvalidInputError(f"methods {unknown or '[]'} unknown; methods are: {', '.join(METHODS)}")
+    db = PoseDatabase.load(Path(database))
+    paths = sample_clips(clips, max_clips, seed)
+    settings = settings or {}
+    per_method: dict[str, list[dict[str, np.ndarray]]] = {m: [] for m in methods}
+    frames = 0
+    for at in range(0, len(paths), BATCH):
+        batch = paths[at : at + BATCH]
+        for path, motion in zip(batch, load_motions(batch), strict=True):
+            frames += motion.num_frames
+            for method in methods:
+                kwargs = dict(settings.get(method, {}))
+                if effector is not None:
+                    kwargs["effector"] = effector
+                per_method[method].append(track_clip(db, motion, method, label=str(path), **kwargs))
+        if progress is not None:
+            progress(min(at + BATCH, len(paths)), len(paths))
+    solver_effector = effector or db.effectors[0]
+    skeleton = db.skeleton
+    effector_name = skeleton.names[skeleton.joint(solver_effector)]
+    first = per_method[methods[0]]
+    return {
+        "version": PROTOCOL_VERSION,
+        "database": str(database),
+        "clips": len(paths),
+        "frames": frames,
+        "effectors": [effector_name],
+        "methods": {m: summarize(per_method[m]) for m in methods},
+        "reference": reference_summary(first),
+        "clip_files": [str(p) for p in paths],
+        "seed": seed,
+    }
+
+
+def format_report(report: dict[str, Any]) -> str:
+    """A table of the report for people."""
+    head = f"{report['clips']} clips, {report['frames']:,} frames, effector {', '.join(report['effectors'])}"
+    rows = [
+        head,
+        f"{'method':8} {'err med':>8} {'err p95':>8} {'err max':>8} {'mpjpe':>7} {'upper':>7} "
+        f"{'rot p99':>8} {'pops':>6} {'excess':>7} {'step med':>9} {'step p99':>9}",
+    ]
+    for name, m in report["methods"].items():
+        e = m["effector_error_cm"]
+        rows.append(
+            f"{name:8} {e['median']:8.4f} {e['p95']:8.4f} {e['max']:8.3f} {m['mpjpe_cm']:7.3f} "
+            f"{m['mpjpe_upper_cm']:7.3f} {m['rot_speed_p99_deg']:8.2f} {m['pops_per_1000']:6.2f} "
+            f"{m['pops_excess_per_1000']:7.2f} {m['step_us']['median']:8.2f}µs {m['step_us']['p99']:8.2f}µs"
+        )
+    r = report["reference"]
+    rows.append(f"{'truth':8} {'':8} {'':8} {'':8} {'':7} {'':7} {r['rot_speed_p99_deg']:8.2f} {r['pops_per_1000']:6.2f}")
+    rows.append("(errors and MPJPE in cm, rotation speed in degrees per frame, pops per 1,000 frames)")
+    return "\n".join(rows)
+
+
+def plot_report(report: dict[str, Any], path: str | Path) -> None:
+    """Bars comparing the methods on accuracy, naturalness, smoothness and speed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from posefield._files import atomic_output
+
+    methods = list(report["methods"])
+    m = report["methods"]
+    panels = [
+        ("effector error p95 (cm)", [m[k]["effector_error_cm"]["p95"] for k in methods], True),
+        ("upper-body MPJPE (cm)", [m[k]["mpjpe_upper_cm"] for k in methods], False),
+        ("body MPJPE (cm)", [m[k]["mpjpe_cm"] for k in methods], False),
+        ("pops beyond the truth's (per 1,000 frames)", [m[k]["pops_excess_per_1000"] for k in methods], False),
+        ("rotation speed p99 (deg/frame)", [m[k]["rot_speed_p99_deg"] for k in methods], False),
+        ("solve time median (µs)", [m[k]["step_us"]["median"] for k in methods], False),
+    ]
+    colours = {"apf": "tab:green", "dls": "tab:orange", "nearest": "tab:blue"}
+    fig, axes = plt.subplots(2, 3, figsize=(12, 7))
+    for ax, (title, values, log) in zip(axes.flat, panels, strict=True):
+        ax.bar(methods, values, color=[colours.get(k, "grey") for k in methods])
+        ax.set_title(title, fontsize=10)
+        if log:
+            ax.set_yscale("log")
+        for i, v in enumerate(values):
+            ax.annotate(f"{v:.3g}", (i, v), ha="center", va="bottom", fontsize=9)
+    if "rot_speed_p99_deg" in report["reference"]:
+        axes.flat[4].axhline(report["reference"]["rot_speed_p99_deg"], color="k", ls="--", lw=1, label="truth")
+        axes.flat[4].legend()
+    fig.suptitle(f"posefield eval: {report['clips']} clips, {report['frames']:,} frames, {', '.join(report['effectors'])}")
+    fig.tight_layout()
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=90)
+    plt.close(fig)
