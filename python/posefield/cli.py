@@ -105,8 +105,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
     bar, update = _progress_bar("evaluating", not args.quiet and sys.stderr.isatty())
     try:
         report = evaluate(
-            args.database, args.clips, methods=methods, max_clips=args.max_clips, seed=args.seed,
-            effector=args.effector, progress=update,
+            args.database,
+            args.clips,
+            methods=methods,
+            max_clips=args.max_clips,
+            seed=args.seed,
+            effector=args.effector,
+            progress=update,
         )
     finally:
         if bar is not None:
@@ -135,11 +140,18 @@ def cmd_reach(args: argparse.Namespace) -> int:
     else:
         centre = None
         if args.centre is not None:
-            centre = np.asarray(args.centre, dtype=float) * {"cm": 1, "m": 100, "inches": 2.54, "mm": 0.1}[
-                args.path_units
-            ] / db.skeleton.cm_per_unit
+            centre = (
+                np.asarray(args.centre, dtype=float)
+                * {"cm": 1, "m": 100, "inches": 2.54, "mm": 0.1}[args.path_units]
+                / db.skeleton.cm_per_unit
+            )
         targets = shape_path(
-            db, args.shape, centre=centre, size_cm=args.size_cm, seconds=args.seconds, fps=args.fps,
+            db,
+            args.shape,
+            centre=centre,
+            size_cm=args.size_cm,
+            seconds=args.seconds,
+            fps=args.fps,
             cycles=args.cycles,
         )
     settings = {} if args.effector is None else {"effector": args.effector}

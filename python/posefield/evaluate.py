@@ -53,7 +53,10 @@ def _stats(values: np.ndarray) -> dict[str, float]:
 
 def summarize(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
     """The protocol's metrics of one method, pooled over the clips' per-frame arrays."""
-    cat = lambda key, skip_first=False: np.concatenate([t[key][1:] if skip_first else t[key] for t in tracks])  # noqa: E731
+
+    def cat(key: str, skip_first: bool = False) -> np.ndarray:
+        return np.concatenate([t[key][1:] if skip_first else t[key] for t in tracks])
+
     pops, reference_pops = cat("pops", True), cat("reference_pops", True)
     steps = cat("step_us")
     moving = max(len(pops), 1)
@@ -143,7 +146,8 @@ def format_report(report: dict[str, Any]) -> str:
             f"{m['pops_excess_per_1000']:7.2f} {m['step_us']['median']:8.2f}µs {m['step_us']['p99']:8.2f}µs"
         )
     r = report["reference"]
-    rows.append(f"{'truth':8} {'':8} {'':8} {'':8} {'':7} {'':7} {r['rot_speed_p99_deg']:8.2f} {r['pops_per_1000']:6.2f}")
+    blank = " " * 44
+    rows.append(f"{'truth':8} {blank} {r['rot_speed_p99_deg']:8.2f} {r['pops_per_1000']:6.2f}")
     rows.append("(errors and MPJPE in cm, rotation speed in degrees per frame, pops per 1,000 frames)")
     return "\n".join(rows)
 
@@ -179,7 +183,8 @@ def plot_report(report: dict[str, Any], path: str | Path) -> None:
     if "rot_speed_p99_deg" in report["reference"]:
         axes.flat[4].axhline(report["reference"]["rot_speed_p99_deg"], color="k", ls="--", lw=1, label="truth")
         axes.flat[4].legend()
-    fig.suptitle(f"posefield eval: {report['clips']} clips, {report['frames']:,} frames, {', '.join(report['effectors'])}")
+    effectors = ", ".join(report["effectors"])
+    fig.suptitle(f"posefield eval: {report['clips']} clips, {report['frames']:,} frames, {effectors}")
     fig.tight_layout()
     with atomic_output(path) as tmp:
         fig.savefig(tmp, dpi=90)

@@ -1,10 +1,10 @@
 """Target paths and the reach animation of `posefield reach`.
 
-    >>> import posefield
-    >>> from posefield.reach import shape_path, reach
-    >>> db = posefield.PoseDatabase.load("poses.pfdb")  # doctest: +SKIP
-    >>> motion, summary = reach(db, shape_path(db, "figure8"))  # doctest: +SKIP
-    >>> motion.save_bvh("reach.bvh")  # doctest: +SKIP
+>>> import posefield
+>>> from posefield.reach import shape_path, reach
+>>> db = posefield.PoseDatabase.load("poses.pfdb")  # doctest: +SKIP
+>>> motion, summary = reach(db, shape_path(db, "figure8"))  # doctest: +SKIP
+>>> motion.save_bvh("reach.bvh")  # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ def shape_path(
         raise InvalidInputError(f"shape '{shape}' unknown; shapes are: {', '.join(SHAPES)}")
     if not (seconds > 0 and fps > 0 and size_cm > 0):
         raise InvalidInputError("seconds, fps and size must be positive")
-    frames = max(int(round(seconds * fps)), 2)
+    frames = max(round(seconds * fps), 2)
     phase = 2 * np.pi * cycles * np.arange(frames) / frames
     side, up, _ = frame_axes(db)
     half = size_cm / 2 / db.skeleton.cm_per_unit
