@@ -11,7 +11,7 @@ use posefield_core::Motion;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{quats, to_vecs};
+use crate::convert::quats;
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{PyMotion, PyPose};
@@ -65,9 +65,22 @@ fn settings(method: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Solver
         .map_err(|e| InvalidInputError::new_err(format!("bad solver setting: {e}")))
 }
 
-fn root_from(root: Option<PyReadonlyArrayDyn<'_, f64>>) -> PyResult<Option<Transform>> {
-    let Some(root) = root else { return Ok(None) };
-    let values: Vec<f64> = root.as_array().iter().copied().collect();
+/// Any array-like (list, tuple, numpy array of any shape) as flat f64 values.
+fn flat(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    let np = value.py().import("numpy")?;
+    let array = np
+        .call_method1("asarray", (value, "float64"))
+        .and_then(|a| a.call_method1("reshape", (-1,)))
+        .map_err(|_| InvalidInputError::new_err(format!("{what} must be numbers")))?;
+    let array: PyReadonlyArrayDyn<'_, f64> = array.extract()?;
+    Ok(array.as_array().iter().copied().collect())
+}
+
+fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
+    let Some(root) = root.filter(|r| !r.is_none()) else {
+        return Ok(None);
+    };
+    let values = flat(root, "root")?;
     match values.len() {
         7 => Ok(Some(Transform::new(
             DQuat::from_xyzw(values[3], values[4], values[5], values[6]),
@@ -87,8 +100,8 @@ fn root_from(root: Option<PyReadonlyArrayDyn<'_, f64>>) -> PyResult<Option<Trans
     }
 }
 
-fn target_from(target: PyReadonlyArrayDyn<'_, f64>) -> PyResult<DVec3> {
-    let v: Vec<f64> = target.as_array().iter().copied().collect();
+fn target_from(target: &Bound<'_, PyAny>) -> PyResult<DVec3> {
+    let v = flat(target, "target")?;
     if v.len() != 3 {
         return Err(InvalidInputError::new_err(format!(
             "target must be 3 numbers, got {}",
@@ -144,8 +157,8 @@ impl PySolver {
     fn step(
         &mut self,
         py: Python<'_>,
-        target: PyReadonlyArrayDyn<'_, f64>,
-        root: Option<PyReadonlyArrayDyn<'_, f64>>,
+        target: &Bound<'_, PyAny>,
+        root: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyPose> {
         let (target, root) = (target_from(target)?, root_from(root)?);
         let solution = py.detach(|| self.inner.step(target, root)).py_err()?;
@@ -162,14 +175,23 @@ impl PySolver {
     fn follow(
         &mut self,
         py: Python<'_>,
-        targets: PyReadonlyArrayDyn<'_, f64>,
-        roots: Option<PyReadonlyArrayDyn<'_, f64>>,
+        targets: &Bound<'_, PyAny>,
+        roots: Option<&Bound<'_, PyAny>>,
         frame_time: Option<f64>,
     ) -> PyResult<PyMotion> {
-        let (targets, _) = to_vecs(&targets, "targets")?;
-        let roots: Option<Vec<Transform>> = match roots {
+        let values = flat(targets, "targets")?;
+        if values.len() % 3 != 0 || values.iter().any(|v| !v.is_finite()) {
+            return Err(InvalidInputError::new_err(
+                "targets must have shape (frames, 3) and be finite",
+            ));
+        }
+        let targets: Vec<DVec3> = values
+            .chunks_exact(3)
+            .map(|c| DVec3::new(c[0], c[1], c[2]))
+            .collect();
+        let roots: Option<Vec<Transform>> = match roots.filter(|r| !r.is_none()) {
             Some(r) => {
-                let values: Vec<f64> = r.as_array().iter().copied().collect();
+                let values = flat(r, "roots")?;
                 if values.len() != 7 * targets.len() {
                     return Err(InvalidInputError::new_err(
                         "roots must have shape (frames, 7): x, y, z, qx, qy, qz, qw",
