@@ -104,7 +104,7 @@ impl PyPoseDatabase {
         }
         Ok(PyPose {
             inner: self.inner.pose(i),
-            skeleton: self.inner.skeleton().clone(),
+            skeleton: std::sync::Arc::new(self.inner.skeleton().clone()),
         })
     }
 

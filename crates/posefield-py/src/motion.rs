@@ -179,7 +179,8 @@ impl PySkeleton {
 #[derive(Clone)]
 pub struct PyPose {
     pub inner: core::Pose,
-    pub skeleton: core::Skeleton,
+    /// Shared: a pose per solver step must not copy the skeleton.
+    pub skeleton: std::sync::Arc<core::Skeleton>,
 }
 
 #[pymethods]
@@ -200,7 +201,7 @@ impl PyPose {
     #[getter]
     fn skeleton(&self) -> PySkeleton {
         PySkeleton {
-            inner: self.skeleton.clone(),
+            inner: (*self.skeleton).clone(),
         }
     }
 
@@ -358,7 +359,7 @@ impl PyMotion {
         }
         Ok(PyPose {
             inner: self.inner.pose(frame),
-            skeleton: self.inner.skeleton().clone(),
+            skeleton: std::sync::Arc::new(self.inner.skeleton().clone()),
         })
     }
 

@@ -101,6 +101,10 @@ fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
 }
 
 fn target_from(target: &Bound<'_, PyAny>) -> PyResult<DVec3> {
+    // Fast path for what a step is usually given: three numbers in a list, tuple or 1-D array.
+    if let Ok(v) = target.extract::<[f64; 3]>() {
+        return Ok(DVec3::from_array(v));
+    }
     let v = flat(target, "target")?;
     if v.len() != 3 {
         return Err(InvalidInputError::new_err(format!(
@@ -115,6 +119,7 @@ fn target_from(target: &Bound<'_, PyAny>) -> PyResult<DVec3> {
 #[pyclass(name = "Solver", module = "posefield._core")]
 pub struct PySolver {
     inner: Solver,
+    skeleton: Arc<posefield_core::Skeleton>,
     last: Option<posefield_core::solver::Solution>,
 }
 
@@ -132,6 +137,7 @@ impl PySolver {
         let s = settings(method, kwargs)?;
         Ok(PySolver {
             inner: Solver::new(Arc::clone(&db.inner), s).py_err()?,
+            skeleton: Arc::new(db.inner.skeleton().clone()),
             last: None,
         })
     }
@@ -165,7 +171,7 @@ impl PySolver {
         self.last = Some(solution);
         Ok(PyPose {
             inner: self.inner.pose(),
-            skeleton: self.inner.database().skeleton().clone(),
+            skeleton: self.skeleton.clone(),
         })
     }
 
@@ -231,7 +237,7 @@ impl PySolver {
     fn pose(&self) -> PyPose {
         PyPose {
             inner: self.inner.pose(),
-            skeleton: self.inner.database().skeleton().clone(),
+            skeleton: self.skeleton.clone(),
         }
     }
 

@@ -52,6 +52,17 @@ pub struct DlsParams {
     pub max_iterations: usize,
     /// Largest joint rotation per iteration (radians): keeps a far target from flinging the arm.
     pub max_step: f64,
+    /// Largest rotation of each chain joint over the whole solve (radians), by chain position;
+    /// `f64::INFINITY` for no limit. Keeps joints that should move slowly (a spine) slow.
+    pub max_travel: [f64; MAX_CHAIN],
+    /// Aim at the nearest point within the chain's reach when the target lies beyond it: the
+    /// chain stretches toward the target instead of fighting for the unreachable.
+    pub clamp_to_reach: bool,
+}
+
+impl DlsParams {
+    /// No travel limit on any joint.
+    pub const UNLIMITED: [f64; MAX_CHAIN] = [f64::INFINITY; MAX_CHAIN];
 }
 
 impl Chain {
@@ -110,6 +121,15 @@ impl Chain {
         let mut frames = [Transform::IDENTITY; MAX_CHAIN];
         let lambda2 = params.damping * params.damping;
         let mut report = IkReport::default();
+        let mut start = [DQuat::IDENTITY; MAX_CHAIN];
+        for (k, &j) in self.joints.iter().enumerate() {
+            start[k] = rotations[j];
+        }
+        let target = if params.clamp_to_reach {
+            self.within_reach(base, target)
+        } else {
+            target
+        };
         loop {
             let effector = self.forward(base, rotations, &mut frames[..n]);
             let error = target - effector;
@@ -127,7 +147,17 @@ impl Chain {
                 a +=
                     DMat3::from_diagonal(DVec3::splat(w * rk.length_squared())) - outer(rk, rk * w);
             }
-            let y = a.inverse() * (error * gain(report.residual).clamp(0.0, 1.0));
+            // A far target (out of reach, or a jump) is approached a bounded distance at a time:
+            // the linearisation only holds nearby, and near a stretched-arm singularity an
+            // unclamped error sends the joints spinning.
+            let step = error * gain(report.residual).clamp(0.0, 1.0);
+            let limit = 0.1 * self.reach.max(1e-9);
+            let step = if step.length() > limit {
+                step * (limit / step.length())
+            } else {
+                step
+            };
+            let y = a.inverse() * step;
             if !y.is_finite() {
                 return report;
             }
@@ -145,8 +175,44 @@ impl Chain {
                 let j = self.joints[k];
                 let local = parent_rotation.conjugate() * omega;
                 rotations[j] = (math::exp(local) * rotations[j]).normalize();
+                let travelled = math::angle_between(start[k], rotations[j]);
+                if travelled > params.max_travel[k] {
+                    rotations[j] = start[k]
+                        .slerp(rotations[j], params.max_travel[k] / travelled)
+                        .normalize();
+                }
             }
         }
+    }
+}
+
+impl Chain {
+    /// `target`, or the point nearest it within 98% of the chain's reach from its first joint.
+    fn within_reach(&self, base: &Transform, target: DVec3) -> DVec3 {
+        let pivot = base.point(self.translations[0]);
+        let offset = target - pivot;
+        let reach = 0.98 * self.reach;
+        if offset.length() > reach {
+            pivot + offset * (reach / offset.length())
+        } else {
+            target
+        }
+    }
+
+    /// The Jacobian's 3×3 blocks, one per chain joint: effector velocity per root-space angular
+    /// velocity of that joint (`ω ↦ ω × r`). What `solve` uses implicitly; for tests and tools.
+    pub fn jacobian(&self, base: &Transform, rotations: &[DQuat]) -> Vec<DMat3> {
+        let n = self.joints.len();
+        let mut frames = [Transform::IDENTITY; MAX_CHAIN];
+        let effector = self.forward(base, rotations, &mut frames[..n]);
+        frames[..n]
+            .iter()
+            .map(|f| {
+                let r = effector - f.translation;
+                // ω × r = -r × ω = -[r]× ω
+                DMat3::from_cols(DVec3::X.cross(r), DVec3::Y.cross(r), DVec3::Z.cross(r))
+            })
+            .collect()
     }
 }
 
@@ -186,6 +252,8 @@ mod tests {
             tolerance: 1e-4,
             max_iterations: 100,
             max_step: 0.5,
+            max_travel: DlsParams::UNLIMITED,
+            clamp_to_reach: false,
         };
         let b = base(&s, &rot, &chain);
         assert_eq!(chain.joints.len(), 3);
@@ -211,6 +279,8 @@ mod tests {
             tolerance: 1e-4,
             max_iterations: 50,
             max_step: 0.5,
+            max_travel: DlsParams::UNLIMITED,
+            clamp_to_reach: false,
         };
         let b = base(&s, &rot, &chain);
         let far = DVec3::new(-500.0, 45.0, 0.0);

@@ -115,7 +115,12 @@ impl Solver {
             .map(|j| !skeleton.is_ancestor(root, j) || j == root)
             .collect();
         let mut translations = skeleton.offsets().to_vec();
-        let mut neutral = db.rotations(db.neutral()).to_vec();
+        // Stored rotations are f32: renormalise in f64 so the solver's rigid transforms are exact.
+        let mut neutral: Vec<DQuat> = db
+            .rotations(db.neutral())
+            .iter()
+            .map(|q| q.normalize())
+            .collect();
         for j in 0..skeleton.len() {
             if above_or_root[j] {
                 translations[j] = DVec3::ZERO;
@@ -130,8 +135,10 @@ impl Solver {
         });
         let n = db.neutral();
         let up = skeleton.up().vector();
-        let default_root =
-            Transform::new(db.arrays().root_tilts[n], up * db.arrays().root_heights[n]);
+        let default_root = Transform::new(
+            db.arrays().root_tilts[n].normalize(),
+            up * db.arrays().root_heights[n],
+        );
         let scratch = Scratch {
             frames: vec![Transform::IDENTITY; skeleton.len()],
             ..Default::default()
@@ -222,6 +229,8 @@ impl Solver {
             tolerance: self.settings.tolerance_cm / cm,
             max_iterations: self.settings.max_iterations,
             max_step: self.settings.max_ik_step_deg.to_radians(),
+            max_travel: DlsParams::UNLIMITED,
+            clamp_to_reach: false,
         }
     }
 
@@ -229,7 +238,7 @@ impl Solver {
         let best = self.db.nearest(target);
         let stored = self.db.rotations(best.pose as usize);
         for &j in &self.field.moved {
-            self.rotations[j] = stored[j];
+            self.rotations[j] = stored[j].normalize();
         }
         Solution {
             candidates: 1,
@@ -343,7 +352,17 @@ impl Solver {
             in_chain,
         );
         let base = self.forward_root_space(self.reach_chain.base);
-        let params = self.dls_params();
+        let mut params = self.dls_params();
+        // The spine only helps the arm, and slowly; out of reach the body stretches toward the
+        // target rather than folding itself to chase it.
+        params.clamp_to_reach = true;
+        let spine = self.reach_chain.joints.len() - self.chain.joints.len();
+        let spine_travel = (s.max_spine_ik_speed_deg_s * dt).to_radians();
+        params.max_travel[..spine].fill(if chain_speed.is_finite() {
+            spine_travel
+        } else {
+            f64::INFINITY
+        });
         let (far, blend) = (s.ik_gain_far, s.ik_blend_cm / cm);
         let gain = |error: f64| 1.0 - (1.0 - far) * (error / blend).min(1.0);
         let report = self

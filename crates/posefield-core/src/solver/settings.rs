@@ -83,6 +83,9 @@ pub struct SolverSettings {
     /// apf only: weight of the spine joints in the IK (0 keeps the IK on the arm). A small weight
     /// lets the torso lean in when the arm alone cannot reach. Default 0.1.
     pub spine_ik_weight: f64,
+    /// apf only: largest rotation speed the IK may give the spine joints, degrees per second.
+    /// Default 120.
+    pub max_spine_ik_speed_deg_s: f64,
     /// apf only: largest rotation speed the field may give the IK chain's joints, degrees per
     /// second (the IK moves them too; this keeps the sum smooth). Default 180.
     pub max_chain_field_speed_deg_s: f64,
@@ -110,6 +113,7 @@ impl Default for SolverSettings {
             clavicle_weight: 0.3,
             spine_ik_weight: 0.1,
             max_chain_field_speed_deg_s: 180.0,
+            max_spine_ik_speed_deg_s: 120.0,
             frame_time_s: 1.0 / 30.0,
         }
     }
@@ -131,6 +135,7 @@ impl SolverSettings {
                 "max_chain_field_speed_deg_s",
                 self.max_chain_field_speed_deg_s,
             ),
+            ("max_spine_ik_speed_deg_s", self.max_spine_ik_speed_deg_s),
             ("ik_blend_cm", self.ik_blend_cm),
             ("frame_time_s", self.frame_time_s),
         ];
