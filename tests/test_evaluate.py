@@ -1,0 +1,91 @@
+"""The evaluation protocol: its JSON, its definitions, and the acceptance figures of the solver
+on the validation clips (dataset-2 ids 009-010) with a database of everything else."""
+
+from __future__ import annotations
+
+import json
+
+import jsonschema
+import numpy as np
+import pytest
+
+import posefield
+from conftest import DATA, SHARED, needs_library, run_cli, training_clips, validation_clips
+from posefield.build import build_database
+from posefield.evaluate import evaluate, summarize
+
+SCHEMA = SHARED / "docs" / "eval.schema.json"
+
+
+@pytest.fixture(scope="module")
+def training_db(tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval") / "train.pfdb"
+    build_database(training_clips(), out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def report(training_db):
+    return evaluate(training_db, validation_clips())
+
+
+@needs_library
+def test_report_follows_the_schema(report):
+    jsonschema.validate(report, json.loads(SCHEMA.read_text()))
+    assert report["clips"] == 140 and report["effectors"] == ["Hand_R"]
+    assert report["frames"] == sum(m.num_frames for m in posefield.load_motions(validation_clips()))
+
+
+@needs_library
+def test_apf_meets_the_acceptance_figures(report):
+    apf, dls, nearest = (report["methods"][m] for m in ("apf", "dls", "nearest"))
+    assert apf["effector_error_cm"]["p95"] <= 0.05
+    assert apf["effector_error_cm"]["max"] <= 0.5
+    assert apf["mpjpe_upper_cm"] <= 0.55 * dls["mpjpe_upper_cm"]
+    assert apf["mpjpe_upper_cm"] < nearest["mpjpe_upper_cm"]
+    assert apf["pops_excess_per_1000"] <= 0.5
+
+
+def test_summary_definitions_on_hand_made_tracks():
+    # Two clips of 3 frames: frame 0 of each has no previous frame and counts for no speed.
+    track = {
+        "effector_error_cm": np.array([0.0, 1.0, 2.0]),
+        "mpjpe_cm": np.array([1.0, 2.0, 3.0]),
+        "mpjpe_upper_cm": np.array([2.0, 2.0, 2.0]),
+        "rot_speed_deg": np.array([0.0, 30.0, 1.0]),
+        "pops": np.array([False, True, False]),
+        "reference_rot_speed_deg": np.array([0.0, 25.0, 0.0]),
+        "reference_pops": np.array([False, True, False]),
+        "step_us": np.array([1.0, 2.0, 3.0]),
+    }
+    other = {**track, "pops": np.array([False, False, True]), "reference_pops": np.array([False, False, False])}
+    s = summarize([track, other])
+    assert s["effector_error_cm"] == {"median": 1.0, "p95": pytest.approx(2.0), "max": 2.0}
+    assert s["mpjpe_cm"] == 2.0 and s["mpjpe_upper_cm"] == 2.0
+    assert s["pops_per_1000"] == 500.0  # 2 of the 4 frames that have a previous one
+    assert s["pops_excess_per_1000"] == 250.0  # the first pop is the truth's own
+    assert s["step_us"]["median"] == 2.0
+
+
+@needs_library
+def test_cli_samples_clips_reproducibly_and_plots(training_db, tmp_path):
+    out, plot = tmp_path / "eval.json", tmp_path / "eval.png"
+    clips = [str(p) for p in validation_clips()]
+    args = ["eval", str(training_db), *clips, "--max-clips", "6", "--seed", "3", "--methods", "apf,dls"]
+    result = run_cli(*args, "--json", str(out), "--plot", str(plot))
+    assert result.returncode == 0, result.stderr
+    first = json.loads(out.read_text())
+    assert first["clips"] == 6 and sorted(first["methods"]) == ["apf", "dls"]
+    assert "apf" in result.stdout and plot.stat().st_size > 10_000
+    again = run_cli(*args, "--json", str(out))
+    assert json.loads(out.read_text())["clip_files"] == first["clip_files"]
+    assert again.returncode == 0
+
+
+@needs_library
+def test_clips_of_another_rig_are_a_clear_error(training_db):
+    result = run_cli("eval", str(training_db), str(DATA / "arm_yup_cm.bvh"))
+    assert result.returncode != 0
+    assert "arm_yup_cm.bvh: another rig" in result.stderr and "Traceback" not in result.stderr
+    result = run_cli("eval", str(training_db), str(DATA), "--methods", "apf,ik")
+    assert result.returncode != 0 and "methods ['ik'] unknown" in result.stderr

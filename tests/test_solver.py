@@ -1,0 +1,123 @@
+"""The Python solver API and `posefield reach`."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import posefield
+from conftest import DATA, needs_library, run_cli, training_clips
+from posefield.build import build_database
+from posefield.reach import reach, read_path, shape_path
+
+
+@pytest.fixture(scope="module")
+def db(tmp_path_factory):
+    out = tmp_path_factory.mktemp("solver") / "db.pfdb"
+    build_database(training_clips()[::10], out, effectors=["right_hand", "left_hand"], progress=False)
+    return posefield.PoseDatabase.load(out)
+
+
+@needs_library
+def test_step_meets_targets_and_reports(db):
+    solver = posefield.Solver(db)
+    start = np.array(solver.effector_position)
+    hand = db.skeleton.joint("right_hand")
+    for f in range(60):
+        target = start + [8 * np.sin(f / 10), 5 * np.sin(f / 5), 0]
+        pose = solver.step(target)
+        np.testing.assert_allclose(pose.positions("world")[hand], target, atol=0.01)
+        step = solver.last_step
+        assert step["reached"] and step["residual_cm"] < 0.01
+    indices, weights = solver.candidates
+    assert len(indices) == len(weights) > 0
+    assert weights.sum() == pytest.approx(1.0)
+    assert np.all(np.linalg.norm(pose.rotations, axis=1) == pytest.approx(1.0))
+
+
+@needs_library
+def test_root_moves_the_character(db):
+    solver = posefield.Solver(db, "dls")
+    root = np.array(solver.root)
+    target = np.array(solver.effector_position) + [100, 0, 0]
+    moved = root.copy()
+    moved[0] += 100
+    pose = solver.step(target, root=moved)
+    assert solver.last_step["reached"]
+    np.testing.assert_allclose(pose.positions("world")[db.skeleton.root], moved[:3], atol=1e-9)
+    matrix = np.eye(4)
+    matrix[:3, 3] = moved[:3] + [0, 0, 50]
+    solver.step(target + [0, 0, 50], root=matrix)
+    assert np.allclose(solver.root[:3], moved[:3] + [0, 0, 50])
+
+
+@needs_library
+def test_follow_other_effector_and_reset(db):
+    solver = posefield.Solver(db, effector="left_hand")
+    assert solver.effector == "Hand_L"
+    targets = shape_path(db, "circle", seconds=1.0) + [40, 0, 0]
+    motion = solver.follow(targets)
+    assert motion.num_frames == len(targets)
+    hand = db.skeleton.joint("left_hand")
+    error = np.linalg.norm(motion.world_positions()[:, hand] - targets, axis=1)
+    assert np.median(error) < 0.01
+    neutral = db.pose(db.neutral)
+    solver.reset(neutral)
+    np.testing.assert_allclose(np.abs(solver.pose.rotations[2:]), np.abs(neutral.rotations[2:]), atol=1e-6)
+
+
+@needs_library
+def test_bad_input_is_rejected_clearly(db):
+    solver = posefield.Solver(db)
+    for bad in ([np.nan, 0, 0], [np.inf, 0, 0], [1e9, 0, 0], [1, 2]):
+        with pytest.raises(posefield.InvalidInputError):
+            solver.step(bad)
+    with pytest.raises(posefield.InvalidInputError, match="root"):
+        solver.step([0, 100, 0], root=[0, 0, np.nan, 0, 0, 0, 1])
+    with pytest.raises(posefield.InvalidInputError, match="'Hnad'"):
+        posefield.Solver(db, effector="Hnad")
+    with pytest.raises(posefield.InvalidInputError, match="unknown solver setting 'radius'"):
+        posefield.Solver(db, radius=3)
+    with pytest.raises(posefield.InvalidInputError, match="method 'ik' unknown"):
+        posefield.Solver(db, "ik")
+    with pytest.raises(posefield.InvalidInputError, match="radius_cm must be a positive"):
+        posefield.Solver(db, radius_cm=-1)
+
+
+@needs_library
+def test_never_nan_out_of_reach_and_through_the_body(db):
+    solver = posefield.Solver(db)
+    root = np.array(solver.root[:3])
+    for target in ([root + [0, 0, 0]] * 10) + ([root + [-900, 50, 0]] * 30) + ([root + [0, -200, 300]] * 30):
+        pose = solver.step(target)
+        assert np.all(np.isfinite(pose.rotations)) and np.all(np.isfinite(pose.translations))
+    assert not solver.last_step["reached"]
+
+
+@needs_library
+def test_reach_cli_writes_a_bvh_our_reader_loads(db, tmp_path):
+    path = tmp_path / "db.pfdb"
+    db.save(path)
+    out = tmp_path / "reach.bvh"
+    result = run_cli("reach", str(path), "--shape", "figure8", "--seconds", "2", "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "0 frames out of reach" in result.stdout
+    motion = posefield.load_motion(out)
+    assert motion.num_frames == 60 and motion.skeleton.names == db.skeleton.names
+    csv = tmp_path / "path.csv"
+    csv.write_text("x,y,z\n" + "\n".join(f"{x},{y},{z}" for x, y, z in shape_path(db, "line", seconds=1)))
+    result = run_cli("reach", str(path), "--path", str(csv), "-o", str(tmp_path / "line.bvh"))
+    assert result.returncode == 0, result.stderr
+    csv.write_text("x,y,z\n1,2,three\n")
+    result = run_cli("reach", str(path), "--path", str(csv), "-o", str(tmp_path / "bad.bvh"))
+    assert result.returncode != 0 and f"{csv}:2: expected three numbers" in result.stderr
+    assert not (tmp_path / "bad.bvh").exists()
+
+
+def test_reach_on_a_tiny_rig(tmp_path):
+    out = tmp_path / "tiny.pfdb"
+    build_database([DATA / "arm_yup_cm.bvh"], out, progress=False)
+    db = posefield.PoseDatabase.load(out)
+    motion, summary = reach(db, shape_path(db, "circle", size_cm=4, seconds=1))
+    assert summary["frames"] == 30 and motion.num_frames == 30
+    assert read_path.__doc__
