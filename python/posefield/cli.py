@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from posefield._core import PosefieldError
+from posefield._core import InvalidInputError, PosefieldError
 
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = 130
@@ -99,18 +99,23 @@ def _progress_bar(label: str, enabled: bool):
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from posefield._files import write_text
-    from posefield.evaluate import evaluate, format_report, plot_report
+    from posefield.evaluate import format_report, plot_report, run_eval
 
+    if not args.clips and not args.drag:
+        raise InvalidInputError("give held-out CLIPS, or --drag N for dragged-target paths, or both")
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    effectors = [e.strip() for e in (args.effectors or args.effector or "").split(",") if e.strip()] or None
     bar, update = _progress_bar("evaluating", not args.quiet and sys.stderr.isatty())
     try:
-        report = evaluate(
+        report = run_eval(
             args.database,
             args.clips,
             methods=methods,
             max_clips=args.max_clips,
             seed=args.seed,
-            effector=args.effector,
+            effectors=effectors,
+            full_body=args.full_body,
+            drag=args.drag,
             progress=update,
         )
     finally:
@@ -201,12 +206,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="the evaluation protocol on held-out clips")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
-    p.add_argument("clips", nargs="+", type=Path, metavar="CLIPS", help="held-out BVH files or folders")
+    p.add_argument("clips", nargs="*", type=Path, metavar="CLIPS", help="held-out BVH files or folders")
     p.add_argument("--json", type=Path, help="write the protocol's JSON report here")
     p.add_argument("--methods", default="apf,dls,nearest", help="comma-separated: apf, dls, nearest")
     p.add_argument("--max-clips", type=int, help="evaluate this many clips, drawn with --seed")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
+    p.add_argument(
+        "--effectors",
+        metavar="LIST",
+        help="several effectors at once, comma-separated (e.g. right_hand,left_hand,head)",
+    )
+    p.add_argument(
+        "--full-body",
+        action="store_true",
+        help="give only the root's floor point and heading: height, tilt, legs solved",
+    )
+    p.add_argument("--drag", type=int, metavar="N", help="also N seeded random dragged-target paths (300 frames)")
     p.add_argument("--plot", type=Path, metavar="PNG", help="draw the methods side by side")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_eval)
@@ -226,7 +242,47 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", default="apf", choices=["apf", "dls", "nearest"])
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
     p.set_defaults(run=cmd_reach)
+
+    # ---- view and demo: the browser viewer -----------------------------------------------------
+    p = sub.add_parser("view", help="the browser viewer: drag a target, the character reaches for it")
+    p.add_argument("database", type=Path, help="pose database (.pfdb)")
+    _viewer_options(p)
+    p.add_argument("--method", default="apf", choices=["apf", "dls", "nearest"], help="initial method (default apf)")
+    p.add_argument("--effector", help="initial effector joint or role (default: the database's first)")
+    p.set_defaults(run=cmd_view)
+
+    p = sub.add_parser("demo", help="find or download a motion library, build, animate, open the viewer")
+    p.add_argument("--library", type=Path, help="folder of BVH files (default $POSEFIELD_LIBRARY, else a download)")
+    p.add_argument("--no-view", action="store_true", help="build and write the animation, then exit")
+    p.add_argument("-o", "--output", type=Path, help="the reach animation to write (default: in the user cache)")
+    _viewer_options(p)
+    p.set_defaults(run=cmd_demo)
     return parser
+
+
+def _viewer_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080; the next free one if taken)")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from posefield._core import PoseDatabase
+    from posefield.viewer import Viewer
+
+    db = PoseDatabase.load(args.database)
+    viewer = Viewer(db, host=args.host, port=args.port, method=args.method, effector=args.effector)
+    print(f"posefield viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
+    viewer.serve_forever()
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from posefield.demo import run_demo
+
+    return run_demo(args.library, view=not args.no_view, host=args.host, port=args.port, output=args.output)
+
+
+# ---- end of view and demo ---------------------------------------------------------------------
 
 
 def main(argv: Sequence[str] | None = None) -> int:

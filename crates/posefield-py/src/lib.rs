@@ -25,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(database::hash_file, m)?)?;
     m.add_class::<solver::PySolver>()?;
     m.add_function(wrap_pyfunction!(solver::track_clip, m)?)?;
+    m.add_function(wrap_pyfunction!(solver::track_path, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -3,10 +3,10 @@
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
-use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use posefield_core::eval;
 use posefield_core::pose::Transform;
-use posefield_core::solver::{Method, Solver, SolverSettings};
+use posefield_core::solver::{Method, RootInput, Solver, SolverSettings};
 use posefield_core::Motion;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -18,51 +18,36 @@ use crate::motion::{PyMotion, PyPose};
 
 /// Settings from keyword arguments (names as in `SolverSettings`), unknown names rejected.
 fn settings(method: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<SolverSettings> {
-    let mut value = serde_json::to_value(SolverSettings::default())
-        .map_err(|e| InvalidInputError::new_err(e.to_string()))?;
+    let bad = |e: String| InvalidInputError::new_err(e);
+    let mut value =
+        serde_json::to_value(SolverSettings::default()).map_err(|e| bad(e.to_string()))?;
     value["method"] = serde_json::Value::String(Method::parse(method).py_err()?.name().into());
     if let Some(kwargs) = kwargs {
         let known: Vec<String> = value
             .as_object()
-            .map(|o| o.keys().cloned().collect())
+            .map(|o| o.keys().filter(|k| *k != "method").cloned().collect())
             .unwrap_or_default();
-        for (key, v) in kwargs.iter() {
-            let key: String = key.extract()?;
-            if !known.contains(&key) || key == "method" {
-                return Err(InvalidInputError::new_err(format!(
+        let text: String = kwargs
+            .py()
+            .import("json")?
+            .call_method1("dumps", (kwargs,))
+            .map_err(|_| {
+                bad("solver settings must be numbers, strings, booleans or lists of them".into())
+            })?
+            .extract()?;
+        let given: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(&text).map_err(|e| bad(format!("bad solver setting: {e}")))?;
+        for (key, v) in given {
+            if !known.contains(&key) {
+                return Err(bad(format!(
                     "unknown solver setting '{key}'; settings are: {}",
-                    known
-                        .iter()
-                        .filter(|k| *k != "method")
-                        .cloned()
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    known.join(", ")
                 )));
             }
-            let json = if let Ok(b) = v.extract::<bool>() {
-                serde_json::Value::Bool(b)
-            } else if let Ok(i) = v.extract::<i64>() {
-                serde_json::Value::from(i)
-            } else if let Ok(f) = v.extract::<f64>() {
-                serde_json::Number::from_f64(f)
-                    .map(serde_json::Value::Number)
-                    .ok_or_else(|| {
-                        InvalidInputError::new_err(format!("setting {key} must be a finite number"))
-                    })?
-            } else if let Ok(s) = v.extract::<String>() {
-                serde_json::Value::String(s)
-            } else if v.is_none() {
-                serde_json::Value::Null
-            } else {
-                return Err(InvalidInputError::new_err(format!(
-                    "setting {key} has an unsupported type"
-                )));
-            };
-            value[&key] = json;
+            value[&key] = v;
         }
     }
-    serde_json::from_value(value)
-        .map_err(|e| InvalidInputError::new_err(format!("bad solver setting: {e}")))
+    serde_json::from_value(value).map_err(|e| bad(format!("bad solver setting: {e}")))
 }
 
 /// Any array-like (list, tuple, numpy array of any shape) as flat f64 values.
@@ -100,6 +85,13 @@ fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
     }
 }
 
+fn transform7(c: &[f64]) -> Transform {
+    Transform::new(
+        DQuat::from_xyzw(c[3], c[4], c[5], c[6]),
+        DVec3::new(c[0], c[1], c[2]),
+    )
+}
+
 fn target_from(target: &Bound<'_, PyAny>) -> PyResult<DVec3> {
     // Fast path for what a step is usually given: three numbers in a list, tuple or 1-D array.
     if let Ok(v) = target.extract::<[f64; 3]>() {
@@ -113,6 +105,26 @@ fn target_from(target: &Bound<'_, PyAny>) -> PyResult<DVec3> {
         )));
     }
     Ok(DVec3::new(v[0], v[1], v[2]))
+}
+
+impl PySolver {
+    /// One target per effector from 3 numbers (one effector) or an (effectors, 3) array.
+    fn targets_from(&self, target: &Bound<'_, PyAny>) -> PyResult<Vec<DVec3>> {
+        let e = self.inner.effectors().len();
+        if e == 1 {
+            return Ok(vec![target_from(target)?]);
+        }
+        let v = flat(target, "target")?;
+        if v.len() != 3 * e {
+            return Err(InvalidInputError::new_err(format!(
+                "targets must have shape ({e}, 3), got {} numbers",
+                v.len()
+            )));
+        }
+        Ok(v.chunks_exact(3)
+            .map(|c| DVec3::new(c[0], c[1], c[2]))
+            .collect())
+    }
 }
 
 /// Potential-field guided IK that keeps its state across steps.
@@ -157,17 +169,31 @@ impl PySolver {
         self.inner.reset(pose.map(|p| &p.inner)).py_err()
     }
 
-    /// One time step toward `target` (world, rig units). `root`: the root's world transform as
-    /// (x, y, z, qx, qy, qz, qw) or a 4x4 matrix; by default the root stays. Returns the pose.
-    #[pyo3(signature = (target, root = None))]
+    /// One time step toward `target` (world, rig units): 3 numbers for one effector, or an
+    /// (effectors, 3) array for several. `root`: the root's world transform as
+    /// (x, y, z, qx, qy, qz, qw) or a 4x4 matrix; by default the root stays (in full-body mode:
+    /// it is solved). `ground` (full body): the root's point on the floor and its heading, as
+    /// (x, y, z, qx, qy, qz, qw); height and tilt are then solved. Returns the pose.
+    #[pyo3(signature = (target, root = None, ground = None))]
     fn step(
         &mut self,
         py: Python<'_>,
         target: &Bound<'_, PyAny>,
         root: Option<&Bound<'_, PyAny>>,
+        ground: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyPose> {
-        let (target, root) = (target_from(target)?, root_from(root)?);
-        let solution = py.detach(|| self.inner.step(target, root)).py_err()?;
+        let targets = self.targets_from(target)?;
+        let input = match (root_from(root)?, root_from(ground)?) {
+            (Some(_), Some(_)) => {
+                return Err(InvalidInputError::new_err("give root or ground, not both"))
+            }
+            (Some(r), None) => RootInput::Given(r),
+            (None, Some(g)) => RootInput::Ground(g),
+            (None, None) => RootInput::Keep,
+        };
+        let solution = py
+            .detach(|| self.inner.step_many(&targets, input))
+            .py_err()?;
         self.last = Some(solution);
         Ok(PyPose {
             inner: self.inner.pose(),
@@ -175,8 +201,9 @@ impl PySolver {
         })
     }
 
-    /// Steps through `targets` (frames, 3), with `roots` (frames, 7) if given; returns a motion
-    /// at `frame_time` (default the settings' frame time).
+    /// Steps through `targets` — (frames, 3) for one effector, (frames, effectors, 3) for
+    /// several — with `roots` (frames, 7) if given; returns a motion at `frame_time` (default the
+    /// settings' frame time).
     #[pyo3(signature = (targets, roots = None, frame_time = None))]
     fn follow(
         &mut self,
@@ -185,44 +212,39 @@ impl PySolver {
         roots: Option<&Bound<'_, PyAny>>,
         frame_time: Option<f64>,
     ) -> PyResult<PyMotion> {
+        let e = self.inner.effectors().len();
         let values = flat(targets, "targets")?;
-        if values.len() % 3 != 0 || values.iter().any(|v| !v.is_finite()) {
-            return Err(InvalidInputError::new_err(
-                "targets must have shape (frames, 3) and be finite",
-            ));
+        if values.len() % (3 * e) != 0 || values.iter().any(|v| !v.is_finite()) {
+            return Err(InvalidInputError::new_err(format!(
+                "targets must have shape (frames, {e}, 3) for {e} effector(s) and be finite"
+            )));
         }
         let targets: Vec<DVec3> = values
             .chunks_exact(3)
             .map(|c| DVec3::new(c[0], c[1], c[2]))
             .collect();
+        let frames = targets.len() / e;
         let roots: Option<Vec<Transform>> = match roots.filter(|r| !r.is_none()) {
             Some(r) => {
                 let values = flat(r, "roots")?;
-                if values.len() != 7 * targets.len() {
+                if values.len() != 7 * frames {
                     return Err(InvalidInputError::new_err(
                         "roots must have shape (frames, 7): x, y, z, qx, qy, qz, qw",
                     ));
                 }
-                Some(
-                    values
-                        .chunks_exact(7)
-                        .map(|c| {
-                            Transform::new(
-                                DQuat::from_xyzw(c[3], c[4], c[5], c[6]),
-                                DVec3::new(c[0], c[1], c[2]),
-                            )
-                        })
-                        .collect(),
-                )
+                Some(values.chunks_exact(7).map(transform7).collect())
             }
             None => None,
         };
         let frame_time = frame_time.unwrap_or(self.inner.settings().frame_time_s);
         let inner = &mut self.inner;
         let motion = py.detach(|| -> posefield_core::Result<Motion> {
-            let mut poses = Vec::with_capacity(targets.len());
-            for (f, &t) in targets.iter().enumerate() {
-                inner.step(t, roots.as_ref().map(|r| r[f]))?;
+            let mut poses = Vec::with_capacity(frames);
+            for f in 0..frames {
+                let input = roots
+                    .as_ref()
+                    .map_or(RootInput::Keep, |r| RootInput::Given(r[f]));
+                inner.step_many(&targets[f * e..(f + 1) * e], input)?;
                 poses.push(inner.pose());
             }
             Motion::from_poses(inner.database().skeleton().clone(), frame_time, &poses)
@@ -230,6 +252,33 @@ impl PySolver {
         Ok(PyMotion {
             inner: motion.py_err()?,
         })
+    }
+
+    /// The effector joints' names, in target order.
+    #[getter]
+    fn effectors(&self) -> Vec<String> {
+        let s = self.inner.database().skeleton();
+        self.inner
+            .effectors()
+            .iter()
+            .map(|&j| s.name(j).to_string())
+            .collect()
+    }
+
+    /// Every effector's distance to its target after the last step, cm.
+    #[getter]
+    fn residuals_cm(&self) -> Vec<f64> {
+        self.inner.residuals_cm().to_vec()
+    }
+
+    /// Every effector's world position now, (effectors, 3).
+    #[getter]
+    fn effector_positions(&mut self) -> Vec<[f64; 3]> {
+        self.inner
+            .effector_positions()
+            .iter()
+            .map(|p| p.to_array())
+            .collect()
     }
 
     /// The current pose.
@@ -247,13 +296,13 @@ impl PySolver {
         self.inner.effector_position().to_array()
     }
 
-    /// The effector joint's name.
+    /// The (first) effector joint's name.
     #[getter]
     fn effector(&self) -> String {
         self.inner
             .database()
             .skeleton()
-            .name(self.inner.chain().effector)
+            .name(self.inner.effectors()[0])
             .to_string()
     }
 
@@ -320,7 +369,6 @@ pub fn track_clip<'py>(
     let f64s = |v: Vec<f64>| PyArray1::from_vec(py, v);
     let bools = |v: Vec<bool>| PyArray1::from_vec(py, v);
     let frames = track.step_us.len();
-    d.set_item("effector_error_cm", f64s(track.effector_error_cm))?;
     d.set_item("mpjpe_cm", f64s(track.mpjpe_cm))?;
     d.set_item("mpjpe_upper_cm", f64s(track.mpjpe_upper_cm))?;
     d.set_item("rot_speed_deg", f64s(track.rot_speed_deg))?;
@@ -331,10 +379,63 @@ pub fn track_clip<'py>(
     )?;
     d.set_item("reference_pops", bools(track.reference_pops))?;
     d.set_item("step_us", f64s(track.step_us))?;
+    d.set_item("root_error_cm", f64s(track.root_error_cm))?;
+    d.set_item("root_flips", bools(track.root_flips))?;
+    let e = track.effector_error_cm.len() / frames.max(1);
+    d.set_item(
+        "effector_error_cm",
+        f64s(track.effector_error_cm).reshape(vec![frames, e])?,
+    )?;
+    d.set_item(
+        "foot_skate_cm",
+        PyArray1::from_vec(py, track.foot_skate_cm).reshape(vec![frames, 2])?,
+    )?;
     if keep_rotations {
         let j = db.inner.skeleton().len();
         let r: Bound<'py, PyArrayDyn<f64>> = quats(py, &track.rotations, &[frames, j, 4])?;
         d.set_item("rotations", r)?;
     }
+    Ok(d)
+}
+
+/// The dragged-target evaluation on one path: `targets` (frames, effectors, 3) world, the root
+/// held at `root` (x, y, z, qx, qy, qz, qw). Per-frame arrays (see `posefield.evaluate`).
+#[pyfunction]
+#[pyo3(signature = (db, targets, root, method = "apf", **kwargs))]
+pub fn track_path<'py>(
+    py: Python<'py>,
+    db: &PyPoseDatabase,
+    targets: &Bound<'py, PyAny>,
+    root: &Bound<'py, PyAny>,
+    method: &str,
+    kwargs: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = settings(method, kwargs)?;
+    let mut solver = Solver::new(Arc::clone(&db.inner), s).py_err()?;
+    let values = flat(targets, "targets")?;
+    let e = solver.effectors().len();
+    if values.len() % (3 * e) != 0 || values.iter().any(|v| !v.is_finite()) {
+        return Err(InvalidInputError::new_err(format!(
+            "targets must have shape (frames, {e}, 3) and be finite"
+        )));
+    }
+    let targets: Vec<DVec3> = values
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect();
+    let root =
+        root_from(Some(root))?.ok_or_else(|| InvalidInputError::new_err("root is required"))?;
+    let track = py
+        .detach(|| eval::track_path(&mut solver, &targets, root))
+        .py_err()?;
+    let frames = track.step_us.len();
+    let d = PyDict::new(py);
+    d.set_item(
+        "effector_error_cm",
+        PyArray1::from_vec(py, track.effector_error_cm).reshape(vec![frames, e])?,
+    )?;
+    d.set_item("rot_speed_deg", PyArray1::from_vec(py, track.rot_speed_deg))?;
+    d.set_item("pops", PyArray1::from_vec(py, track.pops))?;
+    d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
     Ok(d)
 }

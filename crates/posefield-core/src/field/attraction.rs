@@ -47,3 +47,27 @@ pub fn pull(
     }
     largest
 }
+
+/// The blended root tilt (relative to the heading) and root height of the weighted candidates.
+pub fn blended_root(field: &FieldData, weights: &[Weighted]) -> Option<(DQuat, f64)> {
+    if weights.is_empty() {
+        return None;
+    }
+    let mut v = DVec3::ZERO;
+    let mut height = 0.0;
+    for w in weights {
+        v += field.tilt_chart[w.pose as usize] * w.weight;
+        height += field.root_heights[w.pose as usize] * w.weight;
+    }
+    Some((field.tilt_reference * math::exp(v), height))
+}
+
+/// `from` moved a fraction `rate` of the way to `to`, at most `max_angle` radians.
+pub fn toward(from: DQuat, to: DQuat, rate: f64, max_angle: f64) -> DQuat {
+    let mut step = math::log(from.conjugate() * to) * rate;
+    let angle = step.length();
+    if angle > max_angle {
+        step *= max_angle / angle;
+    }
+    (from * math::exp(step)).normalize()
+}

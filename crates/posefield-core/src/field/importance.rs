@@ -53,8 +53,8 @@ pub fn importance(
     let target_power = 1.0 + 2.0 * s;
     let pose_scale = (1.0 - 0.8 * s) / (2.0 * params.pose_sigma * params.pose_sigma);
     let n_shape = current_shape.len().max(1) as f64;
-    let history_scale = 1.0
-        / (2.0 * params.history_sigma * params.history_sigma * field.lags_s.len().max(1) as f64);
+    let points = (field.lags_s.len() * field.effectors.len()).max(1) as f64;
+    let history_scale = 1.0 / (2.0 * params.history_sigma * params.history_sigma * points);
     let mut best = f64::NEG_INFINITY;
     for c in candidates {
         let u = (c.distance - nearest) / params.radius;

@@ -10,14 +10,16 @@
 
 pub mod attraction;
 pub mod importance;
+pub mod index;
 
 use glam::{DQuat, DVec3};
 
 use crate::database::PoseDatabase;
 use crate::math;
+use index::EffectorIndex;
 
 /// Per-database data the field needs, derived once when a solver is made.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct FieldData {
     /// Joints the field moves: everything below the character root.
     pub moved: Vec<usize>,
@@ -29,34 +31,54 @@ pub struct FieldData {
     pub shape_joints: Vec<usize>,
     /// Their positions in every stored pose, `poses × shape joints`.
     pub shape: Vec<DVec3>,
-    /// The attracting effector's recent path in every stored pose (root space, `poses × lags`).
+    /// Which of the database's effectors attract (indices into its effector list).
+    pub effectors: Vec<usize>,
+    /// Those effectors' recent paths in every stored pose (root space,
+    /// `poses × effectors × lags`).
     pub history: Vec<DVec3>,
     /// History lags, seconds.
     pub lags_s: Vec<f64>,
+    /// Chart centre of the root's tilt: the neutral pose's.
+    pub tilt_reference: DQuat,
+    /// Chart coordinates of every stored pose's root tilt.
+    pub tilt_chart: Vec<DVec3>,
+    /// Root height above the floor of every stored pose, rig units.
+    pub root_heights: Vec<f64>,
+    /// Stored poses by their effectors' positions, for several effectors at once.
+    pub index: EffectorIndex,
 }
 
 impl FieldData {
     /// Derives the field data of `db`, measuring pose closeness over `shape_joints`, for the
-    /// database's `effector`-th effector.
-    pub fn new(db: &PoseDatabase, shape_joints: Vec<usize>, effector: usize) -> FieldData {
+    /// database's effectors at `effectors` (indices into its effector list).
+    pub fn new(db: &PoseDatabase, shape_joints: Vec<usize>, effectors: &[usize]) -> FieldData {
         let skeleton = db.skeleton();
         let root = skeleton.roles().root;
         let joints = skeleton.len();
         let moved: Vec<usize> = (0..joints)
             .filter(|&j| j != root && skeleton.is_ancestor(root, j))
             .collect();
-        let reference = db.rotations(db.neutral()).to_vec();
+        let reference: Vec<DQuat> = db
+            .rotations(db.neutral())
+            .iter()
+            .map(|q| q.normalize())
+            .collect();
+        let tilts = &db.arrays().root_tilts;
+        let tilt_reference = tilts[db.neutral()].normalize();
+        let lags_s = db.header().settings.history_s.clone();
         let mut chart = Vec::with_capacity(db.len() * joints);
         let mut shape = Vec::with_capacity(db.len() * shape_joints.len());
-        let lags_s = db.header().settings.history_s.clone();
-        let mut history = Vec::with_capacity(db.len() * lags_s.len());
-        let effector = effector.min(db.effectors().len() - 1);
+        let mut history = Vec::with_capacity(db.len() * lags_s.len() * effectors.len());
+        let mut positions = Vec::with_capacity(db.len() * effectors.len());
         for p in 0..db.len() {
-            history.extend_from_slice(db.effector_history(p, effector));
+            for &e in effectors {
+                history.extend_from_slice(db.effector_history(p, e));
+                positions.push(db.effector_positions(p)[e]);
+            }
             let rotations = db.rotations(p);
             chart.extend((0..joints).map(|j| math::log(reference[j].conjugate() * rotations[j])));
-            let positions = db.model_positions(p);
-            shape.extend(shape_joints.iter().map(|&j| positions[j]));
+            let model = db.model_positions(p);
+            shape.extend(shape_joints.iter().map(|&j| model[j]));
         }
         FieldData {
             moved,
@@ -64,8 +86,16 @@ impl FieldData {
             chart,
             shape_joints,
             shape,
+            effectors: effectors.to_vec(),
             history,
             lags_s,
+            tilt_chart: tilts
+                .iter()
+                .map(|t| math::log(tilt_reference.conjugate() * *t))
+                .collect(),
+            tilt_reference,
+            root_heights: db.arrays().root_heights.clone(),
+            index: EffectorIndex::new(&positions, effectors.len()),
         }
     }
 
@@ -76,10 +106,10 @@ impl FieldData {
         &self.chart[p * j..(p + 1) * j]
     }
 
-    /// The effector's recent path in stored pose `p`.
+    /// The attracting effectors' recent paths in stored pose `p`, effector-major.
     #[inline]
     pub fn history_of(&self, p: usize) -> &[DVec3] {
-        let h = self.lags_s.len();
+        let h = self.lags_s.len() * self.effectors.len();
         &self.history[p * h..(p + 1) * h]
     }
 

@@ -20,7 +20,10 @@ use serde::{Deserialize, Serialize};
 pub use builder::{assemble, median_skeleton, Builder, SourceClip, FORMAT_VERSION};
 pub use kmeans::representatives;
 pub use reservoir::CellReservoir;
-pub use sample::{clip_samples, resolve_effector, CellKey, PoseSample, RigPlan};
+pub use sample::{
+    clip_samples, heading_pair, heading_rotation, reference_forward, resolve_effector, yaw_between,
+    CellKey, PoseSample, RigPlan,
+};
 
 /// How a pose database is built. Every field has a unit and a default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

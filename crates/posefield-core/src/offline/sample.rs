@@ -38,10 +38,7 @@ impl RigPlan {
             .into_iter()
             .filter(|&j| j != roles.root)
             .collect();
-        let pair = |a: Role, b: Role| roles.get(a).zip(roles.get(b));
-        use crate::roles::Side::{Left, Right};
-        let heading_pair = pair(Role::Thigh(Left), Role::Thigh(Right))
-            .or_else(|| pair(Role::UpperArm(Left), Role::UpperArm(Right)));
+        let heading_pair = heading_pair(skeleton);
         let feet = roles
             .limbs
             .iter()
@@ -197,7 +194,7 @@ pub fn clip_samples(
                 }
             })
             .collect();
-        let heading = heading_rotation(world, plan, up, skeleton);
+        let heading = heading_rotation(world, plan.heading_pair, root, up);
         let tilt = (heading.conjugate() * world_from_root.rotation).normalize();
         samples.push(PoseSample {
             priority: splitmix64(hash64 ^ splitmix64(f as u64)),
@@ -234,23 +231,41 @@ fn floor_height(world: &[Transform], joints: usize, plan: &RigPlan, up: DVec3) -
 }
 
 /// Rotation about `up` that turns the rig's reference forward into the body's forward (the
-/// left-to-right thigh line crossed with up).
+/// left-to-right line of `pair`, the thighs, crossed with up; the root's own forward when the rig
+/// has no such pair).
 pub fn heading_rotation(
     world: &[Transform],
-    plan: &RigPlan,
+    pair: Option<(usize, usize)>,
+    root: usize,
     up: DVec3,
-    skeleton: &Skeleton,
 ) -> DQuat {
-    let Some((left, right)) = plan.heading_pair else {
-        return yaw_only(world[skeleton.roles().root].rotation, up);
+    let Some((left, right)) = pair else {
+        return yaw_only(world[root].rotation, up);
     };
     let across = world[left].translation - world[right].translation;
     let forward = across.cross(up);
-    let forward = forward - up * forward.dot(up);
-    if forward.length() < 1e-9 {
-        return yaw_only(world[skeleton.roles().root].rotation, up);
+    if (forward - up * forward.dot(up)).length() < 1e-9 {
+        return yaw_only(world[root].rotation, up);
     }
-    DQuat::from_rotation_arc(reference_forward(up), forward.normalize())
+    yaw_between(reference_forward(up), forward, up)
+}
+
+/// The left and right thighs (or upper arms on a legless rig): the line a heading is taken from.
+pub fn heading_pair(skeleton: &Skeleton) -> Option<(usize, usize)> {
+    use crate::roles::Side::{Left, Right};
+    let roles = skeleton.roles();
+    let pair = |a: Role, b: Role| roles.get(a).zip(roles.get(b));
+    pair(Role::Thigh(Left), Role::Thigh(Right))
+        .or_else(|| pair(Role::UpperArm(Left), Role::UpperArm(Right)))
+}
+
+/// The rotation about `up` taking `from` to `to` as seen from above (both projected onto the
+/// floor). Unlike a shortest arc, it never tilts, even for opposite directions.
+pub fn yaw_between(from: DVec3, to: DVec3, up: DVec3) -> DQuat {
+    let flat = |v: DVec3| v - up * v.dot(up);
+    let (a, b) = (flat(from), flat(to));
+    let angle = a.cross(b).dot(up).atan2(a.dot(b));
+    DQuat::from_axis_angle(up, angle)
 }
 
 /// +Z for Y-up rigs, -Y for Z-up rigs (the same direction after turning Y-up into Z-up).
@@ -264,11 +279,10 @@ pub fn reference_forward(up: DVec3) -> DVec3 {
 
 fn yaw_only(q: DQuat, up: DVec3) -> DQuat {
     let f = q * reference_forward(up);
-    let f = f - up * f.dot(up);
-    if f.length() < 1e-9 {
+    if (f - up * f.dot(up)).length() < 1e-9 {
         return DQuat::IDENTITY;
     }
-    DQuat::from_rotation_arc(reference_forward(up), f.normalize())
+    yaw_between(reference_forward(up), f, up)
 }
 
 impl PoseSample {

@@ -1,5 +1,5 @@
 //! The runtime: a [`Solver`] keeps the character's pose across steps; each step takes the
-//! effector's target (and optionally the root's transform) in world space and moves the pose.
+//! effectors' targets (and optionally the root) in world space and moves the pose.
 //!
 //! ```
 //! # use std::sync::Arc;
@@ -16,29 +16,41 @@
 //! let solution = solver.step(hand + DVec3::new(0.0, 10.0, 5.0), None).unwrap();
 //! assert!(solution.residual_cm < 0.01);
 //! ```
+//!
+//! One step of `apf`: retrieve the candidates near the targets (the grid's cells for one
+//! effector, a k-d tree over all of them for several); weigh them ([`importance`]); pull every
+//! joint (and, in full-body mode, the root's height and tilt) toward their blend; then DLS makes
+//! the effectors meet their targets, the spine helping a little and planted feet holding.
 
 mod chain;
+mod feet;
+mod root;
 mod settings;
+mod setup;
+mod tasks;
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
 pub use chain::{Chain, DlsParams, IkReport};
+pub use root::{ground_of, RootInput};
 pub use settings::{Method, SolverSettings};
+pub use tasks::{RootFreedom, Task, TaskJoints, TaskParams};
 
 use crate::database::{Candidate, PoseDatabase};
 use crate::error::{Error, Result};
-use crate::field::attraction::pull;
+use crate::field::attraction::{blended_root, pull, toward};
 use crate::field::importance::{arm_singularity, importance, ImportanceParams, Weighted};
 use crate::field::FieldData;
-use crate::offline::resolve_effector;
-use crate::pose::{world_from_joints, Pose, Transform};
-use crate::roles::Role;
-use crate::skeleton::Skeleton;
+use crate::pose::{Pose, Transform};
+use feet::{Foot, FootContext};
+use setup::Effectors;
+use tasks::{Body, TaskScratch};
 
-/// Largest coordinate accepted for targets and roots, in rig units times this: far beyond any
-/// scene, small enough that squares stay finite.
+/// Largest coordinate accepted for targets and roots (rig units): far beyond any scene, small
+/// enough that squares stay finite.
 const HUGE: f64 = 1e7;
 
 /// What one step did.
@@ -46,9 +58,9 @@ const HUGE: f64 = 1e7;
 pub struct Solution {
     /// IK iterations run.
     pub iterations: usize,
-    /// Distance from the effector to the target after the step, cm.
+    /// Largest distance from an effector to its target after the step, cm.
     pub residual_cm: f64,
-    /// The target was met (within 0.5 cm): false means valid but out of reach.
+    /// Every target was met (within 0.5 cm): false means valid but out of reach.
     pub reached: bool,
     /// Candidates that attracted the pose this step.
     pub candidates: usize,
@@ -59,25 +71,34 @@ pub struct Solver {
     db: Arc<PoseDatabase>,
     field: Arc<FieldData>,
     settings: SolverSettings,
-    chain: Chain,
-    /// The chain the apf IK runs on: `chain` with the spine joints above it, lightly weighted.
-    reach_chain: Chain,
-    /// True until the first step after a reset: that step may move as far as it needs.
-    fresh: bool,
-    /// Local rotations; the root and the joints above it stay at identity (root space).
+    effectors: Effectors,
+    /// One effector, root not solved: the fast path (arm chain, and the spine-extended one).
+    single: Option<(Chain, Chain)>,
+    /// Several effectors or full body: the IK joints of the apf and dls solves.
+    apf_joints: (TaskJoints, Vec<bool>),
+    dls_joints: TaskJoints,
+    feet: Vec<Foot>,
+    /// Joints the apf IK moves (their field pull is slower: the IK moves them too).
+    ik_mask: Vec<bool>,
+    /// How far one IK iteration moves an effector at most (a tenth of the longest reach).
+    error_step: f64,
+    /// Local rotations; the root and the joints above it stay at identity.
     rotations: Vec<DQuat>,
     /// Local translations; zero for the root and above.
     translations: Vec<DVec3>,
-    /// The neutral pose, in the same layout.
     neutral: Vec<DQuat>,
-    world_from_root: Transform,
-    default_root: Transform,
-    /// Recent world targets, newest last, for the target's path.
-    past_targets: std::collections::VecDeque<DVec3>,
-    /// History lags in steps.
+    below_root: Vec<usize>,
+    /// `world_from_anchor` and `anchor_from_root` (see [`root`]).
+    anchor: Transform,
+    root_in_anchor: Transform,
+    default_anchor: Transform,
+    default_root_in_anchor: Transform,
+    /// Limb base (upper arm) and reach per hand effector, for the singularity measure.
+    limbs: Vec<Option<(usize, f64)>>,
+    fresh: bool,
+    past_targets: VecDeque<Vec<DVec3>>,
     lags: Vec<usize>,
-    /// Upper-arm joint and the length from it to the effector (for the singularity measure).
-    arm: Option<(usize, f64)>,
+    residuals_cm: Vec<f64>,
     scratch: Scratch,
 }
 
@@ -88,18 +109,49 @@ struct Scratch {
     weights: Vec<Weighted>,
     shape: Vec<DVec3>,
     history: Vec<DVec3>,
+    local_targets: Vec<DVec3>,
+    /// The rotations at the start of the step.
+    previous: Vec<DQuat>,
+    tasks: TaskScratch,
 }
 
 impl Solver {
     /// A solver on `db`, starting at the neutral pose.
     pub fn new(db: Arc<PoseDatabase>, settings: SolverSettings) -> Result<Solver> {
-        let shape_joints = db.skeleton().roles().upper_body_joints();
-        let effector = effector_index(&db, &settings)?;
-        let field = Arc::new(FieldData::new(&db, shape_joints, effector));
+        settings.validate()?;
+        let effectors = setup::effectors(&db, &settings)?;
+        let field = Arc::new(Self::field_for(&db, &settings, &effectors));
         Solver::with_field(db, field, settings)
     }
 
-    /// A solver sharing derived field data with others on the same database.
+    /// The field data a solver with these settings derives (shareable between solvers).
+    pub fn field_data(db: &PoseDatabase, settings: &SolverSettings) -> Result<FieldData> {
+        let effectors = setup::effectors(db, settings)?;
+        Ok(Self::field_for(db, settings, &effectors))
+    }
+
+    fn field_for(db: &PoseDatabase, settings: &SolverSettings, effectors: &Effectors) -> FieldData {
+        let roles = db.skeleton().roles();
+        // Closeness over the upper body for hand tasks; over the whole body once legs matter.
+        let legs = settings.full_body
+            || effectors.joints.iter().any(|&e| {
+                roles
+                    .role_of(e)
+                    .is_some_and(|r| matches!(r, crate::Role::Foot(_)))
+            });
+        let shape = if legs {
+            roles
+                .body_joints()
+                .into_iter()
+                .filter(|&j| j != roles.root)
+                .collect()
+        } else {
+            roles.upper_body_joints()
+        };
+        FieldData::new(db, shape, &effectors.slots)
+    }
+
+    /// A solver sharing derived field data with others on the same database and effectors.
     pub fn with_field(
         db: Arc<PoseDatabase>,
         field: Arc<FieldData>,
@@ -107,58 +159,114 @@ impl Solver {
     ) -> Result<Solver> {
         settings.validate()?;
         let skeleton = db.skeleton().clone();
-        let effector = db.effectors()[effector_index(&db, &settings)?];
-        let chain = effector_chain(&skeleton, effector, settings.clavicle_weight)?;
-        let reach_chain = spine_extended(&skeleton, &chain, settings.spine_ik_weight);
+        let effectors = setup::effectors(&db, &settings)?;
+        if field.effectors != effectors.slots {
+            return Err(Error::invalid("field data derived for other effectors"));
+        }
+        let chains: Vec<Chain> = effectors
+            .joints
+            .iter()
+            .map(|&e| setup::effector_chain(&skeleton, e, settings.clavicle_weight))
+            .collect::<Result<_>>()?;
+        let extended: Vec<Chain> = chains
+            .iter()
+            .map(|c| setup::spine_extended(&skeleton, c, settings.spine_ik_weight))
+            .collect();
+        let feet: Vec<Foot> = if settings.full_body {
+            setup::free_feet(&skeleton, &effectors.joints)
+                .into_iter()
+                .map(Foot::new)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mut apf_chains = extended.clone();
+        apf_chains.extend(feet.iter().map(|f| f.chain.clone()));
+        let apf_joints = setup::union_joints(&skeleton, &apf_chains);
+        let dls_joints = setup::union_joints(&skeleton, &chains).0;
+        let single = (effectors.joints.len() == 1 && !settings.full_body)
+            .then(|| (chains[0].clone(), extended[0].clone()));
+        let ik_joints: &[usize] = match &single {
+            Some((_, reach)) => &reach.joints,
+            None => &apf_joints.0.joints,
+        };
+        let ik_mask = (0..skeleton.len())
+            .map(|j| ik_joints.contains(&j))
+            .collect();
+        let error_step = 0.1 * chains.iter().map(|c| c.reach).fold(1e-9, f64::max);
         let root = skeleton.roles().root;
-        let above_or_root: Vec<bool> = (0..skeleton.len())
-            .map(|j| !skeleton.is_ancestor(root, j) || j == root)
+        let below_root: Vec<usize> = (0..skeleton.len())
+            .filter(|&j| j != root && skeleton.is_ancestor(root, j))
             .collect();
         let mut translations = skeleton.offsets().to_vec();
-        // Stored rotations are f32: renormalise in f64 so the solver's rigid transforms are exact.
         let mut neutral: Vec<DQuat> = db
             .rotations(db.neutral())
             .iter()
             .map(|q| q.normalize())
             .collect();
         for j in 0..skeleton.len() {
-            if above_or_root[j] {
+            if !below_root.contains(&j) {
                 translations[j] = DVec3::ZERO;
                 neutral[j] = DQuat::IDENTITY;
             }
         }
-        let arm = upper_arm(&skeleton, effector).map(|u| {
-            let reach: f64 = skeleton.chain(u, effector).map_or(0.0, |c| {
-                c[1..].iter().map(|&j| skeleton.offsets()[j].length()).sum()
-            });
-            (u, reach)
-        });
+        let limbs = effectors
+            .joints
+            .iter()
+            .map(|&e| {
+                let base = setup::limb_base(&skeleton, e)?;
+                let chain = skeleton.chain(base, e)?;
+                Some((
+                    base,
+                    chain[1..]
+                        .iter()
+                        .map(|&j| skeleton.offsets()[j].length())
+                        .sum(),
+                ))
+            })
+            .collect();
         let n = db.neutral();
         let up = skeleton.up().vector();
-        let default_root = Transform::new(
-            db.arrays().root_tilts[n].normalize(),
-            up * db.arrays().root_heights[n],
+        let standing =
+            root::root_in_ground(db.arrays().root_tilts[n], db.arrays().root_heights[n], up);
+        let floor = Transform::new(
+            DQuat::IDENTITY,
+            up * settings.floor_cm / skeleton.cm_per_unit(),
         );
-        let scratch = Scratch {
-            frames: vec![Transform::IDENTITY; skeleton.len()],
-            ..Default::default()
+        let (default_anchor, default_root_in_anchor) = if settings.full_body {
+            (floor, standing)
+        } else {
+            (floor.mul(&standing), Transform::IDENTITY)
         };
+        let e = effectors.joints.len();
         Ok(Solver {
             rotations: neutral.clone(),
             neutral,
             translations,
-            world_from_root: default_root,
-            default_root,
-            past_targets: std::collections::VecDeque::new(),
-            lags: Vec::new(),
-            chain,
-            reach_chain,
+            below_root,
+            anchor: default_anchor,
+            root_in_anchor: default_root_in_anchor,
+            default_anchor,
+            default_root_in_anchor,
             fresh: true,
-            arm,
+            past_targets: VecDeque::new(),
+            lags: Vec::new(),
+            residuals_cm: vec![0.0; e],
+            scratch: Scratch {
+                frames: vec![Transform::IDENTITY; skeleton.len()],
+                ..Default::default()
+            },
+            single,
+            apf_joints,
+            dls_joints,
+            feet,
+            ik_mask,
+            error_step,
+            limbs,
+            effectors,
             field,
             settings,
             db,
-            scratch,
         })
     }
 
@@ -177,17 +285,25 @@ impl Solver {
         &self.field
     }
 
-    /// The effector chain.
-    pub fn chain(&self) -> &Chain {
-        &self.chain
+    /// The effector joints, in target order.
+    pub fn effectors(&self) -> &[usize] {
+        &self.effectors.joints
+    }
+
+    /// The IK chain of the first effector (without spine help).
+    pub fn chain(&self) -> Chain {
+        let s = self.db.skeleton();
+        self.single
+            .as_ref()
+            .map(|(c, _)| c.clone())
+            .unwrap_or_else(|| {
+                setup::effector_chain(s, self.effectors.joints[0], self.settings.clavicle_weight)
+                    .expect("checked at construction")
+            })
     }
 
     /// Back to the neutral pose (or `pose`, a pose of the database's rig) and the default root.
     pub fn reset(&mut self, pose: Option<&Pose>) -> Result<()> {
-        self.world_from_root = self.default_root;
-        self.past_targets.clear();
-        self.fresh = true;
-        self.rotations.clone_from(&self.neutral);
         if let Some(pose) = pose {
             if pose.len() != self.rotations.len() || !pose.is_valid() {
                 return Err(Error::invalid(format!(
@@ -195,6 +311,14 @@ impl Solver {
                     self.rotations.len()
                 )));
             }
+        }
+        self.anchor = self.default_anchor;
+        self.root_in_anchor = self.default_root_in_anchor;
+        self.past_targets.clear();
+        self.fresh = true;
+        self.rotations.clone_from(&self.neutral);
+        self.feet.iter_mut().for_each(Foot::reset);
+        if let Some(pose) = pose {
             for &j in &self.field.moved {
                 self.rotations[j] = pose.rotations[j].normalize();
             }
@@ -202,24 +326,100 @@ impl Solver {
         Ok(())
     }
 
-    /// One time step toward `target` (world space, rig units); `root` (world_from_root) moves
-    /// the character's root, which otherwise stays where it is.
+    /// One time step toward `target` (the first effector's, world space, rig units); `root`
+    /// (`world_from_root`) moves the character's root, which otherwise stays where it is.
     pub fn step(&mut self, target: DVec3, root: Option<Transform>) -> Result<Solution> {
-        check_vector(target, "target")?;
-        if let Some(root) = root {
-            self.world_from_root = checked_root(root)?;
+        self.step_many(&[target], root.map_or(RootInput::Keep, RootInput::Given))
+    }
+
+    /// One time step toward one target per effector (world space, rig units).
+    pub fn step_many(&mut self, targets: &[DVec3], root: RootInput) -> Result<Solution> {
+        if targets.len() != self.effectors.joints.len() {
+            return Err(Error::invalid(format!(
+                "{} targets given for {} effectors",
+                targets.len(),
+                self.effectors.joints.len()
+            )));
         }
-        let local_target = self.world_from_root.inverse().point(target);
-        self.remember(target);
+        for t in targets {
+            check_vector(*t, "target")?;
+        }
+        let solve_root = self.settle_root(root)?;
+        self.remember(targets);
+        let anchor_from_world = self.anchor.inverse();
+        self.scratch.local_targets.clear();
+        self.scratch
+            .local_targets
+            .extend(targets.iter().map(|&t| anchor_from_world.point(t)));
         let mut solution = match self.settings.method {
-            Method::Nearest => self.step_nearest(local_target),
-            Method::Dls => self.step_dls(local_target),
-            Method::Apf => self.step_apf(local_target),
+            Method::Nearest => self.step_nearest(),
+            Method::Dls => self.step_dls(),
+            Method::Apf => self.step_apf(solve_root),
         };
-        solution.residual_cm =
-            (self.effector_root_space() - local_target).length() * self.db.skeleton().cm_per_unit();
-        solution.reached = solution.residual_cm <= 0.5;
+        self.fresh = false;
+        self.measure(targets, &mut solution);
         Ok(solution)
+    }
+
+    /// Applies the step's root input; true when the root is to be solved this step.
+    fn settle_root(&mut self, root: RootInput) -> Result<bool> {
+        match root {
+            RootInput::Keep => Ok(self.settings.full_body),
+            RootInput::Given(world_from_root) => {
+                self.anchor = checked_transform(world_from_root, "root")?;
+                self.root_in_anchor = Transform::IDENTITY;
+                Ok(false)
+            }
+            RootInput::Ground(world_from_ground) => {
+                let ground = checked_transform(world_from_ground, "ground")?;
+                if self.settings.full_body {
+                    self.anchor = ground;
+                    Ok(true)
+                } else {
+                    self.anchor = ground.mul(&self.standing_root());
+                    self.root_in_anchor = Transform::IDENTITY;
+                    Ok(false)
+                }
+            }
+        }
+    }
+
+    /// The neutral pose's root in its heading frame.
+    fn standing_root(&self) -> Transform {
+        let n = self.db.neutral();
+        let up = self.db.skeleton().up().vector();
+        root::root_in_ground(
+            self.db.arrays().root_tilts[n],
+            self.db.arrays().root_heights[n],
+            up,
+        )
+    }
+
+    /// Keeps the world targets and refreshes their recent paths seen from the current root.
+    fn remember(&mut self, targets: &[DVec3]) {
+        if self.lags.is_empty() {
+            let dt = self.settings.frame_time_s;
+            self.lags = self
+                .field
+                .lags_s
+                .iter()
+                .map(|&s| ((s / dt).round() as usize).max(1))
+                .collect();
+        }
+        let keep = self.lags.iter().copied().max().unwrap_or(0) + 1;
+        self.past_targets.push_back(targets.to_vec());
+        while self.past_targets.len() > keep {
+            self.past_targets.pop_front();
+        }
+        let root_from_world = self.world_from_root().inverse();
+        let newest = self.past_targets.len() - 1;
+        self.scratch.history.clear();
+        for e in 0..targets.len() {
+            for &lag in &self.lags {
+                let past = self.past_targets[newest.saturating_sub(lag)][e];
+                self.scratch.history.push(root_from_world.point(past));
+            }
+        }
     }
 
     fn dls_params(&self) -> DlsParams {
@@ -234,8 +434,37 @@ impl Solver {
         }
     }
 
-    fn step_nearest(&mut self, target: DVec3) -> Solution {
-        let best = self.db.nearest(target);
+    fn task_params(&self, max_error_step: f64) -> TaskParams {
+        let p = self.dls_params();
+        TaskParams {
+            damping: p.damping,
+            tolerance: p.tolerance,
+            max_iterations: p.max_iterations,
+            max_step: p.max_step,
+            max_error_step,
+        }
+    }
+
+    /// Targets in the root's space (for retrieval), from the anchor-space ones.
+    fn root_space_targets(&self) -> Vec<DVec3> {
+        let root_from_anchor = self.root_in_anchor.inverse();
+        self.scratch
+            .local_targets
+            .iter()
+            .map(|&t| root_from_anchor.point(t))
+            .collect()
+    }
+
+    fn step_nearest(&mut self) -> Solution {
+        let targets = self.root_space_targets();
+        let best = if targets.len() == 1 {
+            Some(self.db.nearest(targets[0]))
+        } else {
+            self.field.index.nearest(&targets)
+        };
+        let Some(best) = best else {
+            return Solution::default();
+        };
         let stored = self.db.rotations(best.pose as usize);
         for &j in &self.field.moved {
             self.rotations[j] = stored[j].normalize();
@@ -246,53 +475,76 @@ impl Solver {
         }
     }
 
-    fn step_dls(&mut self, target: DVec3) -> Solution {
-        let base = self.forward_root_space(self.chain.base);
-        let params = self.dls_params();
-        let report = self
-            .chain
-            .solve(&base, &mut self.rotations, target, &params, |_| 1.0);
+    fn step_dls(&mut self) -> Solution {
+        if let Some((chain, reach)) = self.single.take() {
+            let base = self.forward_anchor_space(chain.base);
+            let params = self.dls_params();
+            let target = self.scratch.local_targets[0];
+            let report = chain.solve(&base, &mut self.rotations, target, &params, |_| 1.0);
+            self.single = Some((chain, reach));
+            return Solution {
+                iterations: report.iterations,
+                ..Default::default()
+            };
+        }
+        let tasks = self.effector_tasks();
+        let targets = self.scratch.local_targets.clone();
+        let params = self.task_params(self.error_step);
+        let report = self.solve_tasks(&tasks, &targets, None, RootFreedom::default(), &params);
         Solution {
             iterations: report.iterations,
             ..Default::default()
         }
     }
 
-    /// Keeps the world target and refreshes the path seen from the current root.
-    fn remember(&mut self, target: DVec3) {
-        if self.lags.is_empty() {
-            let dt = self.settings.frame_time_s;
-            self.lags = self
-                .field
-                .lags_s
-                .iter()
-                .map(|&s| ((s / dt).round() as usize).max(1))
-                .collect();
-        }
-        let keep = self.lags.iter().copied().max().unwrap_or(0) + 1;
-        self.past_targets.push_back(target);
-        while self.past_targets.len() > keep {
-            self.past_targets.pop_front();
-        }
-        let root_from_world = self.world_from_root.inverse();
-        let newest = self.past_targets.len() - 1;
-        self.scratch.history.clear();
-        for &lag in &self.lags {
-            let past = self.past_targets[newest.saturating_sub(lag)];
-            self.scratch.history.push(root_from_world.point(past));
-        }
+    fn effector_tasks(&self) -> Vec<Task> {
+        self.effectors
+            .joints
+            .iter()
+            .zip(&self.effectors.weights)
+            .map(|(&effector, &weight)| Task { effector, weight })
+            .collect()
     }
 
-    fn step_apf(&mut self, target: DVec3) -> Solution {
+    /// The multi-effector IK on the current state; `joints` defaults to the dls joints.
+    fn solve_tasks(
+        &mut self,
+        tasks: &[Task],
+        targets: &[DVec3],
+        joints: Option<&TaskJoints>,
+        freedom: RootFreedom,
+        params: &TaskParams,
+    ) -> tasks::TaskReport {
+        let up = self.db.skeleton().up().vector();
+        let mut body = Body {
+            skeleton: self.db.skeleton(),
+            below_root: &self.below_root,
+            rotations: &mut self.rotations,
+            translations: &self.translations,
+            root: &mut self.root_in_anchor,
+        };
+        let joints = joints.unwrap_or(&self.dls_joints);
+        tasks::solve(
+            &mut body,
+            tasks,
+            targets,
+            joints,
+            freedom,
+            up,
+            params,
+            &mut self.scratch.tasks,
+        )
+    }
+
+    fn step_apf(&mut self, solve_root: bool) -> Solution {
+        let s = ApfNumbers::of(&self.settings);
         let cm = self.db.skeleton().cm_per_unit();
-        let s = self.settings.clone();
-        // Where the body is now: shape joints for closeness, the arm's extension for singularity.
-        world_from_joints(
-            self.db.skeleton().parents(),
-            &self.rotations,
-            &self.translations,
-            &mut self.scratch.frames,
-        );
+        let dt = s.frame_time_s;
+        let fresh = self.fresh;
+        self.scratch.previous.clone_from(&self.rotations);
+        // Where the body is now, in the root's space: shape joints for closeness, the arms'
+        // extension for singularity.
+        self.forward_root_space();
         let frames = &self.scratch.frames;
         self.scratch.shape.clear();
         self.scratch.shape.extend(
@@ -301,15 +553,23 @@ impl Solver {
                 .iter()
                 .map(|&j| frames[j].translation),
         );
-        let singularity = self.arm.map_or(0.0, |(upper, reach)| {
-            let extension = (frames[self.chain.effector].translation - frames[upper].translation)
-                .length()
-                / reach;
-            arm_singularity(extension)
-        });
-        self.retrieve(target);
+        let singularity = self
+            .limbs
+            .iter()
+            .zip(&self.effectors.joints)
+            .filter_map(|(limb, &e)| {
+                limb.map(|(base, reach)| {
+                    (frames[e].translation - frames[base].translation).length() / reach
+                })
+            })
+            .map(arm_singularity)
+            .fold(0.0, f64::max);
+        let targets = self.root_space_targets();
+        let m = targets.len() as f64;
+        let radius = s.radius_cm / cm * m.sqrt();
+        self.retrieve(&targets, radius);
         let params = ImportanceParams {
-            radius: s.radius_cm / cm,
+            radius,
             pose_sigma: s.pose_sigma_cm / cm,
             history_sigma: s.history_sigma_cm / cm,
             singularity,
@@ -326,22 +586,29 @@ impl Solver {
         );
         // The first step after a reset has no previous frame to stay smooth with: it goes all
         // the way to the blended candidates.
-        let (rate, speed, chain_speed) = if std::mem::take(&mut self.fresh) {
-            (1.0, f64::INFINITY, f64::INFINITY)
+        let (rate, body_speed, chain_speed, spine_speed) = if fresh {
+            (1.0, f64::INFINITY, f64::INFINITY, f64::INFINITY)
         } else {
-            let rate = 1.0 - (-s.frame_time_s / s.field_time_constant_s).exp();
-            (rate, s.max_field_speed_deg_s, s.max_chain_field_speed_deg_s)
+            let rate = 1.0 - (-dt / s.field_time_constant_s).exp();
+            (
+                rate,
+                s.max_field_speed_deg_s,
+                s.max_chain_field_speed_deg_s,
+                s.max_spine_ik_speed_deg_s,
+            )
         };
-        let dt = s.frame_time_s;
-        let in_chain = |j: usize| self.reach_chain.joints.contains(&j);
-        let (max_body, max_chain) = ((speed * dt).to_radians(), (chain_speed * dt).to_radians());
+        let (max_body, max_chain) = (
+            (body_speed * dt).to_radians(),
+            (chain_speed * dt).to_radians(),
+        );
+        let mask = &self.ik_mask;
         pull(
             &mut self.rotations,
             &self.field,
             &self.scratch.weights,
             rate,
             max_body,
-            |j| !in_chain(j),
+            |j| !mask[j],
         );
         pull(
             &mut self.rotations,
@@ -349,68 +616,278 @@ impl Solver {
             &self.scratch.weights,
             rate,
             max_chain,
-            in_chain,
+            |j| mask[j],
         );
-        let base = self.forward_root_space(self.reach_chain.base);
-        let mut params = self.dls_params();
-        // The spine only helps the arm, and slowly; out of reach the body stretches toward the
-        // target rather than folding itself to chase it.
-        params.clamp_to_reach = true;
-        let spine = self.reach_chain.joints.len() - self.chain.joints.len();
-        let spine_travel = (s.max_spine_ik_speed_deg_s * dt).to_radians();
-        params.max_travel[..spine].fill(if chain_speed.is_finite() {
-            spine_travel
-        } else {
-            f64::INFINITY
-        });
+        if solve_root {
+            self.pull_root(rate, max_body);
+        }
+        let spine_travel = (spine_speed * dt).to_radians();
         let (far, blend) = (s.ik_gain_far, s.ik_blend_cm / cm);
-        let gain = |error: f64| 1.0 - (1.0 - far) * (error / blend).min(1.0);
-        let report = self
-            .reach_chain
-            .solve(&base, &mut self.rotations, target, &params, gain);
+        let candidates = self.scratch.weights.len();
+        if let Some((arm, reach)) = self.single.take() {
+            let base = self.forward_anchor_space(reach.base);
+            let mut params = self.dls_params();
+            // The spine only helps the arm, and slowly; out of reach the body stretches toward
+            // the target rather than folding itself to chase it.
+            params.clamp_to_reach = true;
+            let spine = reach.joints.len() - arm.joints.len();
+            let ik_travel = if fresh {
+                f64::INFINITY
+            } else {
+                (s.max_ik_speed_deg_s * dt).to_radians()
+            };
+            for (k, &j) in reach.joints.iter().enumerate() {
+                // The speed limit holds for the whole step, the field's share included.
+                let used = crate::math::angle_between(self.scratch.previous[j], self.rotations[j]);
+                let limit = if k < spine {
+                    spine_travel.min(ik_travel)
+                } else {
+                    ik_travel
+                };
+                params.max_travel[k] = (limit - used).max(0.0);
+            }
+            let gain = |error: f64| 1.0 - (1.0 - far) * (error / blend).min(1.0);
+            let target = self.scratch.local_targets[0];
+            let mut report = reach.solve(&base, &mut self.rotations, target, &params, gain);
+            if report.residual > self.settings.catch_up_cm / cm {
+                // The speed limit cost more than a little accuracy: the target moves faster
+                // than smooth motion allows. Meeting it matters more; the rest of the budget runs
+                // unlimited.
+                let hard = if fresh {
+                    f64::INFINITY
+                } else {
+                    (s.max_joint_speed_deg_s * dt).to_radians()
+                };
+                for (k, &j) in reach.joints.iter().enumerate() {
+                    let used =
+                        crate::math::angle_between(self.scratch.previous[j], self.rotations[j]);
+                    params.max_travel[k] = (hard - used).max(0.0);
+                }
+                params.max_iterations = params
+                    .max_iterations
+                    .saturating_sub(report.iterations)
+                    .max(1);
+                let more = reach.solve(&base, &mut self.rotations, target, &params, gain);
+                report = IkReport {
+                    iterations: report.iterations + more.iterations,
+                    residual: more.residual,
+                };
+            }
+            self.single = Some((arm, reach));
+            return Solution {
+                iterations: report.iterations,
+                candidates,
+                ..Default::default()
+            };
+        }
+        let ik_travel = if fresh {
+            f64::INFINITY
+        } else {
+            (s.max_ik_speed_deg_s * dt).to_radians()
+        };
+        let report = self.solve_apf_tasks(solve_root, spine_travel, ik_travel);
         Solution {
             iterations: report.iterations,
-            candidates: self.scratch.weights.len(),
+            candidates,
             ..Default::default()
         }
     }
 
-    /// Candidates around `target`; beyond the reach volume, the stored poses nearest it.
-    fn retrieve(&mut self, target: DVec3) {
-        let radius = self.settings.radius_cm / self.db.skeleton().cm_per_unit();
-        self.db
-            .candidates(target, radius, &mut self.scratch.candidates);
-        if self.scratch.candidates.is_empty() {
-            self.db
-                .nearest_k(target, self.settings.top_k, &mut self.scratch.candidates);
-        }
-    }
-
-    /// Root-space transform of joint `j` in the current pose.
-    fn forward_root_space(&mut self, j: usize) -> Transform {
-        world_from_joints(
-            self.db.skeleton().parents(),
-            &self.rotations,
-            &self.translations,
-            &mut self.scratch.frames,
+    /// Pulls the root's height and tilt toward the candidates' (full-body mode).
+    fn pull_root(&mut self, rate: f64, max_angle: f64) {
+        let Some((tilt, height)) = blended_root(&self.field, &self.scratch.weights) else {
+            return;
+        };
+        let up = self.db.skeleton().up().vector();
+        let current_height = self.root_in_anchor.translation.dot(up);
+        let new_tilt = toward(self.root_in_anchor.rotation, tilt, rate, max_angle);
+        let new_height = current_height + (height - current_height) * rate;
+        self.root_in_anchor = Transform::new(
+            new_tilt,
+            up * new_height + (self.root_in_anchor.translation - up * current_height),
         );
-        self.scratch.frames[j]
     }
 
-    fn effector_root_space(&mut self) -> DVec3 {
-        let e = self.chain.effector;
-        self.forward_root_space(e).translation
+    /// The IK of several effectors (and planted feet, and the root in full-body mode).
+    fn solve_apf_tasks(
+        &mut self,
+        solve_root: bool,
+        spine_travel: f64,
+        ik_travel: f64,
+    ) -> tasks::TaskReport {
+        let mut tasks = self.effector_tasks();
+        let mut targets = self.scratch.local_targets.clone();
+        self.forward_anchor_space(0);
+        let up = self.db.skeleton().up().vector();
+        let anchor = self.anchor;
+        let cm = self.db.skeleton().cm_per_unit();
+        let step_distance = self.settings.step_distance_cm / cm;
+        let dt = self.settings.frame_time_s;
+        let speed = self.settings.step_speed_cm_s / cm;
+        for foot in &mut self.feet {
+            let frames = &self.scratch.frames;
+            let context = FootContext {
+                desired: anchor.point(frames[foot.chain.effector].translation),
+                hip: anchor.point(frames[foot.chain.joints[0]].translation),
+                up,
+                step_distance,
+                speed,
+                dt,
+            };
+            tasks.push(Task {
+                effector: foot.chain.effector,
+                weight: self.settings.planted_foot_weight,
+            });
+            targets.push(anchor.inverse().point(foot.target(&context)));
+        }
+        let (mut joints, is_spine) = self.apf_joints.clone();
+        let head_task = self
+            .db
+            .skeleton()
+            .roles()
+            .head
+            .is_some_and(|h| self.effectors.joints.contains(&h));
+        // The speed limit holds for the whole step: what the field has turned a joint already
+        // is taken off what the IK may still turn it.
+        for ((travel, spine), &j) in joints.travel.iter_mut().zip(is_spine).zip(&joints.joints) {
+            let used = crate::math::angle_between(self.scratch.previous[j], self.rotations[j]);
+            let limit = if spine && !head_task {
+                spine_travel.min(ik_travel)
+            } else {
+                ik_travel
+            };
+            *travel = (limit - used).max(0.0);
+        }
+        // A slide moves an effector one unit per unit, a joint about a lever's length per radian:
+        // the height weight is scaled by a reach squared so that the two compare whatever the
+        // rig's units.
+        let lever = 10.0 * self.error_step;
+        let freedom = if solve_root {
+            RootFreedom {
+                height: self.settings.root_height_weight * lever * lever,
+                tilt: self.settings.root_tilt_weight,
+                heading: false,
+            }
+        } else {
+            RootFreedom::default()
+        };
+        let params = self.task_params(self.error_step);
+        let mut report = self.solve_tasks(&tasks, &targets, Some(&joints), freedom, &params);
+        if report.residual > self.settings.catch_up_cm / cm {
+            // As for one effector: past a small error, meeting the targets beats the speed limit.
+            let hard = if self.fresh {
+                f64::INFINITY
+            } else {
+                (self.settings.max_joint_speed_deg_s * dt).to_radians()
+            };
+            for (travel, &j) in joints.travel.iter_mut().zip(&joints.joints) {
+                *travel = (hard
+                    - crate::math::angle_between(self.scratch.previous[j], self.rotations[j]))
+                .max(0.0);
+            }
+            let mut rest = params;
+            rest.max_iterations = params
+                .max_iterations
+                .saturating_sub(report.iterations)
+                .max(1);
+            let more = self.solve_tasks(&tasks, &targets, Some(&joints), freedom, &rest);
+            report = tasks::TaskReport {
+                iterations: report.iterations + more.iterations,
+                residual: more.residual,
+            };
+        }
+        report
     }
 
-    /// The effector's world position now.
+    /// Candidates around the targets (root space); beyond the reach volume, the stored poses
+    /// nearest them.
+    fn retrieve(&mut self, targets: &[DVec3], radius: f64) {
+        let out = &mut self.scratch.candidates;
+        if targets.len() == 1 && self.field.effectors[0] == 0 {
+            self.db.candidates(targets[0], radius, out);
+            if out.is_empty() {
+                self.db.nearest_k(targets[0], self.settings.top_k, out);
+            }
+            return;
+        }
+        // Everything within `radius` of the nearest stored pose: the importance kernel's support.
+        let Some(nearest) = self.field.index.nearest(targets) else {
+            out.clear();
+            return;
+        };
+        self.field.index.within(
+            targets,
+            nearest.distance + radius,
+            4 * self.settings.top_k.max(16),
+            out,
+        );
+    }
+
+    /// Anchor-space transforms of the root and below into `scratch.frames`; returns joint `j`'s.
+    fn forward_anchor_space(&mut self, j: usize) -> Transform {
+        let mut frames = std::mem::take(&mut self.scratch.frames);
+        BodyView { s: self }.forward(&mut frames);
+        let t = frames[j];
+        self.scratch.frames = frames;
+        t
+    }
+
+    /// Root-space transforms (the root at identity) into `scratch.frames`.
+    fn forward_root_space(&mut self) {
+        let root = self.root_in_anchor;
+        self.root_in_anchor = Transform::IDENTITY;
+        self.forward_anchor_space(0);
+        self.root_in_anchor = root;
+    }
+
+    /// Residuals of every effector, and the summary.
+    fn measure(&mut self, targets: &[DVec3], solution: &mut Solution) {
+        let world_from_root = self.world_from_root();
+        self.root_forward_world(world_from_root);
+        let cm = self.db.skeleton().cm_per_unit();
+        for (k, (&e, t)) in self.effectors.joints.iter().zip(targets).enumerate() {
+            self.residuals_cm[k] = (self.scratch.frames[e].translation - *t).length() * cm;
+        }
+        solution.residual_cm = self.residuals_cm.iter().copied().fold(0.0, f64::max);
+        solution.reached = solution.residual_cm <= 0.5;
+    }
+
+    fn root_forward_world(&mut self, world_from_root: Transform) {
+        let saved = (self.anchor, self.root_in_anchor);
+        self.anchor = Transform::IDENTITY;
+        self.root_in_anchor = world_from_root;
+        self.forward_anchor_space(0);
+        (self.anchor, self.root_in_anchor) = saved;
+    }
+
+    /// Every effector's distance to its target after the last step, cm.
+    pub fn residuals_cm(&self) -> &[f64] {
+        &self.residuals_cm
+    }
+
+    /// The first effector's world position now.
     pub fn effector_position(&mut self) -> DVec3 {
-        let p = self.effector_root_space();
-        self.world_from_root.point(p)
+        self.effector_positions()[0]
+    }
+
+    /// Every effector's world position now.
+    pub fn effector_positions(&mut self) -> Vec<DVec3> {
+        let world_from_root = self.world_from_root();
+        self.root_forward_world(world_from_root);
+        self.effectors
+            .joints
+            .iter()
+            .map(|&e| self.scratch.frames[e].translation)
+            .collect()
     }
 
     /// The root's world transform now.
     pub fn root(&self) -> Transform {
-        self.world_from_root
+        self.world_from_root()
+    }
+
+    fn world_from_root(&self) -> Transform {
+        self.anchor.mul(&self.root_in_anchor)
     }
 
     /// The candidates that attracted the pose in the last step, with their importance.
@@ -434,7 +911,7 @@ impl Solver {
         // Joints above the root keep their rest transform; the root's local transform is what
         // puts it at world_from_root under them.
         let mut above = vec![Transform::IDENTITY; skeleton.len()];
-        world_from_joints(
+        crate::pose::world_from_joints(
             skeleton.parents(),
             &pose.rotations,
             &pose.translations,
@@ -443,31 +920,68 @@ impl Solver {
         let parent = skeleton
             .parent(root)
             .map_or(Transform::IDENTITY, |p| above[p]);
-        let local = parent.inverse().mul(&self.world_from_root);
+        let local = parent.inverse().mul(&self.world_from_root());
         pose.rotations[root] = local.rotation.normalize();
         pose.translations[root] = local.translation;
         pose
     }
 }
 
-/// Which of the database's effectors the settings name (the first by default).
-fn effector_index(db: &PoseDatabase, settings: &SolverSettings) -> Result<usize> {
-    let skeleton = db.skeleton();
-    let Some(name) = &settings.effector else {
-        return Ok(0);
-    };
-    let joint = resolve_effector(skeleton, name)?;
-    db.effectors()
-        .iter()
-        .position(|&e| e == joint)
-        .ok_or_else(|| {
-            let names: Vec<&str> = db.effectors().iter().map(|&j| skeleton.name(j)).collect();
-            Error::invalid(format!(
-                "effector '{}' is not in this database; its effectors are: {}",
-                skeleton.name(joint),
-                names.join(", ")
-            ))
-        })
+/// The settings a step reads, copied out so the step can borrow the solver mutably.
+#[derive(Clone, Copy)]
+struct ApfNumbers {
+    frame_time_s: f64,
+    radius_cm: f64,
+    pose_sigma_cm: f64,
+    history_sigma_cm: f64,
+    top_k: usize,
+    field_time_constant_s: f64,
+    max_field_speed_deg_s: f64,
+    max_chain_field_speed_deg_s: f64,
+    max_spine_ik_speed_deg_s: f64,
+    max_ik_speed_deg_s: f64,
+    max_joint_speed_deg_s: f64,
+    ik_gain_far: f64,
+    ik_blend_cm: f64,
+}
+
+impl ApfNumbers {
+    fn of(s: &SolverSettings) -> ApfNumbers {
+        ApfNumbers {
+            frame_time_s: s.frame_time_s,
+            radius_cm: s.radius_cm,
+            pose_sigma_cm: s.pose_sigma_cm,
+            history_sigma_cm: s.history_sigma_cm,
+            top_k: s.top_k,
+            field_time_constant_s: s.field_time_constant_s,
+            max_field_speed_deg_s: s.max_field_speed_deg_s,
+            max_chain_field_speed_deg_s: s.max_chain_field_speed_deg_s,
+            max_spine_ik_speed_deg_s: s.max_spine_ik_speed_deg_s,
+            max_ik_speed_deg_s: s.max_ik_speed_deg_s,
+            max_joint_speed_deg_s: s.max_joint_speed_deg_s,
+            ik_gain_far: s.ik_gain_far,
+            ik_blend_cm: s.ik_blend_cm,
+        }
+    }
+}
+
+/// Forward kinematics over the solver's current state (a view that borrows only what it reads).
+struct BodyView<'a> {
+    s: &'a Solver,
+}
+
+impl BodyView<'_> {
+    fn forward(&self, frames: &mut [Transform]) {
+        let s = self.s;
+        let skeleton = s.db.skeleton();
+        let root = skeleton.roles().root;
+        frames[root] = s.root_in_anchor;
+        for &j in &s.below_root {
+            if let Some(p) = skeleton.parent(j) {
+                frames[j] = frames[p].mul(&Transform::new(s.rotations[j], s.translations[j]));
+            }
+        }
+    }
 }
 
 fn check_vector(v: DVec3, what: &str) -> Result<()> {
@@ -482,90 +996,14 @@ fn check_vector(v: DVec3, what: &str) -> Result<()> {
     Ok(())
 }
 
-fn checked_root(root: Transform) -> Result<Transform> {
-    check_vector(root.translation, "root translation")?;
-    let n = root.rotation.length();
-    if !(root.rotation.is_finite() && n > 1e-6) {
+fn checked_transform(t: Transform, what: &str) -> Result<Transform> {
+    check_vector(t.translation, &format!("{what} translation"))?;
+    let n = t.rotation.length();
+    if !(t.rotation.is_finite() && n > 1e-6) {
         return Err(Error::invalid(format!(
-            "root rotation must be a finite non-zero quaternion, got {}",
-            root.rotation
+            "{what} rotation must be a finite non-zero quaternion, got {}",
+            t.rotation
         )));
     }
-    Ok(Transform::new(root.rotation / n, root.translation))
-}
-
-/// `chain` with the spine joints above it (up to the root) prepended at `weight`; the chain itself
-/// when the weight is 0 or there is no spine between.
-fn spine_extended(skeleton: &Skeleton, chain: &Chain, weight: f64) -> Chain {
-    let spine = &skeleton.roles().spine;
-    let first = chain.joints[0];
-    let above: Vec<usize> = spine
-        .iter()
-        .copied()
-        .filter(|&s| skeleton.is_ancestor(s, first) && s != first)
-        .collect();
-    if weight <= 0.0 || above.is_empty() {
-        return chain.clone();
-    }
-    let mut weights = vec![weight; above.len()];
-    weights.extend_from_slice(&chain.weights);
-    Chain::new(skeleton, above[0], chain.effector, &weights).unwrap_or_else(|| chain.clone())
-}
-
-/// The joint whose position, with the effector's, tells how straight the limb is.
-fn upper_arm(skeleton: &Skeleton, effector: usize) -> Option<usize> {
-    let roles = skeleton.roles();
-    [crate::roles::Side::Left, crate::roles::Side::Right]
-        .into_iter()
-        .find_map(|side| {
-            if roles.get(Role::Hand(side)) == Some(effector) {
-                roles.get(Role::UpperArm(side))
-            } else if roles.get(Role::Foot(side)) == Some(effector) {
-                roles.get(Role::Thigh(side))
-            } else {
-                None
-            }
-        })
-}
-
-/// The IK chain of an effector: clavicle to hand for a hand, thigh to foot for a foot, the spine
-/// and neck for the head, else the three joints above it.
-fn effector_chain(skeleton: &Skeleton, effector: usize, clavicle_weight: f64) -> Result<Chain> {
-    let roles = skeleton.roles();
-    let root = roles.root;
-    let mut first = None;
-    let mut weights = vec![];
-    for side in [crate::roles::Side::Left, crate::roles::Side::Right] {
-        if roles.get(Role::Hand(side)) == Some(effector) {
-            first = roles
-                .get(Role::Shoulder(side))
-                .or(roles.get(Role::UpperArm(side)));
-            if roles.get(Role::Shoulder(side)).is_some() {
-                weights = vec![clavicle_weight];
-            }
-        } else if roles.get(Role::Foot(side)) == Some(effector) {
-            first = roles.get(Role::Thigh(side));
-        }
-    }
-    if roles.head == Some(effector) {
-        first = roles.spine.first().copied().or(roles.neck);
-    }
-    let first = first
-        .filter(|&f| f != root && skeleton.is_ancestor(f, effector))
-        .unwrap_or_else(|| {
-            let mut j = effector;
-            for _ in 0..3 {
-                match skeleton.parent(j) {
-                    Some(p) if p != root && skeleton.is_ancestor(root, p) => j = p,
-                    _ => break,
-                }
-            }
-            j
-        });
-    Chain::new(skeleton, first, effector, &weights).ok_or_else(|| {
-        Error::Rig(format!(
-            "effector '{}' has no joints above it to move",
-            skeleton.name(effector)
-        ))
-    })
+    Ok(Transform::new(t.rotation / n, t.translation))
 }

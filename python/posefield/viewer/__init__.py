@@ -1,0 +1,29 @@
+"""The browser viewer (`posefield view`): drag a target, watch the character reach for it.
+
+    >>> from posefield.viewer import Viewer
+    >>> viewer = Viewer("poses.pfdb", port=8080)  # doctest: +SKIP
+    >>> print(viewer.url)  # doctest: +SKIP
+    >>> viewer.serve_forever()  # doctest: +SKIP
+
+Design:
+
+- **One session per browser client.** Each client that connects gets its own `Session` (solver,
+  target, path mode, recording) and its own copy of the character and GUI panel, so two people
+  dragging at once do not fight over one hand. Only the ground grid and the initial camera are
+  shared. A client that reloads the page starts a fresh session.
+- **A loop per session.** A background thread steps the solver at `rate_hz` (120 by default,
+  drift-free) and draws every second step (60 Hz); a frame that is still being sent when the next
+  one is due is skipped, never queued.
+- **Every browser value is validated** (`session.as_position`, `as_number`, `as_choice`) before it
+  reaches the solver: wrong types and non-finite numbers are rejected and the control is put back;
+  finite values out of range are clamped. Exceptions in callbacks and in the loop are logged and
+  the server and the loop keep running.
+
+Modules: `session` (solver state and validation, no viser), `scene` (the solid figure, ghosts,
+ground), `panel` (one client's GUI and wiring), `app` (the server).
+"""
+
+from posefield.viewer.app import Viewer
+from posefield.viewer.session import InvalidMessage, Session, as_choice, as_number, as_position, as_vector3
+
+__all__ = ["InvalidMessage", "Session", "Viewer", "as_choice", "as_number", "as_position", "as_vector3"]

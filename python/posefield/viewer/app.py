@@ -1,0 +1,168 @@
+"""The viewer's server: a viser server, the shared ground and camera, one `ClientView` per browser."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import logging
+import threading
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from posefield._core import PoseDatabase, Solver
+from posefield.reach import frame_axes
+from posefield.viewer.panel import ClientView
+from posefield.viewer.scene import Rig, add_ground
+from posefield.viewer.session import Session
+
+log = logging.getLogger("posefield.viewer")
+
+
+class Viewer:
+    """A browser viewer of `db`: each client that connects gets its own session (solver, target,
+    path, recording) and its own copy of the character; the ground is shared.
+
+    >>> viewer = Viewer(PoseDatabase.load("poses.pfdb"), port=0)  # doctest: +SKIP
+    >>> print(viewer.url)  # doctest: +SKIP
+    >>> viewer.serve_forever()  # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        db: PoseDatabase | str | Path,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        method: str = "apf",
+        effector: str | None = None,
+        rate_hz: float = 120.0,
+        draw_hz: float = 60.0,
+        attribution: str | None = None,
+        label: str = "posefield",
+    ) -> None:
+        import viser
+
+        self.db = db if isinstance(db, PoseDatabase) else PoseDatabase.load(Path(db))
+        self.method = method
+        self.effector = effector
+        self.rate_hz = rate_hz
+        self.draw_hz = draw_hz
+        self.attribution = attribution
+        Session(self.db, method=method, effector=effector)  # fail here, not per client, on bad settings
+        self.rig = Rig(self.db.skeleton)
+        self.model_positions = np.asarray(self.db.model_positions)
+        self._views: dict[int, ClientView] = {}
+        self._lock = threading.Lock()
+        self._closed = False
+        # A session may draw once more after its browser left; viser warns about each such write.
+        warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
+        with contextlib.redirect_stdout(io.StringIO()):  # viser's own banner: we print the URL ourselves
+            self.server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
+        add_ground(self.server.scene, self.db.skeleton.up, self.rig.metres_per_unit)
+        self._place_camera()
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+
+    @property
+    def host(self) -> str:
+        return self.server.get_host()
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.host
+        shown = "localhost" if host in ("127.0.0.1", "0.0.0.0", "::", "") else host
+        return f"http://{shown}:{self.port}"
+
+    # ---- server-side state, for tests and tools ---------------------------------------------
+
+    def sessions(self) -> dict[int, Session]:
+        """The session of each connected client, by viser client id."""
+        with self._lock:
+            return {cid: view.session for cid, view in self._views.items()}
+
+    def views(self) -> dict[int, ClientView]:
+        with self._lock:
+            return dict(self._views)
+
+    def wait_for_sessions(self, count: int = 1, timeout: float = 30.0) -> list[Session]:
+        """Blocks until `count` clients are connected; returns their sessions."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            sessions = self.sessions()
+            if len(sessions) >= count:
+                return list(sessions.values())
+            time.sleep(0.05)
+        raise TimeoutError(f"{len(self.sessions())} of {count} clients connected after {timeout:g} s")
+
+    def hand_position_cm(self, client_id: int) -> np.ndarray:
+        """The effector's world position of a client's session, in cm."""
+        return self.sessions()[client_id].effector_position() * self.db.skeleton.cm_per_unit
+
+    def target_cm(self, client_id: int) -> np.ndarray:
+        return self.sessions()[client_id].target() * self.db.skeleton.cm_per_unit
+
+    # ---- life cycle ------------------------------------------------------------------------
+
+    def serve_forever(self) -> None:
+        """Runs until interrupted (Ctrl-C), then stops cleanly."""
+        try:
+            while not self._closed:
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.stop()
+
+    def stop(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        with self._lock:
+            views, self._views = list(self._views.values()), {}
+        for view in views:
+            view.close()
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server.stop()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.stop()
+
+    # ---- internals -------------------------------------------------------------------------
+
+    def _connect(self, client: Any) -> None:
+        try:
+            view = ClientView(self, client)
+        except Exception:  # one client failing to set up must not stop the server
+            log.exception("client %s: could not set up its session", client.client_id)
+            return
+        with self._lock:
+            if self._closed:
+                view.close()
+                return
+            self._views[client.client_id] = view
+
+    def _disconnect(self, client: Any) -> None:
+        with self._lock:
+            view = self._views.pop(client.client_id, None)
+        if view is not None:
+            view.close()
+
+    def _place_camera(self) -> None:
+        """Looking at the character from its front, on its right-hand side, from chest height."""
+        side, up, forward = frame_axes(self.db)
+        hips = np.asarray(Solver(self.db).root[:3]) * self.rig.metres_per_unit
+        look_at = hips + 0.2 * up
+        cam = self.server.initial_camera
+        cam.look_at = tuple(float(v) for v in look_at)
+        cam.position = tuple(float(v) for v in look_at + 1.9 * forward - 0.8 * side + 0.3 * up)

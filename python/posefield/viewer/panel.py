@@ -1,0 +1,237 @@
+"""One browser client: its session, its figure in its own scene, its GUI panel and the wiring.
+
+Every GUI and gizmo callback goes through `guarded`: a value the session rejects is logged and the
+control is put back to the session's state; any other error is logged too. No callback can take the
+server or the session's loop down.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from posefield.viewer.scene import Figure
+from posefield.viewer.session import METHODS, PATHS, Frame, InvalidMessage, Session, root_to_world
+
+if TYPE_CHECKING:
+    import viser
+
+    from posefield.viewer.app import Viewer
+
+log = logging.getLogger("posefield.viewer")
+
+RECORDING_NAME = "posefield-recording.bvh"
+STATUS_HZ = 8.0
+
+
+class ClientView:
+    """The per-client part of the viewer; `session` is the solver state tests read."""
+
+    def __init__(self, viewer: Viewer, client: viser.ClientHandle) -> None:
+        self.viewer = viewer
+        self.client = client
+        self.skeleton = viewer.db.skeleton
+        self.session = Session(
+            viewer.db,
+            method=viewer.method,
+            effector=viewer.effector,
+            rate_hz=viewer.rate_hz,
+            draw_hz=viewer.draw_hz,
+            on_frame=self._on_frame,
+            name=f"client {client.client_id}",
+        )
+        self.m = viewer.rig.metres_per_unit
+        self._local = threading.local()  # .syncing: we are setting controls ourselves, on this thread
+        self._callback_lock = threading.RLock()  # one callback of this client at a time
+        self._status_at = 0.0
+        self.frames_drawn = 0
+        self._rate = (time.perf_counter(), 0, 0.0)
+        first = self.session.step()
+        self.figure = Figure(client.scene, viewer.rig, first.positions, self.skeleton.joint(first.effector))
+        self.gizmo = client.scene.add_transform_controls(
+            "/posefield/target",
+            scale=0.22,
+            disable_rotations=True,
+            depth_test=False,
+            position=tuple(self.session.target_centre() * self.m),
+        )
+        self.gizmo.on_update(self.guarded(self._on_gizmo))
+        self._build_gui(client.gui)
+        self.session.start()
+
+    # ---- GUI -------------------------------------------------------------------------------
+
+    def _build_gui(self, gui: Any) -> None:
+        s = self.session
+        gui.add_markdown("**posefield**: drag the gizmo; the hand follows in a natural pose.")
+        self.method = gui.add_dropdown("Method", METHODS, initial_value=s.method)
+        self.method.on_update(self.guarded(lambda e: s.set_method(self.method.value)))
+        labels = list(s.effectors)
+        self.effector = gui.add_dropdown("Effector", labels, initial_value=s.effector, disabled=len(labels) < 2)
+        self.effector.on_update(self.guarded(lambda e: s.set_effector(self.effector.value)))
+        self.ghosts = gui.add_checkbox("Show candidate poses", initial_value=True)
+        self.ghosts.on_update(self.guarded(lambda e: self.figure.show_ghosts(self.ghosts.value is True)))
+        with gui.add_folder("Target (cm)"):
+            centre = s.target_centre() * s.cm_per_unit
+            self.target_boxes = [
+                gui.add_number(f"Target {axis}", initial_value=round(float(v), 1), step=0.5)
+                for axis, v in zip("xyz", centre, strict=True)
+            ]
+        for axis, box in enumerate(self.target_boxes):
+            box.on_update(self.guarded(functools.partial(self._on_target_box, axis)))
+        with gui.add_folder("Path"):
+            self.path = gui.add_dropdown("Path", PATHS, initial_value="off")
+            self.period = gui.add_slider("Period (s)", min=1.0, max=20.0, step=0.5, initial_value=4.0)
+            self.size = gui.add_slider("Size (cm)", min=5.0, max=100.0, step=1.0, initial_value=30.0)
+        self.path.on_update(self.guarded(lambda e: s.set_path(self.path.value)))
+        self.period.on_update(self.guarded(lambda e: s.set_path_period(self.period.value)))
+        self.size.on_update(self.guarded(lambda e: s.set_path_size(self.size.value)))
+        self.status = gui.add_markdown("")
+        with gui.add_folder("Recording"):
+            self.record = gui.add_button("Record", color="red")
+            self.recorded = gui.add_markdown("nothing recorded")
+            self.download = gui.add_button("Download BVH", disabled=True)
+        self.record.on_click(self.guarded(self._on_record))
+        self.download.on_click(self.guarded(self._on_download))
+        self.reset = gui.add_button("Reset")
+        self.reset.on_click(self.guarded(self._on_reset))
+        if self.viewer.attribution:
+            gui.add_markdown(self.viewer.attribution)
+
+    def guarded(self, fn: Callable[[Any], Any]) -> Callable[[Any], None]:
+        """A callback that never raises: rejected values are logged and the GUI restored."""
+
+        @functools.wraps(fn)
+        def callback(event: Any) -> None:
+            if getattr(self._local, "syncing", False):
+                return
+            with self._callback_lock:
+                try:
+                    fn(event)
+                except InvalidMessage as e:
+                    log.warning("client %s: rejected a value: %s", self.client.client_id, e)
+                    self._restore()
+                    self.session.rejected += 1  # counted once the controls are back
+                except Exception:  # a callback must never take the server down
+                    log.exception("client %s: callback %s failed", self.client.client_id, fn)
+                    self._restore()
+
+        return callback
+
+    def _restore(self) -> None:
+        """Puts every control back to the session's state (after a rejected or clamped value)."""
+        self._local.syncing = True
+        try:
+            s = self.session
+            self.method.value = s.method
+            self.effector.value = s.effector
+            self.path.value = s.path
+            self.period.value = float(np.clip(s.path_period_s, self.period.min, self.period.max))
+            self.size.value = float(np.clip(s.path_size_cm, self.size.min, self.size.max))
+            self._show_target(s.target_centre(), gizmo=True)
+        except Exception:
+            log.exception("client %s: could not restore the GUI", self.client.client_id)
+        finally:
+            self._local.syncing = False
+
+    def _show_target(self, point: np.ndarray, gizmo: bool) -> None:
+        was, self._local.syncing = getattr(self._local, "syncing", False), True
+        try:
+            for box, v in zip(self.target_boxes, point * self.session.cm_per_unit, strict=True):
+                box.value = round(float(v), 1)
+            if gizmo:
+                self.gizmo.position = tuple(float(v) for v in point * self.m)
+        finally:
+            self._local.syncing = was
+
+    # ---- callbacks -------------------------------------------------------------------------
+
+    def _on_gizmo(self, event: Any) -> None:
+        raw = self.gizmo.position
+        point = self.session.set_target(raw, unit="m")
+        clamped = not np.allclose(point * self.m, np.asarray(raw, dtype=float), atol=1e-6)
+        self._show_target(point, gizmo=clamped)
+
+    def _on_target_box(self, axis: int, event: Any) -> None:
+        point = self.session.set_target_axis(axis, self.target_boxes[axis].value)
+        self._show_target(point, gizmo=True)
+
+    def _on_record(self, event: Any) -> None:
+        s = self.session
+        if s.recording:
+            s.stop_recording()
+        else:
+            s.start_recording()
+        self.record.label = "Stop recording" if s.recording else "Record"
+
+    def _on_download(self, event: Any) -> None:
+        motion = self.session.recording_motion()
+        if motion is None:
+            self.client.add_notification("Nothing recorded", "Press Record first.", auto_close_seconds=4.0)
+            return
+        self.client.send_file_download(RECORDING_NAME, motion.to_bvh().encode(), save_immediately=True)
+
+    def _on_reset(self, event: Any) -> None:
+        self.session.reset()
+        self._restore()
+
+    # ---- drawing (from the session's loop thread) -----------------------------------------
+
+    def _on_frame(self, frame: Frame) -> None:
+        """Called by the session's loop for every drawn step (never two at once)."""
+        with self.client.atomic():  # one window: bones, joints and ghosts move together
+            self._draw(frame)
+        self.frames_drawn += 1
+        now = time.perf_counter()
+        if now - self._status_at >= 1.0 / STATUS_HZ:
+            self._status_at = now
+            self._update_status(frame, now)
+
+    def _draw(self, frame: Frame) -> None:
+        effector = self.skeleton.joint(frame.effector)
+        self.figure.draw(frame.positions, frame.target, frame.reached, effector)
+        indices, weights = frame.candidates
+        if len(indices):
+            model = self.viewer.model_positions[indices]
+            world = root_to_world(frame.root, model.reshape(-1, 3)).reshape(model.shape)
+            self.figure.draw_ghosts(world, np.asarray(weights))
+        else:
+            self.figure.draw_ghosts(np.zeros((0, len(frame.positions), 3)), np.zeros(0))
+
+    def _update_status(self, frame: Frame, now: float) -> None:
+        t0, steps0, rate = self._rate
+        if now - t0 >= 1.0:
+            rate = (self.session.steps - steps0) / (now - t0)
+            self._rate = (now, self.session.steps, rate)
+        reach = (
+            f"**Effector error** {frame.residual_cm:.2f} cm: within reach"
+            if frame.reached
+            else f"**OUT OF REACH**: {frame.residual_cm:.1f} cm short"
+        )
+        indices, weights = frame.candidates
+        order = np.argsort(-np.asarray(weights))[:4]
+        candidates = ", ".join(f"#{indices[i]} ({weights[i]:.2f})" for i in order) or "none"
+        solver = f"Solver: {rate:.0f} steps/s, {self.session.method}"
+        self.status.content = f"{reach}  \nCandidate poses (importance): {candidates}  \n{solver}"
+        s = self.session
+        seconds = s.recorded_frames * s.record_frame_time
+        text = (
+            f"{'recording: ' if s.recording else ''}{seconds:.1f} s recorded"
+            if s.recorded_frames
+            else "nothing recorded"
+        )
+        if self.recorded.content != text:
+            self.recorded.content = text
+        if self.download.disabled != (s.recorded_frames == 0):
+            self.download.disabled = s.recorded_frames == 0
+        if not s.recording and self.record.label != "Record":
+            self.record.label = "Record"
+
+    def close(self) -> None:
+        self.session.stop()

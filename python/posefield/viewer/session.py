@@ -1,0 +1,408 @@
+"""One browser client's solver state, and the validation of every value that comes from a browser.
+
+A `Session` owns a solver, the target (a point the user drags, or a path around it), an optional
+recording, and a background loop that steps the solver at `rate_hz` and hands every `draw_every`-th
+step to a draw callback. It knows nothing about viser: the app wires GUI callbacks to its setters
+and draws what it reports, and tests drive it directly.
+
+Every setter validates its input first (`as_position`, `as_number`, `as_choice`): wrong types and
+non-finite numbers raise `InvalidMessage` and change nothing; finite numbers out of range are
+clamped. The loop catches and logs any error of a step and keeps running.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import numbers
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from posefield._core import Motion, PoseDatabase, PosefieldError, Solver
+from posefield.reach import frame_axes
+
+log = logging.getLogger("posefield.viewer")
+
+METHODS = ("apf", "dls", "nearest")
+PATHS = ("off", "circle", "figure8")
+#: Targets are clamped to a box of this half-size (cm) around the character root.
+TARGET_BOX_CM = 300.0
+PERIOD_RANGE_S = (0.5, 60.0)
+SIZE_RANGE_CM = (2.0, 200.0)
+#: The loop catches up on steps it is late for, up to this much lateness.
+MAX_LAG_S = 0.1
+#: Recording stops by itself after this long.
+MAX_RECORD_S = 300.0
+
+
+class InvalidMessage(ValueError):
+    """A value from a browser that was rejected (wrong type, not finite, unknown choice)."""
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+
+def as_number(value: Any, lo: float, hi: float) -> float:
+    """A finite real number clamped to [lo, hi]; anything else raises InvalidMessage."""
+    if not _is_number(value):
+        raise InvalidMessage(f"expected a number, got {type(value).__name__} {value!r:.40}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InvalidMessage(f"expected a finite number, got {v}")
+    return min(max(v, lo), hi)
+
+
+def as_vector3(value: Any) -> np.ndarray:
+    """Three finite real numbers (any sequence or array); anything else raises InvalidMessage."""
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray):
+        raise InvalidMessage(f"expected three numbers, got {type(value).__name__} {value!r:.40}")
+    items = list(value.tolist() if isinstance(value, np.ndarray) else value)
+    if len(items) != 3 or not all(_is_number(v) for v in items):
+        raise InvalidMessage(f"expected three numbers, got {value!r:.60}")
+    v = np.array(items, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise InvalidMessage(f"expected finite numbers, got {v.tolist()}")
+    return v
+
+
+def as_position(value: Any, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, bool]:
+    """A point clamped to the box [lo, hi], and whether it had to be clamped."""
+    v = as_vector3(value)
+    clamped = np.clip(v, lo, hi)
+    return clamped, bool(np.any(clamped != v))
+
+
+def as_choice(value: Any, choices: Sequence[str]) -> str:
+    """One of `choices`; anything else raises InvalidMessage listing them."""
+    if not isinstance(value, str) or value not in choices:
+        raise InvalidMessage(f"{value!r:.40} is not a choice; choices are: {', '.join(choices)}")
+    return value
+
+
+def effector_labels(db: PoseDatabase) -> dict[str, str]:
+    """Dropdown label -> joint name for each effector of the database (its role where it has one)."""
+    by_joint = {joint: role for role, joint in db.skeleton.roles.items() if isinstance(joint, str)}
+    return {by_joint.get(joint, joint): joint for joint in db.effectors}
+
+
+@dataclass
+class Frame:
+    """What a draw callback gets: world positions (joints, 3) and the step's outcome, rig units."""
+
+    positions: np.ndarray
+    root: np.ndarray
+    target: np.ndarray
+    effector: str
+    residual_cm: float
+    reached: bool
+    candidates: tuple[np.ndarray, np.ndarray]
+    step: int
+
+
+class Session:
+    """The solver state of one client, stepped by a background loop at `rate_hz`."""
+
+    def __init__(
+        self,
+        db: PoseDatabase,
+        *,
+        method: str = "apf",
+        effector: str | None = None,
+        rate_hz: float = 120.0,
+        draw_hz: float = 60.0,
+        on_frame: Callable[[Frame], None] | None = None,
+        name: str = "session",
+    ) -> None:
+        self.db = db
+        self.name = name
+        self.cm_per_unit = db.skeleton.cm_per_unit
+        self.rate_hz = float(rate_hz)
+        self.draw_every = max(1, round(rate_hz / draw_hz))
+        self.on_frame = on_frame
+        self.effectors = effector_labels(db)
+        self._lock = threading.RLock()
+        self._method = as_choice(method, METHODS)
+        label = next(iter(self.effectors)) if effector is None else self._effector_label(effector)
+        self._effector = label
+        self._solver = self._new_solver()
+        root = np.asarray(self._solver.root[:3])
+        half = TARGET_BOX_CM / self.cm_per_unit
+        self.box = (root - half, root + half)
+        self._side, self._up, _ = frame_axes(db)
+        self._centre = self._default_centre()
+        self._target = self._centre.copy()
+        self._path = "off"
+        self._period_s = 4.0
+        self._size_cm = 30.0
+        self._phase = 0.0
+        self._recording = False
+        self._rotations: list[np.ndarray] = []
+        self._translations: list[np.ndarray] = []
+        self.steps = 0
+        self.errors = 0
+        self.rejected = 0
+        self._last: Frame | None = None
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # ---- validated setters (called from GUI callbacks) -------------------------------------
+
+    def set_target(self, value: Any, unit: str = "rig") -> np.ndarray:
+        """Moves the target (the path centre in path mode); `unit` is rig, cm or m. Returns the
+        accepted point in rig units (clamped to the box around the character)."""
+        scale = {"rig": 1.0, "cm": 1.0 / self.cm_per_unit, "m": 100.0 / self.cm_per_unit}[unit]
+        finite = np.clip(as_vector3(value), -1e12, 1e12)  # so that scaling cannot overflow
+        point, _ = as_position(finite * scale, *self.box)
+        with self._lock:
+            self._centre = point
+            if self._path == "off":
+                self._target = point.copy()
+        return point
+
+    def set_target_axis(self, axis: int, value_cm: Any) -> np.ndarray:
+        """Moves one coordinate of the target, in cm (the GUI's number boxes)."""
+        if axis not in (0, 1, 2):
+            raise InvalidMessage(f"axis {axis!r} is not 0, 1 or 2")
+        v = as_number(value_cm, -1e9, 1e9)
+        with self._lock:
+            point = self._centre * self.cm_per_unit
+            point[axis] = v
+        return self.set_target(point, unit="cm")
+
+    def set_method(self, value: Any) -> str:
+        method = as_choice(value, METHODS)
+        with self._lock:
+            if method != self._method:
+                self._method = method
+                self._swap_solver()
+        return method
+
+    def set_effector(self, value: Any) -> str:
+        label = as_choice(value, list(self.effectors))
+        with self._lock:
+            if label != self._effector:
+                self._effector = label
+                self._swap_solver()
+        return label
+
+    def set_path(self, value: Any) -> str:
+        path = as_choice(value, PATHS)
+        with self._lock:
+            self._path = path
+            self._phase = 0.0
+            if path == "off":
+                self._target = self._centre.copy()
+        return path
+
+    def set_path_period(self, value: Any) -> float:
+        with self._lock:
+            self._period_s = as_number(value, *PERIOD_RANGE_S)
+            return self._period_s
+
+    def set_path_size(self, value: Any) -> float:
+        with self._lock:
+            self._size_cm = as_number(value, *SIZE_RANGE_CM)
+            return self._size_cm
+
+    def reset(self) -> None:
+        """Back to the start: default pose, target at the middle of the reach volume, no path."""
+        with self._lock:
+            self._solver.reset()
+            self._path = "off"
+            self._centre = self._default_centre()
+            self._target = self._centre.copy()
+
+    # ---- recording ------------------------------------------------------------------------
+
+    def start_recording(self) -> None:
+        with self._lock:
+            self._rotations, self._translations = [], []
+            self._recording = True
+
+    def stop_recording(self) -> None:
+        with self._lock:
+            self._recording = False
+
+    @property
+    def recording(self) -> bool:
+        return self._recording
+
+    @property
+    def recorded_frames(self) -> int:
+        return len(self._rotations)
+
+    @property
+    def record_frame_time(self) -> float:
+        return self.draw_every / self.rate_hz
+
+    def recording_motion(self) -> Motion | None:
+        """The frames recorded so far as a motion (None when there are none)."""
+        with self._lock:
+            if not self._rotations:
+                return None
+            rotations, translations = np.stack(self._rotations), np.stack(self._translations)
+        return Motion(self.db.skeleton, rotations, translations, self.record_frame_time)
+
+    # ---- state (for the GUI and for tests) --------------------------------------------------
+
+    @property
+    def method(self) -> str:
+        return self._method
+
+    @property
+    def effector(self) -> str:
+        """The effector's dropdown label (a role such as right_hand, or a joint name)."""
+        return self._effector
+
+    @property
+    def effector_joint(self) -> str:
+        return self.effectors[self._effector]
+
+    @property
+    def path(self) -> str:
+        return self._path
+
+    @property
+    def path_period_s(self) -> float:
+        return self._period_s
+
+    @property
+    def path_size_cm(self) -> float:
+        return self._size_cm
+
+    def target(self) -> np.ndarray:
+        """The target of the last step (world, rig units)."""
+        with self._lock:
+            return self._target.copy()
+
+    def target_centre(self) -> np.ndarray:
+        """Where the user put the target (the path centre in path mode), world, rig units."""
+        with self._lock:
+            return self._centre.copy()
+
+    def effector_position(self) -> np.ndarray:
+        """The effector's world position after the last step, rig units."""
+        with self._lock:
+            return np.asarray(self._solver.effector_position, dtype=float)
+
+    def last_frame(self) -> Frame | None:
+        return self._last
+
+    # ---- stepping -------------------------------------------------------------------------
+
+    def step(self) -> Frame:
+        """One solver step at the current target; records and returns the frame."""
+        dt = 1.0 / self.rate_hz
+        with self._lock:
+            if self._path != "off":
+                self._phase = (self._phase + 2 * math.pi * dt / self._period_s) % (2 * math.pi)
+                self._target = np.clip(self._path_point(self._phase), *self.box)
+            pose = self._solver.step(self._target)
+            info = self._solver.last_step or {}
+            self.steps += 1
+            if self._recording and self.steps % self.draw_every == 0:
+                self._rotations.append(pose.rotations)
+                self._translations.append(pose.translations)
+                if len(self._rotations) * self.record_frame_time >= MAX_RECORD_S:
+                    self._recording = False
+            frame = Frame(
+                positions=pose.positions("world"),
+                root=np.asarray(self._solver.root, dtype=float),
+                target=self._target.copy(),
+                effector=self.effector_joint,
+                residual_cm=float(info.get("residual_cm", 0.0)),
+                reached=bool(info.get("reached", True)),
+                candidates=self._solver.candidates,
+                step=self.steps,
+            )
+        self._last = frame
+        return frame
+
+    def start(self) -> None:
+        """Starts the background loop (idempotent)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._loop, name=f"posefield-{self.name}", daemon=True)
+            self._thread.start()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout)
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def _loop(self) -> None:
+        period = 1.0 / self.rate_hz
+        next_tick = time.perf_counter()
+        while not self._stop.is_set():
+            try:
+                frame = self.step()
+                if self.on_frame is not None and frame.step % self.draw_every == 0:
+                    self.on_frame(frame)
+            except Exception:  # the loop must survive anything one step does
+                self.errors += 1
+                if self.errors <= 5 or self.errors % 1000 == 0:
+                    log.exception(
+                        "%s: step %d failed (%d errors so far); continuing", self.name, self.steps, self.errors
+                    )
+            next_tick += period
+            delay = next_tick - time.perf_counter()
+            if delay > 0:
+                self._stop.wait(delay)
+            elif delay < -MAX_LAG_S:
+                next_tick = time.perf_counter()  # fell far behind (a stall): do not try to catch up
+
+    # ---- internals ------------------------------------------------------------------------
+
+    def _effector_label(self, effector: str) -> str:
+        if effector in self.effectors:
+            return effector
+        for label, joint in self.effectors.items():
+            if joint == effector:
+                return label
+        raise PosefieldError(f"effector '{effector}' is not one of the database's: {', '.join(self.effectors)}")
+
+    def _new_solver(self) -> Solver:
+        return Solver(self.db, self._method, effector=self.effector_joint, frame_time_s=1.0 / self.rate_hz)
+
+    def _swap_solver(self) -> None:
+        """A new solver for the new method or effector, continuing from the current pose."""
+        pose = self._solver.pose
+        self._solver = self._new_solver()
+        self._solver.reset(pose)
+
+    def _default_centre(self) -> np.ndarray:
+        """The middle of the effector's reach volume (what `posefield reach` centres its shapes on)."""
+        column = list(self.db.effectors).index(self.effector_joint)
+        mean = self.db.effector_positions[:, column].mean(axis=0)
+        root = np.asarray(self._solver.root, dtype=float)
+        return np.clip(root_to_world(root, mean[None])[0], *self.box)
+
+    def _path_point(self, phase: float) -> np.ndarray:
+        half = self._size_cm / 2 / self.cm_per_unit
+        if self._path == "circle":
+            a, b = math.cos(phase), math.sin(phase)
+        else:
+            a, b = math.sin(phase), math.sin(2 * phase) / 2
+        return self._centre + half * (a * self._side + b * self._up)
+
+
+def root_to_world(root: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Points (n, 3) in the root's space -> world, for a root (x, y, z, qx, qy, qz, qw)."""
+    t, (x, y, z, w) = root[:3], root[3:7]
+    rotation = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    return t + points @ rotation.T
