@@ -4,9 +4,11 @@
 
 mod common;
 
-use common::training_database;
+use common::{database, training_database};
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::DVec3;
+use posefield_core::offline::BuildSettings;
+use posefield_core::solver::{Solver, SolverSettings};
 
 fn bench(c: &mut Criterion) {
     let db = training_database();
@@ -54,5 +56,79 @@ fn bench(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, bench);
+/// Root-space positions of the database's effectors in every 4th frame of the validation clips
+/// (held-out motion: the queries the evaluation makes).
+fn held_out_effectors(db: &posefield_core::PoseDatabase) -> Vec<Vec<DVec3>> {
+    use posefield_core::io::library::{find_clips, read_clip};
+    use posefield_core::Space;
+    let library = std::path::PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/motion/bandai-namco"
+    ));
+    let clips = find_clips(&[library]).unwrap();
+    let mut queries = Vec::new();
+    for clip in clips
+        .iter()
+        .filter(|c| c.label.ends_with("_009.bvh") && c.label.contains("dataset-2_"))
+    {
+        let (motion, _) = read_clip(clip, &Default::default()).unwrap();
+        let model = motion.positions(Space::Model);
+        let joints = motion.skeleton().len();
+        for f in (0..motion.num_frames()).step_by(4) {
+            queries.push(
+                db.effectors()
+                    .iter()
+                    .map(|&e| model[f * joints + e])
+                    .collect(),
+            );
+        }
+    }
+    queries
+}
+
+/// Five effectors at once (both hands, both feet, head) on a database of the whole library: the
+/// solver's retrieval (the nearest stored pose, then every pose within its radius of it).
+fn five_effectors(c: &mut Criterion) {
+    let names = ["right_hand", "left_hand", "right_foot", "left_foot", "head"]
+        .map(String::from)
+        .to_vec();
+    let build = BuildSettings {
+        effectors: names.clone(),
+        ..Default::default()
+    };
+    let db = database(true, build);
+    let settings = SolverSettings {
+        effectors: names,
+        ..Default::default()
+    };
+    let field = Solver::field_data(&db, &settings).unwrap();
+    let queries = held_out_effectors(&db);
+    // The radius the solver uses for five effectors (see RADIUS_GROWTH in solver/mod.rs).
+    let radius = settings.radius_cm * 5f64.powf(0.25);
+    let mut out = Vec::with_capacity(256);
+    let mut n = 0;
+    let mut found = 0;
+    c.bench_function("candidates_five_effectors_whole_library", |b| {
+        b.iter(|| {
+            n = (n + 1) % queries.len();
+            field
+                .index
+                .neighbourhood(&queries[n], radius, 4 * settings.top_k, &mut out);
+            found += out.len();
+        })
+    });
+    c.bench_function("nearest_five_effectors_whole_library", |b| {
+        b.iter(|| {
+            n = (n + 1) % queries.len();
+            field.index.nearest(&queries[n]).unwrap()
+        })
+    });
+    println!(
+        "{} poses in {} cells, five effectors; {found} found",
+        db.len(),
+        db.num_cells()
+    );
+}
+
+criterion_group!(benches, bench, five_effectors);
 criterion_main!(benches);

@@ -1,4 +1,4 @@
-//! What the benches share: a pose database of the shared library's training split.
+//! What the benches share: pose databases of the shared library.
 
 use std::path::PathBuf;
 
@@ -6,22 +6,28 @@ use posefield_core::io::library::{find_clips, read_clip};
 use posefield_core::offline::{BuildSettings, Builder};
 use posefield_core::PoseDatabase;
 
-/// The training split: everything but dataset-2 clip ids 009 and 010.
+/// The training split (everything but dataset-2 clip ids 009 and 010), default settings.
+#[allow(dead_code)]
 pub fn training_database() -> PoseDatabase {
+    database(false, BuildSettings::default())
+}
+
+/// A database of the shared library (all of it, or the training split) built with `settings`.
+pub fn database(whole_library: bool, settings: BuildSettings) -> PoseDatabase {
     let library = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../../shared/motion/bandai-namco"
     ));
+    let held_out = |label: &str| {
+        label.contains("dataset-2_") && (label.ends_with("_009.bvh") || label.ends_with("_010.bvh"))
+    };
     let clips: Vec<_> = find_clips(&[library])
         .expect("../shared/motion/bandai-namco is needed for this benchmark")
         .into_iter()
-        .filter(|c| {
-            !(c.label.contains("dataset-2_")
-                && (c.label.ends_with("_009.bvh") || c.label.ends_with("_010.bvh")))
-        })
+        .filter(|c| whole_library || !held_out(&c.label))
         .collect();
     let (first, _) = read_clip(&clips[0], &Default::default()).unwrap();
-    let mut builder = Builder::new(BuildSettings::default(), first.skeleton()).unwrap();
+    let mut builder = Builder::new(settings, first.skeleton()).unwrap();
     let batch = clips
         .iter()
         .enumerate()

@@ -1,196 +1,258 @@
-//! Nearest-neighbour retrieval over several effectors at once: a k-d tree (kiddo) over the
-//! concatenated root-space effector positions of the stored poses, instead of the paper's
-//! Cartesian product of grids, which grows as cells^effectors.
-
-use std::num::NonZeroUsize;
+//! Nearest-neighbour retrieval over several effectors at once, instead of the paper's Cartesian
+//! product of grids (which grows as cells^effectors).
+//!
+//! A k-d tree (kiddo) indexes the stored poses by their concatenated root-space effector
+//! positions. Beyond two effectors (6 dimensions) a tree's queries degrade, so it indexes the six
+//! coordinates that vary most across the stored poses: a coordinate projection never lengthens a
+//! distance, so a ball query in the projection returns a superset of the exact ball, which exact
+//! distances then filter. Results are exact either way.
 
 use glam::DVec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
 use crate::database::Candidate;
 
-/// Stored poses indexed by their effectors' positions (1 to 5 effectors; brute force beyond).
+/// Dimensions the tree indexes at most.
+const TREE_DIMS: usize = 6;
+
+/// Projected nearest neighbours whose exact distances bound the true nearest one's.
+const NEAR_FEW: usize = 1;
+
+/// Stored poses indexed by their effectors' positions.
 pub struct EffectorIndex {
     tree: Tree,
-    effectors: usize,
+    /// Which coordinates of a query the tree sees.
+    projection: Vec<usize>,
+    /// Every pose's coordinates, pose-major.
+    points: Vec<f64>,
+    dims: usize,
 }
 
 enum Tree {
-    E1(ImmutableKdTree<f64, 3>),
-    E2(ImmutableKdTree<f64, 6>),
-    E3(ImmutableKdTree<f64, 9>),
-    E4(ImmutableKdTree<f64, 12>),
-    E5(ImmutableKdTree<f64, 15>),
-    Brute(Vec<f64>),
+    D3(ImmutableKdTree<f64, 3>),
+    D6(ImmutableKdTree<f64, 6>),
+    Empty,
 }
 
 impl std::fmt::Debug for EffectorIndex {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "EffectorIndex({} effectors)", self.effectors)
+        write!(
+            f,
+            "EffectorIndex({} dimensions, tree on {:?})",
+            self.dims, self.projection
+        )
     }
-}
-
-fn points<const K: usize>(flat: &[f64]) -> Vec<[f64; K]> {
-    flat.chunks_exact(K)
-        .map(|c| std::array::from_fn(|i| c[i]))
-        .collect()
-}
-
-/// Runs `$body` with `$t` bound to the tree of whatever dimension it has.
-macro_rules! with_tree {
-    ($tree:expr, $t:ident, $k:ident, $body:expr, $brute:expr) => {
-        match $tree {
-            Tree::E1($t) => {
-                const $k: usize = 3;
-                $body
-            }
-            Tree::E2($t) => {
-                const $k: usize = 6;
-                $body
-            }
-            Tree::E3($t) => {
-                const $k: usize = 9;
-                $body
-            }
-            Tree::E4($t) => {
-                const $k: usize = 12;
-                $body
-            }
-            Tree::E5($t) => {
-                const $k: usize = 15;
-                $body
-            }
-            Tree::Brute(flat) => $brute(flat),
-        }
-    };
 }
 
 impl EffectorIndex {
     /// An index over `positions`, `poses × effectors` (root space).
     pub fn new(positions: &[DVec3], effectors: usize) -> EffectorIndex {
-        let flat: Vec<f64> = positions.iter().flat_map(|p| p.to_array()).collect();
-        let build = |f: &[f64]| -> Option<Tree> {
-            Some(match effectors {
-                1 => Tree::E1(ImmutableKdTree::new_from_slice(&points::<3>(f)).ok()?),
-                2 => Tree::E2(ImmutableKdTree::new_from_slice(&points::<6>(f)).ok()?),
-                3 => Tree::E3(ImmutableKdTree::new_from_slice(&points::<9>(f)).ok()?),
-                4 => Tree::E4(ImmutableKdTree::new_from_slice(&points::<12>(f)).ok()?),
-                5 => Tree::E5(ImmutableKdTree::new_from_slice(&points::<15>(f)).ok()?),
-                _ => return None,
-            })
+        let dims = 3 * effectors.max(1);
+        let points: Vec<f64> = positions.iter().flat_map(|p| p.to_array()).collect();
+        let projection = most_varied(&points, dims, TREE_DIMS);
+        let project = |k: usize| -> Vec<[f64; TREE_DIMS]> {
+            points
+                .chunks_exact(dims)
+                .map(|p| std::array::from_fn(|i| if i < k { p[projection[i]] } else { 0.0 }))
+                .collect()
         };
-        let tree = build(&flat).unwrap_or(Tree::Brute(flat));
-        EffectorIndex { tree, effectors }
+        let tree = match projection.len() {
+            0 => Tree::Empty,
+            3 => {
+                let p3: Vec<[f64; 3]> = project(3).iter().map(|p| [p[0], p[1], p[2]]).collect();
+                ImmutableKdTree::new_from_slice(&p3).map_or(Tree::Empty, Tree::D3)
+            }
+            _ => ImmutableKdTree::new_from_slice(&project(TREE_DIMS)).map_or(Tree::Empty, Tree::D6),
+        };
+        EffectorIndex {
+            tree,
+            projection,
+            points,
+            dims,
+        }
     }
 
-    /// Effectors per entry.
-    pub fn effectors(&self) -> usize {
-        self.effectors
+    fn point(&self, p: usize) -> &[f64] {
+        &self.points[p * self.dims..(p + 1) * self.dims]
     }
 
-    /// The stored pose nearest `query` (`effectors` positions concatenated), with its distance.
-    pub fn nearest(&self, query: &[DVec3]) -> Option<Candidate> {
-        let q: Vec<f64> = query.iter().flat_map(|p| p.to_array()).collect();
-        with_tree!(
-            &self.tree,
-            t,
-            K,
-            {
-                let point: [f64; K] = std::array::from_fn(|i| q[i]);
-                let n = t
-                    .query(&point)
-                    .nearest_one::<SquaredEuclidean<f64>>()
-                    .execute();
-                Some(Candidate {
-                    pose: n.item as u32,
-                    distance: n.distance.sqrt(),
-                })
-            },
-            |flat: &Vec<f64>| brute(flat, &q, f64::INFINITY, 1).into_iter().next()
-        )
+    fn exact(&self, p: usize, q: &[f64]) -> f64 {
+        self.point(p)
+            .iter()
+            .zip(q)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt()
     }
 
-    /// Every stored pose within `radius` of `query`, nearest first, at most `cap` of them.
-    pub fn within(&self, query: &[DVec3], radius: f64, cap: usize, out: &mut Vec<Candidate>) {
+    /// Poses whose projection lies within `radius` of the query's (a superset of the exact ball).
+    fn projected_ball(&self, q: &[f64], radius: f64, out: &mut Vec<u32>) {
         out.clear();
-        let Some(cap) = NonZeroUsize::new(cap) else {
-            return;
-        };
-        let q: Vec<f64> = query.iter().flat_map(|p| p.to_array()).collect();
-        let found: Vec<Candidate> = with_tree!(
-            &self.tree,
-            t,
-            K,
-            {
-                let point: [f64; K] = std::array::from_fn(|i| q[i]);
-                t.query(&point)
-                    .nearest_n::<SquaredEuclidean<f64>>(cap)
-                    .within::<SquaredEuclidean<f64>>(radius * radius)
+        let pick = |i: usize| self.projection.get(i).map_or(0.0, |&k| q[k]);
+        let r2 = radius * radius;
+        match &self.tree {
+            Tree::D3(t) => out.extend(
+                t.query(&[pick(0), pick(1), pick(2)])
+                    .within::<SquaredEuclidean<f64>>(r2)
+                    .unsorted()
                     .execute()
                     .into_iter()
-                    .map(|r| Candidate {
-                        pose: r.item,
-                        distance: r.distance.sqrt(),
-                    })
+                    .map(|r| r.item),
+            ),
+            Tree::D6(t) => {
+                let point: [f64; TREE_DIMS] = std::array::from_fn(pick);
+                out.extend(
+                    t.query(&point)
+                        .within::<SquaredEuclidean<f64>>(r2)
+                        .unsorted()
+                        .execute()
+                        .into_iter()
+                        .map(|r| r.item),
+                );
+            }
+            Tree::Empty => {}
+        }
+    }
+
+    /// A pose near the query, fast: the best, by exact distance, of the few nearest in the
+    /// projection (an upper bound on the true nearest distance, and usually the nearest itself).
+    fn near(&self, q: &[f64]) -> Option<Candidate> {
+        let pick = |i: usize| self.projection.get(i).map_or(0.0, |&k| q[k]);
+        let few = std::num::NonZeroUsize::new(NEAR_FEW).unwrap_or(std::num::NonZeroUsize::MIN);
+        let items: Vec<u32> = match &self.tree {
+            Tree::D3(t) => t
+                .query(&[pick(0), pick(1), pick(2)])
+                .nearest_n::<SquaredEuclidean<f64>>(few)
+                .execute()
+                .into_iter()
+                .map(|r| r.item)
+                .collect(),
+            Tree::D6(t) => {
+                let point: [f64; TREE_DIMS] = std::array::from_fn(pick);
+                t.query(&point)
+                    .nearest_n::<SquaredEuclidean<f64>>(few)
+                    .execute()
+                    .into_iter()
+                    .map(|r| r.item)
                     .collect()
-            },
-            |flat: &Vec<f64>| brute(flat, &q, radius, cap.get())
-        );
-        out.extend(found);
+            }
+            Tree::Empty => return None,
+        };
+        items
+            .into_iter()
+            .map(|p| Candidate {
+                pose: p,
+                distance: self.exact(p as usize, q),
+            })
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+    }
+
+    /// The stored pose nearest `query` (effector positions concatenated), exactly.
+    pub fn nearest(&self, query: &[DVec3]) -> Option<Candidate> {
+        let mut out = Vec::new();
+        self.neighbourhood(query, 0.0, 1, &mut out);
+        out.first().copied()
+    }
+
+    /// Every stored pose within `extra` of the nearest one's distance to `query`, nearest first,
+    /// at most `cap` of them (the support of the importance kernel, which is relative to the
+    /// nearest candidate).
+    pub fn neighbourhood(&self, query: &[DVec3], extra: f64, cap: usize, out: &mut Vec<Candidate>) {
+        out.clear();
+        let q: Vec<f64> = query.iter().flat_map(|p| p.to_array()).collect();
+        let Some(near) = self.near(&q) else { return };
+        // The true nearest is no farther than `near`, so this ball holds it and all we want.
+        let mut items = Vec::new();
+        // A hair wider: the tree sums the squares in its own order.
+        let ball = (near.distance + extra) * (1.0 + 1e-9) + 1e-12;
+        self.projected_ball(&q, ball, &mut items);
+        if !items.contains(&near.pose) {
+            items.push(near.pose);
+        }
+        out.extend(items.into_iter().map(|p| Candidate {
+            pose: p,
+            distance: self.exact(p as usize, &q),
+        }));
+        let nearest = out.iter().map(|c| c.distance).fold(near.distance, f64::min);
+        out.retain(|c| c.distance <= nearest + extra);
+        if out.len() > cap {
+            out.select_nth_unstable_by(cap, |a, b| a.distance.total_cmp(&b.distance));
+            out.truncate(cap);
+        }
+        out.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.pose.cmp(&b.pose)));
     }
 }
 
-fn brute(flat: &[f64], q: &[f64], radius: f64, cap: usize) -> Vec<Candidate> {
-    let mut all: Vec<Candidate> = flat
-        .chunks_exact(q.len().max(1))
-        .enumerate()
-        .map(|(p, c)| Candidate {
-            pose: p as u32,
-            distance: c
-                .iter()
-                .zip(q)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-                .sqrt(),
-        })
-        .filter(|c| c.distance <= radius)
-        .collect();
-    all.sort_by(|a, b| a.distance.total_cmp(&b.distance));
-    all.truncate(cap);
-    all
+/// The `k` coordinates (of `dims`) with the largest variance over the points, in index order;
+/// all of them when there are no more than `k` (or 3 when there are 3).
+fn most_varied(points: &[f64], dims: usize, k: usize) -> Vec<usize> {
+    let n = points.len() / dims.max(1);
+    if n == 0 {
+        return Vec::new();
+    }
+    if dims <= k {
+        return (0..dims).collect();
+    }
+    let variance = |c: usize| {
+        let values = points.iter().skip(c).step_by(dims);
+        let mean = values.clone().sum::<f64>() / n as f64;
+        values.map(|v| (v - mean) * (v - mean)).sum::<f64>()
+    };
+    let mut order: Vec<usize> = (0..dims).collect();
+    order.sort_by(|&a, &b| variance(b).total_cmp(&variance(a)).then(a.cmp(&b)));
+    let mut chosen = order[..k].to_vec();
+    chosen.sort_unstable();
+    chosen
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn brute(flat: &[f64], q: &[f64], radius: f64) -> Vec<u32> {
+        let mut all: Vec<(f64, u32)> = flat
+            .chunks_exact(q.len())
+            .enumerate()
+            .map(|(p, c)| {
+                (
+                    c.iter()
+                        .zip(q)
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum::<f64>()
+                        .sqrt(),
+                    p as u32,
+                )
+            })
+            .collect();
+        let nearest = all.iter().map(|a| a.0).fold(f64::INFINITY, f64::min);
+        all.retain(|a| a.0 <= nearest + radius);
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        all.into_iter().map(|a| a.1).collect()
+    }
+
     #[test]
-    fn tree_and_brute_force_agree() {
+    fn exact_whatever_the_number_of_effectors() {
         let mut state = 3u64;
         let mut r = || {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
             (state >> 11) as f64 / (1u64 << 53) as f64 * 100.0
         };
-        for effectors in [1usize, 2, 5, 6] {
-            let positions: Vec<DVec3> = (0..500 * effectors)
-                .map(|_| DVec3::new(r(), r(), r()))
+        for effectors in [1usize, 2, 3, 5] {
+            let positions: Vec<DVec3> = (0..400 * effectors)
+                .map(|_| DVec3::new(r(), r() * 0.3, r()))
                 .collect();
             let index = EffectorIndex::new(&positions, effectors);
             let flat: Vec<f64> = positions.iter().flat_map(|p| p.to_array()).collect();
-            for _ in 0..20 {
-                let q: Vec<DVec3> = (0..effectors).map(|_| DVec3::new(r(), r(), r())).collect();
+            for _ in 0..30 {
+                let q: Vec<DVec3> = (0..effectors)
+                    .map(|_| DVec3::new(r(), r() * 0.3, r()))
+                    .collect();
                 let qf: Vec<f64> = q.iter().flat_map(|p| p.to_array()).collect();
                 let mut got = Vec::new();
-                index.within(&q, 40.0 * effectors as f64, 30, &mut got);
-                let want = brute(&flat, &qf, 40.0 * effectors as f64, 30);
-                assert_eq!(
-                    got.iter().map(|c| c.pose).collect::<Vec<_>>(),
-                    want.iter().map(|c| c.pose).collect::<Vec<_>>()
-                );
-                assert_eq!(
-                    index.nearest(&q).unwrap().pose,
-                    brute(&flat, &qf, f64::INFINITY, 1)[0].pose
-                );
+                index.neighbourhood(&q, 15.0, usize::MAX, &mut got);
+                let got: Vec<u32> = got.iter().map(|c| c.pose).collect();
+                assert_eq!(got, brute(&flat, &qf, 15.0), "{effectors} effectors");
+                assert_eq!(index.nearest(&q).unwrap().pose, brute(&flat, &qf, 0.0)[0]);
             }
         }
     }

@@ -49,6 +49,11 @@ use feet::{Foot, FootContext};
 use setup::Effectors;
 use tasks::{Body, TaskScratch};
 
+/// The importance kernel's radius grows with the number of effectors `m` as `m^RADIUS_GROWTH`
+/// (distances between concatenated positions grow like `sqrt(m)` for unrelated poses; matching
+/// several effectors at once earns a tighter kernel than that).
+const RADIUS_GROWTH: f64 = 0.25;
+
 /// Largest coordinate accepted for targets and roots (rig units): far beyond any scene, small
 /// enough that squares stay finite.
 const HUGE: f64 = 1e7;
@@ -566,7 +571,7 @@ impl Solver {
             .fold(0.0, f64::max);
         let targets = self.root_space_targets();
         let m = targets.len() as f64;
-        let radius = s.radius_cm / cm * m.sqrt();
+        let radius = s.radius_cm / cm * m.powf(RADIUS_GROWTH);
         self.retrieve(&targets, radius);
         let params = ImportanceParams {
             radius,
@@ -811,16 +816,9 @@ impl Solver {
             return;
         }
         // Everything within `radius` of the nearest stored pose: the importance kernel's support.
-        let Some(nearest) = self.field.index.nearest(targets) else {
-            out.clear();
-            return;
-        };
-        self.field.index.within(
-            targets,
-            nearest.distance + radius,
-            4 * self.settings.top_k.max(16),
-            out,
-        );
+        self.field
+            .index
+            .neighbourhood(targets, radius, 4 * self.settings.top_k.max(16), out);
     }
 
     /// Anchor-space transforms of the root and below into `scratch.frames`; returns joint `j`'s.
