@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from conftest import REPO
+from conftest import LIBRARY, REPO
 
 EXAMPLES = sorted((REPO / "examples").glob("[0-9][0-9]_*.py"))
 
@@ -18,6 +18,8 @@ def test_there_are_examples():
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_example_runs(path, tmp_path):
+    if "shared/motion" in path.read_text() and not LIBRARY.exists():
+        pytest.skip("needs ../shared/motion/bandai-namco")
     result = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip()

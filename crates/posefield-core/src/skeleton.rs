@@ -44,6 +44,10 @@ impl Channel {
     }
 }
 
+/// Deepest joint chain accepted: far beyond any character rig (a human has about 12 joints from
+/// root to fingertip), small enough to rule out pathological files.
+pub const MAX_DEPTH: usize = 256;
+
 /// The joint hierarchy without interpretation: what a file describes.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Hierarchy {
@@ -112,9 +116,23 @@ impl Hierarchy {
                 return Err(Error::Rig(format!("duplicate joint name '{name}'")));
             }
         }
+        let mut depth = vec![0usize; n];
+        for j in 0..n {
+            depth[j] = self.parents[j].map_or(1, |p| depth[p] + 1);
+            if depth[j] > MAX_DEPTH {
+                return Err(Error::Rig(format!(
+                    "the hierarchy is more than {MAX_DEPTH} joints deep at '{}'; no character rig is",
+                    self.names[j]
+                )));
+            }
+        }
         let finite = |v: &DVec3| v.is_finite();
         if !self.offsets.iter().all(finite) || !self.end_sites.iter().flatten().all(finite) {
             return Err(Error::Rig("the skeleton has a non-finite offset".into()));
+        }
+        let zero = |v: &DVec3| v.length_squared() == 0.0;
+        if n > 1 && self.offsets[1..].iter().all(zero) && self.end_sites.iter().flatten().all(zero) {
+            return Err(Error::Rig("every bone of the skeleton has zero length".into()));
         }
         Ok(())
     }

@@ -205,7 +205,7 @@ fn huge_declared_counts_do_not_allocate_up_front() {
 
 #[test]
 fn deep_hierarchies_do_not_overflow() {
-    let depth = 1000;
+    let depth = 250;
     let mut text = String::from(
         "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n",
     );
@@ -223,6 +223,19 @@ fn deep_hierarchies_do_not_overflow() {
     let p = m.positions(posefield_core::Space::World);
     assert!((p[depth - 1] - DVec3::new(0.0, (depth - 1) as f64, 0.0)).length() < 1e-9);
     assert_round_trip(&m);
+}
+
+#[test]
+fn a_thousand_deep_hierarchy_is_refused_clearly() {
+    let depth = 1000;
+    let mut text = String::from("HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n");
+    for i in 1..depth {
+        text.push_str(&format!("JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"));
+    }
+    text.push_str(&"}\n".repeat(depth));
+    text.push_str(&format!("MOTION\nFrames: 1\nFrame Time: 0.1\n{}\n", vec!["0"; 3 * depth].join(" ")));
+    let err = bvh::parse(text.as_bytes(), "deep.bvh", &Default::default()).unwrap_err().to_string();
+    assert!(err.starts_with("deep.bvh: the hierarchy is more than 256 joints deep"), "{err}");
 }
 
 proptest! {
