@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 /// is complete; an interrupted write leaves at most a hidden `.tmp` file behind, never a partial
 /// `path`.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    remove_stale(path);
     let tmp = temp_path(path);
     let result = (|| -> std::io::Result<()> {
         let mut file = std::fs::File::create(&tmp)?;
@@ -22,6 +23,42 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
         return Err(Error::io(path, source));
     }
     Ok(())
+}
+
+/// Removes temporary files of earlier writes to `path` whose process is gone (killed before it
+/// could rename or clean up). Only where `/proc` tells which processes live.
+fn remove_stale(path: &Path) {
+    let proc = Path::new("/proc");
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
+        return;
+    };
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    if !proc.is_dir() {
+        return;
+    }
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = file
+            .strip_prefix(&prefix)
+            .and_then(|rest| rest.strip_suffix(".tmp"))
+        else {
+            continue;
+        };
+        if pid
+            .parse::<u32>()
+            .is_ok_and(|pid| !proc.join(pid.to_string()).exists())
+        {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 /// `dir/.name.<pid>.tmp` beside `path`, so the rename never crosses file systems.
@@ -49,6 +86,23 @@ mod tests {
         assert_eq!(std::fs::read(&path).unwrap(), b"second");
         let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
         assert_eq!(left.len(), 1, "no temporary file left behind");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn stale_temporary_files_of_dead_processes_are_removed() {
+        let dir = std::env::temp_dir().join(format!("posefield-stale-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("db.pfdb");
+        let dead = dir.join(".db.pfdb.4000000000.tmp");
+        let mine = dir.join(format!(".db.pfdb.{}.tmp.keep", std::process::id()));
+        std::fs::write(&dead, b"partial").unwrap();
+        std::fs::write(&mine, b"other").unwrap();
+        super::write(&path, b"complete").unwrap();
+        if std::path::Path::new("/proc").is_dir() {
+            assert!(!dead.exists());
+        }
+        assert!(mine.exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
