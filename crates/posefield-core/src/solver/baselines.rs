@@ -1,0 +1,50 @@
+//! The baselines the evaluation compares against: `nearest` (the stored pose whose effectors are
+//! nearest the targets, no IK) and `dls` (classical damped least squares on the effector chains,
+//! the rest of the body at the neutral pose).
+
+use super::tasks::RootFreedom;
+use super::{Solution, Solver};
+
+impl Solver {
+    pub(super) fn step_nearest(&mut self) -> Solution {
+        let targets = self.root_space_targets();
+        let best = if targets.len() == 1 {
+            Some(self.db.nearest(targets[0]))
+        } else {
+            self.field.index.nearest(&targets)
+        };
+        let Some(best) = best else {
+            return Solution::default();
+        };
+        let stored = self.db.rotations(best.pose as usize);
+        for &j in &self.field.moved {
+            self.rotations[j] = stored[j].normalize();
+        }
+        Solution {
+            candidates: 1,
+            ..Default::default()
+        }
+    }
+
+    pub(super) fn step_dls(&mut self) -> Solution {
+        if let Some((chain, reach)) = self.single.take() {
+            let base = self.forward_anchor_space(chain.base);
+            let params = self.dls_params();
+            let target = self.scratch.local_targets[0];
+            let report = chain.solve(&base, &mut self.rotations, target, &params, |_| 1.0);
+            self.single = Some((chain, reach));
+            return Solution {
+                iterations: report.iterations,
+                ..Default::default()
+            };
+        }
+        let tasks = self.effector_tasks();
+        let targets = self.scratch.local_targets.clone();
+        let params = self.task_params(self.error_step);
+        let report = self.solve_tasks(&tasks, &targets, None, RootFreedom::default(), &params);
+        Solution {
+            iterations: report.iterations,
+            ..Default::default()
+        }
+    }
+}
