@@ -172,7 +172,12 @@ class Solver:
     @property
     def settings(self) -> dict[str, Any]: ...
     def reset(self, pose: Pose | None = None) -> None: ...
-    def step(self, target: Sequence[float] | _F64, root: Sequence[float] | _F64 | None = None) -> Pose: ...
+    def step(
+        self,
+        target: npt.ArrayLike,
+        root: npt.ArrayLike | None = None,
+        ground: npt.ArrayLike | None = None,
+    ) -> Pose: ...
     def follow(
         self, targets: npt.ArrayLike, roots: npt.ArrayLike | None = None, frame_time: float | None = None
     ) -> Motion: ...
@@ -183,12 +188,21 @@ class Solver:
     @property
     def effector(self) -> str: ...
     @property
+    def effectors(self) -> list[str]: ...
+    @property
+    def residuals_cm(self) -> list[float]: ...
+    @property
+    def effector_positions(self) -> list[list[float]]: ...
+    @property
     def root(self) -> list[float]: ...
     @property
     def last_step(self) -> dict[str, Any] | None: ...
     @property
     def candidates(self) -> tuple[npt.NDArray[np.int64], _F64]: ...
 
+def track_path(
+    db: PoseDatabase, targets: npt.ArrayLike, root: npt.ArrayLike, method: str = "apf", **settings: Any
+) -> dict[str, npt.NDArray[Any]]: ...
 def track_clip(
     db: PoseDatabase,
     motion: Motion,
@@ -197,3 +211,49 @@ def track_clip(
     keep_rotations: bool = False,
     **settings: Any,
 ) -> dict[str, npt.NDArray[Any]]: ...
+
+# ---- the distributed build's steps (posefield.distributed) ------------------------------------
+
+def skeleton_to_json(skeleton: Skeleton) -> str: ...
+def map_clips(
+    skeleton_json: str,
+    clips: Sequence[tuple[int, str, _Path]],
+    *,
+    effectors: list[str] = ...,
+    cell_size_cm: float = 10.0,
+    poses_per_cell: int = 8,
+    stride: int = 1,
+    samples_per_cell: int = 512,
+    seed: int = 0,
+    units: str | None = None,
+    up: str | None = None,
+    mapping: _Path | None = None,
+) -> tuple[
+    list[tuple[int, str, tuple[str, str, int] | None, bytes | None, tuple[str, str] | None]],
+    dict[tuple[int, int, int], bytes],
+]: ...
+def merge_cells(parts: Sequence[bytes], capacity: int) -> bytes: ...
+def reduce_cell(
+    cell: tuple[int, int, int],
+    samples: bytes,
+    *,
+    effectors: list[str] = ...,
+    cell_size_cm: float = 10.0,
+    poses_per_cell: int = 8,
+    stride: int = 1,
+    samples_per_cell: int = 512,
+    seed: int = 0,
+) -> bytes: ...
+def assemble(
+    skeleton: Skeleton,
+    sources: Sequence[tuple[int, str, str, int]],
+    offsets: Sequence[bytes],
+    reduced: dict[tuple[int, int, int], bytes],
+    *,
+    effectors: list[str] = ...,
+    cell_size_cm: float = 10.0,
+    poses_per_cell: int = 8,
+    stride: int = 1,
+    samples_per_cell: int = 512,
+    seed: int = 0,
+) -> PoseDatabase: ...

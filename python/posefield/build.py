@@ -85,24 +85,45 @@ def build_database(
     unless that is None. Returns a summary (clips, frames, cells, poses, bytes, seconds,
     skipped) with the database under "database"."""
     start = time.perf_counter()
+    accepted, skipped, overrides, first = prepare(inputs, skip_bad, units, up, mapping)
+    settings = build_settings(effectors, cell_size_cm, poses_per_cell, stride, samples_per_cell, seed)
+    builder = Builder(first.skeleton, **settings)
+    failed = _feed(builder, accepted, overrides, skip_bad, progress)
+    skipped += failed
+    return write_and_summarize(builder.finish(), output, start, skipped)
+
+
+def prepare(inputs: Sequence[str | Path], skip_bad: bool, units: str | None, up: str | None, mapping):
+    """The start every build shares (local or distributed): the clips of the library's rig as
+    (label, path), the clips skipped, the rig overrides and the first readable clip (whose
+    skeleton sets up the build)."""
     clips = find_clips([Path(p) for p in inputs])
     if not clips:
         raise InvalidInputError(f"no .bvh files found in {', '.join(map(str, inputs))}")
     accepted, skipped = choose_rig(clips, skip_bad)
     overrides = {"units": units, "up": up, "mapping": None if mapping is None else Path(mapping)}
     first = _first_readable(accepted, overrides, skip_bad)
-    builder = Builder(
-        first.skeleton,
-        effectors=list(effectors),
-        cell_size_cm=cell_size_cm,
-        poses_per_cell=poses_per_cell,
-        stride=stride,
-        samples_per_cell=samples_per_cell,
-        seed=seed,
-    )
-    failed = _feed(builder, accepted, overrides, skip_bad, progress)
-    skipped += failed
-    db = builder.finish()
+    return accepted, skipped, overrides, first
+
+
+def build_settings(
+    effectors: Iterable[str], cell_size_cm: float, poses_per_cell: int, stride: int, samples_per_cell: int, seed: int
+) -> dict[str, Any]:
+    """The keyword arguments of `Builder` (and of the distributed build's steps)."""
+    return {
+        "effectors": list(effectors),
+        "cell_size_cm": cell_size_cm,
+        "poses_per_cell": poses_per_cell,
+        "stride": stride,
+        "samples_per_cell": samples_per_cell,
+        "seed": seed,
+    }
+
+
+def write_and_summarize(
+    db: PoseDatabase, output: str | Path | None, start: float, skipped: list[dict[str, str]]
+) -> dict[str, Any]:
+    """Writes `db` to `output` (atomically) unless that is None; the build's summary."""
     size = 0
     if output is not None:
         db.save(Path(output))
@@ -120,6 +141,18 @@ def build_database(
         "skipped": skipped,
         "database": db,
     }
+
+
+def check_failures(
+    failures: list[tuple[str, str, str]], paths: dict[str, Path], skip_bad: bool
+) -> list[dict[str, str]]:
+    """Clips that failed to map, as (label, error class name, message): the first one raised
+    unless `skip_bad`, else all of them reported as skipped."""
+    if failures and not skip_bad:
+        _, kind, message = failures[0]
+        error = getattr(_core, kind, PosefieldError)
+        raise error(f"{message} (pass --skip-bad to build from the other clips)")
+    return [{"file": str(paths[label]), "reason": message} for label, _, message in failures]
 
 
 def _first_readable(accepted, overrides, skip_bad: bool):
@@ -143,12 +176,7 @@ def _feed(builder: Builder, accepted, overrides, skip_bad: bool, progress: bool)
             labels = [label for label, _ in batch]
             paths = [path for _, path in batch]
             failures = builder.add_files(paths, labels, list(range(at, at + len(batch))), **overrides)
-            if failures and not skip_bad:
-                _, kind, message = failures[0]
-                error = getattr(_core, kind, PosefieldError)
-                raise error(f"{message} (pass --skip-bad to build from the other clips)")
-            by_label = dict(zip(labels, paths, strict=True))
-            skipped += [{"file": str(by_label[label]), "reason": message} for label, _, message in failures]
+            skipped += check_failures(failures, dict(zip(labels, paths, strict=True)), skip_bad)
             if bar is not None:
                 bar[0].update(bar[1], advance=len(batch))
     finally:

@@ -52,7 +52,14 @@ def cmd_build(args: argparse.Namespace) -> int:
     from posefield.build import build_database
     from posefield.database import plot_coverage
 
-    report = build_database(
+    build, engine = build_database, {}
+    if args.engine == "dask":
+        from posefield.distributed import build_distributed
+
+        build, engine = build_distributed, {"scheduler": args.scheduler}
+    elif args.scheduler is not None:
+        raise InvalidInputError("--scheduler needs --engine dask")
+    report = build(
         args.library,
         args.output,
         effectors=args.effector or ["right_hand"],
@@ -64,6 +71,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         skip_bad=args.skip_bad,
         progress=not args.json and sys.stderr.isatty(),
         **_overrides(args),
+        **engine,
     )
     db = report.pop("database")
     if args.plot:
@@ -201,6 +209,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--skip-bad", action="store_true", help="skip unreadable clips and clips of other rigs")
     p.add_argument("--plot", type=Path, metavar="PNG", help="draw the reach volume (cells, poses per cell)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument(
+        "--engine",
+        choices=["local", "dask"],
+        default="local",
+        help="local: this process (default); dask: a dask cluster, the same file byte for byte",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="with --engine dask: the scheduler (e.g. tcp://host:8786); default a local cluster of 2 workers",
+    )
     _rig_options(p)
     p.set_defaults(run=cmd_build)
 

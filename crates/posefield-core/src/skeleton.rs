@@ -131,8 +131,11 @@ impl Hierarchy {
             return Err(Error::Rig("the skeleton has a non-finite offset".into()));
         }
         let zero = |v: &DVec3| v.length_squared() == 0.0;
-        if n > 1 && self.offsets[1..].iter().all(zero) && self.end_sites.iter().flatten().all(zero) {
-            return Err(Error::Rig("every bone of the skeleton has zero length".into()));
+        if n > 1 && self.offsets[1..].iter().all(zero) && self.end_sites.iter().flatten().all(zero)
+        {
+            return Err(Error::Rig(
+                "every bone of the skeleton has zero length".into(),
+            ));
         }
         Ok(())
     }

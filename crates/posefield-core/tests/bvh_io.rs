@@ -228,14 +228,26 @@ fn deep_hierarchies_do_not_overflow() {
 #[test]
 fn a_thousand_deep_hierarchy_is_refused_clearly() {
     let depth = 1000;
-    let mut text = String::from("HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n");
+    let mut text = String::from(
+        "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n",
+    );
     for i in 1..depth {
-        text.push_str(&format!("JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"));
+        text.push_str(&format!(
+            "JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+        ));
     }
     text.push_str(&"}\n".repeat(depth));
-    text.push_str(&format!("MOTION\nFrames: 1\nFrame Time: 0.1\n{}\n", vec!["0"; 3 * depth].join(" ")));
-    let err = bvh::parse(text.as_bytes(), "deep.bvh", &Default::default()).unwrap_err().to_string();
-    assert!(err.starts_with("deep.bvh: the hierarchy is more than 256 joints deep"), "{err}");
+    text.push_str(&format!(
+        "MOTION\nFrames: 1\nFrame Time: 0.1\n{}\n",
+        vec!["0"; 3 * depth].join(" ")
+    ));
+    let err = bvh::parse(text.as_bytes(), "deep.bvh", &Default::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("deep.bvh: the hierarchy is more than 256 joints deep"),
+        "{err}"
+    );
 }
 
 proptest! {

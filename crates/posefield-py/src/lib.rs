@@ -3,6 +3,7 @@
 
 mod convert;
 mod database;
+mod distributed;
 mod errors;
 mod motion;
 mod solver;
@@ -23,6 +24,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(database::find_clips, m)?)?;
     m.add_function(wrap_pyfunction!(database::survey_rigs, m)?)?;
     m.add_function(wrap_pyfunction!(database::hash_file, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::skeleton_to_json, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::map_clips, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::merge_cells, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::reduce_cell, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::assemble, m)?)?;
     m.add_class::<solver::PySolver>()?;
     m.add_function(wrap_pyfunction!(solver::track_clip, m)?)?;
     m.add_function(wrap_pyfunction!(solver::track_path, m)?)?;

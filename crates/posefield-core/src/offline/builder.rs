@@ -150,49 +150,77 @@ impl Builder {
     /// The reduce and assemble steps.
     pub fn finish(self) -> Result<PoseDatabase> {
         if self.sources.is_empty() || self.reservoir.is_empty() {
-            return Err(Error::invalid(
-                "the library holds no frames to build a pose database from",
-            ));
+            return Err(no_frames());
         }
         let s = &self.settings;
         let cells: Vec<(CellKey, Vec<PoseSample>)> =
             self.reservoir.into_cells().into_iter().collect();
         let reduced: Vec<(CellKey, Vec<PoseSample>)> = cells
             .into_par_iter()
-            .map(|(key, samples)| {
-                (
-                    key,
-                    representatives(key, samples, s.poses_per_cell, s.kmeans_iterations, s.seed),
-                )
-            })
+            .map(|(key, samples)| (key, reduce_cell(s, key, samples)))
             .collect();
-        let skeleton = median_skeleton(&self.skeleton, &self.offsets)?;
-        // Clips that failed (and were skipped) leave holes in the indices: renumber densely.
-        let renumber: BTreeMap<u32, u32> = self
-            .sources
-            .keys()
-            .enumerate()
-            .map(|(new, &old)| (old, new as u32))
-            .collect();
-        let reduced = reduced
-            .into_iter()
-            .map(|(key, mut samples)| {
-                samples
-                    .iter_mut()
-                    .for_each(|s| s.clip = renumber.get(&s.clip).copied().unwrap_or(s.clip));
-                (key, samples)
-            })
-            .collect();
-        let sources: Vec<SourceClip> = self.sources.into_values().collect();
-        assemble(
-            skeleton,
-            &self.plan,
+        assemble_build(
+            &self.skeleton,
             self.settings,
-            sources,
-            self.frames,
+            self.sources,
+            &self.offsets,
             reduced,
         )
     }
+}
+
+fn no_frames() -> Error {
+    Error::invalid("the library holds no frames to build a pose database from")
+}
+
+/// The reduce step for one cell: k-means over its bottom-k samples (in key order, as
+/// [`CellReservoir::into_cells`](super::CellReservoir::into_cells) or
+/// [`bottom_k`](super::bottom_k) give them), the representatives larger clusters first.
+pub fn reduce_cell(
+    settings: &BuildSettings,
+    cell: CellKey,
+    samples: Vec<PoseSample>,
+) -> Vec<PoseSample> {
+    representatives(
+        cell,
+        samples,
+        settings.poses_per_cell,
+        settings.kmeans_iterations,
+        settings.seed,
+    )
+}
+
+/// Everything after the reduce, shared by the local and the distributed build so that both
+/// write the same bytes: the median skeleton of the clips' offsets (`first` gives names, roles
+/// and end sites), clip indices renumbered densely (clips that failed and were skipped leave
+/// holes), cells in key order, then [`assemble`]. `sources` are keyed by the clip indices the
+/// samples carry; the frame count is theirs.
+pub fn assemble_build(
+    first: &Skeleton,
+    settings: BuildSettings,
+    sources: BTreeMap<u32, SourceClip>,
+    offsets: &[Vec<DVec3>],
+    mut reduced: Vec<(CellKey, Vec<PoseSample>)>,
+) -> Result<PoseDatabase> {
+    if sources.is_empty() || reduced.iter().all(|(_, s)| s.is_empty()) {
+        return Err(no_frames());
+    }
+    let plan = RigPlan::new(first, &settings.effectors)?;
+    let skeleton = median_skeleton(first, offsets)?;
+    let renumber: BTreeMap<u32, u32> = sources
+        .keys()
+        .enumerate()
+        .map(|(new, &old)| (old, new as u32))
+        .collect();
+    for (_, samples) in &mut reduced {
+        samples
+            .iter_mut()
+            .for_each(|s| s.clip = renumber.get(&s.clip).copied().unwrap_or(s.clip));
+    }
+    reduced.sort_by_key(|(key, _)| *key);
+    let frames = sources.values().map(|s| s.frames).sum();
+    let sources: Vec<SourceClip> = sources.into_values().collect();
+    assemble(skeleton, &plan, settings, sources, frames, reduced)
 }
 
 /// The first 32 bytes of a hex digest (zeros where it is not hex).

@@ -9,6 +9,10 @@
 //! - **reduce** ([`representatives`]): per cell, k-means over the pose features, keeping for each
 //!   cluster the real library pose nearest its centre;
 //! - **assemble** ([`assemble`]): the cells become a [`PoseDatabase`](crate::PoseDatabase).
+//!
+//! [`Builder`] runs the four steps in one process. A distributed build runs the same functions
+//! elsewhere: [`Builder::samples`] per clip, [`bottom_k`] to merge one cell's samples,
+//! [`reduce_cell`] per cell and [`assemble_build`] once, which [`Builder::finish`] calls too.
 
 mod builder;
 mod kmeans;
@@ -17,9 +21,11 @@ mod sample;
 
 use serde::{Deserialize, Serialize};
 
-pub use builder::{assemble, median_skeleton, Builder, SourceClip, FORMAT_VERSION};
+pub use builder::{
+    assemble, assemble_build, median_skeleton, reduce_cell, Builder, SourceClip, FORMAT_VERSION,
+};
 pub use kmeans::representatives;
-pub use reservoir::CellReservoir;
+pub use reservoir::{bottom_k, CellReservoir};
 pub use sample::{
     clip_samples, heading_pair, heading_rotation, reference_forward, resolve_effector, yaw_between,
     CellKey, PoseSample, RigPlan,

@@ -12,10 +12,14 @@ use super::sample::{CellKey, PoseSample};
 #[derive(Clone, Debug, Default)]
 pub struct CellReservoir {
     capacity: usize,
-    cells: BTreeMap<CellKey, Vec<PoseSample>>,
+    /// Per cell, the smallest samples so far by sampling key: never more than `capacity`.
+    cells: BTreeMap<CellKey, BTreeMap<Order, PoseSample>>,
 }
 
-fn order(s: &PoseSample) -> (u64, u32, u32) {
+/// The sampling key: priority, ties broken by clip and frame.
+type Order = (u64, u32, u32);
+
+fn order(s: &PoseSample) -> Order {
     (s.priority, s.clip, s.frame)
 }
 
@@ -23,6 +27,15 @@ fn keep_smallest(samples: &mut Vec<PoseSample>, capacity: usize) {
     samples.sort_unstable_by_key(order);
     samples.dedup_by_key(|s| order(s));
     samples.truncate(capacity);
+}
+
+/// One cell's bottom-k: the `capacity` samples with the smallest (priority, clip, frame), in that
+/// order, duplicates dropped. What [`CellReservoir::into_cells`] gives for a cell, whatever way
+/// its samples were split and merged: `bottom_k(a ++ bottom_k(b ++ c))` equals `bottom_k(a ++ b
+/// ++ c)`. The merge of a distributed build's shuffle.
+pub fn bottom_k(mut samples: Vec<PoseSample>, capacity: usize) -> Vec<PoseSample> {
+    keep_smallest(&mut samples, capacity.max(1));
+    samples
 }
 
 impl CellReservoir {
@@ -34,14 +47,21 @@ impl CellReservoir {
         }
     }
 
-    /// Adds samples (any order).
+    /// Adds samples (any order). A full cell turns a sample away at once unless its key is
+    /// smaller than the cell's largest, which it then replaces: O(log capacity) per sample and
+    /// never more than `capacity` held, so that memory is set by the cells, not the library.
     pub fn add(&mut self, samples: impl IntoIterator<Item = PoseSample>) {
         for s in samples {
             let cell = self.cells.entry(s.cell).or_default();
-            cell.push(s);
-            // Trim lazily: amortised O(1) per sample, never more than twice the capacity held.
-            if cell.len() >= 2 * self.capacity {
-                keep_smallest(cell, self.capacity);
+            let key = order(&s);
+            if cell.len() >= self.capacity
+                && cell.last_key_value().is_some_and(|(last, _)| key >= *last)
+            {
+                continue;
+            }
+            cell.entry(key).or_insert(s);
+            if cell.len() > self.capacity {
+                cell.pop_last();
             }
         }
     }
@@ -49,7 +69,7 @@ impl CellReservoir {
     /// Adds everything another reservoir holds.
     pub fn merge(&mut self, other: CellReservoir) {
         for (_, samples) in other.cells {
-            self.add(samples);
+            self.add(samples.into_values());
         }
     }
 
@@ -58,9 +78,9 @@ impl CellReservoir {
         self.cells.len()
     }
 
-    /// Poses currently held (at most twice the capacity per cell).
+    /// Poses currently held (at most the capacity per cell).
     pub fn len(&self) -> usize {
-        self.cells.values().map(Vec::len).sum()
+        self.cells.values().map(BTreeMap::len).sum()
     }
 
     /// True when nothing was added.
@@ -70,12 +90,10 @@ impl CellReservoir {
 
     /// The final per-cell samples, cells in key order, samples in key order.
     pub fn into_cells(self) -> BTreeMap<CellKey, Vec<PoseSample>> {
-        let capacity = self.capacity;
-        let mut cells = self.cells;
-        for samples in cells.values_mut() {
-            keep_smallest(samples, capacity);
-        }
-        cells
+        self.cells
+            .into_iter()
+            .map(|(key, samples)| (key, samples.into_values().collect()))
+            .collect()
     }
 }
 
@@ -111,6 +129,31 @@ mod tests {
         c.add(all.iter().rev().take(100).cloned());
         b.merge(c);
         assert_eq!(a.into_cells(), b.into_cells());
+    }
+
+    #[test]
+    fn bottom_k_of_parts_is_the_reservoir() {
+        let all: Vec<PoseSample> = (0..300u64)
+            .map(|i| sample(super::super::sample::splitmix64(i), 0))
+            .collect();
+        let mut r = CellReservoir::new(20);
+        r.add(all.iter().cloned());
+        let (a, b) = all.split_at(170);
+        let mut merged = bottom_k(b.to_vec(), 20);
+        merged.extend(bottom_k(a.to_vec(), 20));
+        merged.extend(a[..5].iter().cloned()); // a retried task's duplicates
+        assert_eq!(bottom_k(merged, 20), r.into_cells()[&[0, 0, 0]]);
+    }
+
+    #[test]
+    fn holds_at_most_the_capacity_and_drops_duplicates() {
+        let mut r = CellReservoir::new(10);
+        r.add((0..300u64).map(|i| sample(super::super::sample::splitmix64(i), 0)));
+        assert_eq!(r.len(), 10);
+        let mut twice = r.clone();
+        twice.merge(r.clone());
+        assert_eq!(twice.len(), 10);
+        assert_eq!(twice.into_cells(), r.into_cells());
     }
 
     #[test]

@@ -1,0 +1,328 @@
+//! The build's steps one at a time, for a distributed build (`posefield.distributed`, dask):
+//! map a few clips, merge one cell's samples, reduce one cell, assemble once. Every function calls
+//! the same core code as the local `Builder`, so the two builds write the same bytes.
+//!
+//! What travels between processes is plain data: the first clip's skeleton as JSON (only its
+//! names, parents and roles are used on the workers), samples as `PoseSample::encode` bytes,
+//! rest offsets as little-endian f64, settings as the keyword arguments of `Builder`.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use glam::DVec3;
+use posefield_core as core;
+use posefield_core::io::library;
+use posefield_core::offline::{
+    assemble_build, bottom_k, reduce_cell as core_reduce_cell, BuildSettings, Builder, CellKey,
+    CellReservoir, PoseSample, SourceClip,
+};
+use posefield_core::Skeleton;
+use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedBytes;
+use pyo3::types::{PyBytes, PyDict};
+use rayon::prelude::*;
+
+use crate::database::PyPoseDatabase;
+use crate::errors::IntoPy;
+use crate::motion::{overrides, PySkeleton};
+
+type Key = (i32, i32, i32);
+/// One clip's result in `map_clips`: index, label, source, offsets, error.
+type ClipResult<'py> = (
+    u32,
+    String,
+    Option<(String, String, u64)>,
+    Option<Bound<'py, PyBytes>>,
+    Option<(String, String)>,
+);
+/// What `map_clips` returns: per clip its result, and {cell key: samples}.
+type Mapped<'py> = (Vec<ClipResult<'py>>, Bound<'py, PyDict>);
+
+/// The settings `Builder(...)` takes, checked.
+fn settings(
+    effectors: Vec<String>,
+    cell_size_cm: f64,
+    poses_per_cell: usize,
+    stride: usize,
+    samples_per_cell: usize,
+    seed: u64,
+) -> PyResult<BuildSettings> {
+    let s = BuildSettings {
+        effectors,
+        cell_size_cm,
+        poses_per_cell,
+        stride,
+        samples_per_cell,
+        seed,
+        ..Default::default()
+    };
+    s.validate().py_err()?;
+    Ok(s)
+}
+
+fn bad(message: impl Into<String>) -> PyErr {
+    crate::errors::to_py(core::Error::invalid(message))
+}
+
+fn encode(samples: &[PoseSample]) -> Vec<u8> {
+    let mut out = Vec::new();
+    PoseSample::encode(samples, &mut out);
+    out
+}
+
+fn encode_offsets(offsets: &[DVec3]) -> Vec<u8> {
+    offsets
+        .iter()
+        .flat_map(|v| v.to_array())
+        .flat_map(f64::to_le_bytes)
+        .collect()
+}
+
+fn decode_offsets(bytes: &[u8], joints: usize) -> PyResult<Vec<DVec3>> {
+    if bytes.len() != joints * 24 {
+        return Err(bad(format!(
+            "rest offsets of {} bytes do not fit a rig of {joints} joints",
+            bytes.len()
+        )));
+    }
+    let f = |c: &[u8]| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]));
+    Ok(bytes
+        .chunks_exact(24)
+        .map(|c| DVec3::new(f(&c[..8]), f(&c[8..16]), f(&c[16..])))
+        .collect())
+}
+
+/// Decodes parts of one cell's samples, checking they belong to `cell` (when given) and agree
+/// in shape.
+fn decode_cell(parts: &[&[u8]], cell: Option<CellKey>) -> PyResult<Vec<PoseSample>> {
+    let mut all = Vec::new();
+    for part in parts {
+        all.extend(PoseSample::decode(part).py_err()?);
+    }
+    let shape = |s: &PoseSample| {
+        [
+            s.rotations.len(),
+            s.effectors.len(),
+            s.history.len(),
+            s.feature.len(),
+        ]
+    };
+    let Some(first) = all.first() else {
+        return Ok(all);
+    };
+    let (key, dims) = (cell.unwrap_or(first.cell), shape(first));
+    if all.iter().any(|s| s.cell != key || shape(s) != dims) {
+        return Err(bad(format!(
+            "samples of cell {key:?} mixed with samples of another cell or rig"
+        )));
+    }
+    Ok(all)
+}
+
+/// The first clip's skeleton as JSON, for `map_clips` on other processes.
+#[pyfunction]
+pub fn skeleton_to_json(skeleton: &PySkeleton) -> PyResult<String> {
+    serde_json::to_string(&skeleton.inner).map_err(|e| bad(e.to_string()))
+}
+
+/// The map step for a few clips: each read, hashed and sampled, the samples kept per cell in a
+/// bounded reservoir (its bottom-k, whatever the number of clips). Returns per clip (index,
+/// label, (label, blake3, frames) or None, rest offsets as bytes or None, (error class, message)
+/// or None), and {cell key: samples bytes}.
+#[pyfunction]
+#[pyo3(signature = (skeleton_json, clips, *, effectors = vec!["right_hand".to_string()],
+                    cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
+                    seed = 0, units = None, up = None, mapping = None))]
+pub fn map_clips<'py>(
+    py: Python<'py>,
+    skeleton_json: &str,
+    clips: Vec<(u32, String, PathBuf)>,
+    effectors: Vec<String>,
+    cell_size_cm: f64,
+    poses_per_cell: usize,
+    stride: usize,
+    samples_per_cell: usize,
+    seed: u64,
+    units: Option<&str>,
+    up: Option<&str>,
+    mapping: Option<PathBuf>,
+) -> PyResult<Mapped<'py>> {
+    let s = settings(
+        effectors,
+        cell_size_cm,
+        poses_per_cell,
+        stride,
+        samples_per_cell,
+        seed,
+    )?;
+    let o = overrides(units, up, mapping)?;
+    let first: Skeleton = serde_json::from_str(skeleton_json).map_err(|e| bad(e.to_string()))?;
+    let builder = Builder::new(s, &first).py_err()?;
+    let (results, cells) = py.detach(|| {
+        let mut reservoir = CellReservoir::new(samples_per_cell);
+        let mut results = Vec::with_capacity(clips.len());
+        // A few clips at a time in parallel (as many as the core's threads), so that memory
+        // holds the reservoir and a few clips, never the task's every sample.
+        for batch in clips.chunks(rayon::current_num_threads().max(1)) {
+            let mapped: Vec<_> = batch
+                .par_iter()
+                .map(|(index, label, path)| {
+                    let clip = library::ClipFile {
+                        label: label.clone(),
+                        path: path.clone(),
+                    };
+                    let (motion, source) = library::read_clip(&clip, &o)?;
+                    let samples = builder.samples(*index, &motion, &source)?;
+                    let offsets = encode_offsets(motion.skeleton().offsets());
+                    Ok::<_, core::Error>((source, offsets, samples))
+                })
+                .collect();
+            for ((index, label, _), result) in batch.iter().zip(mapped) {
+                results.push((
+                    *index,
+                    label.clone(),
+                    result.map(|(source, offsets, samples)| {
+                        reservoir.add(samples);
+                        (source, offsets)
+                    }),
+                ));
+            }
+        }
+        let cells: Vec<(CellKey, Vec<u8>)> = reservoir
+            .into_cells()
+            .into_iter()
+            .map(|(key, samples)| (key, encode(&samples)))
+            .collect();
+        (results, cells)
+    });
+    let mut per_clip = Vec::with_capacity(results.len());
+    for (index, label, result) in results {
+        per_clip.push(match result {
+            Ok((source, offsets)) => (
+                index,
+                label,
+                Some((source.path, source.blake3, source.frames)),
+                Some(PyBytes::new(py, &offsets)),
+                None,
+            ),
+            Err(e) => {
+                let message = e.to_string();
+                let class = crate::errors::to_py(e).get_type(py).name()?.to_string();
+                (index, label, None, None, Some((class, message)))
+            }
+        });
+    }
+    let dict = PyDict::new(py);
+    for (key, bytes) in cells {
+        dict.set_item((key[0], key[1], key[2]), PyBytes::new(py, &bytes))?;
+    }
+    Ok((per_clip, dict))
+}
+
+/// The shuffle's merge for one cell: the bottom-k of the samples of every part (any order, any
+/// grouping: the result is the same).
+#[pyfunction]
+pub fn merge_cells<'py>(
+    py: Python<'py>,
+    parts: Vec<PyBackedBytes>,
+    capacity: usize,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let merged = py.detach(|| {
+        let slices: Vec<&[u8]> = parts.iter().map(|p| p.as_ref()).collect();
+        decode_cell(&slices, None).map(|all| encode(&bottom_k(all, capacity)))
+    })?;
+    Ok(PyBytes::new(py, &merged))
+}
+
+/// The reduce step for one cell: k-means over its (bottom-k) samples; the representatives'
+/// bytes.
+#[pyfunction]
+#[pyo3(signature = (cell, samples, *, effectors = vec!["right_hand".to_string()],
+                    cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
+                    seed = 0))]
+pub fn reduce_cell<'py>(
+    py: Python<'py>,
+    cell: Key,
+    samples: PyBackedBytes,
+    effectors: Vec<String>,
+    cell_size_cm: f64,
+    poses_per_cell: usize,
+    stride: usize,
+    samples_per_cell: usize,
+    seed: u64,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let s = settings(
+        effectors,
+        cell_size_cm,
+        poses_per_cell,
+        stride,
+        samples_per_cell,
+        seed,
+    )?;
+    let key = [cell.0, cell.1, cell.2];
+    let reduced = py.detach(|| {
+        let all = decode_cell(&[samples.as_ref()], Some(key))?;
+        // In key order and bounded, as the local reservoir hands cells to k-means.
+        let sample = bottom_k(all, s.samples_per_cell);
+        Ok::<_, PyErr>(encode(&core_reduce_cell(&s, key, sample)))
+    })?;
+    Ok(PyBytes::new(py, &reduced))
+}
+
+/// The assemble step, once: the database from the first clip's skeleton, the sources as
+/// (clip index, label, blake3, frames), every clip's rest offsets and the reduced cells.
+#[pyfunction]
+#[pyo3(signature = (skeleton, sources, offsets, reduced, *, effectors = vec!["right_hand".to_string()],
+                    cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
+                    seed = 0))]
+pub fn assemble(
+    py: Python<'_>,
+    skeleton: &PySkeleton,
+    sources: Vec<(u32, String, String, u64)>,
+    offsets: Vec<PyBackedBytes>,
+    reduced: BTreeMap<Key, PyBackedBytes>,
+    effectors: Vec<String>,
+    cell_size_cm: f64,
+    poses_per_cell: usize,
+    stride: usize,
+    samples_per_cell: usize,
+    seed: u64,
+) -> PyResult<PyPoseDatabase> {
+    let s = settings(
+        effectors,
+        cell_size_cm,
+        poses_per_cell,
+        stride,
+        samples_per_cell,
+        seed,
+    )?;
+    let first = &skeleton.inner;
+    let offsets = offsets
+        .iter()
+        .map(|b| decode_offsets(b, first.len()))
+        .collect::<PyResult<Vec<_>>>()?;
+    let sources: BTreeMap<u32, SourceClip> = sources
+        .into_iter()
+        .map(|(index, path, blake3, frames)| {
+            (
+                index,
+                SourceClip {
+                    path,
+                    blake3,
+                    frames,
+                },
+            )
+        })
+        .collect();
+    let db = py.detach(|| {
+        let cells = reduced
+            .iter()
+            .map(|(&(x, y, z), bytes)| Ok(([x, y, z], decode_cell(&[bytes], Some([x, y, z]))?)))
+            .collect::<PyResult<Vec<_>>>()?;
+        assemble_build(first, s, sources, &offsets, cells).py_err()
+    })?;
+    Ok(PyPoseDatabase {
+        inner: Arc::new(db),
+    })
+}
