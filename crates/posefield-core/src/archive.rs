@@ -200,11 +200,50 @@ pub fn from_bytes(bytes: &[u8], label: &str) -> Result<PoseDatabase> {
     }
     let header: Header = serde_json::from_str(envelope.header.get())
         .map_err(|e| err(format!("corrupted header ({e})")))?;
+    if header.format_version != envelope.format_version {
+        return Err(err(format!(
+            "corrupted header (format {} inside a file of format {})",
+            header.format_version, envelope.format_version
+        )));
+    }
     let arrays = read_arrays(&st, &header).map_err(err)?;
+    check_header(&header, &arrays).map_err(err)?;
     PoseDatabase::new(header, arrays).map_err(|e| match e {
         Error::Database { message, .. } => err(message),
         other => other,
     })
+}
+
+/// The cell grid's bounding box at most, in cells: the runtime looks cells up in a dense array
+/// over it (a human reach volume takes a few thousand cells of 10 cm).
+const MAX_GRID_CELLS: u128 = 1 << 24;
+
+/// What [`PoseDatabase::new`] takes for granted of the header, which a file may break: a valid
+/// rig, settings in range, at least one effector, and a cell grid of bounded extent.
+fn check_header(header: &Header, arrays: &PoseArrays) -> std::result::Result<(), String> {
+    let skeleton = &header.skeleton;
+    skeleton
+        .hierarchy()
+        .validate()
+        .and_then(|()| skeleton.roles().validate(skeleton.len()))
+        .map_err(|e| format!("invalid rig in the header ({e})"))?;
+    header
+        .settings
+        .validate()
+        .map_err(|e| format!("invalid build settings in the header ({e})"))?;
+    if header.effectors.is_empty() {
+        return Err("the header names no effector".into());
+    }
+    let axis = |a: usize| arrays.cell_keys.iter().map(move |k| i64::from(k[a]));
+    let lo = [0, 1, 2].map(|a| axis(a).min().unwrap_or(0));
+    let hi = [0, 1, 2].map(|a| axis(a).max().unwrap_or(0));
+    let cells: u128 = (0..3).map(|a| (hi[a] - lo[a] + 1) as u128).product();
+    if cells > MAX_GRID_CELLS {
+        return Err(format!(
+            "the cell grid spans {cells} cells (keys from {lo:?} to {hi:?}); at most {MAX_GRID_CELLS} are supported"
+        ));
+    }
+    Ok(())
 }
 
 fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArrays, String> {

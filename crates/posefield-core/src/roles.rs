@@ -516,7 +516,8 @@ fn parse_name(name: &str) -> Parsed {
     };
     // `lhumerus`, `RHand`-as-one-word: a side letter glued to a known limb word.
     if kind.is_none() && side.is_none() && compact.len() > 3 {
-        let (first, tail) = compact.split_at(1);
+        // At a character boundary: a name may start with any letter, `é` included.
+        let (first, tail) = compact.split_at_checked(1).unwrap_or(("", &compact));
         let glued = match first {
             "l" => Some(Side::Left),
             "r" => Some(Side::Right),

@@ -116,7 +116,17 @@ fn trim(mut s: &[u8]) -> &[u8] {
 
 /// A token shown in an error message (shortened, lossy UTF-8).
 fn show(tok: &[u8]) -> String {
-    let text = String::from_utf8_lossy(&tok[..tok.len().min(40)]).into_owned();
+    // Printable text only: a binary file's bytes must not break the one-line message.
+    let text: String = String::from_utf8_lossy(&tok[..tok.len().min(40)])
+        .chars()
+        .map(|c| {
+            if c.is_control() || c == '\u{FFFD}' || c == '\u{85}' {
+                '?'
+            } else {
+                c
+            }
+        })
+        .collect();
     if tok.len() > 40 {
         format!("{text}...")
     } else {
@@ -208,6 +218,12 @@ fn parse_hierarchy(cur: &mut Cursor) -> Result<Hierarchy> {
                 }
                 if name.is_empty() {
                     return Err(cur.error_at(line, "joint without a name"));
+                }
+                // Written back as `ROOT a{` (brace on the next line), `a{` would read as `a`.
+                if name.ends_with(b"{") {
+                    return Err(
+                        cur.error_at(line, format!("joint name '{}' ends with '{{'", show(name)))
+                    );
                 }
                 let name = String::from_utf8_lossy(name).into_owned();
                 if h.names.contains(&name) {
