@@ -1,0 +1,51 @@
+//! Replays the fuzz corpora (`fuzz/corpus/`) through the fuzz targets' own code
+//! (`fuzz/harness.rs`), on stable Rust: every file must give `Ok` or `Err`, never a panic.
+
+use std::path::{Path, PathBuf};
+
+#[path = "../../../fuzz/harness.rs"]
+mod harness;
+
+fn corpus(target: &str) -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/corpus")
+        .join(target);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|entry| entry.unwrap().path())
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    files
+}
+
+/// Runs `run` on every file of the corpus, then fails naming each file that panicked.
+fn replay(target: &str, run: fn(&[u8])) {
+    let files = corpus(target);
+    assert!(files.len() >= 5, "{target}: the corpus is missing");
+    let failed: Vec<String> = files
+        .iter()
+        .filter(|path| {
+            let bytes = std::fs::read(path).unwrap();
+            std::panic::catch_unwind(|| run(&bytes)).is_err()
+        })
+        .map(|path| path.display().to_string())
+        .collect();
+    assert!(
+        failed.is_empty(),
+        "{target}: {} of {} corpus files panicked:\n{}",
+        failed.len(),
+        files.len(),
+        failed.join("\n")
+    );
+}
+
+#[test]
+fn bvh_parse_corpus() {
+    replay("bvh_parse", harness::bvh_parse);
+}
+
+#[test]
+fn database_load_corpus() {
+    replay("database_load", harness::database_load);
+}
