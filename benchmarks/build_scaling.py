@@ -1,6 +1,7 @@
 """How the build scales: peak memory with library size, throughput local vs dask.
 
-    python benchmarks/build_scaling.py [--factor 10] [--synthetic DIR] [--workers 2] [--skip-memory]
+    python benchmarks/build_scaling.py [--factor 10] [--synthetic DIR] [--workers 2]
+        [--samples-per-cell 512] [--skip-memory | --skip-throughput]
 
 1. Peak resident set of the local build (`build_database`, each in a fresh process) on the
    shared library and on a synthetic library `--factor` times larger (`posefield.synthetic`:
@@ -37,7 +38,8 @@ import json, resource, sys, time
 from posefield.build import build_database
 inputs = sys.argv[1][1:] and open(sys.argv[1][1:]).read().split("\\n")
 start = time.perf_counter()
-report = None if not inputs else build_database(inputs, sys.argv[2], progress=False)
+report = None if not inputs else build_database(inputs, sys.argv[2], progress=False,
+                                               samples_per_cell=int(sys.argv[3]))
 seconds = time.perf_counter() - start
 peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # Linux: kilobytes
 print(json.dumps({"peak_mb": peak_kb / 1024, "seconds": seconds,
@@ -46,11 +48,11 @@ print(json.dumps({"peak_mb": peak_kb / 1024, "seconds": seconds,
 """
 
 
-def peak_of(inputs: list[Path], out: Path) -> dict:
+def peak_of(inputs: list[Path], out: Path, samples_per_cell: int) -> dict:
     """Builds from `inputs` (files or folders; none: only imports) in a fresh process."""
     listing = out.with_suffix(".txt")
     listing.write_text("\n".join(map(str, inputs)))
-    args = [sys.executable, "-c", CHILD, f"@{listing}" if inputs else "@", str(out)]
+    args = [sys.executable, "-c", CHILD, f"@{listing}" if inputs else "@", str(out), str(samples_per_cell)]
     done = subprocess.run(args, capture_output=True, text=True, check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -65,10 +67,11 @@ def memory(args: argparse.Namespace, work: Path) -> None:
         size = sum(p.stat().st_size for p in written)
         print(f"synthetic library: {len(written)} clips, {size / 1e9:.2f} GB in {time.perf_counter() - start:.0f} s")
     half = [p for p in sorted(synthetic.rglob("*.bvh")) if int(re.findall(r"_v(\d+)", p.name)[-1]) < args.factor // 2]
-    idle = peak_of([], work / "none.pfdb")
-    small = peak_of([LIBRARY], work / "small.pfdb")
-    middle = peak_of(half, work / "middle.pfdb")
-    large = peak_of([synthetic], work / "large.pfdb")
+    k = args.samples_per_cell
+    idle = peak_of([], work / "none.pfdb", k)
+    small = peak_of([LIBRARY], work / "small.pfdb", k)
+    middle = peak_of(half, work / "middle.pfdb", k)
+    large = peak_of([synthetic], work / "large.pfdb", k)
     print(f"import only          peak RSS {idle['peak_mb']:7.1f} MB")
     runs = (("shared library", small), (f"synthetic x{args.factor // 2}", middle), (f"synthetic x{args.factor}", large))
     for name, r in runs:
@@ -81,7 +84,7 @@ def memory(args: argparse.Namespace, work: Path) -> None:
     verdict = "ok" if ratio <= 1.5 else "ABOVE TARGET"
     print(f"peak ratio           {ratio:.2f} (target <= 1.5: {verdict}); above the import-only process: {above:.2f}")
     print(
-        f"bound                {large['cells']} cells x 512 samples per cell: the reservoirs' size, whatever the "
+        f"bound                {large['cells']} cells x {k} samples per cell: the reservoirs' size, whatever the "
         f"frames (x{args.factor} / x{args.factor // 2}: {large['peak_mb'] / middle['peak_mb']:.2f})"
     )
 
@@ -143,13 +146,16 @@ def main() -> None:
     ap.add_argument("--synthetic", type=Path, help="reuse (or keep) the synthetic library in this folder")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--samples-per-cell", type=int, default=512, help="the build's reservoir size per cell")
     ap.add_argument("--skip-memory", action="store_true", help="only the throughput part")
+    ap.add_argument("--skip-throughput", action="store_true", help="only the memory part")
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="posefield-scaling-"))
     try:
         if not args.skip_memory:
             memory(args, work)
-        throughput(args, work)
+        if not args.skip_throughput:
+            throughput(args, work)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

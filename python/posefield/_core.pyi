@@ -118,6 +118,10 @@ class PoseDatabase:
     @property
     def header(self) -> dict[str, Any]: ...
     @property
+    def num_clips(self) -> int: ...
+    @property
+    def library_frames(self) -> int: ...
+    @property
     def cell_size_cm(self) -> float: ...
     @property
     def neutral(self) -> int: ...
@@ -162,7 +166,7 @@ class Builder:
     def progress(self) -> tuple[int, int, int]: ...
     def finish(self) -> PoseDatabase: ...
 
-def find_clips(inputs: list[_Path]) -> list[tuple[str, _Path]]: ...
+def find_clips(inputs: list[_Path]) -> list[tuple[str, str]]: ...
 def survey_rigs(paths: list[_Path]) -> list[tuple[str | None, str | None]]: ...
 def hash_file(path: _Path) -> str: ...
 
@@ -249,6 +253,7 @@ def assemble(
     sources: Sequence[tuple[int, str, str, int]],
     offsets: Sequence[bytes],
     reduced: dict[tuple[int, int, int], bytes],
+    completed: Sequence[bytes],
     *,
     effectors: list[str] = ...,
     cell_size_cm: float = 10.0,
@@ -257,3 +262,18 @@ def assemble(
     samples_per_cell: int = 512,
     seed: int = 0,
 ) -> PoseDatabase: ...
+def chosen_frames(reduced: dict[tuple[int, int, int], bytes]) -> dict[int, list[int]]: ...
+def complete_clips(
+    skeleton_json: str,
+    clips: Sequence[tuple[int, str, _Path, Sequence[int], str]],
+    *,
+    effectors: list[str] = ...,
+    cell_size_cm: float = 10.0,
+    poses_per_cell: int = 8,
+    stride: int = 1,
+    samples_per_cell: int = 512,
+    seed: int = 0,
+    units: str | None = None,
+    up: str | None = None,
+    mapping: _Path | None = None,
+) -> bytes: ...

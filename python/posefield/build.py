@@ -34,23 +34,25 @@ from posefield._core import (
 BATCH = 16
 
 
-def choose_rig(clips: list[tuple[str, Path]], skip_bad: bool) -> tuple[list[tuple[str, Path]], list[dict[str, str]]]:
+def choose_rig(clips: list[tuple[str, str]], skip_bad: bool) -> tuple[list[tuple[str, str]], list[dict[str, str]]]:
     """Keeps the clips of the library's majority rig; the others are errors or, with
     `skip_bad`, reported as skipped."""
     survey = survey_rigs([path for _, path in clips])
     skipped: list[dict[str, str]] = []
-    rigs: dict[str, list[tuple[str, Path]]] = {}
-    for clip, (rig, error) in zip(clips, survey, strict=True):
+    rigs: dict[str, list[tuple[str, str]]] = {}
+    first_seen: dict[str, int] = {}
+    for at, (clip, (rig, error)) in enumerate(zip(clips, survey, strict=True)):
         if rig is None:
             if not skip_bad:
                 raise PosefieldError(f"{error} (pass --skip-bad to build from the other clips)")
             skipped.append({"file": str(clip[1]), "reason": str(error)})
             continue
         rigs.setdefault(rig, []).append(clip)
+        first_seen.setdefault(rig, at)
     if not rigs:
         raise InvalidInputError("no readable clip in the library")
     counts = Counter({rig: len(members) for rig, members in rigs.items()})
-    main_rig = max(rigs, key=lambda r: (counts[r], -min(clips.index(c) for c in rigs[r])))
+    main_rig = max(rigs, key=lambda r: (counts[r], -first_seen[r]))
     if len(rigs) > 1:
         others = [r for r in rigs if r != main_rig]
         if not skip_bad:
@@ -128,11 +130,10 @@ def write_and_summarize(
     if output is not None:
         db.save(Path(output))
         size = Path(output).stat().st_size
-    header = db.header
     return {
         "output": None if output is None else str(output),
-        "clips": len(header["sources"]),
-        "frames": header["frames"],
+        "clips": db.num_clips,
+        "frames": db.library_frames,
         "cells": db.num_cells,
         "poses": len(db),
         "bytes": size,

@@ -37,6 +37,8 @@ from posefield._core import (
     Builder,
     PosefieldError,
     assemble,
+    chosen_frames,
+    complete_clips,
     map_clips,
     merge_cells,
     reduce_cell,
@@ -97,19 +99,41 @@ def build_distributed(
     with _client(scheduler, n_workers, timeout_s) as client:
         workers = len(client.scheduler_info()["workers"])
         metas, reduced = _run(client, clips, rig, settings, overrides, workers, progress)
-    sources, offsets, failures = [], [], []
-    for index, label, source, result in sorted(clip for task in metas for clip in task):
-        if source is None:
-            failures.append((label, *result))
-        else:
-            sources.append((index, *source))
-            offsets.append(result)
-    skipped += check_failures(failures, {label: Path(path) for _, label, path in clips}, skip_bad)
-    cells = {key: samples for part in reduced for key, samples in part.items()}
-    db = assemble(first.skeleton, sources, offsets, cells, **settings)
+        sources, offsets, failures = [], [], []
+        for index, label, source, result in sorted(clip for task in metas for clip in task):
+            if source is None:
+                failures.append((label, *result))
+            else:
+                sources.append((index, *source))
+                offsets.append(result)
+        skipped += check_failures(failures, {label: Path(path) for _, label, path in clips}, skip_bad)
+        cells = {key: samples for part in reduced for key, samples in part.items()}
+        completed = _read_back(client, clips, sources, cells, rig, settings, overrides, workers)
+    db = assemble(first.skeleton, sources, offsets, cells, completed, **settings)
     report = write_and_summarize(db, output, start, skipped)
     report["workers"] = workers
     return report
+
+
+def _read_back(client, clips, sources, cells, rig, settings, overrides, workers) -> list[bytes]:
+    """The workers read back, in full, the frames k-means chose (the map kept only keys, cells and
+    features)."""
+    chosen = chosen_frames(cells)
+    where = {index: (label, path) for index, label, path in clips}
+    hashes = {index: blake3 for index, _, blake3, _ in sources}
+    wanted = [(i, *where[i], frames, hashes[i]) for i, frames in sorted(chosen.items())]
+    per_task = max(1, math.ceil(len(wanted) / (4 * workers)))
+    tasks = [
+        client.submit(complete_clips, rig, wanted[at : at + per_task], **settings, **overrides, pure=False)
+        for at in range(0, len(wanted), per_task)
+    ]
+    try:
+        return client.gather(tasks)
+    except PosefieldError:
+        raise
+    except Exception as e:
+        message = f"the distributed build failed reading back chosen frames: {_one_line(e)}"
+        raise DistributedBuildError(message) from None
 
 
 @contextmanager

@@ -123,8 +123,13 @@ fn checksum<'a>(
 
 /// The database as file bytes.
 pub fn to_bytes(db: &PoseDatabase) -> Result<Vec<u8>> {
-    let header_json = serde_json::to_string(db.header())
-        .map_err(|e| Error::database("pose database", e.to_string()))?;
+    let (tensors, metadata) = prepare(db)?;
+    safetensors::serialize(views(&tensors)?, Some(metadata)).map_err(serialize_error)
+}
+
+/// The tensors and the metadata (the checksummed header) of the file.
+fn prepare(db: &PoseDatabase) -> Result<(Vec<Tensor>, HashMap<String, String>)> {
+    let header_json = serde_json::to_string(db.header()).map_err(serialize_error)?;
     let tensors = tensors(db);
     let sum = checksum(
         &header_json,
@@ -132,30 +137,40 @@ pub fn to_bytes(db: &PoseDatabase) -> Result<Vec<u8>> {
             .iter()
             .map(|t| (t.name, t.dtype, t.shape.as_slice(), t.data.as_slice())),
     );
-    let raw = RawValue::from_string(header_json)
-        .map_err(|e| Error::database("pose database", e.to_string()))?;
+    let raw = RawValue::from_string(header_json).map_err(serialize_error)?;
     let envelope = EnvelopeOut {
         format_version: db.header().format_version,
         checksum: sum,
         header: &raw,
     };
-    let meta = serde_json::to_string(&envelope)
-        .map_err(|e| Error::database("pose database", e.to_string()))?;
-    let views: Vec<(&str, TensorView)> = tensors
+    let meta = serde_json::to_string(&envelope).map_err(serialize_error)?;
+    // One metadata key only: safetensors writes its metadata map in hash order, and a single
+    // entry keeps the file byte-identical from build to build.
+    Ok((tensors, HashMap::from([(KEY.to_string(), meta)])))
+}
+
+fn views(tensors: &[Tensor]) -> Result<Vec<(&str, TensorView<'_>)>> {
+    tensors
         .iter()
         .map(|t| TensorView::new(t.dtype, t.shape.clone(), &t.data).map(|v| (t.name, v)))
         .collect::<std::result::Result<_, _>>()
-        .map_err(|e| Error::database("pose database", e.to_string()))?;
-    // One metadata key only: safetensors writes its metadata map in hash order, and a single
-    // entry keeps the file byte-identical from build to build.
-    let metadata = HashMap::from([(KEY.to_string(), meta)]);
-    safetensors::serialize(views, Some(metadata))
-        .map_err(|e| Error::database("pose database", e.to_string()))
+        .map_err(serialize_error)
 }
 
-/// Writes the database to `path` atomically.
+fn serialize_error(e: impl std::fmt::Display) -> Error {
+    Error::database("pose database", e.to_string())
+}
+
+/// Writes the database to `path` atomically, streaming it to the temporary file (no copy of
+/// the whole file in memory: with a large library's source list, that copy is a build's peak).
 pub fn save(db: &PoseDatabase, path: &Path) -> Result<()> {
-    crate::io::atomic::write(path, &to_bytes(db)?)
+    crate::io::atomic::write_via(path, |tmp| {
+        let (tensors, metadata) = prepare(db)?;
+        safetensors::serialize_to_file(views(&tensors)?, Some(metadata), tmp).map_err(|e| match e {
+            safetensors::SafeTensorError::IoError(io) => Error::io(path, io),
+            other => serialize_error(other),
+        })
+    })
 }
 
 /// Reads a database file.

@@ -106,6 +106,11 @@ fn file_round_trip_and_failure_modes() {
         archive::to_bytes(&back).unwrap() == bytes,
         "load then save is the identity"
     );
+    let saved = std::env::temp_dir().join(format!("posefield-save-{}.pfdb", std::process::id()));
+    archive::save(&db, &saved).unwrap();
+    let written = std::fs::read(&saved).unwrap();
+    std::fs::remove_file(&saved).unwrap();
+    assert!(written == bytes, "the streamed file is the same bytes");
 
     let is_db_error = |r: Result<PoseDatabase, Error>, what: &str| match r {
         Err(Error::Database { path, message }) => {

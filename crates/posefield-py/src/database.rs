@@ -1,5 +1,6 @@
 //! PoseDatabase and the offline builder for Python.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -42,7 +43,13 @@ impl PyPoseDatabase {
 
     /// Writes the database atomically.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        py.detach(|| archive::save(&self.inner, &path)).py_err()
+        py.detach(|| {
+            // What a build just freed goes back first: the file's header is a copy of its
+            // source list, which for a large library is as big as any phase of the build.
+            crate::memory::release_free_memory();
+            archive::save(&self.inner, &path)
+        })
+        .py_err()
     }
 
     /// The rig.
@@ -80,6 +87,18 @@ impl PyPoseDatabase {
         let text = serde_json::to_string(self.inner.header())
             .map_err(|e| InvalidInputError::new_err(e.to_string()))?;
         json_to_py(py, &text)
+    }
+
+    /// Library clips the database was built from (the header's sources, without converting them).
+    #[getter]
+    fn num_clips(&self) -> usize {
+        self.inner.header().sources.len()
+    }
+
+    /// Library frames that went into the build.
+    #[getter]
+    fn library_frames(&self) -> u64 {
+        self.inner.header().frames
     }
 
     /// Cell edge, cm.
@@ -218,6 +237,8 @@ impl PyPoseDatabase {
 #[pyclass(name = "Builder", module = "posefield._core")]
 pub struct PyBuilder {
     inner: Option<Builder>,
+    /// Where each added clip is, and how it was read: the chosen frames are read back from it.
+    files: BTreeMap<u32, (library::ClipFile, core::RigOverrides)>,
 }
 
 #[pymethods]
@@ -244,7 +265,8 @@ impl PyBuilder {
             ..Default::default()
         };
         Ok(PyBuilder {
-            inner: Some(Builder::new(settings, &skeleton.inner).py_err()?),
+            inner: Some(Builder::streaming(settings, &skeleton.inner).py_err()?),
+            files: BTreeMap::new(),
         })
     }
 
@@ -272,36 +294,54 @@ impl PyBuilder {
                 "paths, labels and indices must have the same length",
             ));
         }
+        // On a worker of the pool, like the reads: the reservoir then grows in memory the
+        // read-back threads reuse once it is freed, rather than in an arena of its own.
         py.detach(|| {
-            let mapped: Vec<_> = paths
-                .par_iter()
-                .zip(&labels)
-                .zip(&indices)
-                .map(|((path, label), &index)| {
-                    let clip = library::ClipFile {
-                        label: label.clone(),
-                        path: path.clone(),
-                    };
-                    let (motion, source) = library::read_clip(&clip, &o)?;
-                    let samples = builder.samples(index, &motion, &source)?;
-                    Ok::<_, core::Error>((
-                        index,
-                        source,
-                        motion.skeleton().offsets().to_vec(),
-                        samples,
-                    ))
-                })
-                .collect();
-            let mut failures = Vec::new();
-            for (result, label) in mapped.into_iter().zip(labels) {
-                match result {
-                    Ok((index, source, offsets, samples)) => {
-                        builder.add_samples(index, source, offsets, samples)
+            rayon::scope(|_| {
+                let mapped: Vec<_> = paths
+                    .par_iter()
+                    .zip(&labels)
+                    .zip(&indices)
+                    .map(|((path, label), &index)| {
+                        let clip = library::ClipFile {
+                            label: label.clone(),
+                            path: path.clone(),
+                        };
+                        let (motion, source) = library::read_clip(&clip, &o)?;
+                        let samples = builder.samples(index, &motion, &source)?;
+                        Ok::<_, core::Error>((
+                            index,
+                            source,
+                            motion.skeleton().offsets().to_vec(),
+                            samples,
+                        ))
+                    })
+                    .collect();
+                let mut failures = Vec::new();
+                for (result, label) in mapped.into_iter().zip(labels) {
+                    match result {
+                        Ok((index, source, offsets, samples)) => {
+                            let path = paths[indices.iter().position(|&i| i == index).unwrap_or(0)]
+                                .clone();
+                            self.files.insert(
+                                index,
+                                (
+                                    library::ClipFile {
+                                        label: source.path.clone(),
+                                        path,
+                                    },
+                                    o.clone(),
+                                ),
+                            );
+                            builder.add_samples(index, source, offsets, samples)
+                        }
+                        Err(e) => {
+                            failures.push((label, error_class(&e).to_string(), e.to_string()))
+                        }
                     }
-                    Err(e) => failures.push((label, error_class(&e).to_string(), e.to_string())),
                 }
-            }
-            Ok(failures)
+                Ok(failures)
+            })
         })
     }
 
@@ -317,7 +357,22 @@ impl PyBuilder {
             .inner
             .take()
             .ok_or_else(|| InvalidInputError::new_err("the build is already finished"))?;
-        let db = py.detach(|| builder.finish()).py_err()?;
+        let files = std::mem::take(&mut self.files);
+        let reload = |clip: u32| {
+            let (file, overrides) = files
+                .get(&clip)
+                .ok_or_else(|| core::Error::invalid(format!("clip {clip} was never added")))?;
+            library::read_clip(file, overrides)
+        };
+        let db = py
+            .detach(|| {
+                rayon::scope(|_| {
+                    let reduced = builder.reduce()?;
+                    crate::memory::release_free_memory();
+                    reduced.complete(reload)
+                })
+            })
+            .py_err()?;
         Ok(PyPoseDatabase {
             inner: Arc::new(db),
         })
@@ -336,13 +391,15 @@ fn error_class(e: &core::Error) -> &'static str {
     }
 }
 
-/// Every `.bvh` under `inputs` (folders recursively), sorted: (label, path) pairs.
+/// Every `.bvh` under `inputs` (folders recursively), sorted: (label, path) pairs. Paths come
+/// back as `str`, not `pathlib.Path`: a library of many thousand clips would otherwise hold a
+/// kilobyte of Python objects per clip for the whole build.
 #[pyfunction]
-pub fn find_clips(inputs: Vec<PathBuf>) -> PyResult<Vec<(String, PathBuf)>> {
+pub fn find_clips(inputs: Vec<PathBuf>) -> PyResult<Vec<(String, std::ffi::OsString)>> {
     Ok(library::find_clips(&inputs)
         .py_err()?
         .into_iter()
-        .map(|c| (c.label, c.path))
+        .map(|c| (c.label, c.path.into_os_string()))
         .collect())
 }
 

@@ -14,8 +14,8 @@ use glam::DVec3;
 use posefield_core as core;
 use posefield_core::io::library;
 use posefield_core::offline::{
-    assemble_build, bottom_k, reduce_cell as core_reduce_cell, BuildSettings, Builder, CellKey,
-    CellReservoir, PoseSample, SourceClip,
+    assemble_build, bottom_k, fill_in, reduce_cell as core_reduce_cell, BuildSettings, Builder,
+    CellKey, CellReservoir, ClipOffsets, PoseSample, SourceClip,
 };
 use posefield_core::Skeleton;
 use pyo3::prelude::*;
@@ -158,7 +158,9 @@ pub fn map_clips<'py>(
     )?;
     let o = overrides(units, up, mapping)?;
     let first: Skeleton = serde_json::from_str(skeleton_json).map_err(|e| bad(e.to_string()))?;
-    let builder = Builder::new(s, &first).py_err()?;
+    // Light samples only: the workers hold keys, cells and features; the few frames k-means
+    // picks are read back at the end (`complete_clips`).
+    let builder = Builder::streaming(s, &first).py_err()?;
     let (results, cells) = py.detach(|| {
         let mut reservoir = CellReservoir::new(samples_per_cell);
         let mut results = Vec::with_capacity(clips.len());
@@ -270,10 +272,85 @@ pub fn reduce_cell<'py>(
     Ok(PyBytes::new(py, &reduced))
 }
 
+/// The frames k-means chose, by clip, from the reduced cells' bytes: {clip index: [frames]}.
+#[pyfunction]
+pub fn chosen_frames(
+    py: Python<'_>,
+    reduced: BTreeMap<Key, PyBackedBytes>,
+) -> PyResult<BTreeMap<u32, Vec<u32>>> {
+    py.detach(|| {
+        let cells = reduced
+            .iter()
+            .map(|(&(x, y, z), bytes)| Ok(([x, y, z], decode_cell(&[bytes], Some([x, y, z]))?)))
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(core::offline::chosen_frames(&cells))
+    })
+}
+
+/// The read-back of a streaming build for a few clips: full samples of the chosen frames,
+/// as (clip index, label, path, frames, blake3 recorded by the map). A clip whose content changed
+/// since the map is an error.
+#[pyfunction]
+#[pyo3(signature = (skeleton_json, clips, *, effectors = vec!["right_hand".to_string()],
+                    cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
+                    seed = 0, units = None, up = None, mapping = None))]
+pub fn complete_clips<'py>(
+    py: Python<'py>,
+    skeleton_json: &str,
+    clips: Vec<(u32, String, PathBuf, Vec<u32>, String)>,
+    effectors: Vec<String>,
+    cell_size_cm: f64,
+    poses_per_cell: usize,
+    stride: usize,
+    samples_per_cell: usize,
+    seed: u64,
+    units: Option<&str>,
+    up: Option<&str>,
+    mapping: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let s = settings(
+        effectors,
+        cell_size_cm,
+        poses_per_cell,
+        stride,
+        samples_per_cell,
+        seed,
+    )?;
+    let o = overrides(units, up, mapping)?;
+    let first: Skeleton = serde_json::from_str(skeleton_json).map_err(|e| bad(e.to_string()))?;
+    let builder = Builder::streaming(s, &first).py_err()?;
+    let bytes = py.detach(|| {
+        let full: Vec<core::Result<Vec<PoseSample>>> = clips
+            .par_iter()
+            .map(|(index, label, path, frames, blake3)| {
+                let clip = library::ClipFile {
+                    label: label.clone(),
+                    path: path.clone(),
+                };
+                let (motion, source) = library::read_clip(&clip, &o)?;
+                if &source.blake3 != blake3 {
+                    return Err(core::Error::invalid(format!(
+                        "{label}: the file changed during the build"
+                    )));
+                }
+                builder.complete_samples(*index, &motion, &source, frames)
+            })
+            .collect();
+        let full: Vec<PoseSample> = full
+            .into_iter()
+            .collect::<core::Result<Vec<_>>>()?
+            .into_iter()
+            .flatten()
+            .collect();
+        Ok::<_, core::Error>(encode(&full))
+    });
+    Ok(PyBytes::new(py, &bytes.py_err()?))
+}
+
 /// The assemble step, once: the database from the first clip's skeleton, the sources as
 /// (clip index, label, blake3, frames), every clip's rest offsets and the reduced cells.
 #[pyfunction]
-#[pyo3(signature = (skeleton, sources, offsets, reduced, *, effectors = vec!["right_hand".to_string()],
+#[pyo3(signature = (skeleton, sources, offsets, reduced, completed, *, effectors = vec!["right_hand".to_string()],
                     cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
                     seed = 0))]
 pub fn assemble(
@@ -282,6 +359,7 @@ pub fn assemble(
     sources: Vec<(u32, String, String, u64)>,
     offsets: Vec<PyBackedBytes>,
     reduced: BTreeMap<Key, PyBackedBytes>,
+    completed: Vec<PyBackedBytes>,
     effectors: Vec<String>,
     cell_size_cm: f64,
     poses_per_cell: usize,
@@ -298,10 +376,12 @@ pub fn assemble(
         seed,
     )?;
     let first = &skeleton.inner;
-    let offsets = offsets
-        .iter()
-        .map(|b| decode_offsets(b, first.len()))
-        .collect::<PyResult<Vec<_>>>()?;
+    // The same bounded, content-chosen clips as the local build's median skeleton.
+    let mut kept = ClipOffsets::default();
+    for (source, bytes) in sources.iter().zip(&offsets) {
+        kept.offer(source.0, &source.2, decode_offsets(bytes, first.len())?);
+    }
+    let offsets = kept.offsets();
     let sources: BTreeMap<u32, SourceClip> = sources
         .into_iter()
         .map(|(index, path, blake3, frames)| {
@@ -320,6 +400,12 @@ pub fn assemble(
             .iter()
             .map(|(&(x, y, z), bytes)| Ok(([x, y, z], decode_cell(&[bytes], Some([x, y, z]))?)))
             .collect::<PyResult<Vec<_>>>()?;
+        // Read-back samples of many cells: decoded as they are, matched by clip and frame.
+        let mut full = Vec::new();
+        for bytes in &completed {
+            full.extend(PoseSample::decode(bytes).py_err()?);
+        }
+        let cells = fill_in(cells, full).py_err()?;
         assemble_build(first, s, sources, &offsets, cells).py_err()
     })?;
     Ok(PyPoseDatabase {

@@ -5,6 +5,7 @@ mod convert;
 mod database;
 mod distributed;
 mod errors;
+mod memory;
 mod motion;
 mod solver;
 
@@ -29,6 +30,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(distributed::merge_cells, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::reduce_cell, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::assemble, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::chosen_frames, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::complete_clips, m)?)?;
     m.add_class::<solver::PySolver>()?;
     m.add_function(wrap_pyfunction!(solver::track_clip, m)?)?;
     m.add_function(wrap_pyfunction!(solver::track_path, m)?)?;

@@ -25,6 +25,24 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// Like [`write`], but `fill` writes the temporary file itself, given its path: for writers that
+/// stream to a path rather than hand over one buffer.
+pub fn write_via(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    remove_stale(path);
+    let tmp = temp_path(path);
+    let result = fill(&tmp).and_then(|()| {
+        let finish = || -> std::io::Result<()> {
+            std::fs::File::open(&tmp)?.sync_all()?;
+            std::fs::rename(&tmp, path)
+        };
+        finish().map_err(|source| Error::io(path, source))
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
 /// Removes temporary files of earlier writes to `path` whose process is gone (killed before it
 /// could rename or clean up). Only where `/proc` tells which processes live.
 fn remove_stale(path: &Path) {
@@ -103,6 +121,27 @@ mod tests {
             assert!(!dead.exists());
         }
         assert!(mine.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_failed_fill_leaves_the_old_file_and_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("posefield-via-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("db.pfdb");
+        super::write(&path, b"old").unwrap();
+        let failed = super::write_via(&path, |tmp| {
+            std::fs::write(tmp, b"half").unwrap();
+            Err(crate::error::Error::invalid("stopped"))
+        });
+        assert!(failed.is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        let fill = |tmp: &std::path::Path| {
+            std::fs::write(tmp, b"new").map_err(|e| crate::error::Error::io(tmp, e))
+        };
+        super::write_via(&path, fill).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

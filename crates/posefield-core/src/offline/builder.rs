@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::kmeans::representatives;
 use super::reservoir::CellReservoir;
-use super::sample::{clip_samples, CellKey, PoseSample, RigPlan};
+use super::sample::{clip_samples, splitmix64, CellKey, Detail, PoseSample, RigPlan, SampleSpec};
 use super::BuildSettings;
 use crate::database::{Header, PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
@@ -46,10 +46,40 @@ pub struct Builder {
     settings: BuildSettings,
     skeleton: Skeleton,
     plan: RigPlan,
+    detail: Detail,
     reservoir: CellReservoir,
     sources: BTreeMap<u32, SourceClip>,
-    offsets: Vec<Vec<DVec3>>,
+    offsets: ClipOffsets,
     frames: u64,
+}
+
+/// Rest offsets of a bounded, content-chosen sample of the clips (the ones whose content hashes
+/// are smallest): the median skeleton is taken over them, so memory does not grow with the
+/// library and the choice does not depend on the order clips arrive in.
+#[derive(Clone, Debug, Default)]
+pub struct ClipOffsets {
+    kept: BTreeMap<(u64, u32), Vec<DVec3>>,
+}
+
+/// Clips whose rest offsets the median skeleton is taken over, at most.
+pub const OFFSET_CLIPS: usize = 255;
+
+impl ClipOffsets {
+    /// Offers clip `clip` (content hash `blake3`, hex) with its rest offsets.
+    pub fn offer(&mut self, clip: u32, blake3: &str, offsets: Vec<DVec3>) {
+        let key = splitmix64(u64::from_le_bytes(
+            hash_bytes(blake3)[..8].try_into().unwrap_or([0; 8]),
+        ));
+        self.kept.insert((key, clip), offsets);
+        while self.kept.len() > OFFSET_CLIPS {
+            self.kept.pop_last();
+        }
+    }
+
+    /// The kept offsets, in key order.
+    pub fn offsets(&self) -> Vec<Vec<DVec3>> {
+        self.kept.values().cloned().collect()
+    }
 }
 
 impl Builder {
@@ -62,10 +92,31 @@ impl Builder {
             settings,
             skeleton: skeleton.clone(),
             plan,
+            detail: Detail::Full,
             sources: BTreeMap::new(),
-            offsets: Vec::new(),
+            offsets: ClipOffsets::default(),
             frames: 0,
         })
+    }
+
+    /// A builder that holds only light samples (key, cell, feature) while streaming and reads the
+    /// chosen frames back at the end ([`Builder::finish_with`]): memory bounded by the pose
+    /// features of the cells, whatever the library. The database is the same, bit for bit.
+    pub fn streaming(settings: BuildSettings, skeleton: &Skeleton) -> Result<Builder> {
+        let mut builder = Builder::new(settings, skeleton)?;
+        builder.detail = Detail::Light;
+        Ok(builder)
+    }
+
+    fn spec<'a>(&'a self, detail: Detail, frames: Option<&'a [u32]>) -> SampleSpec<'a> {
+        SampleSpec {
+            cell_size_cm: self.settings.cell_size_cm,
+            stride: self.settings.stride,
+            history_s: &self.settings.history_s,
+            detail,
+            frames,
+            accept: None,
+        }
     }
 
     /// The resolved rig plan (effector and feature joints).
@@ -98,14 +149,33 @@ impl Builder {
     ) -> Result<Vec<PoseSample>> {
         self.check_rig(motion, &source.path)?;
         let hash = hash_bytes(&source.blake3);
+        let reservoir = &self.reservoir;
+        let accept = move |cell: CellKey, priority: u64, clip: u32, frame: u32| {
+            reservoir.would_accept(cell, priority, clip, frame)
+        };
+        let spec = SampleSpec {
+            accept: Some(&accept),
+            ..self.spec(self.detail, None)
+        };
+        Ok(clip_samples(motion, &self.plan, clip, &hash, &spec))
+    }
+
+    /// Full samples of the given frames of one clip: the read-back of a streaming build.
+    pub fn complete_samples(
+        &self,
+        clip: u32,
+        motion: &Motion,
+        source: &SourceClip,
+        frames: &[u32],
+    ) -> Result<Vec<PoseSample>> {
+        self.check_rig(motion, &source.path)?;
+        let hash = hash_bytes(&source.blake3);
         Ok(clip_samples(
             motion,
             &self.plan,
             clip,
             &hash,
-            self.settings.cell_size_cm,
-            self.settings.stride,
-            &self.settings.history_s,
+            &self.spec(Detail::Full, Some(frames)),
         ))
     }
 
@@ -118,8 +188,8 @@ impl Builder {
         samples: Vec<PoseSample>,
     ) {
         self.frames += source.frames;
+        self.offsets.offer(clip, &source.blake3, offsets);
         self.sources.insert(clip, source);
-        self.offsets.push(offsets);
         self.reservoir.add(samples);
     }
 
@@ -147,25 +217,129 @@ impl Builder {
         (self.reservoir.cells(), self.reservoir.len(), self.frames)
     }
 
-    /// The reduce and assemble steps.
+    /// The reduce and assemble steps (a builder that kept full samples).
     pub fn finish(self) -> Result<PoseDatabase> {
+        if self.detail == Detail::Light {
+            return Err(Error::invalid(
+                "a streaming build reads its chosen frames back: use finish_with",
+            ));
+        }
+        self.finish_with(|_| Err(Error::invalid("nothing to read back")))
+    }
+
+    /// The reduce step, the read-back of the chosen frames (`reload` gives clip `i`'s motion and
+    /// source again; its content hash must not have changed), and the assemble step.
+    pub fn finish_with(
+        self,
+        reload: impl Fn(u32) -> Result<(Motion, SourceClip)> + Sync,
+    ) -> Result<PoseDatabase> {
+        self.reduce()?.complete(reload)
+    }
+
+    /// The reduce step alone: k-means per cell, each cell's reservoir freed as it is reduced.
+    pub fn reduce(mut self) -> Result<Reduced> {
         if self.sources.is_empty() || self.reservoir.is_empty() {
             return Err(no_frames());
         }
         let s = &self.settings;
-        let cells: Vec<(CellKey, Vec<PoseSample>)> =
-            self.reservoir.into_cells().into_iter().collect();
-        let reduced: Vec<(CellKey, Vec<PoseSample>)> = cells
-            .into_par_iter()
+        // Cells are converted as the threads take them (the order is restored by the assembly).
+        let mut cells: Vec<(CellKey, Vec<PoseSample>)> = std::mem::take(&mut self.reservoir)
+            .drain()
+            .par_bridge()
             .map(|(key, samples)| (key, reduce_cell(s, key, samples)))
             .collect();
+        cells.sort_by_key(|(key, _)| *key);
+        Ok(Reduced {
+            builder: self,
+            cells,
+        })
+    }
+}
+
+/// A build after its reduce step: the representatives of every cell, light ones in a streaming
+/// build until [`Reduced::complete`] reads their frames back.
+pub struct Reduced {
+    builder: Builder,
+    cells: Vec<(CellKey, Vec<PoseSample>)>,
+}
+
+impl Reduced {
+    /// The read-back (a streaming build's) and the assemble step.
+    pub fn complete(
+        self,
+        reload: impl Fn(u32) -> Result<(Motion, SourceClip)> + Sync,
+    ) -> Result<PoseDatabase> {
+        let Reduced { builder, cells } = self;
+        let cells = if builder.detail == Detail::Light {
+            let full = chosen_frames(&cells)
+                .par_iter()
+                .map(|(&clip, frames)| {
+                    let (motion, source) = reload(clip)?;
+                    let recorded = builder.sources.get(&clip).map(|s| s.blake3.as_str());
+                    if recorded != Some(source.blake3.as_str()) {
+                        return Err(Error::invalid(format!(
+                            "{}: the file changed during the build",
+                            source.path
+                        )));
+                    }
+                    builder.complete_samples(clip, &motion, &source, frames)
+                })
+                .collect::<Result<Vec<_>>>()?;
+            fill_in(cells, full.into_iter().flatten().collect())?
+        } else {
+            cells
+        };
         assemble_build(
-            &self.skeleton,
-            self.settings,
-            self.sources,
-            &self.offsets,
-            reduced,
+            &builder.skeleton,
+            builder.settings,
+            builder.sources,
+            &builder.offsets.offsets(),
+            cells,
         )
+    }
+}
+
+/// The frames k-means chose, by clip (what a streaming build reads back).
+pub fn chosen_frames(reduced: &[(CellKey, Vec<PoseSample>)]) -> BTreeMap<u32, Vec<u32>> {
+    let mut chosen: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    for s in reduced.iter().flat_map(|(_, samples)| samples) {
+        chosen.entry(s.clip).or_default().push(s.frame);
+    }
+    chosen.values_mut().for_each(|frames| {
+        frames.sort_unstable();
+        frames.dedup();
+    });
+    chosen
+}
+
+/// The reduced cells with each light sample replaced by the full one of the same clip and frame.
+pub fn fill_in(
+    mut reduced: Vec<(CellKey, Vec<PoseSample>)>,
+    full: Vec<PoseSample>,
+) -> Result<Vec<(CellKey, Vec<PoseSample>)>> {
+    let mut by_frame: BTreeMap<(u32, u32), PoseSample> =
+        full.into_iter().map(|s| ((s.clip, s.frame), s)).collect();
+    for (_, samples) in &mut reduced {
+        for s in samples.iter_mut() {
+            if !s.rotations.is_empty() {
+                continue;
+            }
+            let complete = by_frame.remove(&(s.clip, s.frame)).ok_or_else(|| {
+                Error::invalid(format!(
+                    "clip {} frame {}: chosen by k-means but not read back",
+                    s.clip, s.frame
+                ))
+            })?;
+            *s = complete;
+        }
+    }
+    Ok(reduced)
+}
+
+impl Builder {
+    /// The clip indices held so far and their sources.
+    pub fn sources(&self) -> &BTreeMap<u32, SourceClip> {
+        &self.sources
     }
 }
 

@@ -22,13 +22,14 @@ mod sample;
 use serde::{Deserialize, Serialize};
 
 pub use builder::{
-    assemble, assemble_build, median_skeleton, reduce_cell, Builder, SourceClip, FORMAT_VERSION,
+    assemble, assemble_build, chosen_frames, fill_in, median_skeleton, reduce_cell, Builder,
+    ClipOffsets, Reduced, SourceClip, FORMAT_VERSION, OFFSET_CLIPS,
 };
 pub use kmeans::representatives;
 pub use reservoir::{bottom_k, CellReservoir};
 pub use sample::{
     clip_samples, heading_pair, heading_rotation, reference_forward, resolve_effector, yaw_between,
-    CellKey, PoseSample, RigPlan,
+    CellKey, Detail, PoseSample, RigPlan, SampleSpec,
 };
 
 /// How a pose database is built. Every field has a unit and a default.

@@ -6,6 +6,8 @@
 
 use std::collections::BTreeMap;
 
+use half::f16;
+
 use super::sample::{CellKey, PoseSample};
 
 /// Per-cell bounded samples.
@@ -13,7 +15,152 @@ use super::sample::{CellKey, PoseSample};
 pub struct CellReservoir {
     capacity: usize,
     /// Per cell, the smallest samples so far by sampling key: never more than `capacity`.
-    cells: BTreeMap<CellKey, BTreeMap<Order, PoseSample>>,
+    cells: BTreeMap<CellKey, Cell>,
+}
+
+/// One cell's samples. Keys are kept sorted beside the slot that holds each sample's feature;
+/// features live in one slab of halves per cell (a slot freed by an evicted sample is reused),
+/// so a light sample costs its feature and a key, with no allocation of its own: that is what
+/// sets a streaming build's memory.
+#[derive(Clone, Debug, Default)]
+struct Cell {
+    /// (key, slot), sorted by key.
+    keys: Vec<(Order, u32)>,
+    /// Feature length; set by the first sample (all samples of a build share it).
+    dim: usize,
+    /// `dim` halves per slot. Exact: features are already rounded to half precision.
+    features: Vec<f16>,
+    /// What light samples lack, by slot; and the feature of a sample whose length is not `dim`.
+    rests: BTreeMap<u32, Box<Rest>>,
+    free: Vec<u32>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Rest {
+    root_height: f32,
+    root_tilt: [f32; 4],
+    rotations: Vec<[f32; 4]>,
+    effectors: Vec<[f32; 3]>,
+    history: Vec<[f32; 3]>,
+    odd_feature: Option<Vec<f32>>,
+}
+
+impl Cell {
+    fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    fn largest(&self) -> Option<Order> {
+        self.keys.last().map(|&(key, _)| key)
+    }
+
+    /// Stores `s` under `key` unless that key is held already.
+    fn insert(&mut self, key: Order, s: PoseSample) {
+        let Err(at) = self.keys.binary_search_by_key(&key, |&(k, _)| k) else {
+            return;
+        };
+        if self.keys.is_empty() && self.features.is_empty() {
+            self.dim = s.feature.len();
+        }
+        let slot = self.free.pop().unwrap_or_else(|| self.new_slot());
+        let light = s.rotations.is_empty() && s.effectors.is_empty() && s.history.is_empty();
+        let identity = s.root_height == 0.0 && s.root_tilt == [0.0, 0.0, 0.0, 1.0];
+        let odd = s.feature.len() != self.dim;
+        if odd || !light || !identity {
+            let rest = Rest {
+                root_height: s.root_height,
+                root_tilt: s.root_tilt,
+                rotations: s.rotations,
+                effectors: s.effectors,
+                history: s.history,
+                odd_feature: odd.then(|| s.feature.clone()),
+            };
+            self.rests.insert(slot, Box::new(rest));
+        }
+        if !odd {
+            let range = slot as usize * self.dim..(slot as usize + 1) * self.dim;
+            for (out, &x) in self.features[range].iter_mut().zip(&s.feature) {
+                *out = f16::from_f32(x);
+            }
+        }
+        grow_exact(&mut self.keys, 1);
+        self.keys.insert(at, (key, slot));
+    }
+
+    /// A slot at the slab's end, growing it by an eighth at a time (not doubling: a cell's slab
+    /// is most of a streaming build's memory).
+    fn new_slot(&mut self) -> u32 {
+        let slot = self.features.len() / self.dim.max(1);
+        let slot = if self.dim == 0 {
+            self.keys.len() + self.free.len()
+        } else {
+            slot
+        };
+        grow_exact(&mut self.features, self.dim);
+        self.features
+            .resize(self.features.len() + self.dim, f16::ZERO);
+        slot as u32
+    }
+
+    /// Drops the sample with the largest key.
+    fn pop_last(&mut self) {
+        if let Some((_, slot)) = self.keys.pop() {
+            self.rests.remove(&slot);
+            self.free.push(slot);
+        }
+    }
+
+    fn into_samples(mut self, cell: CellKey) -> Vec<PoseSample> {
+        let keys = std::mem::take(&mut self.keys);
+        keys.into_iter()
+            .map(|(key, slot)| self.take_sample(key, slot, cell))
+            .collect()
+    }
+
+    fn take_sample(
+        &mut self,
+        (priority, clip, frame): Order,
+        slot: u32,
+        cell: CellKey,
+    ) -> PoseSample {
+        let rest = self.rests.remove(&slot).map_or(
+            Rest {
+                root_height: 0.0,
+                root_tilt: [0.0, 0.0, 0.0, 1.0],
+                rotations: Vec::new(),
+                effectors: Vec::new(),
+                history: Vec::new(),
+                odd_feature: None,
+            },
+            |r| *r,
+        );
+        let at = slot as usize * self.dim;
+        let feature = rest.odd_feature.unwrap_or_else(|| {
+            self.features[at..at + self.dim]
+                .iter()
+                .map(|x| x.to_f32())
+                .collect()
+        });
+        PoseSample {
+            priority,
+            clip,
+            frame,
+            cell,
+            root_height: rest.root_height,
+            root_tilt: rest.root_tilt,
+            rotations: rest.rotations,
+            effectors: rest.effectors,
+            history: rest.history,
+            feature,
+        }
+    }
+}
+
+/// Reserves room for `more` items, an eighth of the length ahead, exactly.
+fn grow_exact<T>(v: &mut Vec<T>, more: usize) {
+    if v.len() + more > v.capacity() {
+        v.reserve_exact(more.max(v.len() / 8).max(8));
+    }
 }
 
 /// The sampling key: priority, ties broken by clip and frame.
@@ -54,22 +201,31 @@ impl CellReservoir {
         for s in samples {
             let cell = self.cells.entry(s.cell).or_default();
             let key = order(&s);
-            if cell.len() >= self.capacity
-                && cell.last_key_value().is_some_and(|(last, _)| key >= *last)
-            {
+            if cell.len() >= self.capacity && cell.largest().is_some_and(|last| key >= last) {
                 continue;
             }
-            cell.entry(key).or_insert(s);
+            cell.insert(key, s);
             if cell.len() > self.capacity {
                 cell.pop_last();
             }
         }
     }
 
+    /// Whether a sample of `cell` with this key would be kept now (a sample turned away now is
+    /// turned away for good: a cell's largest key only decreases).
+    pub fn would_accept(&self, cell: CellKey, priority: u64, clip: u32, frame: u32) -> bool {
+        self.cells.get(&cell).is_none_or(|held| {
+            held.len() < self.capacity
+                || held
+                    .largest()
+                    .is_some_and(|last| (priority, clip, frame) < last)
+        })
+    }
+
     /// Adds everything another reservoir holds.
     pub fn merge(&mut self, other: CellReservoir) {
-        for (_, samples) in other.cells {
-            self.add(samples.into_values());
+        for (cell, samples) in other.cells {
+            self.add(samples.into_samples(cell));
         }
     }
 
@@ -80,7 +236,7 @@ impl CellReservoir {
 
     /// Poses currently held (at most the capacity per cell).
     pub fn len(&self) -> usize {
-        self.cells.values().map(BTreeMap::len).sum()
+        self.cells.values().map(Cell::len).sum()
     }
 
     /// True when nothing was added.
@@ -90,10 +246,15 @@ impl CellReservoir {
 
     /// The final per-cell samples, cells in key order, samples in key order.
     pub fn into_cells(self) -> BTreeMap<CellKey, Vec<PoseSample>> {
+        self.drain().collect()
+    }
+
+    /// The same cells one at a time (in key order), each converted only when it is reached: a
+    /// reduce that consumes them as they come never holds a second copy of the reservoir.
+    pub fn drain(self) -> impl Iterator<Item = (CellKey, Vec<PoseSample>)> + Send {
         self.cells
             .into_iter()
-            .map(|(key, samples)| (key, samples.into_values().collect()))
-            .collect()
+            .map(|(cell, samples)| (cell, samples.into_samples(cell)))
     }
 }
 
@@ -154,6 +315,25 @@ mod tests {
         twice.merge(r.clone());
         assert_eq!(twice.len(), 10);
         assert_eq!(twice.into_cells(), r.into_cells());
+    }
+
+    #[test]
+    fn reused_slots_keep_each_sample_its_own_feature() {
+        let with_feature = |i: u64| PoseSample {
+            feature: vec![i as f32, -(i as f32), 0.5],
+            ..sample(super::super::sample::splitmix64(i), 0)
+        };
+        let mut r = CellReservoir::new(7);
+        r.add((0..200u64).map(with_feature));
+        let mut odd = with_feature(1000);
+        odd.feature.push(1.0); // another length: held aside, still returned whole
+        odd.priority = 0;
+        r.add([odd.clone()]);
+        let kept = &r.into_cells()[&[0, 0, 0]];
+        let mut expected = bottom_k((0..200u64).map(with_feature).collect(), 7);
+        expected.insert(0, odd);
+        expected.truncate(7);
+        assert_eq!(kept, &expected);
     }
 
     #[test]

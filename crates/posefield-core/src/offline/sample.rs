@@ -1,11 +1,12 @@
 //! The map step: one clip's frames as aligned, cell-assigned pose samples.
 
 use glam::{DQuat, DVec3};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{list_choices, Error, Result};
 use crate::motion::Motion;
-use crate::pose::{Space, Transform};
+use crate::pose::{transforms_into, Space, Transform};
 use crate::roles::Role;
 use crate::skeleton::Skeleton;
 
@@ -104,6 +105,13 @@ pub struct PoseSample {
     pub feature: Vec<f32>,
 }
 
+/// `x` rounded to half precision (11 significant bits: under 0.07 cm for a feature within 2 m of
+/// the root). The feature only ranks poses for k-means, and held in halves a cell's reservoir of
+/// a large library takes half the memory; rounded here, every build path clusters the same values.
+pub(crate) fn half_precision(x: f32) -> f32 {
+    half::f16::from_f32(x).to_f32()
+}
+
 /// SplitMix64: a tiny, well-studied mixer; enough for sampling keys and k-means seeding.
 pub(crate) fn splitmix64(mut x: u64) -> u64 {
     x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -112,16 +120,51 @@ pub(crate) fn splitmix64(mut x: u64) -> u64 {
     x ^ (x >> 31)
 }
 
-/// The map step: samples of every `stride`-th frame of `motion`.
+/// How much of a frame a sample keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Detail {
+    /// Everything the database stores.
+    Full,
+    /// Only what the shuffle and the k-means need (key, cell, feature): a streaming build keeps
+    /// these, and reads back the few frames k-means chooses.
+    Light,
+}
+
+/// Which frames of a clip to sample, and how.
+#[derive(Clone, Copy)]
+pub struct SampleSpec<'a> {
+    /// Cell edge, cm.
+    pub cell_size_cm: f64,
+    /// Every `stride`-th frame (ignored when `frames` is given).
+    pub stride: usize,
+    /// History lags, seconds.
+    pub history_s: &'a [f64],
+    /// What each sample keeps.
+    pub detail: Detail,
+    /// These frames only (those out of range are skipped).
+    pub frames: Option<&'a [u32]>,
+    /// Skips, before any allocation, the frames a reservoir would turn away (by cell and key):
+    /// a streaming build of a large library then churns through few allocations.
+    pub accept: Option<&'a (dyn Fn(CellKey, u64, u32, u32) -> bool + Sync)>,
+}
+
+/// The map step: samples of the frames `spec` picks from `motion`.
 pub fn clip_samples(
     motion: &Motion,
     plan: &RigPlan,
     clip: u32,
     clip_hash: &[u8; 32],
-    cell_size_cm: f64,
-    stride: usize,
-    history_s: &[f64],
+    spec: &SampleSpec,
 ) -> Vec<PoseSample> {
+    let SampleSpec {
+        cell_size_cm,
+        stride,
+        history_s,
+        detail,
+        frames: only,
+        accept,
+    } = *spec;
+    let light = detail == Detail::Light;
     let skeleton = motion.skeleton();
     let joints = skeleton.len();
     let root = skeleton.roles().root;
@@ -131,27 +174,48 @@ pub fn clip_samples(
         .map(|j| j != root && skeleton.is_ancestor(root, j))
         .collect();
     let hash64 = u64::from_le_bytes(clip_hash[..8].try_into().unwrap_or([0; 8]));
-    let all = motion.transforms(Space::World);
-    let floor = floor_height(&all, joints, plan, up);
+    let (positions, roots) = world_positions(motion, root);
+    let floor = floor_height(&positions, joints, plan, up);
     let frames = motion.num_frames();
     let dt = motion.frame_time();
     let lags: Vec<usize> = history_s
         .iter()
         .map(|&s| ((s / dt).round() as usize).max(1))
         .collect();
-    let all_frames = &all;
-    let mut samples = Vec::with_capacity(frames / stride.max(1) + 1);
-    for f in (0..frames).step_by(stride.max(1)) {
-        let world = &all[f * joints..(f + 1) * joints];
-        let rot = motion.frame_rotations(f);
-        let world_from_root = world[root];
-        let root_from_world = world_from_root.inverse();
-        let model = |j: usize| root_from_world.point(world[j].translation);
-        let effectors: Vec<[f32; 3]> = plan
-            .effectors
+    let all_frames = &positions;
+    let picked: Vec<usize> = match only {
+        Some(list) => list
             .iter()
-            .map(|&e| model(e).as_vec3().to_array())
-            .collect();
+            .map(|&f| f as usize)
+            .filter(|&f| f < frames)
+            .collect(),
+        None => (0..frames).step_by(stride.max(1)).collect(),
+    };
+    let mut samples = Vec::with_capacity(picked.len());
+    for f in picked {
+        let world = &positions[f * joints..(f + 1) * joints];
+        let rot = motion.frame_rotations(f);
+        let world_from_root = roots[f];
+        let root_from_world = world_from_root.inverse();
+        let model = |j: usize| root_from_world.point(world[j]);
+        let priority = splitmix64(hash64 ^ splitmix64(f as u64));
+        let first = model(plan.effectors[0]) * cm / cell_size_cm;
+        let cell = [
+            first.x.floor() as i32,
+            first.y.floor() as i32,
+            first.z.floor() as i32,
+        ];
+        if accept.is_some_and(|accept| !accept(cell, priority, clip, f as u32)) {
+            continue;
+        }
+        let effectors: Vec<[f32; 3]> = if light {
+            Vec::new()
+        } else {
+            plan.effectors
+                .iter()
+                .map(|&e| model(e).as_vec3().to_array())
+                .collect()
+        };
         // Past effector positions seen from this frame's root: the path a solver has followed.
         let history: Vec<[f32; 3]> = plan
             .effectors
@@ -159,19 +223,10 @@ pub fn clip_samples(
             .flat_map(|&e| {
                 lags.iter().map(move |&lag| {
                     let past = &all_frames[f.saturating_sub(lag) * joints..];
-                    root_from_world
-                        .point(past[e].translation)
-                        .as_vec3()
-                        .to_array()
+                    root_from_world.point(past[e]).as_vec3().to_array()
                 })
             })
             .collect();
-        let first = model(plan.effectors[0]) * cm / cell_size_cm;
-        let cell = [
-            first.x.floor() as i32,
-            first.y.floor() as i32,
-            first.z.floor() as i32,
-        ];
         // The feature k-means clusters on: the body's shape, and the first effector's recent path
         // relative to where it is (so that a cell keeps poses reached from different directions).
         let here = model(plan.effectors[0]);
@@ -184,25 +239,39 @@ pub fn clip_samples(
             .map(|&j| model(j) * cm)
             .chain(path)
             .flat_map(|v| v.as_vec3().to_array())
+            .map(half_precision)
             .collect();
-        let rotations = (0..joints)
-            .map(|j| {
-                if below_root[j] {
-                    rot[j].as_quat().to_array()
-                } else {
-                    [0.0, 0.0, 0.0, 1.0]
-                }
-            })
-            .collect();
-        let heading = heading_rotation(world, plan.heading_pair, root, up);
-        let tilt = (heading.conjugate() * world_from_root.rotation).normalize();
+        let rotations = if light {
+            Vec::new()
+        } else {
+            (0..joints)
+                .map(|j| {
+                    if below_root[j] {
+                        rot[j].as_quat().to_array()
+                    } else {
+                        [0.0, 0.0, 0.0, 1.0]
+                    }
+                })
+                .collect()
+        };
+        let history = if light { Vec::new() } else { history };
+        // Light samples leave the root's height and tilt at rest: only the full read-back needs them.
+        let (root_height, root_tilt) = if light {
+            (0.0, [0.0, 0.0, 0.0, 1.0])
+        } else {
+            let sides = plan.heading_pair.map(|(l, r)| (world[l], world[r]));
+            let heading = heading_of(world_from_root.rotation, sides, up);
+            let tilt = (heading.conjugate() * world_from_root.rotation).normalize();
+            let height = world_from_root.translation.dot(up) - floor;
+            (height as f32, tilt.as_quat().to_array())
+        };
         samples.push(PoseSample {
-            priority: splitmix64(hash64 ^ splitmix64(f as u64)),
+            priority,
             clip,
             frame: f as u32,
             cell,
-            root_height: (world_from_root.translation.dot(up) - floor) as f32,
-            root_tilt: tilt.as_quat().to_array(),
+            root_height,
+            root_tilt,
             rotations,
             effectors,
             history,
@@ -212,8 +281,34 @@ pub fn clip_samples(
     samples
 }
 
+/// World joint positions of every frame (frame-major) and the root's world transform per frame:
+/// all that sampling reads of other frames (history, floor), at under half the memory of whole
+/// transforms, which for a long clip is what sets a build's peak.
+fn world_positions(motion: &Motion, root: usize) -> (Vec<DVec3>, Vec<Transform>) {
+    let skeleton = motion.skeleton();
+    let joints = skeleton.len();
+    let mut positions = vec![DVec3::ZERO; motion.rotations().len()];
+    let mut roots = vec![Transform::IDENTITY; motion.num_frames()];
+    positions
+        .par_chunks_mut(joints)
+        .zip(roots.par_iter_mut())
+        .zip(motion.rotations().par_chunks(joints))
+        .zip(motion.translations().par_chunks(joints))
+        .for_each_init(
+            || vec![Transform::IDENTITY; joints],
+            |scratch, (((out, root_out), rotations), translations)| {
+                transforms_into(skeleton, rotations, translations, Space::World, scratch);
+                for (p, t) in out.iter_mut().zip(scratch.iter()) {
+                    *p = t.translation;
+                }
+                *root_out = scratch[root];
+            },
+        );
+    (positions, roots)
+}
+
 /// The clip's floor: a low percentile of its lowest foot point (robust to jumps).
-fn floor_height(world: &[Transform], joints: usize, plan: &RigPlan, up: DVec3) -> f64 {
+fn floor_height(world: &[DVec3], joints: usize, plan: &RigPlan, up: DVec3) -> f64 {
     if plan.feet.is_empty() || world.is_empty() {
         return 0.0;
     }
@@ -222,7 +317,7 @@ fn floor_height(world: &[Transform], joints: usize, plan: &RigPlan, up: DVec3) -
         .map(|frame| {
             plan.feet
                 .iter()
-                .map(|&j| frame[j].translation.dot(up))
+                .map(|&j| frame[j].dot(up))
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
@@ -239,13 +334,19 @@ pub fn heading_rotation(
     root: usize,
     up: DVec3,
 ) -> DQuat {
-    let Some((left, right)) = pair else {
-        return yaw_only(world[root].rotation, up);
+    let sides = pair.map(|(l, r)| (world[l].translation, world[r].translation));
+    heading_of(world[root].rotation, sides, up)
+}
+
+/// The heading from the (left, right) joints' world positions, or from the root's rotation
+/// where there is no such pair or it stands along the up axis.
+fn heading_of(root_rotation: DQuat, sides: Option<(DVec3, DVec3)>, up: DVec3) -> DQuat {
+    let Some((left, right)) = sides else {
+        return yaw_only(root_rotation, up);
     };
-    let across = world[left].translation - world[right].translation;
-    let forward = across.cross(up);
+    let forward = (left - right).cross(up);
     if (forward - up * forward.dot(up)).length() < 1e-9 {
-        return yaw_only(world[root].rotation, up);
+        return yaw_only(root_rotation, up);
     }
     yaw_between(reference_forward(up), forward, up)
 }
