@@ -2,10 +2,12 @@
 //! product of grids (which grows as cells^effectors).
 //!
 //! A k-d tree (kiddo) indexes the stored poses by their concatenated root-space effector
-//! positions. Beyond two effectors (6 dimensions) a tree's queries degrade, so it indexes the six
-//! coordinates that vary most across the stored poses: a coordinate projection never lengthens a
+//! positions. Beyond two effectors (6 dimensions) a tree's queries degrade, so it indexes the
+//! poses' six principal components: a projection onto orthonormal axes never lengthens a
 //! distance, so a ball query in the projection returns a superset of the exact ball, which exact
-//! distances then filter. Results are exact either way.
+//! distances then filter. Results are exact either way. (Principal axes rather than the six most
+//! varied coordinates: effectors move together, so a few axes hold most of the spread, and the
+//! superset, and the part of the tree a ball visits, are smaller.)
 
 use glam::DVec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
@@ -21,8 +23,11 @@ const NEAR_FEW: usize = 1;
 /// Stored poses indexed by their effectors' positions.
 pub struct EffectorIndex {
     tree: Tree,
-    /// Which coordinates of a query the tree sees.
-    projection: Vec<usize>,
+    /// The axes the tree sees, `tree dimensions × dims`, orthonormal rows (unit rows of the
+    /// identity where the tree takes every coordinate).
+    axes: Vec<f64>,
+    /// Tree dimensions: 0 (empty), 3 or 6.
+    tree_dims: usize,
     /// Every pose's coordinates, pose-major.
     points: Vec<f64>,
     dims: usize,
@@ -38,8 +43,8 @@ impl std::fmt::Debug for EffectorIndex {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "EffectorIndex({} dimensions, tree on {:?})",
-            self.dims, self.projection
+            "EffectorIndex({} dimensions, tree on {} axes)",
+            self.dims, self.tree_dims
         )
     }
 }
@@ -49,14 +54,17 @@ impl EffectorIndex {
     pub fn new(positions: &[DVec3], effectors: usize) -> EffectorIndex {
         let dims = 3 * effectors.max(1);
         let points: Vec<f64> = positions.iter().flat_map(|p| p.to_array()).collect();
-        let projection = most_varied(&points, dims, TREE_DIMS);
+        let axes = tree_axes(&points, dims, TREE_DIMS);
+        let tree_dims = axes.len() / dims;
         let project = |k: usize| -> Vec<[f64; TREE_DIMS]> {
             points
                 .chunks_exact(dims)
-                .map(|p| std::array::from_fn(|i| if i < k { p[projection[i]] } else { 0.0 }))
+                .map(|p| {
+                    std::array::from_fn(|i| if i < k { along(&axes, dims, i, p) } else { 0.0 })
+                })
                 .collect()
         };
-        let tree = match projection.len() {
+        let tree = match tree_dims {
             0 => Tree::Empty,
             3 => {
                 let p3: Vec<[f64; 3]> = project(3).iter().map(|p| [p[0], p[1], p[2]]).collect();
@@ -66,9 +74,19 @@ impl EffectorIndex {
         };
         EffectorIndex {
             tree,
-            projection,
+            axes,
+            tree_dims,
             points,
             dims,
+        }
+    }
+
+    /// The query's coordinate along tree axis `i` (0 past the tree's axes).
+    fn project(&self, i: usize, q: &[f64]) -> f64 {
+        if i < self.tree_dims {
+            along(&self.axes, self.dims, i, q)
+        } else {
+            0.0
         }
     }
 
@@ -85,39 +103,33 @@ impl EffectorIndex {
             .sqrt()
     }
 
-    /// Poses whose projection lies within `radius` of the query's (a superset of the exact ball).
-    fn projected_ball(&self, q: &[f64], radius: f64, out: &mut Vec<u32>) {
-        out.clear();
-        let pick = |i: usize| self.projection.get(i).map_or(0.0, |&k| q[k]);
+    /// Poses whose projection lies within `radius` of the query's (a superset of the exact ball),
+    /// each given to `found`.
+    fn projected_ball(&self, q: &[f64], radius: f64, mut found: impl FnMut(u32)) {
+        let pick = |i: usize| self.project(i, q);
         let r2 = radius * radius;
-        match &self.tree {
-            Tree::D3(t) => out.extend(
-                t.query(&[pick(0), pick(1), pick(2)])
+        let results = match &self.tree {
+            Tree::D3(t) => t
+                .query(&[pick(0), pick(1), pick(2)])
+                .within::<SquaredEuclidean<f64>>(r2)
+                .unsorted()
+                .execute(),
+            Tree::D6(t) => {
+                let point: [f64; TREE_DIMS] = std::array::from_fn(pick);
+                t.query(&point)
                     .within::<SquaredEuclidean<f64>>(r2)
                     .unsorted()
                     .execute()
-                    .into_iter()
-                    .map(|r| r.item),
-            ),
-            Tree::D6(t) => {
-                let point: [f64; TREE_DIMS] = std::array::from_fn(pick);
-                out.extend(
-                    t.query(&point)
-                        .within::<SquaredEuclidean<f64>>(r2)
-                        .unsorted()
-                        .execute()
-                        .into_iter()
-                        .map(|r| r.item),
-                );
             }
-            Tree::Empty => {}
-        }
+            Tree::Empty => return,
+        };
+        results.into_iter().for_each(|r| found(r.item));
     }
 
     /// A pose near the query, fast: the best, by exact distance, of the few nearest in the
     /// projection (an upper bound on the true nearest distance, and usually the nearest itself).
     fn near(&self, q: &[f64]) -> Option<Candidate> {
-        let pick = |i: usize| self.projection.get(i).map_or(0.0, |&k| q[k]);
+        let pick = |i: usize| self.project(i, q);
         let few = std::num::NonZeroUsize::new(NEAR_FEW).unwrap_or(std::num::NonZeroUsize::MIN);
         let items: Vec<u32> = match &self.tree {
             Tree::D3(t) => t
@@ -162,17 +174,17 @@ impl EffectorIndex {
         let q: Vec<f64> = query.iter().flat_map(|p| p.to_array()).collect();
         let Some(near) = self.near(&q) else { return };
         // The true nearest is no farther than `near`, so this ball holds it and all we want.
-        let mut items = Vec::new();
         // A hair wider: the tree sums the squares in its own order.
         let ball = (near.distance + extra) * (1.0 + 1e-9) + 1e-12;
-        self.projected_ball(&q, ball, &mut items);
-        if !items.contains(&near.pose) {
-            items.push(near.pose);
+        self.projected_ball(&q, ball, |p| {
+            out.push(Candidate {
+                pose: p,
+                distance: self.exact(p as usize, &q),
+            })
+        });
+        if !out.iter().any(|c| c.pose == near.pose) {
+            out.push(near);
         }
-        out.extend(items.into_iter().map(|p| Candidate {
-            pose: p,
-            distance: self.exact(p as usize, &q),
-        }));
         let nearest = out.iter().map(|c| c.distance).fold(near.distance, f64::min);
         out.retain(|c| c.distance <= nearest + extra);
         if out.len() > cap {
@@ -183,26 +195,96 @@ impl EffectorIndex {
     }
 }
 
-/// The `k` coordinates (of `dims`) with the largest variance over the points, in index order;
-/// all of them when there are no more than `k` (or 3 when there are 3).
-fn most_varied(points: &[f64], dims: usize, k: usize) -> Vec<usize> {
+/// `p`'s coordinate along row `i` of `axes` (`rows × dims`).
+fn along(axes: &[f64], dims: usize, i: usize, p: &[f64]) -> f64 {
+    axes[i * dims..(i + 1) * dims]
+        .iter()
+        .zip(p)
+        .map(|(a, x)| a * x)
+        .sum()
+}
+
+/// The axes a tree of at most `k` dimensions indexes, as orthonormal rows: every coordinate
+/// where there are no more than `k` (or 3 where there are 3), else the `k` principal axes of the
+/// points (the top eigenvectors of their covariance).
+fn tree_axes(points: &[f64], dims: usize, k: usize) -> Vec<f64> {
     let n = points.len() / dims.max(1);
     if n == 0 {
         return Vec::new();
     }
     if dims <= k {
-        return (0..dims).collect();
+        let mut identity = vec![0.0; dims * dims];
+        (0..dims).for_each(|i| identity[i * dims + i] = 1.0);
+        return identity;
     }
-    let variance = |c: usize| {
-        let values = points.iter().skip(c).step_by(dims);
-        let mean = values.clone().sum::<f64>() / n as f64;
-        values.map(|v| (v - mean) * (v - mean)).sum::<f64>()
-    };
+    let mut mean = vec![0.0; dims];
+    for p in points.chunks_exact(dims) {
+        mean.iter_mut().zip(p).for_each(|(m, x)| *m += x / n as f64);
+    }
+    let mut cov = vec![0.0; dims * dims];
+    for p in points.chunks_exact(dims) {
+        for i in 0..dims {
+            for j in 0..dims {
+                cov[i * dims + j] += (p[i] - mean[i]) * (p[j] - mean[j]);
+            }
+        }
+    }
+    let (values, vectors) = symmetric_eigen(cov, dims);
     let mut order: Vec<usize> = (0..dims).collect();
-    order.sort_by(|&a, &b| variance(b).total_cmp(&variance(a)).then(a.cmp(&b)));
-    let mut chosen = order[..k].to_vec();
-    chosen.sort_unstable();
-    chosen
+    order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
+    // Eigenvectors are the columns of `vectors`; the tree's axes are its rows.
+    order[..k]
+        .iter()
+        .flat_map(|&c| (0..dims).map(move |r| (r, c)))
+        .map(|(r, c)| vectors[r * dims + c])
+        .collect()
+}
+
+/// Eigenvalues and eigenvectors (columns, orthonormal) of the symmetric `n × n` matrix `a`, by
+/// cyclic Jacobi rotations: a few sweeps for the 15 × 15 covariance of five effectors, and
+/// orthonormal to rounding, which is what keeps the projection from lengthening a distance.
+fn symmetric_eigen(mut a: Vec<f64>, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut v = vec![0.0; n * n];
+    (0..n).for_each(|i| v[i * n + i] = 1.0);
+    for _sweep in 0..64 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i * n + j] * a[i * n + j])
+            .sum();
+        let scale: f64 = (0..n).map(|i| a[i * n + i] * a[i * n + i]).sum();
+        if off <= 1e-30 * scale.max(f64::MIN_POSITIVE) {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                let apq = a[p * n + q];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (a[q * n + q] - a[p * n + p]) / (2.0 * apq);
+                let sign = if theta >= 0.0 { 1.0 } else { -1.0 };
+                let t = sign / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (akp, akq) = (a[k * n + p], a[k * n + q]);
+                    a[k * n + p] = c * akp - s * akq;
+                    a[k * n + q] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a[p * n + k], a[q * n + k]);
+                    a[p * n + k] = c * apk - s * aqk;
+                    a[q * n + k] = s * apk + c * aqk;
+                }
+                for k in 0..n {
+                    let (vkp, vkq) = (v[k * n + p], v[k * n + q]);
+                    v[k * n + p] = c * vkp - s * vkq;
+                    v[k * n + q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    ((0..n).map(|i| a[i * n + i]).collect(), v)
 }
 
 #[cfg(test)]
@@ -228,6 +310,37 @@ mod tests {
         all.retain(|a| a.0 <= nearest + radius);
         all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         all.into_iter().map(|a| a.1).collect()
+    }
+
+    #[test]
+    fn principal_axes_are_orthonormal_eigenvectors() {
+        let n = 15;
+        let mut state = 7u64;
+        let mut r = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let b: Vec<f64> = (0..n * n).map(|_| r()).collect();
+        // A symmetric matrix with spread-out eigenvalues: B Bᵀ.
+        let a: Vec<f64> = (0..n * n)
+            .map(|ij| (0..n).map(|k| b[ij / n * n + k] * b[ij % n * n + k]).sum())
+            .collect();
+        let (values, v) = symmetric_eigen(a.clone(), n);
+        for i in 0..n {
+            for j in 0..n {
+                let dot: f64 = (0..n).map(|k| v[k * n + i] * v[k * n + j]).sum();
+                assert!(
+                    (dot - f64::from(u8::from(i == j))).abs() < 1e-12,
+                    "V^T V at {i},{j}"
+                );
+                // (A V)_ij = λ_j V_ij
+                let av: f64 = (0..n).map(|k| a[i * n + k] * v[k * n + j]).sum();
+                assert!(
+                    (av - values[j] * v[i * n + j]).abs() < 1e-10,
+                    "A v = λ v at {i},{j}"
+                );
+            }
+        }
     }
 
     #[test]
