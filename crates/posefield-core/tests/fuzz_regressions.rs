@@ -239,13 +239,11 @@ fn a_billion_poses_declared_allocate_nothing_up_front() {
     );
 }
 
-/// Open, not fixed (see the fuzzing report): a motion stores every joint at every frame, and a
-/// joint without channels costs no text, so a 71 KB file of 1,000 `CHANNELS 0` joints over 16,000
-/// one-value frames holds 16 million joint-frames (about 1 GB) and takes 28 s through the fuzz
-/// harness. The fuzzers' 32 KB inputs never grew that many joints. Un-ignore once the reader
-/// bounds joints × frames by the file's size (or a motion stops storing static joints per frame).
+/// A motion stores every joint at every frame, and a joint without channels costs no text, so a
+/// 71 KB file of 1,000 `CHANNELS 0` joints over 16,000 one-value frames held 16 million
+/// joint-frames (about 1 GB) and took 28 s through the fuzz harness. The reader now bounds
+/// joints × frames by the file's size.
 #[test]
-#[ignore = "open: joints x frames amplification"]
 fn many_static_joints_over_many_frames() {
     let mut text = String::from("HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n");
     for j in 0..1000 {
@@ -257,4 +255,6 @@ fn many_static_joints_over_many_frames() {
     let result = parse(text.as_bytes());
     let seconds = start.elapsed().as_secs_f64();
     assert!(result.is_err() || seconds < 1.0, "{seconds:.1} s");
+    let e = bvh_error(text.as_bytes());
+    assert!(e.contains("more than a") && e.contains(":5008:"), "{e}");
 }

@@ -158,9 +158,11 @@ pub(crate) fn parse(data: &[u8], file: &str) -> Result<RawBvh> {
     }
     cur.expect("HIERARCHY")?;
     let hierarchy = parse_hierarchy(&mut cur)?;
-    let (frames, frame_time) = parse_motion_header(&mut cur)?;
+    let (frames, frame_time, frames_line) = parse_motion_header(&mut cur)?;
     let channels: usize = hierarchy.channels.iter().map(Vec::len).sum();
     let values = parse_frames(&mut cur, frames, channels)?;
+    // After the frames are read (each one a line of text), before they are expanded per joint.
+    check_joint_frames(&cur, frames_line, frames, hierarchy.len())?;
     Ok(RawBvh {
         hierarchy,
         frame_time,
@@ -342,7 +344,8 @@ fn parse_channels(cur: &mut Cursor, line: usize) -> Result<Vec<Channel>> {
     Ok(channels)
 }
 
-fn parse_motion_header(cur: &mut Cursor) -> Result<(usize, f64)> {
+/// The frame count, the frame time and the line of `Frames:`.
+fn parse_motion_header(cur: &mut Cursor) -> Result<(usize, f64, usize)> {
     let tok = cur.expect_token("'Frames:'")?;
     let frames_tok = if tok.eq_ignore_ascii_case(b"Frames:") {
         cur.expect_token("the number of frames")?
@@ -360,6 +363,7 @@ fn parse_motion_header(cur: &mut Cursor) -> Result<(usize, f64)> {
                 show(frames_tok)
             ))
         })?;
+    let frames_line = cur.line;
     cur.expect("Frame")?;
     let tok = cur.expect_token("'Time:'")?;
     let time = if tok.eq_ignore_ascii_case(b"Time:") {
@@ -383,7 +387,31 @@ fn parse_motion_header(cur: &mut Cursor) -> Result<(usize, f64)> {
         cur.pos += 1;
         cur.line += 1;
     }
-    Ok((frames, time))
+    Ok((frames, time, frames_line))
+}
+
+/// A motion stores every joint at every frame, but a joint without channels costs no text: a
+/// small file of many such joints over many short frames would expand a thousandfold in memory.
+/// Real clips hold well under one joint-frame per byte (Bandai-Namco: about 0.02), so this allows
+/// eight, and a million whatever the size.
+const JOINT_FRAMES_PER_BYTE: usize = 8;
+const JOINT_FRAMES_ALWAYS: usize = 1 << 20;
+
+fn check_joint_frames(cur: &Cursor, line: usize, frames: usize, joints: usize) -> Result<()> {
+    let limit = cur
+        .data
+        .len()
+        .saturating_mul(JOINT_FRAMES_PER_BYTE)
+        .max(JOINT_FRAMES_ALWAYS);
+    if frames.saturating_mul(joints) <= limit {
+        return Ok(());
+    }
+    let message = format!(
+        "{frames} frames of {joints} joints is more than a {}-byte file can hold \
+         (at most {limit} joint-frames): most joints have no channels",
+        cur.data.len()
+    );
+    Err(cur.error_at(line, message))
 }
 
 fn parse_frames(cur: &mut Cursor, frames: usize, channels: usize) -> Result<Vec<f64>> {
