@@ -43,6 +43,9 @@ impl PyPoseDatabase {
 
     /// Writes the database atomically.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        // A Ctrl-C that came while Rust ran is raised here, before anything is written (left
+        // pending, Python could raise it later inside a finalizer, which swallows it).
+        py.check_signals()?;
         py.detach(|| {
             // What a build just freed goes back first: the file's header is a copy of its
             // source list, which for a large library is as big as any phase of the build.
@@ -296,7 +299,7 @@ impl PyBuilder {
         }
         // On a worker of the pool, like the reads: the reservoir then grows in memory the
         // read-back threads reuse once it is freed, rather than in an arena of its own.
-        py.detach(|| {
+        let failures: Vec<(String, String, String)> = py.detach(|| {
             rayon::scope(|_| {
                 let mapped: Vec<_> = paths
                     .par_iter()
@@ -340,9 +343,12 @@ impl PyBuilder {
                         }
                     }
                 }
-                Ok(failures)
+                failures
             })
-        })
+        });
+        // Ctrl-C between batches: raised here (see `save`).
+        py.check_signals()?;
+        Ok(failures)
     }
 
     /// (cells, poses held, frames seen) so far.
@@ -373,6 +379,7 @@ impl PyBuilder {
                 })
             })
             .py_err()?;
+        py.check_signals()?;
         Ok(PyPoseDatabase {
             inner: Arc::new(db),
         })
