@@ -16,8 +16,14 @@ from conftest import LIBRARY, needs_library
 def start_build(out, library):
     # Many samples per cell make the k-means slow enough to be interrupted reliably.
     args = ["build", str(library), "-o", str(out), "--samples-per-cell", "20000", "--poses-per-cell", "64"]
+    # A shell without job control starts background commands with SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler: give the build the default disposition, as a terminal would.
     return subprocess.Popen(
-        [sys.executable, "-m", "posefield.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-m", "posefield.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
 
 
