@@ -156,11 +156,9 @@ pub fn map_clips<'py>(
         samples_per_cell,
         seed,
     )?;
-    let o = overrides(units, up, mapping)?;
-    let first: Skeleton = serde_json::from_str(skeleton_json).map_err(|e| bad(e.to_string()))?;
     // Light samples only: the workers hold keys, cells and features; the few frames k-means
     // picks are read back at the end (`complete_clips`).
-    let builder = Builder::streaming(s, &first).py_err()?;
+    let (builder, o) = worker_builder(skeleton_json, s, units, up, mapping)?;
     let (results, cells) = py.detach(|| {
         let mut reservoir = CellReservoir::new(samples_per_cell);
         let mut results = Vec::with_capacity(clips.len());
@@ -316,9 +314,7 @@ pub fn complete_clips<'py>(
         samples_per_cell,
         seed,
     )?;
-    let o = overrides(units, up, mapping)?;
-    let first: Skeleton = serde_json::from_str(skeleton_json).map_err(|e| bad(e.to_string()))?;
-    let builder = Builder::streaming(s, &first).py_err()?;
+    let (builder, o) = worker_builder(skeleton_json, s, units, up, mapping)?;
     let bytes = py.detach(|| {
         let full: Vec<core::Result<Vec<PoseSample>>> = clips
             .par_iter()
@@ -411,4 +407,17 @@ pub fn assemble(
     Ok(PyPoseDatabase {
         inner: Arc::new(db),
     })
+}
+
+/// The streaming builder a worker task maps or reads back with, and the rig overrides.
+fn worker_builder(
+    skeleton_json: &str,
+    settings: BuildSettings,
+    units: Option<&str>,
+    up: Option<&str>,
+    mapping: Option<PathBuf>,
+) -> PyResult<(Builder, core::RigOverrides)> {
+    let o = overrides(units, up, mapping)?;
+    let first: Skeleton = serde_json::from_str(skeleton_json).map_err(|e| bad(e.to_string()))?;
+    Ok((Builder::streaming(settings, &first).py_err()?, o))
 }
