@@ -6,11 +6,33 @@ from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import TypedDict, Unpack
 
 __version__: str
 
 _Path = str | PathLike[str]
 _F64 = npt.NDArray[np.float64]
+
+class _BuildSettings(TypedDict, total=False):
+    """The build settings (`build_settings_info()` gives each one's default, unit and meaning)."""
+
+    effectors: list[str]
+    cell_size_cm: float
+    poses_per_cell: int
+    stride: int
+    samples_per_cell: int
+    seed: int
+    kmeans_iterations: int
+    history_s: list[float]
+
+class _SettingInfo(TypedDict):
+    name: str
+    default: Any
+    unit: str
+    doc: str
+
+def build_settings_info() -> list[_SettingInfo]: ...
+def solver_settings_info() -> list[_SettingInfo]: ...
 
 class PosefieldError(Exception): ...
 class BvhError(PosefieldError): ...
@@ -146,13 +168,10 @@ class Builder:
     def __new__(
         cls,
         skeleton: Skeleton,
-        effectors: list[str] = ...,
-        cell_size_cm: float = 10.0,
-        poses_per_cell: int = 8,
-        stride: int = 1,
-        samples_per_cell: int = 512,
-        seed: int = 0,
+        **settings: Unpack[_BuildSettings],
     ) -> Builder: ...
+    @property
+    def settings(self) -> _BuildSettings: ...
     def add_files(
         self,
         paths: list[_Path],
@@ -223,12 +242,7 @@ def map_clips(
     skeleton_json: str,
     clips: Sequence[tuple[int, str, _Path]],
     *,
-    effectors: list[str] = ...,
-    cell_size_cm: float = 10.0,
-    poses_per_cell: int = 8,
-    stride: int = 1,
-    samples_per_cell: int = 512,
-    seed: int = 0,
+    settings: _BuildSettings | None = None,
     units: str | None = None,
     up: str | None = None,
     mapping: _Path | None = None,
@@ -241,12 +255,7 @@ def reduce_cell(
     cell: tuple[int, int, int],
     samples: bytes,
     *,
-    effectors: list[str] = ...,
-    cell_size_cm: float = 10.0,
-    poses_per_cell: int = 8,
-    stride: int = 1,
-    samples_per_cell: int = 512,
-    seed: int = 0,
+    settings: _BuildSettings | None = None,
 ) -> bytes: ...
 def assemble(
     skeleton: Skeleton,
@@ -255,24 +264,14 @@ def assemble(
     reduced: dict[tuple[int, int, int], bytes],
     completed: Sequence[bytes],
     *,
-    effectors: list[str] = ...,
-    cell_size_cm: float = 10.0,
-    poses_per_cell: int = 8,
-    stride: int = 1,
-    samples_per_cell: int = 512,
-    seed: int = 0,
+    settings: _BuildSettings | None = None,
 ) -> PoseDatabase: ...
 def chosen_frames(reduced: dict[tuple[int, int, int], bytes]) -> dict[int, list[int]]: ...
 def complete_clips(
     skeleton_json: str,
     clips: Sequence[tuple[int, str, _Path, Sequence[int], str]],
     *,
-    effectors: list[str] = ...,
-    cell_size_cm: float = 10.0,
-    poses_per_cell: int = 8,
-    stride: int = 1,
-    samples_per_cell: int = 512,
-    seed: int = 0,
+    settings: _BuildSettings | None = None,
     units: str | None = None,
     up: str | None = None,
     mapping: _Path | None = None,

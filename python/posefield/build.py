@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -71,24 +71,20 @@ def build_database(
     inputs: Sequence[str | Path],
     output: str | Path | None,
     *,
-    effectors: Iterable[str] = ("right_hand",),
-    cell_size_cm: float = 10.0,
-    poses_per_cell: int = 8,
-    stride: int = 1,
-    samples_per_cell: int = 512,
-    seed: int = 0,
     skip_bad: bool = False,
     units: str | None = None,
     up: str | None = None,
     mapping: str | Path | None = None,
     progress: bool = True,
+    **settings: Any,
 ) -> dict[str, Any]:
     """Builds a pose database from BVH files and folders; writes it to `output` (atomically)
-    unless that is None. Returns a summary (clips, frames, cells, poses, bytes, seconds,
+    unless that is None. `settings` are the build settings by name (`effectors`,
+    `cell_size_cm`, ...: `posefield._core.build_settings_info()` lists them with their defaults;
+    unknown names are rejected). Returns a summary (clips, frames, cells, poses, bytes, seconds,
     skipped) with the database under "database"."""
     start = time.perf_counter()
     accepted, skipped, overrides, first = prepare(inputs, skip_bad, units, up, mapping)
-    settings = build_settings(effectors, cell_size_cm, poses_per_cell, stride, samples_per_cell, seed)
     builder = Builder(first.skeleton, **settings)
     failed = _feed(builder, accepted, overrides, skip_bad, progress)
     skipped += failed
@@ -106,20 +102,6 @@ def prepare(inputs: Sequence[str | Path], skip_bad: bool, units: str | None, up:
     overrides = {"units": units, "up": up, "mapping": None if mapping is None else Path(mapping)}
     first = _first_readable(accepted, overrides, skip_bad)
     return accepted, skipped, overrides, first
-
-
-def build_settings(
-    effectors: Iterable[str], cell_size_cm: float, poses_per_cell: int, stride: int, samples_per_cell: int, seed: int
-) -> dict[str, Any]:
-    """The keyword arguments of `Builder` (and of the distributed build's steps)."""
-    return {
-        "effectors": list(effectors),
-        "cell_size_cm": cell_size_cm,
-        "poses_per_cell": poses_per_cell,
-        "stride": stride,
-        "samples_per_cell": samples_per_cell,
-        "seed": seed,
-    }
 
 
 def write_and_summarize(

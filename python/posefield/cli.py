@@ -11,8 +11,9 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from posefield._core import InvalidInputError, PosefieldError
+from posefield._core import InvalidInputError, PosefieldError, build_settings_info
 
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = 130
@@ -26,6 +27,41 @@ def _rig_options(p: argparse.ArgumentParser) -> None:
 
 def _overrides(args: argparse.Namespace) -> dict:
     return {"units": args.units, "up": args.up, "mapping": args.mapping}
+
+
+def _flag(name: str, default: Any) -> str:
+    """`cell_size_cm` -> `--cell-size-cm`; a list of names is repeated one at a time (`--effector`)."""
+    if isinstance(default, list) and (not default or isinstance(default[0], str)):
+        name = name.removesuffix("s")
+    return "--" + name.replace("_", "-")
+
+
+def _setting_options(p: argparse.ArgumentParser, infos: list[dict[str, Any]]) -> None:
+    """One option per setting the core describes (name, default, unit, doc): flags and help are
+    derived, never written out here."""
+    for info in infos:
+        name, default, unit = info["name"], info["default"], info["unit"]
+        shown = (
+            ", ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in default)
+            if isinstance(default, list)
+            else default
+        )
+        help_text = f"{info['doc']} (default {shown}{' ' + unit if unit and default is not None else ''})"
+        kwargs: dict[str, Any] = {"dest": name, "default": None, "help": help_text.replace("%", "%%")}
+        if isinstance(default, bool):
+            kwargs["action"] = "store_true"
+        elif isinstance(default, list):
+            is_text = not default or isinstance(default[0], str)
+            kwargs.update({"action": "append"} if is_text else {"nargs": "+", "type": float})
+            kwargs["metavar"] = "NAME" if is_text else "VALUE"
+        else:
+            kwargs["type"] = type(default) if default is not None else str
+        p.add_argument(_flag(name, default), **kwargs)
+
+
+def _given_settings(args: argparse.Namespace, infos: list[dict[str, Any]]) -> dict[str, Any]:
+    """The settings given on the command line (the core fills in the rest)."""
+    return {i["name"]: getattr(args, i["name"]) for i in infos if getattr(args, i["name"]) is not None}
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -62,16 +98,11 @@ def cmd_build(args: argparse.Namespace) -> int:
     report = build(
         args.library,
         args.output,
-        effectors=args.effector or ["right_hand"],
-        cell_size_cm=args.cell_size_cm,
-        poses_per_cell=args.poses_per_cell,
-        stride=args.stride,
-        samples_per_cell=args.samples_per_cell,
-        seed=args.seed,
         skip_bad=args.skip_bad,
         progress=not args.json and sys.stderr.isatty(),
         **_overrides(args),
         **engine,
+        **_given_settings(args, build_settings_info()),
     )
     db = report.pop("database")
     if args.plot:
@@ -141,6 +172,20 @@ def cmd_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_settings(args: argparse.Namespace) -> int:
+    from posefield.settings import KINDS, markdown
+
+    if args.markdown:
+        print(markdown(), end="")
+        return 0
+    for kind, info in KINDS.items():
+        print(f"{kind} settings:")
+        for i in info():
+            unit = f" {i['unit']}" if i["unit"] else ""
+            print(f"  {i['name']} = {json.dumps(i['default'])}{unit}\n      {i['doc']}")
+    return 0
+
+
 def cmd_reach(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -195,17 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("build", help="preprocess a motion library into a pose database")
     p.add_argument("library", nargs="+", type=Path, metavar="LIBRARY", help="BVH files or folders (recursive)")
     p.add_argument("-o", "--output", type=Path, required=True, help="the pose database file to write (.pfdb)")
-    p.add_argument(
-        "--effector",
-        action="append",
-        metavar="JOINT_OR_ROLE",
-        help="effector joint or role (default right_hand); repeat for several, the first picks the cell",
-    )
-    p.add_argument("--cell-size-cm", type=float, default=10.0, help="grid cell edge (default 10)")
-    p.add_argument("--poses-per-cell", type=int, default=8, help="representative poses per cell (default 8)")
-    p.add_argument("--stride", type=int, default=1, help="use every Nth frame (default 1)")
-    p.add_argument("--samples-per-cell", type=int, default=512, help="poses per cell fed to k-means (default 512)")
-    p.add_argument("--seed", type=int, default=0, help="k-means seed (default 0)")
+    _setting_options(p, build_settings_info())
     p.add_argument("--skip-bad", action="store_true", help="skip unreadable clips and clips of other rigs")
     p.add_argument("--plot", type=Path, metavar="PNG", help="draw the reach volume (cells, poses per cell)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -261,6 +296,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", default="apf", choices=["apf", "dls", "nearest"])
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
     p.set_defaults(run=cmd_reach)
+
+    p = sub.add_parser("settings", help="list every build and solver setting: default, unit, meaning")
+    p.add_argument("--markdown", action="store_true", help="print the page docs/settings.md holds")
+    p.set_defaults(run=cmd_settings)
 
     # ---- view and demo: the browser viewer -----------------------------------------------------
     p = sub.add_parser("view", help="the browser viewer: drag a target, the character reaches for it")

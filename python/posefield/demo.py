@@ -20,7 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from posefield._core import PoseDatabase, PosefieldError, __version__, find_clips, hash_file
+from posefield._core import PoseDatabase, PosefieldError, __version__, build_settings_info, find_clips, hash_file
 from posefield.library import Library, cache_dir, locate
 
 
@@ -29,14 +29,7 @@ def _say(message: str) -> None:
 
 
 #: The demo's database: both hands, the build's defaults otherwise.
-BUILD_SETTINGS: dict[str, Any] = {
-    "effectors": ["right_hand", "left_hand"],
-    "cell_size_cm": 10.0,
-    "poses_per_cell": 8,
-    "stride": 1,
-    "samples_per_cell": 512,
-    "seed": 0,
-}
+BUILD_SETTINGS: dict[str, Any] = {"effectors": ["right_hand", "left_hand"]}
 ANIMATION = {"shape": "figure8", "size_cm": 30.0, "seconds": 4.0, "fps": 30.0}
 
 
@@ -44,7 +37,8 @@ def library_key(folder: Path, settings: dict[str, Any]) -> tuple[str, int]:
     """A content hash of the library's clips (relative path and blake3 of each) and the build
     settings; and the number of clips."""
     folder = Path(folder)
-    digest = hashlib.sha256(json.dumps({"posefield": __version__, "settings": settings}, sort_keys=True).encode())
+    full = {info["name"]: info["default"] for info in build_settings_info()} | settings
+    digest = hashlib.sha256(json.dumps({"posefield": __version__, "settings": full}, sort_keys=True).encode())
     clips = find_clips([folder])
     base = folder if folder.is_dir() else folder.parent
     for label, path in clips:

@@ -44,7 +44,7 @@ from posefield._core import (
     reduce_cell,
     skeleton_to_json,
 )
-from posefield.build import _progress, build_settings, check_failures, prepare, write_and_summarize
+from posefield.build import _progress, check_failures, prepare, write_and_summarize
 
 #: Times a task may be on a worker that dies before the build gives up (our own cluster's
 #: scheduler; a scheduler given by address keeps its own setting).
@@ -72,28 +72,24 @@ def build_distributed(
     scheduler: str | None = None,
     n_workers: int = 2,
     timeout_s: float = 30.0,
-    effectors: Iterable[str] = ("right_hand",),
-    cell_size_cm: float = 10.0,
-    poses_per_cell: int = 8,
-    stride: int = 1,
-    samples_per_cell: int = 512,
-    seed: int = 0,
     skip_bad: bool = False,
     units: str | None = None,
     up: str | None = None,
     mapping: str | Path | None = None,
     progress: bool = True,
+    **settings: Any,
 ) -> dict[str, Any]:
     """`build_database` on a dask cluster: the scheduler at `scheduler` (whose workers can read
     the clips at the same paths and import posefield; run them with RAYON_NUM_THREADS set to
     their threads), or a local cluster of `n_workers` single-threaded processes started and
     closed here (a script that calls this must do so under `if __name__ == "__main__":`, as
     the workers re-import it). `timeout_s` bounds the wait for the scheduler and its first
-    worker. Returns the same summary as `build_database`, plus "workers"."""
+    worker. `settings` as for `build_database`. Returns the same summary as `build_database`,
+    plus "workers"."""
     start = time.perf_counter()
     accepted, skipped, overrides, first = prepare(inputs, skip_bad, units, up, mapping)
-    settings = build_settings(effectors, cell_size_cm, poses_per_cell, stride, samples_per_cell, seed)
-    Builder(first.skeleton, **settings)  # checks settings and effectors before a cluster starts
+    # Checks settings and effectors before a cluster starts; every setting spelt out for the workers.
+    settings = Builder(first.skeleton, **settings).settings
     rig = skeleton_to_json(first.skeleton)
     clips = [(index, label, str(path)) for index, (label, path) in enumerate(accepted)]
     with _client(scheduler, n_workers, timeout_s) as client:
@@ -109,7 +105,7 @@ def build_distributed(
         skipped += check_failures(failures, {label: Path(path) for _, label, path in clips}, skip_bad)
         cells = {key: samples for part in reduced for key, samples in part.items()}
         completed = _read_back(client, clips, sources, cells, rig, settings, overrides, workers)
-    db = assemble(first.skeleton, sources, offsets, cells, completed, **settings)
+    db = assemble(first.skeleton, sources, offsets, cells, completed, settings=settings)
     report = write_and_summarize(db, output, start, skipped)
     report["workers"] = workers
     return report
@@ -124,7 +120,7 @@ def _read_back(client, clips, sources, cells, rig, settings, overrides, workers)
     wanted = [(i, *where[i], frames, hashes[i]) for i, frames in sorted(chosen.items())]
     per_task = max(1, math.ceil(len(wanted) / (4 * workers)))
     tasks = [
-        client.submit(complete_clips, rig, wanted[at : at + per_task], **settings, **overrides, pure=False)
+        client.submit(complete_clips, rig, wanted[at : at + per_task], settings=settings, **overrides, pure=False)
         for at in range(0, len(wanted), per_task)
     ]
     try:
@@ -276,7 +272,7 @@ def _partition(key: Cell, parts: int) -> int:
 
 def _map_chunk(clips, rig: str, settings: dict, overrides: dict, parts: int) -> tuple:
     """Maps a few clips. Returns (the clips' results, then one {cell: samples} per partition)."""
-    results, cells = map_clips(rig, clips, **settings, **overrides)
+    results, cells = map_clips(rig, clips, settings=settings, **overrides)
     metas = [
         (index, label, None, error) if source is None else (index, label, source, offsets)
         for index, label, source, offsets, error in results
@@ -308,5 +304,6 @@ def _reduce_part(settings: dict, *pieces: dict[Cell, bytes]) -> dict[Cell, bytes
     """The last shuffle step and the reduce: per cell of the partition, its representatives."""
     capacity = settings["samples_per_cell"]
     return {
-        key: reduce_cell(key, _merge(samples, capacity), **settings) for key, samples in _gather_cells(pieces).items()
+        key: reduce_cell(key, _merge(samples, capacity), settings=settings)
+        for key, samples in _gather_cells(pieces).items()
     }

@@ -13,9 +13,10 @@ use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 
-use crate::database::{Header, PoseArrays, PoseDatabase};
+use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
-use crate::offline::FORMAT_VERSION;
+use crate::format::{Header, FORMAT_VERSION};
+use crate::settings::Settings;
 
 /// The metadata key holding posefield's envelope.
 const KEY: &str = "posefield";

@@ -13,9 +13,8 @@
 //! ```
 
 use glam::{DQuat, DVec3, IVec3};
-use serde::{Deserialize, Serialize};
 
-use crate::offline::{BuildSettings, CellKey, SourceClip};
+use crate::format::{CellKey, Header};
 use crate::pose::{transforms_into, Pose, Space, Transform};
 use crate::skeleton::Skeleton;
 
@@ -26,25 +25,6 @@ pub struct Candidate {
     pub pose: u32,
     /// Distance from the query to the pose's (first) effector, rig units.
     pub distance: f64,
-}
-
-/// What the database file says about itself besides the pose arrays.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Header {
-    /// File format version.
-    pub format_version: u32,
-    /// The rig, with rest offsets the median over the library.
-    pub skeleton: Skeleton,
-    /// Effector joint indices; the first picks the cell.
-    pub effectors: Vec<usize>,
-    /// How the database was built.
-    pub settings: BuildSettings,
-    /// The library clips, sorted, with content hashes.
-    pub sources: Vec<SourceClip>,
-    /// Index of the neutral pose: the stored pose nearest the mean of all stored poses.
-    pub neutral: usize,
-    /// Library frames that went into the build.
-    pub frames: u64,
 }
 
 /// Pose arrays, one entry per stored pose (joint-major within a pose).

@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{list_choices, Error, Result};
-use crate::skeleton::Hierarchy;
+use crate::hierarchy::Hierarchy;
 
 /// Left or right.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]

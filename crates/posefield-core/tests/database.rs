@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use glam::DVec3;
 use posefield_core::io::library::{find_clips, read_clip};
 use posefield_core::offline::{BuildSettings, Builder};
+use posefield_core::settings::Settings;
 use posefield_core::{archive, Candidate, Error, PoseDatabase};
 use proptest::prelude::*;
 

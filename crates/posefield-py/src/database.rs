@@ -10,11 +10,13 @@ use posefield_core::io::{bvh, library};
 use posefield_core::offline::{BuildSettings, Builder};
 use posefield_core::{archive, PoseDatabase};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 use crate::convert::vecs;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{overrides, PyPose, PySkeleton};
+use crate::settings::from_kwargs;
 
 /// A read-only pose database: representative library poses in a grid of cells by effector
 /// position in the character root's space.
@@ -246,27 +248,12 @@ pub struct PyBuilder {
 
 #[pymethods]
 impl PyBuilder {
+    /// A streaming build of clips of `skeleton`'s rig; keyword settings as in `BuildSettings`
+    /// (see `build_settings_info()`), unknown names rejected.
     #[new]
-    #[pyo3(signature = (skeleton, effectors = vec!["right_hand".to_string()], cell_size_cm = 10.0,
-                        poses_per_cell = 8, stride = 1, samples_per_cell = 512, seed = 0))]
-    fn new(
-        skeleton: &PySkeleton,
-        effectors: Vec<String>,
-        cell_size_cm: f64,
-        poses_per_cell: usize,
-        stride: usize,
-        samples_per_cell: usize,
-        seed: u64,
-    ) -> PyResult<Self> {
-        let settings = BuildSettings {
-            effectors,
-            cell_size_cm,
-            poses_per_cell,
-            stride,
-            samples_per_cell,
-            seed,
-            ..Default::default()
-        };
+    #[pyo3(signature = (skeleton, **settings))]
+    fn new(skeleton: &PySkeleton, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let settings: BuildSettings = from_kwargs(settings)?;
         Ok(PyBuilder {
             inner: Some(Builder::streaming(settings, &skeleton.inner).py_err()?),
             files: BTreeMap::new(),
@@ -349,6 +336,16 @@ impl PyBuilder {
         // Ctrl-C between batches: raised here (see `save`).
         py.check_signals()?;
         Ok(failures)
+    }
+
+    /// Every build setting, as a dict (the defaults with the given ones merged in).
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let builder = self
+            .inner
+            .as_ref()
+            .ok_or_else(|| InvalidInputError::new_err("the build is already finished"))?;
+        crate::settings::to_dict(py, builder.settings())
     }
 
     /// (cells, poses held, frames seen) so far.

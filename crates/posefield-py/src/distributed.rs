@@ -26,6 +26,7 @@ use rayon::prelude::*;
 use crate::database::PyPoseDatabase;
 use crate::errors::IntoPy;
 use crate::motion::{overrides, PySkeleton};
+use crate::settings::from_kwargs;
 
 type Key = (i32, i32, i32);
 /// One clip's result in `map_clips`: index, label, source, offsets, error.
@@ -38,28 +39,6 @@ type ClipResult<'py> = (
 );
 /// What `map_clips` returns: per clip its result, and {cell key: samples}.
 type Mapped<'py> = (Vec<ClipResult<'py>>, Bound<'py, PyDict>);
-
-/// The settings `Builder(...)` takes, checked.
-fn settings(
-    effectors: Vec<String>,
-    cell_size_cm: f64,
-    poses_per_cell: usize,
-    stride: usize,
-    samples_per_cell: usize,
-    seed: u64,
-) -> PyResult<BuildSettings> {
-    let s = BuildSettings {
-        effectors,
-        cell_size_cm,
-        poses_per_cell,
-        stride,
-        samples_per_cell,
-        seed,
-        ..Default::default()
-    };
-    s.validate().py_err()?;
-    Ok(s)
-}
 
 fn bad(message: impl Into<String>) -> PyErr {
     crate::errors::to_py(core::Error::invalid(message))
@@ -131,36 +110,23 @@ pub fn skeleton_to_json(skeleton: &PySkeleton) -> PyResult<String> {
 /// label, (label, blake3, frames) or None, rest offsets as bytes or None, (error class, message)
 /// or None), and {cell key: samples bytes}.
 #[pyfunction]
-#[pyo3(signature = (skeleton_json, clips, *, effectors = vec!["right_hand".to_string()],
-                    cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
-                    seed = 0, units = None, up = None, mapping = None))]
+#[pyo3(signature = (skeleton_json, clips, *, settings = None, units = None, up = None, mapping = None))]
 pub fn map_clips<'py>(
     py: Python<'py>,
     skeleton_json: &str,
     clips: Vec<(u32, String, PathBuf)>,
-    effectors: Vec<String>,
-    cell_size_cm: f64,
-    poses_per_cell: usize,
-    stride: usize,
-    samples_per_cell: usize,
-    seed: u64,
+    settings: Option<&Bound<'_, PyDict>>,
     units: Option<&str>,
     up: Option<&str>,
     mapping: Option<PathBuf>,
 ) -> PyResult<Mapped<'py>> {
-    let s = settings(
-        effectors,
-        cell_size_cm,
-        poses_per_cell,
-        stride,
-        samples_per_cell,
-        seed,
-    )?;
+    let s: BuildSettings = from_kwargs(settings)?;
     // Light samples only: the workers hold keys, cells and features; the few frames k-means
     // picks are read back at the end (`complete_clips`).
+    let capacity = s.samples_per_cell;
     let (builder, o) = worker_builder(skeleton_json, s, units, up, mapping)?;
     let (results, cells) = py.detach(|| {
-        let mut reservoir = CellReservoir::new(samples_per_cell);
+        let mut reservoir = CellReservoir::new(capacity);
         let mut results = Vec::with_capacity(clips.len());
         // A few clips at a time in parallel (as many as the core's threads), so that memory
         // holds the reservoir and a few clips, never the task's every sample.
@@ -238,28 +204,14 @@ pub fn merge_cells<'py>(
 /// The reduce step for one cell: k-means over its (bottom-k) samples; the representatives'
 /// bytes.
 #[pyfunction]
-#[pyo3(signature = (cell, samples, *, effectors = vec!["right_hand".to_string()],
-                    cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
-                    seed = 0))]
+#[pyo3(signature = (cell, samples, *, settings = None))]
 pub fn reduce_cell<'py>(
     py: Python<'py>,
     cell: Key,
     samples: PyBackedBytes,
-    effectors: Vec<String>,
-    cell_size_cm: f64,
-    poses_per_cell: usize,
-    stride: usize,
-    samples_per_cell: usize,
-    seed: u64,
+    settings: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    let s = settings(
-        effectors,
-        cell_size_cm,
-        poses_per_cell,
-        stride,
-        samples_per_cell,
-        seed,
-    )?;
+    let s: BuildSettings = from_kwargs(settings)?;
     let key = [cell.0, cell.1, cell.2];
     let reduced = py.detach(|| {
         let all = decode_cell(&[samples.as_ref()], Some(key))?;
@@ -289,31 +241,17 @@ pub fn chosen_frames(
 /// as (clip index, label, path, frames, blake3 recorded by the map). A clip whose content changed
 /// since the map is an error.
 #[pyfunction]
-#[pyo3(signature = (skeleton_json, clips, *, effectors = vec!["right_hand".to_string()],
-                    cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
-                    seed = 0, units = None, up = None, mapping = None))]
+#[pyo3(signature = (skeleton_json, clips, *, settings = None, units = None, up = None, mapping = None))]
 pub fn complete_clips<'py>(
     py: Python<'py>,
     skeleton_json: &str,
     clips: Vec<(u32, String, PathBuf, Vec<u32>, String)>,
-    effectors: Vec<String>,
-    cell_size_cm: f64,
-    poses_per_cell: usize,
-    stride: usize,
-    samples_per_cell: usize,
-    seed: u64,
+    settings: Option<&Bound<'_, PyDict>>,
     units: Option<&str>,
     up: Option<&str>,
     mapping: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    let s = settings(
-        effectors,
-        cell_size_cm,
-        poses_per_cell,
-        stride,
-        samples_per_cell,
-        seed,
-    )?;
+    let s: BuildSettings = from_kwargs(settings)?;
     let (builder, o) = worker_builder(skeleton_json, s, units, up, mapping)?;
     let bytes = py.detach(|| {
         let full: Vec<core::Result<Vec<PoseSample>>> = clips
@@ -346,9 +284,7 @@ pub fn complete_clips<'py>(
 /// The assemble step, once: the database from the first clip's skeleton, the sources as
 /// (clip index, label, blake3, frames), every clip's rest offsets and the reduced cells.
 #[pyfunction]
-#[pyo3(signature = (skeleton, sources, offsets, reduced, completed, *, effectors = vec!["right_hand".to_string()],
-                    cell_size_cm = 10.0, poses_per_cell = 8, stride = 1, samples_per_cell = 512,
-                    seed = 0))]
+#[pyo3(signature = (skeleton, sources, offsets, reduced, completed, *, settings = None))]
 pub fn assemble(
     py: Python<'_>,
     skeleton: &PySkeleton,
@@ -356,21 +292,9 @@ pub fn assemble(
     offsets: Vec<PyBackedBytes>,
     reduced: BTreeMap<Key, PyBackedBytes>,
     completed: Vec<PyBackedBytes>,
-    effectors: Vec<String>,
-    cell_size_cm: f64,
-    poses_per_cell: usize,
-    stride: usize,
-    samples_per_cell: usize,
-    seed: u64,
+    settings: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyPoseDatabase> {
-    let s = settings(
-        effectors,
-        cell_size_cm,
-        poses_per_cell,
-        stride,
-        samples_per_cell,
-        seed,
-    )?;
+    let s: BuildSettings = from_kwargs(settings)?;
     let first = &skeleton.inner;
     // The same bounded, content-chosen clips as the local build's median skeleton.
     let mut kept = ClipOffsets::default();

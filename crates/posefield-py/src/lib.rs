@@ -7,6 +7,7 @@ mod distributed;
 mod errors;
 mod memory;
 mod motion;
+mod settings;
 mod solver;
 
 use pyo3::prelude::*;
@@ -35,6 +36,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solver::PySolver>()?;
     m.add_function(wrap_pyfunction!(solver::track_clip, m)?)?;
     m.add_function(wrap_pyfunction!(solver::track_path, m)?)?;
+    m.add_function(wrap_pyfunction!(settings::build_settings_info, m)?)?;
+    m.add_function(wrap_pyfunction!(settings::solver_settings_info, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -15,39 +15,13 @@ use crate::convert::quats;
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{PyMotion, PyPose};
+use crate::settings::{from_kwargs, to_dict};
 
 /// Settings from keyword arguments (names as in `SolverSettings`), unknown names rejected.
 fn settings(method: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<SolverSettings> {
-    let bad = |e: String| InvalidInputError::new_err(e);
-    let mut value =
-        serde_json::to_value(SolverSettings::default()).map_err(|e| bad(e.to_string()))?;
-    value["method"] = serde_json::Value::String(Method::parse(method).py_err()?.name().into());
-    if let Some(kwargs) = kwargs {
-        let known: Vec<String> = value
-            .as_object()
-            .map(|o| o.keys().filter(|k| *k != "method").cloned().collect())
-            .unwrap_or_default();
-        let text: String = kwargs
-            .py()
-            .import("json")?
-            .call_method1("dumps", (kwargs,))
-            .map_err(|_| {
-                bad("solver settings must be numbers, strings, booleans or lists of them".into())
-            })?
-            .extract()?;
-        let given: serde_json::Map<String, serde_json::Value> =
-            serde_json::from_str(&text).map_err(|e| bad(format!("bad solver setting: {e}")))?;
-        for (key, v) in given {
-            if !known.contains(&key) {
-                return Err(bad(format!(
-                    "unknown solver setting '{key}'; settings are: {}",
-                    known.join(", ")
-                )));
-            }
-            value[&key] = v;
-        }
-    }
-    serde_json::from_value(value).map_err(|e| bad(format!("bad solver setting: {e}")))
+    let mut s: SolverSettings = from_kwargs(kwargs)?;
+    s.method = Method::parse(method).py_err()?;
+    Ok(s)
 }
 
 /// Any array-like (list, tuple, numpy array of any shape) as flat f64 values.
@@ -157,9 +131,7 @@ impl PySolver {
     /// The settings as a dict.
     #[getter]
     fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(self.inner.settings())
-            .map_err(|e| InvalidInputError::new_err(e.to_string()))?;
-        py.import("json")?.call_method1("loads", (text,))
+        to_dict(py, self.inner.settings())
     }
 
     /// Back to the neutral pose (or `pose`) and the default root.

@@ -3,9 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::format::SourceClip;
 use crate::io::bvh;
 use crate::motion::Motion;
-use crate::offline::SourceClip;
 use crate::rig::RigOverrides;
 
 /// A clip file and the name the database records for it.

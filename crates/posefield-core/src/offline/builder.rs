@@ -5,30 +5,16 @@ use std::collections::BTreeMap;
 
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use super::kmeans::representatives;
 use super::reservoir::CellReservoir;
-use super::sample::{clip_samples, splitmix64, CellKey, Detail, PoseSample, RigPlan, SampleSpec};
-use super::BuildSettings;
-use crate::database::{Header, PoseArrays, PoseDatabase};
+use super::sample::{clip_samples, splitmix64, Detail, PoseSample, RigPlan, SampleSpec};
+use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
+use crate::format::{BuildSettings, CellKey, Header, SourceClip, FORMAT_VERSION};
 use crate::motion::Motion;
+use crate::settings::Settings;
 use crate::skeleton::Skeleton;
-
-/// Database file format version written by this build.
-pub const FORMAT_VERSION: u32 = 1;
-
-/// One library clip as the database records it.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct SourceClip {
-    /// Path relative to the library folder it was found in (or the file name).
-    pub path: String,
-    /// blake3 of the file's bytes, hex.
-    pub blake3: String,
-    /// Frames in the clip.
-    pub frames: u64,
-}
 
 /// Streams clips into cell reservoirs and reduces them to a database.
 ///
@@ -117,6 +103,11 @@ impl Builder {
             frames,
             accept: None,
         }
+    }
+
+    /// The build settings.
+    pub fn settings(&self) -> &BuildSettings {
+        &self.settings
     }
 
     /// The resolved rig plan (effector and feature joints).

@@ -5,7 +5,8 @@
 //! Each cluster is represented by the library pose nearest its centre, never by the centre
 //! itself: an average of poses can be a pose nobody makes.
 
-use super::sample::{splitmix64, CellKey, PoseSample};
+use super::sample::{splitmix64, PoseSample};
+use crate::format::CellKey;
 
 /// Runs k-means on a cell's samples and returns at most `k` representatives: for each cluster
 /// the member nearest its centre, larger clusters first.

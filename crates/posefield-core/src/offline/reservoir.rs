@@ -8,7 +8,8 @@ use std::collections::BTreeMap;
 
 use half::f16;
 
-use super::sample::{CellKey, PoseSample};
+use super::sample::PoseSample;
+use crate::format::CellKey;
 
 /// Per-cell bounded samples.
 #[derive(Clone, Debug, Default)]

@@ -5,13 +5,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{list_choices, Error, Result};
+use crate::format::CellKey;
 use crate::motion::Motion;
 use crate::pose::{transforms_into, Space, Transform};
 use crate::roles::Role;
 use crate::skeleton::Skeleton;
-
-/// A grid cell: effector position (root space, cm) divided by the cell size, floored.
-pub type CellKey = [i32; 3];
 
 /// What the build needs to know about the rig, resolved once from the skeleton.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -14,6 +14,7 @@ use crate::database::PoseDatabase;
 use crate::error::{Error, Result};
 use crate::field::FieldData;
 use crate::pose::Transform;
+use crate::settings::Settings;
 
 impl Solver {
     /// A solver on `db`, starting at the neutral pose.

@@ -13,12 +13,13 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::hierarchy::{Channel, Hierarchy};
 use crate::math::Axis;
 use crate::motion::Motion;
 use crate::pose::{world_from_joints, Transform};
 use crate::rig::{detect_height, detect_up, PostureSample, RigOverrides, Units};
 use crate::roles;
-use crate::skeleton::{Channel, Hierarchy, Skeleton};
+use crate::skeleton::Skeleton;
 
 pub use write::to_string;
 

@@ -4,7 +4,7 @@
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-use crate::skeleton::{Channel, Hierarchy};
+use crate::hierarchy::{Channel, Hierarchy};
 
 /// What the file says, before any interpretation.
 pub(crate) struct RawBvh {

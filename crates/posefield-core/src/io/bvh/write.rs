@@ -8,9 +8,10 @@ use std::fmt::Write as _;
 use glam::DVec3;
 
 use super::rotation_axes;
+use crate::hierarchy::Channel;
 use crate::math::euler_from_quat;
 use crate::motion::Motion;
-use crate::skeleton::{Channel, Skeleton};
+use crate::skeleton::Skeleton;
 
 /// The whole file as text.
 pub fn to_string(motion: &Motion) -> String {

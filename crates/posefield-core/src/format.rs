@@ -1,0 +1,104 @@
+//! The pose database's file format, as both sides read it: the offline build writes these types
+//! and the runtime reads them, so neither imports the other (as ozz-animation's runtime never
+//! includes its offline headers). The container itself is [`archive`](crate::archive).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::settings::{check_positive, define_settings, Settings};
+use crate::skeleton::Skeleton;
+
+/// Database file format version written by this build.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A grid cell: effector position (root space, cm) divided by the cell size, floored.
+pub type CellKey = [i32; 3];
+
+/// One library clip as the database records it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SourceClip {
+    /// Path relative to the library folder it was found in (or the file name).
+    pub path: String,
+    /// blake3 of the file's bytes, hex.
+    pub blake3: String,
+    /// Frames in the clip.
+    pub frames: u64,
+}
+
+define_settings! {
+    /// How a pose database is built. Every field has a unit and a default.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(default)]
+    pub struct BuildSettings {
+        effectors: Vec<String> = vec!["right_hand".into()], "",
+            "Effector joints or roles; the first one's position picks the cell.";
+        cell_size_cm: f64 = 10.0, "cm", "Edge of a grid cell.";
+        poses_per_cell: usize = 8, "", "Representative poses kept per cell (k of k-means, at most).";
+        stride: usize = 1, "", "Use every stride-th frame of each clip.";
+        samples_per_cell: usize = 512, "",
+            "Poses per cell fed to k-means at most (a bounded, order-independent sample: bounds the build's memory).";
+        seed: u64 = 0, "", "Seed of the k-means initialisation.";
+        kmeans_iterations: usize = 30, "", "Lloyd iterations of k-means at most.";
+        history_s: Vec<f64> = vec![1.0 / 15.0, 1.0 / 6.0, 1.0 / 3.0], "s",
+            "How far back each stored pose remembers where its effectors were: the recent path that tells a wave from a reach.";
+    }
+}
+
+impl Settings for BuildSettings {
+    const KIND: &'static str = "build";
+    const FIELDS: &'static [crate::settings::SettingInfo] = Self::INFO;
+
+    /// Checks ranges, so that a bad setting is an error before any work starts.
+    fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::invalid(m));
+        if self.effectors.is_empty() {
+            return bad("at least one effector is needed".into());
+        }
+        check_positive(&[("cell_size_cm", self.cell_size_cm)]).map_err(|_| {
+            Error::invalid(format!(
+                "cell size must be a positive number of cm, got {}",
+                self.cell_size_cm
+            ))
+        })?;
+        if self.poses_per_cell == 0 || self.stride == 0 || self.samples_per_cell == 0 {
+            return bad("poses per cell, stride and samples per cell must be at least 1".into());
+        }
+        if self.history_s.len() > 8
+            || self
+                .history_s
+                .iter()
+                .any(|&h| !(h.is_finite() && h > 0.0 && h < 10.0))
+        {
+            return bad(format!(
+                "history lags must be at most 8 values in (0, 10) s, got {:?}",
+                self.history_s
+            ));
+        }
+        if self.samples_per_cell < self.poses_per_cell {
+            return bad(format!(
+                "samples per cell ({}) must be at least poses per cell ({})",
+                self.samples_per_cell, self.poses_per_cell
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the database file says about itself besides the pose arrays.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// File format version.
+    pub format_version: u32,
+    /// The rig, with rest offsets the median over the library.
+    pub skeleton: Skeleton,
+    /// Effector joint indices; the first picks the cell.
+    pub effectors: Vec<usize>,
+    /// How the database was built.
+    pub settings: BuildSettings,
+    /// The library clips, sorted, with content hashes.
+    pub sources: Vec<SourceClip>,
+    /// Index of the neutral pose: the stored pose nearest the mean of all stored poses.
+    pub neutral: usize,
+    /// Library frames that went into the build.
+    pub frames: u64,
+}

@@ -1,0 +1,68 @@
+//! Settings across the bindings: keyword arguments merged into the core's defaults (unknown names
+//! rejected with the list of valid ones), and each settings struct's own description for the CLI,
+//! the stubs and the docs.
+
+use posefield_core::format::BuildSettings;
+use posefield_core::settings::Settings;
+use posefield_core::solver::SolverSettings;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::errors::{IntoPy, InvalidInputError};
+
+/// `T`'s defaults with `kwargs` (names as in the struct) merged in, validated.
+pub fn from_kwargs<T: Settings>(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<T> {
+    let Some(kwargs) = kwargs else {
+        return T::merged(&Default::default()).py_err();
+    };
+    let text: String = kwargs
+        .py()
+        .import("json")?
+        .call_method1("dumps", (kwargs,))
+        .map_err(|_| {
+            InvalidInputError::new_err(format!(
+                "{} settings must be numbers, strings, booleans or lists of them",
+                T::KIND
+            ))
+        })?
+        .extract()?;
+    let given: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text)
+        .map_err(|e| InvalidInputError::new_err(format!("bad {} setting: {e}", T::KIND)))?;
+    T::merged(&given).py_err()
+}
+
+/// `settings` as a dict.
+pub fn to_dict<'py, T: Settings>(py: Python<'py>, settings: &T) -> PyResult<Bound<'py, PyAny>> {
+    let text =
+        serde_json::to_string(settings).map_err(|e| InvalidInputError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+fn describe<'py, T: Settings>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    let json = py.import("json")?;
+    let out = PyList::empty(py);
+    for (info, default) in T::defaults() {
+        let d = PyDict::new(py);
+        d.set_item("name", info.name)?;
+        d.set_item(
+            "default",
+            json.call_method1("loads", (default.to_string(),))?,
+        )?;
+        d.set_item("unit", info.unit)?;
+        d.set_item("doc", info.doc)?;
+        out.append(d)?;
+    }
+    Ok(out)
+}
+
+/// The build settings: a list of {name, default, unit, doc}, in declaration order.
+#[pyfunction]
+pub fn build_settings_info(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    describe::<BuildSettings>(py)
+}
+
+/// The solver settings: a list of {name, default, unit, doc}, in declaration order.
+#[pyfunction]
+pub fn solver_settings_info(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    describe::<SolverSettings>(py)
+}
