@@ -9,6 +9,9 @@ import numpy.typing as npt
 from typing_extensions import TypedDict, Unpack
 
 __version__: str
+METHODS: list[str]
+SPACES: list[str]
+ROLES: list[str]
 
 _Path = str | PathLike[str]
 _F64 = npt.NDArray[np.float64]

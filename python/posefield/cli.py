@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from posefield._core import InvalidInputError, PosefieldError, build_settings_info
+from posefield._core import METHODS, InvalidInputError, PosefieldError, build_settings_info
 
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = 130
@@ -262,7 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
     p.add_argument("clips", nargs="*", type=Path, metavar="CLIPS", help="held-out BVH files or folders")
     p.add_argument("--json", type=Path, help="write the protocol's JSON report here")
-    p.add_argument("--methods", default="apf,dls,nearest", help="comma-separated: apf, dls, nearest")
+    p.add_argument(
+        "--methods", default=",".join(METHODS), help=f"comma-separated, of {', '.join(METHODS)} (default all)"
+    )
     p.add_argument("--max-clips", type=int, help="evaluate this many clips, drawn with --seed")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
@@ -293,7 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=4.0, help="duration of one pass (default 4)")
     p.add_argument("--cycles", type=float, default=1.0, help="passes over the shape (default 1)")
     p.add_argument("--fps", type=float, default=30.0, help="frame rate (default 30)")
-    p.add_argument("--method", default="apf", choices=["apf", "dls", "nearest"])
+    p.add_argument("--method", default="apf", choices=METHODS, help="the method (default apf)")
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
     p.set_defaults(run=cmd_reach)
 
@@ -305,7 +307,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("view", help="the browser viewer: drag a target, the character reaches for it")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
     _viewer_options(p)
-    p.add_argument("--method", default="apf", choices=["apf", "dls", "nearest"], help="initial method (default apf)")
+    p.add_argument("--method", default="apf", choices=METHODS, help="initial method (default apf)")
     p.add_argument("--effector", help="initial effector joint or role (default: the database's first)")
     p.set_defaults(run=cmd_view)
 

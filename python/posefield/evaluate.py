@@ -24,10 +24,11 @@ from typing import Any
 
 import numpy as np
 
+from posefield import _core
 from posefield._core import InvalidInputError, PoseDatabase, find_clips, load_motions, track_clip
 
 PROTOCOL_VERSION = 1
-METHODS = ("apf", "dls", "nearest")
+METHODS = tuple(_core.METHODS)
 #: Clips loaded (in parallel, in the core) at a time.
 BATCH = 16
 

@@ -81,6 +81,33 @@ pub enum Space {
     World,
 }
 
+impl Space {
+    /// Every space.
+    pub const ALL: [Space; 3] = [Space::World, Space::Model, Space::Local];
+
+    /// "world", "model" or "local".
+    pub fn name(self) -> &'static str {
+        match self {
+            Space::Local => "local",
+            Space::Model => "model",
+            Space::World => "world",
+        }
+    }
+
+    /// Parses a space's name.
+    pub fn parse(text: &str) -> crate::Result<Space> {
+        Space::ALL
+            .into_iter()
+            .find(|s| s.name() == text)
+            .ok_or_else(|| {
+                crate::Error::invalid(format!(
+                    "space '{text}' unknown; spaces are: {}",
+                    crate::error::list_choices(Space::ALL.map(Space::name))
+                ))
+            })
+    }
+}
+
 /// Local rotations and translations of every joint of one skeleton.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Pose {

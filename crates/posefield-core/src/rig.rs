@@ -206,7 +206,7 @@ pub fn detect_height(
     let legs: Vec<f64> = roles
         .limbs
         .iter()
-        .filter_map(|limb| match (limb[4], limb[5], limb[6]) {
+        .filter_map(|limb| match (limb.thigh, limb.shin, limb.foot) {
             (Some(thigh), Some(shin), Some(foot)) => {
                 let drop = median(
                     sample

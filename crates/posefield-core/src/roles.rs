@@ -67,52 +67,166 @@ pub enum Role {
     Toe(Side),
 }
 
-const LIMB_PARTS: [&str; 8] = [
-    "shoulder",
-    "upper_arm",
-    "forearm",
-    "hand",
-    "thigh",
-    "shin",
-    "foot",
-    "toe",
-];
+/// A part of a limb, shoulder to toe: with a [`Side`], the role of one joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum LimbPart {
+    /// The clavicle.
+    Shoulder,
+    /// The upper arm.
+    UpperArm,
+    /// The forearm.
+    Forearm,
+    /// The hand (wrist).
+    Hand,
+    /// The thigh.
+    Thigh,
+    /// The shin.
+    Shin,
+    /// The foot (ankle).
+    Foot,
+    /// The toe.
+    Toe,
+}
+
+impl LimbPart {
+    /// Every part, shoulder to toe.
+    pub const ALL: [LimbPart; 8] = [
+        LimbPart::Shoulder,
+        LimbPart::UpperArm,
+        LimbPart::Forearm,
+        LimbPart::Hand,
+        LimbPart::Thigh,
+        LimbPart::Shin,
+        LimbPart::Foot,
+        LimbPart::Toe,
+    ];
+
+    /// `shoulder`, `upper_arm`, ...
+    pub fn name(self) -> &'static str {
+        match self {
+            LimbPart::Shoulder => "shoulder",
+            LimbPart::UpperArm => "upper_arm",
+            LimbPart::Forearm => "forearm",
+            LimbPart::Hand => "hand",
+            LimbPart::Thigh => "thigh",
+            LimbPart::Shin => "shin",
+            LimbPart::Foot => "foot",
+            LimbPart::Toe => "toe",
+        }
+    }
+
+    /// The role of this part on `side`.
+    pub fn role(self, side: Side) -> Role {
+        match self {
+            LimbPart::Shoulder => Role::Shoulder(side),
+            LimbPart::UpperArm => Role::UpperArm(side),
+            LimbPart::Forearm => Role::Forearm(side),
+            LimbPart::Hand => Role::Hand(side),
+            LimbPart::Thigh => Role::Thigh(side),
+            LimbPart::Shin => Role::Shin(side),
+            LimbPart::Foot => Role::Foot(side),
+            LimbPart::Toe => Role::Toe(side),
+        }
+    }
+}
+
+/// The joints of one side's limbs (`None` where the rig has no such joint). Stored as the eight
+/// parts in order, shoulder to toe.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(from = "[Option<usize>; 8]", into = "[Option<usize>; 8]")]
+pub struct Limb {
+    /// The clavicle.
+    pub shoulder: Option<usize>,
+    /// The upper arm.
+    pub upper_arm: Option<usize>,
+    /// The forearm.
+    pub forearm: Option<usize>,
+    /// The hand (wrist).
+    pub hand: Option<usize>,
+    /// The thigh.
+    pub thigh: Option<usize>,
+    /// The shin.
+    pub shin: Option<usize>,
+    /// The foot (ankle).
+    pub foot: Option<usize>,
+    /// The toe.
+    pub toe: Option<usize>,
+}
+
+impl Limb {
+    /// The joint of `part`.
+    pub fn get(&self, part: LimbPart) -> Option<usize> {
+        let [shoulder, upper_arm, forearm, hand, thigh, shin, foot, toe] = (*self).into();
+        match part {
+            LimbPart::Shoulder => shoulder,
+            LimbPart::UpperArm => upper_arm,
+            LimbPart::Forearm => forearm,
+            LimbPart::Hand => hand,
+            LimbPart::Thigh => thigh,
+            LimbPart::Shin => shin,
+            LimbPart::Foot => foot,
+            LimbPart::Toe => toe,
+        }
+    }
+
+    fn set(&mut self, part: LimbPart, joint: Option<usize>) {
+        let mut parts: [Option<usize>; 8] = (*self).into();
+        parts[part as usize] = joint;
+        *self = parts.into();
+    }
+}
+
+impl From<[Option<usize>; 8]> for Limb {
+    fn from(p: [Option<usize>; 8]) -> Limb {
+        Limb {
+            shoulder: p[0],
+            upper_arm: p[1],
+            forearm: p[2],
+            hand: p[3],
+            thigh: p[4],
+            shin: p[5],
+            foot: p[6],
+            toe: p[7],
+        }
+    }
+}
+
+impl From<Limb> for [Option<usize>; 8] {
+    fn from(l: Limb) -> Self {
+        [
+            l.shoulder,
+            l.upper_arm,
+            l.forearm,
+            l.hand,
+            l.thigh,
+            l.shin,
+            l.foot,
+            l.toe,
+        ]
+    }
+}
 
 impl Role {
     /// All roles, in a stable order.
     pub fn all() -> Vec<Role> {
         let mut roles = vec![Role::Root, Role::Spine, Role::Neck, Role::Head];
         for side in [Side::Left, Side::Right] {
-            for part in 0..LIMB_PARTS.len() {
-                roles.push(Role::limb(part, side));
-            }
+            roles.extend(LimbPart::ALL.map(|part| part.role(side)));
         }
         roles
     }
 
-    fn limb(part: usize, side: Side) -> Role {
-        match part {
-            0 => Role::Shoulder(side),
-            1 => Role::UpperArm(side),
-            2 => Role::Forearm(side),
-            3 => Role::Hand(side),
-            4 => Role::Thigh(side),
-            5 => Role::Shin(side),
-            6 => Role::Foot(side),
-            _ => Role::Toe(side),
-        }
-    }
-
-    fn limb_part(self) -> Option<(usize, Side)> {
+    /// The limb part and side, for limb roles.
+    pub fn limb_part(self) -> Option<(LimbPart, Side)> {
         match self {
-            Role::Shoulder(s) => Some((0, s)),
-            Role::UpperArm(s) => Some((1, s)),
-            Role::Forearm(s) => Some((2, s)),
-            Role::Hand(s) => Some((3, s)),
-            Role::Thigh(s) => Some((4, s)),
-            Role::Shin(s) => Some((5, s)),
-            Role::Foot(s) => Some((6, s)),
-            Role::Toe(s) => Some((7, s)),
+            Role::Shoulder(s) => Some((LimbPart::Shoulder, s)),
+            Role::UpperArm(s) => Some((LimbPart::UpperArm, s)),
+            Role::Forearm(s) => Some((LimbPart::Forearm, s)),
+            Role::Hand(s) => Some((LimbPart::Hand, s)),
+            Role::Thigh(s) => Some((LimbPart::Thigh, s)),
+            Role::Shin(s) => Some((LimbPart::Shin, s)),
+            Role::Foot(s) => Some((LimbPart::Foot, s)),
+            Role::Toe(s) => Some((LimbPart::Toe, s)),
             _ => None,
         }
     }
@@ -125,8 +239,8 @@ impl Role {
             Role::Neck => "neck".into(),
             Role::Head => "head".into(),
             _ => {
-                let (part, side) = self.limb_part().unwrap_or((0, Side::Left));
-                format!("{}_{}", side.name(), LIMB_PARTS[part])
+                let (part, side) = self.limb_part().unwrap_or((LimbPart::Shoulder, Side::Left));
+                format!("{}_{}", side.name(), part.name())
             }
         }
     }
@@ -142,7 +256,7 @@ impl Role {
             canonical == lower
                 || r.limb_part().is_some_and(|(part, side)| {
                     let s = &side.name()[..1];
-                    let p = LIMB_PARTS[part];
+                    let p = part.name();
                     lower == format!("{p}_{s}") || lower == format!("{s}_{p}")
                 })
         })
@@ -170,12 +284,17 @@ pub struct Roles {
     /// The head.
     pub head: Option<usize>,
     /// Per side (left, right): shoulder, upper arm, forearm, hand, thigh, shin, foot, toe.
-    pub limbs: [[Option<usize>; 8]; 2],
+    pub limbs: [Limb; 2],
     /// Helper bones recognised by name (twist, share, roll, end bones): never given a role.
     pub helpers: Vec<usize>,
 }
 
 impl Roles {
+    /// The limbs of `side`.
+    pub fn limb(&self, side: Side) -> &Limb {
+        &self.limbs[side.index()]
+    }
+
     /// The joint playing `role` (the first spine joint for [`Role::Spine`]).
     pub fn get(&self, role: Role) -> Option<usize> {
         match role {
@@ -185,7 +304,7 @@ impl Roles {
             Role::Head => self.head,
             _ => {
                 let (part, side) = role.limb_part()?;
-                self.limbs[side.index()][part]
+                self.limb(side).get(part)
             }
         }
     }
@@ -198,7 +317,7 @@ impl Roles {
             Role::Head => self.head = joint,
             _ => {
                 if let Some((part, side)) = role.limb_part() {
-                    self.limbs[side.index()][part] = joint;
+                    self.limbs[side.index()].set(part, joint);
                 }
             }
         }
@@ -343,7 +462,7 @@ enum Kind {
     Hips,
     Neck,
     Head,
-    Limb(usize),
+    Limb(LimbPart),
 }
 
 #[derive(Clone, Debug)]
@@ -412,41 +531,41 @@ const PATTERNS: &[(&str, Kind, u8)] = &[
     ("hip", Kind::Hips, 1),
     ("neck", Kind::Neck, 2),
     ("head", Kind::Head, 2),
-    ("shoulder", Kind::Limb(0), 2),
-    ("clavicle", Kind::Limb(0), 3),
-    ("collar", Kind::Limb(0), 3),
-    ("collarbone", Kind::Limb(0), 3),
-    ("clav", Kind::Limb(0), 3),
-    ("upperarm", Kind::Limb(1), 3),
-    ("uparm", Kind::Limb(1), 3),
-    ("humerus", Kind::Limb(1), 3),
-    ("arm", Kind::Limb(1), 2),
-    ("forearm", Kind::Limb(2), 3),
-    ("lowerarm", Kind::Limb(2), 3),
-    ("lowarm", Kind::Limb(2), 3),
-    ("radius", Kind::Limb(2), 2),
-    ("elbow", Kind::Limb(2), 1),
-    ("hand", Kind::Limb(3), 3),
-    ("wrist", Kind::Limb(3), 2),
-    ("thigh", Kind::Limb(4), 3),
-    ("upleg", Kind::Limb(4), 3),
-    ("upperleg", Kind::Limb(4), 3),
-    ("femur", Kind::Limb(4), 3),
-    ("hip", Kind::Limb(4), 1),
-    ("shin", Kind::Limb(5), 3),
-    ("calf", Kind::Limb(5), 3),
-    ("lowerleg", Kind::Limb(5), 3),
-    ("lowleg", Kind::Limb(5), 3),
-    ("tibia", Kind::Limb(5), 3),
-    ("shank", Kind::Limb(5), 3),
-    ("leg", Kind::Limb(5), 2),
-    ("knee", Kind::Limb(5), 1),
-    ("foot", Kind::Limb(6), 3),
-    ("ankle", Kind::Limb(6), 2),
-    ("toe", Kind::Limb(7), 3),
-    ("toes", Kind::Limb(7), 3),
-    ("toebase", Kind::Limb(7), 3),
-    ("ball", Kind::Limb(7), 2),
+    ("shoulder", Kind::Limb(LimbPart::Shoulder), 2),
+    ("clavicle", Kind::Limb(LimbPart::Shoulder), 3),
+    ("collar", Kind::Limb(LimbPart::Shoulder), 3),
+    ("collarbone", Kind::Limb(LimbPart::Shoulder), 3),
+    ("clav", Kind::Limb(LimbPart::Shoulder), 3),
+    ("upperarm", Kind::Limb(LimbPart::UpperArm), 3),
+    ("uparm", Kind::Limb(LimbPart::UpperArm), 3),
+    ("humerus", Kind::Limb(LimbPart::UpperArm), 3),
+    ("arm", Kind::Limb(LimbPart::UpperArm), 2),
+    ("forearm", Kind::Limb(LimbPart::Forearm), 3),
+    ("lowerarm", Kind::Limb(LimbPart::Forearm), 3),
+    ("lowarm", Kind::Limb(LimbPart::Forearm), 3),
+    ("radius", Kind::Limb(LimbPart::Forearm), 2),
+    ("elbow", Kind::Limb(LimbPart::Forearm), 1),
+    ("hand", Kind::Limb(LimbPart::Hand), 3),
+    ("wrist", Kind::Limb(LimbPart::Hand), 2),
+    ("thigh", Kind::Limb(LimbPart::Thigh), 3),
+    ("upleg", Kind::Limb(LimbPart::Thigh), 3),
+    ("upperleg", Kind::Limb(LimbPart::Thigh), 3),
+    ("femur", Kind::Limb(LimbPart::Thigh), 3),
+    ("hip", Kind::Limb(LimbPart::Thigh), 1),
+    ("shin", Kind::Limb(LimbPart::Shin), 3),
+    ("calf", Kind::Limb(LimbPart::Shin), 3),
+    ("lowerleg", Kind::Limb(LimbPart::Shin), 3),
+    ("lowleg", Kind::Limb(LimbPart::Shin), 3),
+    ("tibia", Kind::Limb(LimbPart::Shin), 3),
+    ("shank", Kind::Limb(LimbPart::Shin), 3),
+    ("leg", Kind::Limb(LimbPart::Shin), 2),
+    ("knee", Kind::Limb(LimbPart::Shin), 1),
+    ("foot", Kind::Limb(LimbPart::Foot), 3),
+    ("ankle", Kind::Limb(LimbPart::Foot), 2),
+    ("toe", Kind::Limb(LimbPart::Toe), 3),
+    ("toes", Kind::Limb(LimbPart::Toe), 3),
+    ("toebase", Kind::Limb(LimbPart::Toe), 3),
+    ("ball", Kind::Limb(LimbPart::Toe), 2),
 ];
 
 fn lookup(compact: &str, sided: bool) -> Option<(Kind, u8)> {
@@ -549,8 +668,8 @@ fn best(parsed: &[Parsed], kind: Kind, side: Option<Side>, helpers: bool) -> Opt
 
 fn assign_limbs(parsed: &[Parsed], roles: &mut Roles) {
     for side in [Side::Left, Side::Right] {
-        for part in 0..LIMB_PARTS.len() {
-            roles.limbs[side.index()][part] = best(parsed, Kind::Limb(part), Some(side), false);
+        for part in LimbPart::ALL {
+            roles.limbs[side.index()].set(part, best(parsed, Kind::Limb(part), Some(side), false));
         }
     }
 }
@@ -576,15 +695,13 @@ fn common_ancestor(hierarchy: &Hierarchy, joints: &[usize]) -> Option<usize> {
 
 /// The joint that joins legs and upper body; a static joint above the hips is never the root.
 fn find_root(hierarchy: &Hierarchy, roles: &Roles, named_hips: Option<usize>) -> usize {
+    let [left, right] = roles.limbs;
     let upper = roles
         .neck
         .or(roles.head)
-        .or(roles.limbs[0][0])
-        .or(roles.limbs[1][0]);
-    let thighs: Vec<usize> = [roles.limbs[0][4], roles.limbs[1][4]]
-        .into_iter()
-        .flatten()
-        .collect();
+        .or(left.shoulder)
+        .or(right.shoulder);
+    let thighs: Vec<usize> = [left.thigh, right.thigh].into_iter().flatten().collect();
     let mut joined: Vec<usize> = thighs.clone();
     joined.extend(upper);
     if !thighs.is_empty() && upper.is_some() {
@@ -597,7 +714,8 @@ fn find_root(hierarchy: &Hierarchy, roles: &Roles, named_hips: Option<usize>) ->
 
 /// Joints strictly between the root and the neck (or head, or the clavicles' meeting point).
 fn spine_chain(hierarchy: &Hierarchy, roles: &Roles) -> Vec<usize> {
-    let clavicles: Vec<usize> = [roles.limbs[0][0], roles.limbs[1][0]]
+    let [left, right] = roles.limbs;
+    let clavicles: Vec<usize> = [left.shoulder, right.shoulder]
         .into_iter()
         .flatten()
         .collect();
@@ -636,7 +754,11 @@ mod tests {
 
     #[test]
     fn conventions_map_to_the_same_roles() {
-        let forearm = (Some(Kind::Limb(2)), Some(Side::Right), false);
+        let forearm = (
+            Some(Kind::Limb(LimbPart::Forearm)),
+            Some(Side::Right),
+            false,
+        );
         for name in [
             "LowerArm_R",
             "RightForeArm",
@@ -648,7 +770,11 @@ mod tests {
         ] {
             assert_eq!(kind_of(name), forearm, "{name}");
         }
-        let upper = (Some(Kind::Limb(1)), Some(Side::Left), false);
+        let upper = (
+            Some(Kind::Limb(LimbPart::UpperArm)),
+            Some(Side::Left),
+            false,
+        );
         for name in [
             "UpperArm_L",
             "LeftArm",
@@ -659,11 +785,11 @@ mod tests {
         ] {
             assert_eq!(kind_of(name), upper, "{name}");
         }
-        assert_eq!(kind_of("LeftUpLeg").0, Some(Kind::Limb(4)));
-        assert_eq!(kind_of("RightLeg").0, Some(Kind::Limb(5)));
-        assert_eq!(kind_of("calf_r").0, Some(Kind::Limb(5)));
-        assert_eq!(kind_of("RightToeBase").0, Some(Kind::Limb(7)));
-        assert_eq!(kind_of("Toes_L").0, Some(Kind::Limb(7)));
+        assert_eq!(kind_of("LeftUpLeg").0, Some(Kind::Limb(LimbPart::Thigh)));
+        assert_eq!(kind_of("RightLeg").0, Some(Kind::Limb(LimbPart::Shin)));
+        assert_eq!(kind_of("calf_r").0, Some(Kind::Limb(LimbPart::Shin)));
+        assert_eq!(kind_of("RightToeBase").0, Some(Kind::Limb(LimbPart::Toe)));
+        assert_eq!(kind_of("Toes_L").0, Some(Kind::Limb(LimbPart::Toe)));
     }
 
     #[test]

@@ -38,6 +38,22 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solver::track_path, m)?)?;
     m.add_function(wrap_pyfunction!(settings::build_settings_info, m)?)?;
     m.add_function(wrap_pyfunction!(settings::solver_settings_info, m)?)?;
+    // The names the core defines, once: Python's choices and messages are derived from them.
+    m.add(
+        "METHODS",
+        posefield_core::solver::Method::ALL
+            .map(|m| m.name())
+            .to_vec(),
+    )?;
+    m.add(
+        "SPACES",
+        posefield_core::Space::ALL.map(|s| s.name()).to_vec(),
+    )?;
+    let roles: Vec<String> = posefield_core::Role::all()
+        .into_iter()
+        .map(|r| r.name())
+        .collect();
+    m.add("ROLES", roles)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -13,14 +13,7 @@ use crate::convert::{quats, to_quats, to_vecs, vecs};
 use crate::errors::{IntoPy, InvalidInputError};
 
 pub fn parse_space(space: &str) -> PyResult<Space> {
-    match space {
-        "world" => Ok(Space::World),
-        "model" => Ok(Space::Model),
-        "local" => Ok(Space::Local),
-        other => Err(InvalidInputError::new_err(format!(
-            "space '{other}' unknown; spaces are: world, model, local"
-        ))),
-    }
+    Space::parse(space).py_err()
 }
 
 /// Rig overrides from the keyword arguments of `load_motion`.

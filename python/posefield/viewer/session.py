@@ -23,12 +23,13 @@ from typing import Any
 
 import numpy as np
 
+from posefield import _core
 from posefield._core import Motion, PoseDatabase, PosefieldError, Solver
 from posefield.reach import frame_axes
 
 log = logging.getLogger("posefield.viewer")
 
-METHODS = ("apf", "dls", "nearest")
+METHODS = tuple(_core.METHODS)
 PATHS = ("off", "circle", "figure8")
 #: Targets are clamped to a box of this half-size (cm) around the character root.
 TARGET_BOX_CM = 300.0

@@ -41,7 +41,7 @@ impl RigPlan {
         let feet = roles
             .limbs
             .iter()
-            .flat_map(|l| [l[6], l[7]])
+            .flat_map(|l| [l.foot, l.toe])
             .flatten()
             .collect();
         Ok(RigPlan {

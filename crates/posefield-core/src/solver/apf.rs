@@ -1,278 +1,55 @@
-//! The `apf` step: retrieve the candidates near the targets, weigh them, pull every joint (and in
-//! full-body mode the root) toward their blend, then let DLS meet the targets under joint speed
-//! limits, the spine helping and planted feet holding.
+//! The `apf` step, as its stages: the targets in the root's space, the candidates near them,
+//! their importance, the field's attraction, then the IK that meets the targets under the joint
+//! speed limits (the spine helping, planted feet holding).
 
 use glam::DVec3;
 
 use super::feet::FootContext;
-use super::tasks::{self, RootFreedom, Task};
-use super::{IkReport, Solution, Solver, SolverSettings, RADIUS_GROWTH};
+use super::ik::tasks::{RootFreedom, Task};
+use super::ik::{IkParams, IkReport};
+use super::limits::SpeedBudget;
+use super::{Solution, Solver, RADIUS_GROWTH};
 use crate::field::attraction::{blended_root, pull, toward};
 use crate::field::importance::{arm_singularity, importance, ImportanceParams};
 use crate::pose::Transform;
 
+/// Which IK a step runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Reach {
+    /// One effector, the root given: its chain, extended by the spine.
+    Single,
+    /// Several effectors, or the root solved (`true`): one stacked solve.
+    Stacked(bool),
+}
+
 impl Solver {
     pub(super) fn step_apf(&mut self, solve_root: bool) -> Solution {
-        let s = ApfNumbers::of(&self.settings);
-        let cm = self.db.skeleton().cm_per_unit();
-        let dt = s.frame_time_s;
-        let fresh = self.fresh;
+        let budget = SpeedBudget::new(&self.settings, self.fresh);
         self.scratch.previous.clone_from(&self.rotations);
-        // Where the body is now, in the root's space: shape joints for closeness, the arms'
-        // extension for singularity.
-        self.forward_root_space();
-        let frames = &self.scratch.frames;
-        self.scratch.shape.clear();
-        self.scratch.shape.extend(
-            self.field
-                .shape_joints
-                .iter()
-                .map(|&j| frames[j].translation),
-        );
-        let singularity = self
-            .limbs
-            .iter()
-            .zip(&self.effectors.joints)
-            .filter_map(|(limb, &e)| {
-                limb.map(|(base, reach)| {
-                    (frames[e].translation - frames[base].translation).length() / reach
-                })
-            })
-            .map(arm_singularity)
-            .fold(0.0, f64::max);
         let targets = self.root_space_targets();
-        let m = targets.len() as f64;
-        let radius = s.radius_cm / cm * m.powf(RADIUS_GROWTH);
+        let radius = self.kernel_radius(targets.len());
         self.retrieve(&targets, radius);
-        let params = ImportanceParams {
-            radius,
-            pose_sigma: s.pose_sigma_cm / cm,
-            history_sigma: s.history_sigma_cm / cm,
-            singularity,
-            top_k: s.top_k,
-        };
-        let history = Some(self.scratch.history.as_slice());
-        importance(
-            &self.scratch.candidates,
-            &self.field,
-            &self.scratch.shape,
-            history,
-            &params,
-            &mut self.scratch.weights,
-        );
-        // The first step after a reset has no previous frame to stay smooth with: it goes all
-        // the way to the blended candidates.
-        let (rate, body_speed, chain_speed, spine_speed) = if fresh {
-            (1.0, f64::INFINITY, f64::INFINITY, f64::INFINITY)
-        } else {
-            let rate = 1.0 - (-dt / s.field_time_constant_s).exp();
-            (
-                rate,
-                s.max_field_speed_deg_s,
-                s.max_chain_field_speed_deg_s,
-                s.max_spine_ik_speed_deg_s,
-            )
-        };
-        let (max_body, max_chain) = (
-            (body_speed * dt).to_radians(),
-            (chain_speed * dt).to_radians(),
-        );
-        let mask = &self.ik_mask;
-        pull(
-            &mut self.rotations,
-            &self.field,
-            &self.scratch.weights,
-            rate,
-            max_body,
-            |j| !mask[j],
-        );
-        pull(
-            &mut self.rotations,
-            &self.field,
-            &self.scratch.weights,
-            rate,
-            max_chain,
-            |j| mask[j],
-        );
-        if solve_root {
-            self.pull_root(rate, max_body);
-        }
-        let spine_travel = (spine_speed * dt).to_radians();
-        let (far, blend) = (s.ik_gain_far, s.ik_blend_cm / cm);
-        let candidates = self.scratch.weights.len();
-        if let Some((arm, reach)) = self.single.take() {
-            let base = self.forward_anchor_space(reach.base);
-            let mut params = self.dls_params();
-            // The spine only helps the arm, and slowly; out of reach the body stretches toward
-            // the target rather than folding itself to chase it.
-            params.clamp_to_reach = true;
-            let spine = reach.joints.len() - arm.joints.len();
-            let ik_travel = if fresh {
-                f64::INFINITY
-            } else {
-                (s.max_ik_speed_deg_s * dt).to_radians()
-            };
-            for (k, &j) in reach.joints.iter().enumerate() {
-                // The speed limit holds for the whole step, the field's share included.
-                let used = crate::math::angle_between(self.scratch.previous[j], self.rotations[j]);
-                let limit = if k < spine {
-                    spine_travel.min(ik_travel)
-                } else {
-                    ik_travel
-                };
-                params.max_travel[k] = (limit - used).max(0.0);
+        self.weigh(radius);
+        self.attract(&budget, solve_root);
+        let reach = match self.single {
+            Some(_) => Reach::Single,
+            None => {
+                self.stack_tasks();
+                Reach::Stacked(solve_root)
             }
-            let gain = |error: f64| 1.0 - (1.0 - far) * (error / blend).min(1.0);
-            let target = self.scratch.local_targets[0];
-            let mut report = reach.solve(&base, &mut self.rotations, target, &params, gain);
-            if report.residual > self.settings.catch_up_cm / cm {
-                // The speed limit cost more than a little accuracy: the target moves faster
-                // than smooth motion allows. Meeting it matters more; the rest of the budget runs
-                // unlimited.
-                let hard = if fresh {
-                    f64::INFINITY
-                } else {
-                    (s.max_joint_speed_deg_s * dt).to_radians()
-                };
-                for (k, &j) in reach.joints.iter().enumerate() {
-                    let used =
-                        crate::math::angle_between(self.scratch.previous[j], self.rotations[j]);
-                    params.max_travel[k] = (hard - used).max(0.0);
-                }
-                params.max_iterations = params
-                    .max_iterations
-                    .saturating_sub(report.iterations)
-                    .max(1);
-                let more = reach.solve(&base, &mut self.rotations, target, &params, gain);
-                report = IkReport {
-                    iterations: report.iterations + more.iterations,
-                    residual: more.residual,
-                };
-            }
-            self.single = Some((arm, reach));
-            return Solution {
-                iterations: report.iterations,
-                candidates,
-                ..Default::default()
-            };
-        }
-        let ik_travel = if fresh {
-            f64::INFINITY
-        } else {
-            (s.max_ik_speed_deg_s * dt).to_radians()
         };
-        let report = self.solve_apf_tasks(solve_root, spine_travel, ik_travel);
+        let report = self.reach(&budget, reach);
         Solution {
             iterations: report.iterations,
-            candidates,
+            candidates: self.scratch.weights.len(),
             ..Default::default()
         }
     }
 
-    /// Pulls the root's height and tilt toward the candidates' (full-body mode).
-    pub(super) fn pull_root(&mut self, rate: f64, max_angle: f64) {
-        let Some((tilt, height)) = blended_root(&self.field, &self.scratch.weights) else {
-            return;
-        };
-        let up = self.db.skeleton().up().vector();
-        let current_height = self.root_in_anchor.translation.dot(up);
-        let new_tilt = toward(self.root_in_anchor.rotation, tilt, rate, max_angle);
-        let new_height = current_height + (height - current_height) * rate;
-        self.root_in_anchor = Transform::new(
-            new_tilt,
-            up * new_height + (self.root_in_anchor.translation - up * current_height),
-        );
-    }
-
-    /// The IK of several effectors (and planted feet, and the root in full-body mode).
-    pub(super) fn solve_apf_tasks(
-        &mut self,
-        solve_root: bool,
-        spine_travel: f64,
-        ik_travel: f64,
-    ) -> tasks::TaskReport {
-        let mut tasks = self.effector_tasks();
-        let mut targets = self.scratch.local_targets.clone();
-        self.forward_anchor_space(0);
-        let up = self.db.skeleton().up().vector();
-        let anchor = self.anchor;
+    /// The importance kernel's radius (rig units) for `effectors` targets.
+    fn kernel_radius(&self, effectors: usize) -> f64 {
         let cm = self.db.skeleton().cm_per_unit();
-        let step_distance = self.settings.step_distance_cm / cm;
-        let dt = self.settings.frame_time_s;
-        let speed = self.settings.step_speed_cm_s / cm;
-        for foot in &mut self.feet {
-            let frames = &self.scratch.frames;
-            let context = FootContext {
-                desired: anchor.point(frames[foot.chain.effector].translation),
-                hip: anchor.point(frames[foot.chain.joints[0]].translation),
-                up,
-                step_distance,
-                speed,
-                dt,
-            };
-            tasks.push(Task {
-                effector: foot.chain.effector,
-                weight: self.settings.planted_foot_weight,
-            });
-            targets.push(anchor.inverse().point(foot.target(&context)));
-        }
-        let (mut joints, is_spine) = self.apf_joints.clone();
-        let head_task = self
-            .db
-            .skeleton()
-            .roles()
-            .head
-            .is_some_and(|h| self.effectors.joints.contains(&h));
-        // The speed limit holds for the whole step: what the field has turned a joint already
-        // is taken off what the IK may still turn it.
-        for ((travel, spine), &j) in joints.travel.iter_mut().zip(is_spine).zip(&joints.joints) {
-            let used = crate::math::angle_between(self.scratch.previous[j], self.rotations[j]);
-            let limit = if spine && !head_task {
-                spine_travel.min(ik_travel)
-            } else {
-                ik_travel
-            };
-            *travel = (limit - used).max(0.0);
-        }
-        // A slide moves an effector one unit per unit, a joint about a lever's length per radian:
-        // the height weight is scaled by a reach squared so that the two compare whatever the
-        // rig's units.
-        let lever = 10.0 * self.error_step;
-        let freedom = if solve_root {
-            RootFreedom {
-                height: self.settings.root_height_weight * lever * lever,
-                tilt: self.settings.root_tilt_weight,
-                heading: false,
-            }
-        } else {
-            RootFreedom::default()
-        };
-        let params = self.task_params(self.error_step);
-        let mut report = self.solve_tasks(&tasks, &targets, Some(&joints), freedom, &params);
-        if report.residual > self.settings.catch_up_cm / cm {
-            // As for one effector: past a small error, meeting the targets beats the speed limit.
-            let hard = if self.fresh {
-                f64::INFINITY
-            } else {
-                (self.settings.max_joint_speed_deg_s * dt).to_radians()
-            };
-            for (travel, &j) in joints.travel.iter_mut().zip(&joints.joints) {
-                *travel = (hard
-                    - crate::math::angle_between(self.scratch.previous[j], self.rotations[j]))
-                .max(0.0);
-            }
-            let mut rest = params;
-            rest.max_iterations = params
-                .max_iterations
-                .saturating_sub(report.iterations)
-                .max(1);
-            let more = self.solve_tasks(&tasks, &targets, Some(&joints), freedom, &rest);
-            report = tasks::TaskReport {
-                iterations: report.iterations + more.iterations,
-                residual: more.residual,
-            };
-        }
-        report
+        self.settings.radius_cm / cm * (effectors as f64).powf(RADIUS_GROWTH)
     }
 
     /// Candidates around the targets (root space); beyond the reach volume, the stored poses
@@ -291,42 +68,227 @@ impl Solver {
             .index
             .neighbourhood(targets, radius, 4 * self.settings.top_k.max(16), out);
     }
-}
 
-/// The settings a step reads, copied out so the step can borrow the solver mutably.
-#[derive(Clone, Copy)]
-struct ApfNumbers {
-    frame_time_s: f64,
-    radius_cm: f64,
-    pose_sigma_cm: f64,
-    history_sigma_cm: f64,
-    top_k: usize,
-    field_time_constant_s: f64,
-    max_field_speed_deg_s: f64,
-    max_chain_field_speed_deg_s: f64,
-    max_spine_ik_speed_deg_s: f64,
-    max_ik_speed_deg_s: f64,
-    max_joint_speed_deg_s: f64,
-    ik_gain_far: f64,
-    ik_blend_cm: f64,
-}
+    /// The candidates' importance, from where the body is now (root space): its shape for
+    /// closeness, the arms' extension for the singularity measure, the targets' recent path.
+    fn weigh(&mut self, radius: f64) {
+        self.forward_root_space();
+        let frames = &self.scratch.frames;
+        self.scratch.shape.clear();
+        self.scratch.shape.extend(
+            self.field
+                .shape_joints
+                .iter()
+                .map(|&j| frames[j].translation),
+        );
+        let singularity = self
+            .arm_reach
+            .iter()
+            .zip(&self.effectors.joints)
+            .filter_map(|(arm, &e)| arm.map(|arm| arm.extension(frames, e)))
+            .map(arm_singularity)
+            .fold(0.0, f64::max);
+        let cm = self.db.skeleton().cm_per_unit();
+        let params = ImportanceParams {
+            radius,
+            pose_sigma: self.settings.pose_sigma_cm / cm,
+            history_sigma: self.settings.history_sigma_cm / cm,
+            singularity,
+            top_k: self.settings.top_k,
+        };
+        importance(
+            &self.scratch.candidates,
+            &self.field,
+            &self.scratch.shape,
+            Some(self.scratch.history.as_slice()),
+            &params,
+            &mut self.scratch.weights,
+        );
+    }
 
-impl ApfNumbers {
-    fn of(s: &SolverSettings) -> ApfNumbers {
-        ApfNumbers {
-            frame_time_s: s.frame_time_s,
-            radius_cm: s.radius_cm,
-            pose_sigma_cm: s.pose_sigma_cm,
-            history_sigma_cm: s.history_sigma_cm,
-            top_k: s.top_k,
-            field_time_constant_s: s.field_time_constant_s,
-            max_field_speed_deg_s: s.max_field_speed_deg_s,
-            max_chain_field_speed_deg_s: s.max_chain_field_speed_deg_s,
-            max_spine_ik_speed_deg_s: s.max_spine_ik_speed_deg_s,
-            max_ik_speed_deg_s: s.max_ik_speed_deg_s,
-            max_joint_speed_deg_s: s.max_joint_speed_deg_s,
-            ik_gain_far: s.ik_gain_far,
-            ik_blend_cm: s.ik_blend_cm,
+    /// The field's pull: every joint (and in full-body mode the root's height and tilt) a
+    /// fraction of the way toward the candidates' blend, the IK's joints more slowly.
+    fn attract(&mut self, budget: &SpeedBudget, solve_root: bool) {
+        let mask = &self.ik_mask;
+        let weights = &self.scratch.weights;
+        pull(
+            &mut self.rotations,
+            &self.field,
+            weights,
+            budget.rate,
+            budget.field,
+            |j| !mask[j],
+        );
+        pull(
+            &mut self.rotations,
+            &self.field,
+            weights,
+            budget.rate,
+            budget.chain_field,
+            |j| mask[j],
+        );
+        if solve_root {
+            self.pull_root(budget.rate, budget.field);
         }
+    }
+
+    /// Pulls the root's height and tilt toward the candidates' (full-body mode).
+    pub(super) fn pull_root(&mut self, rate: f64, max_angle: f64) {
+        let Some((tilt, height)) = blended_root(&self.field, &self.scratch.weights) else {
+            return;
+        };
+        let up = self.db.skeleton().up().vector();
+        let current_height = self.root_in_anchor.translation.dot(up);
+        let new_tilt = toward(self.root_in_anchor.rotation, tilt, rate, max_angle);
+        let new_height = current_height + (height - current_height) * rate;
+        self.root_in_anchor = Transform::new(
+            new_tilt,
+            up * new_height + (self.root_in_anchor.translation - up * current_height),
+        );
+    }
+
+    /// The IK under the speed budget: the soft limits first; when they cost more than
+    /// `catch_up_cm` of accuracy (the target moves faster than smooth motion allows), the rest of
+    /// the iterations run under the hard limit only: meeting the target matters more.
+    fn reach(&mut self, budget: &SpeedBudget, reach: Reach) -> IkReport {
+        let max_iterations = self.settings.max_iterations;
+        self.fill_travel(budget, reach, false);
+        let report = self.solve_reach(reach, max_iterations);
+        let cm = self.db.skeleton().cm_per_unit();
+        if report.residual <= self.settings.catch_up_cm / cm {
+            return report;
+        }
+        self.fill_travel(budget, reach, true);
+        let rest = max_iterations.saturating_sub(report.iterations).max(1);
+        report.then(self.solve_reach(reach, rest))
+    }
+
+    /// The travel left to each IK joint this step into `scratch.travel`: under the soft limits
+    /// (the spine slower when it only helps), or the hard one.
+    fn fill_travel(&mut self, budget: &SpeedBudget, reach: Reach, hard: bool) {
+        let (joints, spine): (&[usize], Vec<bool>) = match (reach, &self.single) {
+            (Reach::Single, Some(single)) => {
+                let spine = single.reach.joints.len() - single.arm.joints.len();
+                (
+                    &single.reach.joints,
+                    (0..single.reach.joints.len()).map(|k| k < spine).collect(),
+                )
+            }
+            _ => {
+                // The spine only helps the arms, unless it carries the head.
+                let helps = !self.head_is_effector();
+                let spine = self.apf_joints.spine.iter().map(|&s| s && helps).collect();
+                (&self.apf_joints.task.joints, spine)
+            }
+        };
+        let limit = |k: usize| {
+            if hard {
+                budget.hard
+            } else {
+                budget.soft_limit(spine[k])
+            }
+        };
+        SpeedBudget::travel_left(
+            joints,
+            limit,
+            &self.scratch.previous,
+            &self.rotations,
+            &mut self.scratch.travel,
+        );
+    }
+
+    fn head_is_effector(&self) -> bool {
+        let head = self.db.skeleton().roles().head;
+        head.is_some_and(|h| self.effectors.joints.contains(&h))
+    }
+
+    /// One IK solve of `iterations` at most from the current state, within `scratch.travel`.
+    fn solve_reach(&mut self, reach: Reach, iterations: usize) -> IkReport {
+        let mut params = self.ik_params();
+        params.max_iterations = iterations;
+        match reach {
+            Reach::Single => self.solve_single(params),
+            Reach::Stacked(solve_root) => self.solve_stacked(solve_root, params),
+        }
+    }
+
+    /// One effector: the spine-extended chain, whose IK gain rises as the error shrinks (the
+    /// paper's dynamic IK weight). Out of reach the body stretches toward the target rather than
+    /// folding itself to chase it.
+    fn solve_single(&mut self, mut params: IkParams) -> IkReport {
+        let Some(single) = self.single.take() else {
+            return IkReport::default();
+        };
+        let base = self.forward_anchor_space(single.reach.base);
+        params.clamp_to_reach = true;
+        params.max_error_step = single.reach.error_step();
+        let cm = self.db.skeleton().cm_per_unit();
+        let (far, blend) = (self.settings.ik_gain_far, self.settings.ik_blend_cm / cm);
+        let gain = |error: f64| 1.0 - (1.0 - far) * (error / blend).min(1.0);
+        let target = self.scratch.local_targets[0];
+        let travel = &self.scratch.travel;
+        let report = single
+            .reach
+            .solve(&base, &mut self.rotations, target, &params, travel, gain);
+        self.single = Some(single);
+        report
+    }
+
+    /// Several effectors (and planted feet, and the root in full-body mode): one stacked solve
+    /// of the step's tasks ([`Solver::stack_tasks`]).
+    fn solve_stacked(&mut self, solve_root: bool, params: IkParams) -> IkReport {
+        // A slide moves an effector one unit per unit, a joint about a lever's length per radian:
+        // the height weight is scaled by a reach squared so that the two compare whatever the
+        // rig's units.
+        let lever = 10.0 * self.error_step;
+        let freedom = if solve_root {
+            RootFreedom {
+                height: self.settings.root_height_weight * lever * lever,
+                tilt: self.settings.root_tilt_weight,
+                heading: false,
+            }
+        } else {
+            RootFreedom::default()
+        };
+        let joints = std::mem::take(&mut self.apf_joints.task);
+        let travel = std::mem::take(&mut self.scratch.travel);
+        let tasks = std::mem::take(&mut self.scratch.stack.0);
+        let targets = std::mem::take(&mut self.scratch.stack.1);
+        let report = self.solve_tasks(&tasks, &targets, &joints, &travel, freedom, &params);
+        self.apf_joints.task = joints;
+        self.scratch.travel = travel;
+        self.scratch.stack = (tasks, targets);
+        report
+    }
+
+    /// The step's stacked tasks and targets into `scratch.stack`, once per step: the effectors',
+    /// then one per free foot (where it is planted, or where its step has got to).
+    fn stack_tasks(&mut self) {
+        let (mut tasks, mut targets) = std::mem::take(&mut self.scratch.stack);
+        tasks.clear();
+        tasks.extend(self.effector_tasks());
+        targets.clear();
+        targets.extend_from_slice(&self.scratch.local_targets);
+        self.forward_anchor_space(0);
+        let up = self.db.skeleton().up().vector();
+        let anchor = self.anchor;
+        let cm = self.db.skeleton().cm_per_unit();
+        for foot in &mut self.feet {
+            let frames = &self.scratch.frames;
+            let context = FootContext {
+                desired: anchor.point(frames[foot.chain.effector].translation),
+                hip: anchor.point(frames[foot.chain.joints[0]].translation),
+                up,
+                step_distance: self.settings.step_distance_cm / cm,
+                speed: self.settings.step_speed_cm_s / cm,
+                dt: self.settings.frame_time_s,
+            };
+            tasks.push(Task {
+                effector: foot.chain.effector,
+                weight: self.settings.planted_foot_weight,
+            });
+            targets.push(anchor.inverse().point(foot.target(&context)));
+        }
+        self.scratch.stack = (tasks, targets);
     }
 }

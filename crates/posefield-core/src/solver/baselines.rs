@@ -2,7 +2,7 @@
 //! nearest the targets, no IK) and `dls` (classical damped least squares on the effector chains,
 //! the rest of the body at the neutral pose).
 
-use super::tasks::RootFreedom;
+use super::ik::tasks::RootFreedom;
 use super::{Solution, Solver};
 
 impl Solver {
@@ -27,12 +27,14 @@ impl Solver {
     }
 
     pub(super) fn step_dls(&mut self) -> Solution {
-        if let Some((chain, reach)) = self.single.take() {
-            let base = self.forward_anchor_space(chain.base);
-            let params = self.dls_params();
+        if let Some(single) = self.single.take() {
+            let arm = &single.arm;
+            let base = self.forward_anchor_space(arm.base);
+            let mut params = self.ik_params();
+            params.max_error_step = arm.error_step();
             let target = self.scratch.local_targets[0];
-            let report = chain.solve(&base, &mut self.rotations, target, &params, |_| 1.0);
-            self.single = Some((chain, reach));
+            let report = arm.solve(&base, &mut self.rotations, target, &params, &[], |_| 1.0);
+            self.single = Some(single);
             return Solution {
                 iterations: report.iterations,
                 ..Default::default()
@@ -40,8 +42,12 @@ impl Solver {
         }
         let tasks = self.effector_tasks();
         let targets = self.scratch.local_targets.clone();
-        let params = self.task_params(self.error_step);
-        let report = self.solve_tasks(&tasks, &targets, None, RootFreedom::default(), &params);
+        let params = self.ik_params();
+        let joints = std::mem::take(&mut self.dls_joints);
+        let unlimited = vec![f64::INFINITY; joints.joints.len()];
+        let freedom = RootFreedom::default();
+        let report = self.solve_tasks(&tasks, &targets, &joints, &unlimited, freedom, &params);
+        self.dls_joints = joints;
         Solution {
             iterations: report.iterations,
             ..Default::default()

@@ -6,9 +6,9 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
-use super::chain::Chain;
 use super::feet::Foot;
-use super::setup::{self, Effectors};
+use super::ik::chain::Chain;
+use super::setup::{self, ArmReach, Effectors, SingleChain};
 use super::{root, Scratch, Solver, SolverSettings};
 use crate::database::PoseDatabase;
 use crate::error::{Error, Result};
@@ -84,12 +84,14 @@ impl Solver {
         let mut apf_chains = extended.clone();
         apf_chains.extend(feet.iter().map(|f| f.chain.clone()));
         let apf_joints = setup::union_joints(&skeleton, &apf_chains);
-        let dls_joints = setup::union_joints(&skeleton, &chains).0;
-        let single = (effectors.joints.len() == 1 && !settings.full_body)
-            .then(|| (chains[0].clone(), extended[0].clone()));
+        let dls_joints = setup::union_joints(&skeleton, &chains).task;
+        let single = (effectors.joints.len() == 1 && !settings.full_body).then(|| SingleChain {
+            arm: chains[0].clone(),
+            reach: extended[0].clone(),
+        });
         let ik_joints: &[usize] = match &single {
-            Some((_, reach)) => &reach.joints,
-            None => &apf_joints.0.joints,
+            Some(single) => &single.reach.joints,
+            None => &apf_joints.task.joints,
         };
         let ik_mask = (0..skeleton.len())
             .map(|j| ik_joints.contains(&j))
@@ -111,20 +113,10 @@ impl Solver {
                 neutral[j] = DQuat::IDENTITY;
             }
         }
-        let limbs = effectors
+        let arm_reach = effectors
             .joints
             .iter()
-            .map(|&e| {
-                let base = setup::limb_base(&skeleton, e)?;
-                let chain = skeleton.chain(base, e)?;
-                Some((
-                    base,
-                    chain[1..]
-                        .iter()
-                        .map(|&j| skeleton.offsets()[j].length())
-                        .sum(),
-                ))
-            })
+            .map(|&e| ArmReach::of(&skeleton, e))
             .collect();
         let n = db.neutral();
         let up = skeleton.up().vector();
@@ -163,7 +155,7 @@ impl Solver {
             feet,
             ik_mask,
             error_step,
-            limbs,
+            arm_reach,
             effectors,
             field,
             settings,

@@ -6,7 +6,7 @@
 
 use glam::DVec3;
 
-use super::chain::Chain;
+use super::ik::chain::Chain;
 
 /// Highest point of a step's arc, as a fraction of the step's length.
 const STEP_LIFT: f64 = 0.2;

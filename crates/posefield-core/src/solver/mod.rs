@@ -24,23 +24,23 @@
 
 mod apf;
 mod baselines;
-mod chain;
 mod construct;
 mod feet;
+pub mod ik;
+mod limits;
 mod root;
 mod settings;
 mod setup;
-mod tasks;
 
 use std::collections::VecDeque;
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
-pub use chain::{Chain, DlsParams, IkReport};
+pub use ik::chain::Chain;
+pub use ik::{IkParams, IkReport};
 pub use root::{ground_of, RootInput};
 pub use settings::{Method, SolverSettings};
-pub use tasks::{RootFreedom, Task, TaskJoints, TaskParams};
 
 use crate::database::{Candidate, PoseDatabase};
 use crate::error::{Error, Result};
@@ -48,8 +48,8 @@ use crate::field::importance::Weighted;
 use crate::field::FieldData;
 use crate::pose::{Pose, Transform};
 use feet::Foot;
-use setup::Effectors;
-use tasks::{Body, TaskScratch};
+use ik::tasks::{self, Body, RootFreedom, Task, TaskJoints, TaskScratch};
+use setup::{ApfJoints, ArmReach, Effectors, SingleChain};
 
 /// The importance kernel's radius grows with the number of effectors `m` as `m^RADIUS_GROWTH`
 /// (distances between concatenated positions grow like `sqrt(m)` for unrelated poses; matching
@@ -80,9 +80,9 @@ pub struct Solver {
     settings: SolverSettings,
     effectors: Effectors,
     /// One effector, root not solved: the fast path (arm chain, and the spine-extended one).
-    single: Option<(Chain, Chain)>,
+    single: Option<SingleChain>,
     /// Several effectors or full body: the IK joints of the apf and dls solves.
-    apf_joints: (TaskJoints, Vec<bool>),
+    apf_joints: ApfJoints,
     dls_joints: TaskJoints,
     feet: Vec<Foot>,
     /// Joints the apf IK moves (their field pull is slower: the IK moves them too).
@@ -100,8 +100,8 @@ pub struct Solver {
     root_in_anchor: Transform,
     default_anchor: Transform,
     default_root_in_anchor: Transform,
-    /// Limb base (upper arm) and reach per hand effector, for the singularity measure.
-    limbs: Vec<Option<(usize, f64)>>,
+    /// Per effector, its arm's base and reach (hands only), for the singularity measure.
+    arm_reach: Vec<Option<ArmReach>>,
     fresh: bool,
     past_targets: VecDeque<Vec<DVec3>>,
     lags: Vec<usize>,
@@ -119,6 +119,10 @@ struct Scratch {
     local_targets: Vec<DVec3>,
     /// The rotations at the start of the step.
     previous: Vec<DQuat>,
+    /// How far each IK joint may still turn this step.
+    travel: Vec<f64>,
+    /// The step's stacked tasks and their targets (anchor space).
+    stack: (Vec<Task>, Vec<DVec3>),
     tasks: TaskScratch,
 }
 
@@ -148,7 +152,7 @@ impl Solver {
         let s = self.db.skeleton();
         self.single
             .as_ref()
-            .map(|(c, _)| c.clone())
+            .map(|single| single.arm.clone())
             .unwrap_or_else(|| {
                 setup::effector_chain(s, self.effectors.joints[0], self.settings.clavicle_weight)
                     .expect("checked at construction")
@@ -275,26 +279,17 @@ impl Solver {
         }
     }
 
-    fn dls_params(&self) -> DlsParams {
+    /// The IK's parameters from the settings, in rig units; the largest correction per iteration
+    /// a tenth of the longest effector chain's reach.
+    fn ik_params(&self) -> IkParams {
         let cm = self.db.skeleton().cm_per_unit();
-        DlsParams {
+        IkParams {
             damping: self.settings.damping_cm / cm,
             tolerance: self.settings.tolerance_cm / cm,
             max_iterations: self.settings.max_iterations,
             max_step: self.settings.max_ik_step_deg.to_radians(),
-            max_travel: DlsParams::UNLIMITED,
+            max_error_step: self.error_step,
             clamp_to_reach: false,
-        }
-    }
-
-    fn task_params(&self, max_error_step: f64) -> TaskParams {
-        let p = self.dls_params();
-        TaskParams {
-            damping: p.damping,
-            tolerance: p.tolerance,
-            max_iterations: p.max_iterations,
-            max_step: p.max_step,
-            max_error_step,
         }
     }
 
@@ -317,15 +312,16 @@ impl Solver {
             .collect()
     }
 
-    /// The multi-effector IK on the current state; `joints` defaults to the dls joints.
+    /// The multi-effector IK on the current state, `joints` within `travel`.
     fn solve_tasks(
         &mut self,
         tasks: &[Task],
         targets: &[DVec3],
-        joints: Option<&TaskJoints>,
+        joints: &TaskJoints,
+        travel: &[f64],
         freedom: RootFreedom,
-        params: &TaskParams,
-    ) -> tasks::TaskReport {
+        params: &IkParams,
+    ) -> IkReport {
         let up = self.db.skeleton().up().vector();
         let mut body = Body {
             skeleton: self.db.skeleton(),
@@ -334,12 +330,12 @@ impl Solver {
             translations: &self.translations,
             root: &mut self.root_in_anchor,
         };
-        let joints = joints.unwrap_or(&self.dls_joints);
         tasks::solve(
             &mut body,
             tasks,
             targets,
             joints,
+            travel,
             freedom,
             up,
             params,

@@ -1,17 +1,63 @@
 //! How a solver is put together from a database and its settings: which effectors, which chains
 //! move them, with which joint weights.
 
-use super::chain::Chain;
+use super::ik::chain::Chain;
+use super::ik::tasks::TaskJoints;
 use super::settings::SolverSettings;
-use super::tasks::TaskJoints;
 use crate::database::PoseDatabase;
 use crate::error::{Error, Result};
 use crate::offline::resolve_effector;
+use crate::pose::Transform;
 use crate::roles::{Role, Side};
 use crate::skeleton::Skeleton;
 
 /// IK weight of the neck in the head's chain (the spine joints have 1).
 const NECK_WEIGHT: f64 = 0.3;
+
+/// One effector with the root given: the fast path's chains.
+#[derive(Clone, Debug)]
+pub struct SingleChain {
+    /// The effector's own chain (clavicle to hand): what `dls` moves.
+    pub arm: Chain,
+    /// The same chain extended by the spine at a small weight: what `apf`'s IK moves.
+    pub reach: Chain,
+}
+
+/// The joints the stacked apf solve moves.
+#[derive(Clone, Debug, Default)]
+pub struct ApfJoints {
+    /// The joints and their weights.
+    pub task: TaskJoints,
+    /// Which of them are spine joints (slower when they only help the arms).
+    pub spine: Vec<bool>,
+}
+
+/// A hand's arm, for how straight or folded it is.
+#[derive(Clone, Copy, Debug)]
+pub struct ArmReach {
+    /// The upper arm.
+    pub base: usize,
+    /// Upper arm plus forearm length, rig units.
+    pub reach: f64,
+}
+
+impl ArmReach {
+    /// The arm of `effector` when it is a hand (or foot: its leg).
+    pub fn of(skeleton: &Skeleton, effector: usize) -> Option<ArmReach> {
+        let base = limb_base(skeleton, effector)?;
+        let chain = skeleton.chain(base, effector)?;
+        let reach = chain[1..]
+            .iter()
+            .map(|&j| skeleton.offsets()[j].length())
+            .sum();
+        Some(ArmReach { base, reach })
+    }
+
+    /// The base-to-effector distance as a fraction of the reach (root-space `frames`).
+    pub fn extension(&self, frames: &[Transform], effector: usize) -> f64 {
+        (frames[effector].translation - frames[self.base].translation).length() / self.reach
+    }
+}
 
 /// The effectors a solver drives.
 #[derive(Clone, Debug)]
@@ -157,7 +203,7 @@ pub fn spine_extended(skeleton: &Skeleton, chain: &Chain, weight: f64) -> Chain 
 
 /// The union of several chains' joints, parents first, each at its largest weight; spine joints
 /// flagged (their travel is limited per step).
-pub fn union_joints(skeleton: &Skeleton, chains: &[Chain]) -> (TaskJoints, Vec<bool>) {
+pub fn union_joints(skeleton: &Skeleton, chains: &[Chain]) -> ApfJoints {
     let mut joints: Vec<(usize, f64)> = Vec::new();
     for chain in chains {
         for (k, &j) in chain.joints.iter().enumerate() {
@@ -170,16 +216,11 @@ pub fn union_joints(skeleton: &Skeleton, chains: &[Chain]) -> (TaskJoints, Vec<b
     joints.sort_by_key(|&(j, _)| j);
     let spine = &skeleton.roles().spine;
     let is_spine = joints.iter().map(|(j, _)| spine.contains(j)).collect();
-    let travel = vec![f64::INFINITY; joints.len()];
     let (joints, weights) = joints.into_iter().unzip();
-    (
-        TaskJoints {
-            joints,
-            weights,
-            travel,
-        },
-        is_spine,
-    )
+    ApfJoints {
+        task: TaskJoints { joints, weights },
+        spine: is_spine,
+    }
 }
 
 /// The leg chains (thigh to foot) of the feet that are not effectors, for planting.

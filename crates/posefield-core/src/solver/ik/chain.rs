@@ -8,6 +8,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
+use super::{IkParams, IkReport};
 use crate::math;
 use crate::pose::Transform;
 use crate::skeleton::Skeleton;
@@ -30,39 +31,6 @@ pub struct Chain {
     translations: Vec<DVec3>,
     /// Sum of the link lengths from the first joint to the effector.
     pub reach: f64,
-}
-
-/// What an IK solve did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct IkReport {
-    /// Iterations run.
-    pub iterations: usize,
-    /// Distance from effector to target at the end (rig units).
-    pub residual: f64,
-}
-
-/// How a DLS solve runs.
-#[derive(Clone, Copy, Debug)]
-pub struct DlsParams {
-    /// Damping λ (rig units): larger is steadier near singularities, slower to converge.
-    pub damping: f64,
-    /// Stop when the effector is this close (rig units).
-    pub tolerance: f64,
-    /// Iterations at most.
-    pub max_iterations: usize,
-    /// Largest joint rotation per iteration (radians): keeps a far target from flinging the arm.
-    pub max_step: f64,
-    /// Largest rotation of each chain joint over the whole solve (radians), by chain position;
-    /// `f64::INFINITY` for no limit. Keeps joints that should move slowly (a spine) slow.
-    pub max_travel: [f64; MAX_CHAIN],
-    /// Aim at the nearest point within the chain's reach when the target lies beyond it: the
-    /// chain stretches toward the target instead of fighting for the unreachable.
-    pub clamp_to_reach: bool,
-}
-
-impl DlsParams {
-    /// No travel limit on any joint.
-    pub const UNLIMITED: [f64; MAX_CHAIN] = [f64::INFINITY; MAX_CHAIN];
 }
 
 impl Chain {
@@ -108,13 +76,16 @@ impl Chain {
 
     /// Runs DLS iterations moving `rotations` (the whole pose's local rotations) until the
     /// effector is within tolerance of `target` (root space) or the budget is spent.
-    /// `gain(error)` scales each step (1 is plain DLS).
+    /// `travel[k]` bounds how far chain joint `k` may turn over the whole solve (radians;
+    /// `f64::INFINITY` for no limit, missing entries unlimited); `gain(error)` scales each step
+    /// (1 is plain DLS).
     pub fn solve(
         &self,
         base: &Transform,
         rotations: &mut [DQuat],
         target: DVec3,
-        params: &DlsParams,
+        params: &IkParams,
+        travel: &[f64],
         gain: impl Fn(f64) -> f64,
     ) -> IkReport {
         let n = self.joints.len();
@@ -147,11 +118,9 @@ impl Chain {
                 a +=
                     DMat3::from_diagonal(DVec3::splat(w * rk.length_squared())) - outer(rk, rk * w);
             }
-            // A far target (out of reach, or a jump) is approached a bounded distance at a time:
-            // the linearisation only holds nearby, and near a stretched-arm singularity an
-            // unclamped error sends the joints spinning.
+            // A far target (out of reach, or a jump) is approached a bounded distance at a time.
             let step = error * gain(report.residual).clamp(0.0, 1.0);
-            let limit = 0.1 * self.reach.max(1e-9);
+            let limit = params.max_error_step;
             let step = if step.length() > limit {
                 step * (limit / step.length())
             } else {
@@ -175,10 +144,11 @@ impl Chain {
                 let j = self.joints[k];
                 let local = parent_rotation.conjugate() * omega;
                 rotations[j] = (math::exp(local) * rotations[j]).normalize();
+                let allowed = travel.get(k).copied().unwrap_or(f64::INFINITY);
                 let travelled = math::angle_between(start[k], rotations[j]);
-                if travelled > params.max_travel[k] {
+                if travelled > allowed {
                     rotations[j] = start[k]
-                        .slerp(rotations[j], params.max_travel[k] / travelled)
+                        .slerp(rotations[j], allowed / travelled)
                         .normalize();
                 }
             }
@@ -187,6 +157,12 @@ impl Chain {
 }
 
 impl Chain {
+    /// The largest effector correction per iteration that suits this chain: a tenth of its
+    /// reach.
+    pub fn error_step(&self) -> f64 {
+        0.1 * self.reach.max(1e-9)
+    }
+
     /// `target`, or the point nearest it within 98% of the chain's reach from its first joint.
     fn within_reach(&self, base: &Transform, target: DVec3) -> DVec3 {
         let pivot = base.point(self.translations[0]);
@@ -247,12 +223,12 @@ mod tests {
     #[test]
     fn reaches_reachable_targets() {
         let (s, mut rot, chain) = arm();
-        let params = DlsParams {
+        let params = IkParams {
             damping: 1.0,
             tolerance: 1e-4,
             max_iterations: 100,
             max_step: 0.5,
-            max_travel: DlsParams::UNLIMITED,
+            max_error_step: chain.error_step(),
             clamp_to_reach: false,
         };
         let b = base(&s, &rot, &chain);
@@ -263,7 +239,7 @@ mod tests {
             DVec3::new(-30.0, 80.0, -10.0),
             DVec3::new(-10.0, 10.0, 40.0),
         ] {
-            let report = chain.solve(&b, &mut rot, target, &params, |_| 1.0);
+            let report = chain.solve(&b, &mut rot, target, &params, &[], |_| 1.0);
             assert!(report.residual < 1e-4, "{target}: {report:?}");
             let mut f = [Transform::IDENTITY; MAX_CHAIN];
             assert!((chain.forward(&b, &rot, &mut f) - target).length() < 1e-4);
@@ -274,17 +250,17 @@ mod tests {
     #[test]
     fn unreachable_targets_stretch_toward_them_without_nan() {
         let (s, mut rot, chain) = arm();
-        let params = DlsParams {
+        let params = IkParams {
             damping: 1.0,
             tolerance: 1e-4,
             max_iterations: 50,
             max_step: 0.5,
-            max_travel: DlsParams::UNLIMITED,
+            max_error_step: chain.error_step(),
             clamp_to_reach: false,
         };
         let b = base(&s, &rot, &chain);
         let far = DVec3::new(-500.0, 45.0, 0.0);
-        let report = chain.solve(&b, &mut rot, far, &params, |_| 1.0);
+        let report = chain.solve(&b, &mut rot, far, &params, &[], |_| 1.0);
         let shoulder = b.point(s.offsets()[chain.joints[0]]);
         let best = (far - shoulder).length() - chain.reach;
         assert!(report.residual < best + 1.0, "{report:?} vs {best}");

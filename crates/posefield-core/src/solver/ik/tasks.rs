@@ -1,0 +1,400 @@
+//! Damped least squares for several effectors at once, optionally moving the root.
+//!
+//! Every task is an effector position; every IK joint a ball joint (a root-space angular velocity
+//! `ω` moves an effector below it by `ω × r`). The stacked Jacobian is never formed: with
+//! `r_tk` from joint `k` to effector `t`, block `(t, s)` of `J W Jᵀ` is
+//! `Σ_k w_k ((r_tk · r_sk) I − r_sk r_tkᵀ)`, the solve is one `3m × 3m` Cholesky for `m`
+//! effectors, and joint `k` turns by `ω_k = w_k Σ_t r_tk × y_t`. In full-body mode the root
+//! is a joint too (a ball joint for tilt, optionally turning about the up axis, and a slide along
+//! up for height), so a hand reaching low makes the hips come down while planted feet hold.
+
+use glam::{DQuat, DVec3};
+
+use super::{IkParams, IkReport};
+use crate::math;
+use crate::pose::Transform;
+use crate::skeleton::Skeleton;
+
+/// One effector to move onto a target.
+#[derive(Clone, Debug)]
+pub struct Task {
+    /// The effector joint.
+    pub effector: usize,
+    /// Importance of meeting this target relative to the others.
+    pub weight: f64,
+}
+
+/// Which root motions the IK may use (full-body mode).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RootFreedom {
+    /// Weight of sliding the root along the up axis (0: the height is fixed).
+    pub height: f64,
+    /// Weight of tilting the root (0: the tilt is fixed).
+    pub tilt: f64,
+    /// Also turn about the up axis (heading), with the tilt's weight.
+    pub heading: bool,
+}
+
+/// The joints moved for a set of tasks, with their weights.
+#[derive(Clone, Debug, Default)]
+pub struct TaskJoints {
+    /// Joints the IK may rotate, parents first.
+    pub joints: Vec<usize>,
+    /// Weight of each (higher moves more).
+    pub weights: Vec<f64>,
+}
+
+/// The pose a solve moves: local rotations and translations, and the root's transform in the
+/// solve's space (the root's own space when the root is fixed, a heading frame in full-body mode).
+pub struct Body<'a> {
+    /// The skeleton.
+    pub skeleton: &'a Skeleton,
+    /// Joints below the root, parents first (the only ones forward kinematics visits).
+    pub below_root: &'a [usize],
+    /// Local rotations, all joints.
+    pub rotations: &'a mut [DQuat],
+    /// Local translations, all joints.
+    pub translations: &'a [DVec3],
+    /// The root in the solve's space.
+    pub root: &'a mut Transform,
+}
+
+impl Body<'_> {
+    /// Transforms of the root and the joints below it, in the solve's space.
+    pub fn forward(&self, frames: &mut [Transform]) {
+        let root = self.skeleton.roles().root;
+        frames[root] = *self.root;
+        for &j in self.below_root {
+            if let Some(p) = self.skeleton.parent(j) {
+                frames[j] = frames[p].mul(&Transform::new(self.rotations[j], self.translations[j]));
+            }
+        }
+    }
+}
+
+/// Scratch buffers reused across solves.
+#[derive(Default)]
+pub struct TaskScratch {
+    frames: Vec<Transform>,
+    a: Vec<f64>,
+    e: Vec<f64>,
+    start: Vec<DQuat>,
+}
+
+/// Solves `tasks` (targets in the solve's space) by moving `joints` and the root's `freedom`;
+/// `travel[k]` bounds how far joint `k` of `joints` may turn over the whole solve (radians).
+/// Each iteration: the effectors' errors, the normal matrix `J W Jᵀ + λ² I`, one Cholesky solve,
+/// the joints' and the root's updates.
+#[allow(clippy::too_many_arguments)]
+pub fn solve(
+    body: &mut Body,
+    tasks: &[Task],
+    targets: &[DVec3],
+    joints: &TaskJoints,
+    travel: &[f64],
+    freedom: RootFreedom,
+    up: DVec3,
+    params: &IkParams,
+    scratch: &mut TaskScratch,
+) -> IkReport {
+    let solve = Stacked {
+        tasks,
+        targets,
+        joints,
+        travel,
+        freedom,
+        up,
+        params,
+        affects: affects(body.skeleton, tasks, joints),
+    };
+    scratch.prepare(body, joints, 3 * tasks.len());
+    let mut report = IkReport::default();
+    loop {
+        body.forward(&mut scratch.frames);
+        report.residual = solve.errors(&scratch.frames, &mut scratch.e);
+        if report.residual <= params.tolerance || report.iterations >= params.max_iterations {
+            return report;
+        }
+        report.iterations += 1;
+        solve.normal_matrix(&scratch.frames, body.skeleton.roles().root, &mut scratch.a);
+        let mut y = scratch.e.clone();
+        if !cholesky_solve(&mut scratch.a, 3 * tasks.len(), &mut y) {
+            return report;
+        }
+        solve.update(body, &scratch.frames, &scratch.start, &y);
+    }
+}
+
+/// For each task, which of `joints` move its effector.
+fn affects(skeleton: &Skeleton, tasks: &[Task], joints: &TaskJoints) -> Vec<Vec<bool>> {
+    tasks
+        .iter()
+        .map(|t| {
+            joints
+                .joints
+                .iter()
+                .map(|&j| skeleton.is_ancestor(j, t.effector))
+                .collect()
+        })
+        .collect()
+}
+
+impl TaskScratch {
+    fn prepare(&mut self, body: &Body, joints: &TaskJoints, n3: usize) {
+        self.frames.resize(body.skeleton.len(), Transform::IDENTITY);
+        self.a.resize(n3 * n3, 0.0);
+        self.e.resize(n3, 0.0);
+        self.start.clear();
+        self.start
+            .extend(joints.joints.iter().map(|&j| body.rotations[j]));
+    }
+}
+
+/// One stacked solve's inputs.
+struct Stacked<'a> {
+    tasks: &'a [Task],
+    targets: &'a [DVec3],
+    joints: &'a TaskJoints,
+    travel: &'a [f64],
+    freedom: RootFreedom,
+    up: DVec3,
+    params: &'a IkParams,
+    affects: Vec<Vec<bool>>,
+}
+
+impl Stacked<'_> {
+    /// Each task's error, clamped to the largest correction and task-weighted, into `e`; returns
+    /// the largest unclamped error.
+    fn errors(&self, frames: &[Transform], e: &mut [f64]) -> f64 {
+        let mut residual: f64 = 0.0;
+        for (t, task) in self.tasks.iter().enumerate() {
+            let error = self.targets[t] - frames[task.effector].translation;
+            residual = residual.max(error.length());
+            let limit = self.params.max_error_step;
+            let step = if error.length() > limit {
+                error * (limit / error.length())
+            } else {
+                error
+            };
+            let step = step * task.weight.sqrt();
+            e[3 * t..3 * t + 3].copy_from_slice(&step.to_array());
+        }
+        residual
+    }
+
+    fn lever(&self, frames: &[Transform], t: usize, origin: DVec3) -> DVec3 {
+        frames[self.tasks[t].effector].translation - origin
+    }
+
+    /// `J W Jᵀ + λ² I` into `a`, task-weighted: rows of task t scaled by sqrt(weight_t).
+    fn normal_matrix(&self, frames: &[Transform], root: usize, a: &mut [f64]) {
+        let m = self.tasks.len();
+        let n3 = 3 * m;
+        a.fill(0.0);
+        let lambda2 = self.params.damping * self.params.damping;
+        for i in 0..n3 {
+            a[i * n3 + i] = lambda2;
+        }
+        for (k, &j) in self.joints.joints.iter().enumerate() {
+            let weight = self.joints.weights[k];
+            self.add_ball(
+                frames,
+                frames[j].translation,
+                weight,
+                &|t| self.affects[t][k],
+                a,
+            );
+        }
+        if self.freedom.tilt > 0.0 {
+            self.add_ball(
+                frames,
+                frames[root].translation,
+                self.freedom.tilt,
+                &|_| true,
+                a,
+            );
+        }
+        if self.freedom.height > 0.0 {
+            self.add_slide(a);
+        }
+    }
+
+    /// A ball joint at `origin` moving the tasks `affects_t` selects.
+    fn add_ball(
+        &self,
+        frames: &[Transform],
+        origin: DVec3,
+        weight: f64,
+        affects_t: &dyn Fn(usize) -> bool,
+        a: &mut [f64],
+    ) {
+        let n3 = 3 * self.tasks.len();
+        // Weighted levers of the tasks the joint moves (None for the others).
+        let r: Vec<Option<DVec3>> = (0..self.tasks.len())
+            .map(|t| {
+                affects_t(t).then(|| self.lever(frames, t, origin) * self.tasks[t].weight.sqrt())
+            })
+            .collect();
+        for (t, rt) in r.iter().enumerate() {
+            for (s, rs) in r.iter().enumerate() {
+                if let (Some(rt), Some(rs)) = (rt, rs) {
+                    add_block(a, n3, t, s, weight, *rt, *rs);
+                }
+            }
+        }
+    }
+
+    /// A slide along up moves every effector by up: block (t, s) += w up upᵀ.
+    fn add_slide(&self, a: &mut [f64]) {
+        let (m, up) = (self.tasks.len(), self.up);
+        for t in 0..m {
+            for s in 0..m {
+                let wt = (self.tasks[t].weight * self.tasks[s].weight).sqrt() * self.freedom.height;
+                for r in 0..3 {
+                    for c in 0..3 {
+                        a[(3 * t + r) * 3 * m + 3 * s + c] += wt * up[r] * up[c];
+                    }
+                }
+            }
+        }
+    }
+
+    fn clamp(&self, omega: DVec3) -> DVec3 {
+        let angle = omega.length();
+        if angle > self.params.max_step {
+            omega * (self.params.max_step / angle)
+        } else {
+            omega
+        }
+    }
+
+    /// The angular velocity of a ball joint at `origin` for the solved task forces `ys`.
+    fn omega_at(
+        &self,
+        frames: &[Transform],
+        ys: &[DVec3],
+        origin: DVec3,
+        affects_t: &dyn Fn(usize) -> bool,
+    ) -> DVec3 {
+        (0..self.tasks.len())
+            .filter(|&t| affects_t(t))
+            .map(|t| self.lever(frames, t, origin).cross(ys[t]))
+            .sum::<DVec3>()
+    }
+
+    /// Moves the root and the joints by the solution `y` (all from this iteration's frames, so
+    /// the order does not matter), each joint within its travel limit.
+    fn update(&self, body: &mut Body, frames: &[Transform], start: &[DQuat], y: &[f64]) {
+        let ys: Vec<DVec3> = (0..self.tasks.len())
+            .map(|t| DVec3::new(y[3 * t], y[3 * t + 1], y[3 * t + 2]) * self.tasks[t].weight.sqrt())
+            .collect();
+        let new_root = self.moved_root(body, frames, &ys);
+        for (k, &j) in self.joints.joints.iter().enumerate() {
+            let omega = self.omega_at(frames, &ys, frames[j].translation, &|t| self.affects[t][k]);
+            let omega = self.clamp(omega * self.joints.weights[k]);
+            let parent = body
+                .skeleton
+                .parent(j)
+                .map_or(Transform::IDENTITY, |p| frames[p]);
+            let local = parent.rotation.conjugate() * omega;
+            let turned = (math::exp(local) * body.rotations[j]).normalize();
+            let travelled = math::angle_between(start[k], turned);
+            body.rotations[j] = if travelled > self.travel[k] {
+                start[k]
+                    .slerp(turned, self.travel[k] / travelled)
+                    .normalize()
+            } else {
+                turned
+            };
+        }
+        *body.root = new_root;
+    }
+
+    fn moved_root(&self, body: &Body, frames: &[Transform], ys: &[DVec3]) -> Transform {
+        let (up, freedom) = (self.up, self.freedom);
+        let mut new_root = *body.root;
+        if freedom.tilt > 0.0 {
+            let origin = frames[body.skeleton.roles().root].translation;
+            let mut omega = self.omega_at(frames, ys, origin, &|_| true) * freedom.tilt;
+            if !freedom.heading {
+                omega -= up * omega.dot(up);
+            }
+            new_root.rotation = (math::exp(self.clamp(omega)) * new_root.rotation).normalize();
+        }
+        if freedom.height > 0.0 {
+            let slide: f64 = ys.iter().map(|y| y.dot(up)).sum::<f64>() * freedom.height;
+            let limit = self.params.max_error_step;
+            new_root.translation += up * slide.clamp(-limit, limit);
+        }
+        new_root
+    }
+}
+
+/// `a[t, s] += w ((rt · rs) I − rs rtᵀ)`, the 3×3 block of tasks t and s.
+#[inline]
+fn add_block(a: &mut [f64], n3: usize, t: usize, s: usize, w: f64, rt: DVec3, rs: DVec3) {
+    let dot = rt.dot(rs);
+    let (rt, rs) = (rt.to_array(), rs.to_array());
+    for r in 0..3 {
+        for c in 0..3 {
+            let identity = if r == c { dot } else { 0.0 };
+            a[(3 * t + r) * n3 + 3 * s + c] += w * (identity - rs[r] * rt[c]);
+        }
+    }
+}
+
+/// Solves `a x = b` in place (`b` becomes `x`) for a symmetric positive-definite `a` (n × n,
+/// row-major; overwritten). False when `a` is not positive definite.
+pub fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = a[i * n + j];
+            for k in 0..j {
+                v -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = v / d;
+        }
+    }
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= a[i * n + k] * b[k];
+        }
+        b[i] = v / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= a[k * n + i] * b[k];
+        }
+        b[i] = v / a[i * n + i];
+    }
+    b.iter().all(|v| v.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves() {
+        // a = [[4, 2, 0], [2, 3, 1], [0, 1, 2]], x = [1, -1, 2] -> b = a x.
+        let mut a = vec![4.0, 2.0, 0.0, 2.0, 3.0, 1.0, 0.0, 1.0, 2.0];
+        let mut b = vec![2.0, 1.0, 3.0];
+        assert!(cholesky_solve(&mut a, 3, &mut b));
+        for (x, want) in b.iter().zip([1.0, -1.0, 2.0]) {
+            assert!((x - want).abs() < 1e-12, "{b:?}");
+        }
+        let mut singular = vec![1.0, 1.0, 1.0, 1.0];
+        assert!(!cholesky_solve(&mut singular, 2, &mut [1.0, 2.0]));
+    }
+}

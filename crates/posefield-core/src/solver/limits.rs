@@ -1,0 +1,81 @@
+//! Joint speed limits for one step, shared by the single-chain and the stacked IK (as mink
+//! composes small limit objects): how far the field may turn a joint, and how far the IK may
+//! still turn it once the field has had its share.
+
+use glam::DQuat;
+
+use super::SolverSettings;
+use crate::math::angle_between;
+
+/// How far joints may turn during one step, radians (the settings' speeds times the frame
+/// time). The first step after a reset has no previous frame to stay smooth with: nothing is
+/// limited and the field goes all the way.
+#[derive(Clone, Copy, Debug)]
+pub struct SpeedBudget {
+    /// Fraction of the way to the blended candidates the field covers this step.
+    pub rate: f64,
+    /// The field's turn of a joint the IK does not move.
+    pub field: f64,
+    /// The field's turn of a joint the IK moves too.
+    pub chain_field: f64,
+    /// The IK's turn of a spine joint that only helps the arms.
+    pub spine: f64,
+    /// Any joint the IK moves, the field's share included: the soft limit.
+    pub soft: f64,
+    /// The hard limit, which holds even while catching up.
+    pub hard: f64,
+}
+
+impl SpeedBudget {
+    /// The budget of a step `settings.frame_time_s` long (`fresh`: the first after a reset).
+    pub fn new(settings: &SolverSettings, fresh: bool) -> SpeedBudget {
+        let dt = settings.frame_time_s;
+        if fresh {
+            return SpeedBudget {
+                rate: 1.0,
+                field: f64::INFINITY,
+                chain_field: f64::INFINITY,
+                spine: f64::INFINITY,
+                soft: f64::INFINITY,
+                hard: f64::INFINITY,
+            };
+        }
+        let per_step = |deg_s: f64| (deg_s * dt).to_radians();
+        SpeedBudget {
+            rate: 1.0 - (-dt / settings.field_time_constant_s).exp(),
+            field: per_step(settings.max_field_speed_deg_s),
+            chain_field: per_step(settings.max_chain_field_speed_deg_s),
+            spine: per_step(settings.max_spine_ik_speed_deg_s),
+            soft: per_step(settings.max_ik_speed_deg_s),
+            hard: per_step(settings.max_joint_speed_deg_s),
+        }
+    }
+
+    /// The soft limit of a joint, tighter for a spine joint that only helps.
+    pub fn soft_limit(&self, helping_spine: bool) -> f64 {
+        if helping_spine {
+            self.spine.min(self.soft)
+        } else {
+            self.soft
+        }
+    }
+
+    /// What each of `joints` may still turn under `limit(k)`, given where it started the step
+    /// (`previous`) and where it is now (`rotations`): the limit holds for the whole step, the
+    /// field's share included.
+    pub fn travel_left(
+        joints: &[usize],
+        limit: impl Fn(usize) -> f64,
+        previous: &[DQuat],
+        rotations: &[DQuat],
+        out: &mut Vec<f64>,
+    ) {
+        out.clear();
+        out.extend(
+            joints
+                .iter()
+                .enumerate()
+                .map(|(k, &j)| (limit(k) - angle_between(previous[j], rotations[j])).max(0.0)),
+        );
+    }
+}
