@@ -10,10 +10,10 @@ use std::time::Instant;
 
 use glam::{DQuat, DVec3};
 
+use crate::character::{heading_pair, heading_rotation};
 use crate::error::{Error, Result};
 use crate::math::angle_between;
 use crate::motion::Motion;
-use crate::offline::{heading_pair, heading_rotation};
 use crate::pose::{world_from_joints, Space, Transform};
 use crate::roles::{Role, Side};
 use crate::skeleton::Skeleton;

@@ -26,6 +26,7 @@
 //! ```
 
 pub mod archive;
+pub mod character;
 pub mod database;
 pub mod error;
 pub mod eval;

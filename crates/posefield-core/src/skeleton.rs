@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{list_choices, Error, Result};
 use crate::hierarchy::{Channel, Hierarchy};
 use crate::rig::{Units, UpAxis};
-use crate::roles::Roles;
+use crate::roles::{Role, Roles};
 
 /// A frozen skeleton: the hierarchy plus its units, up axis and joint roles.
 ///
@@ -162,5 +162,29 @@ impl Skeleton {
         hierarchy.offsets = offsets;
         hierarchy.end_sites = end_sites;
         Skeleton::new(hierarchy, self.units, self.up, self.roles.clone())
+    }
+
+    /// A joint by name or by role, which must lie below the character root.
+    pub fn effector(&self, name: &str) -> Result<usize> {
+        let roles = self.roles();
+        let joint = self
+            .find(name)
+            .or_else(|| Role::parse(name).and_then(|r| roles.get(r)));
+        let Some(joint) = joint else {
+            let role_names: Vec<String> = roles.assigned().iter().map(|(r, _)| r.name()).collect();
+            return Err(Error::invalid(format!(
+                "effector '{name}' is neither a joint nor a role of this rig; roles: {}; joints: {}",
+                list_choices(role_names.iter().map(String::as_str)),
+                list_choices(self.names().iter().map(String::as_str))
+            )));
+        };
+        if joint == roles.root || !self.is_ancestor(roles.root, joint) {
+            return Err(Error::invalid(format!(
+                "effector '{name}' ({}) must lie below the character root '{}'",
+                self.name(joint),
+                self.name(roles.root)
+            )));
+        }
+        Ok(joint)
     }
 }

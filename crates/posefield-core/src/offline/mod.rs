@@ -25,9 +25,6 @@ pub use builder::{
 };
 pub use kmeans::representatives;
 pub use reservoir::{bottom_k, CellReservoir};
-pub use sample::{
-    clip_samples, heading_pair, heading_rotation, reference_forward, resolve_effector, yaw_between,
-    Detail, PoseSample, RigPlan, SampleSpec,
-};
+pub use sample::{clip_samples, Detail, PoseSample, RigPlan, SampleSpec};
 
 pub use crate::format::{BuildSettings, CellKey, SourceClip, FORMAT_VERSION};

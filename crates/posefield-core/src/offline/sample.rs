@@ -1,14 +1,14 @@
 //! The map step: one clip's frames as aligned, cell-assigned pose samples.
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{list_choices, Error, Result};
+use crate::character::{heading_of, heading_pair};
+use crate::error::{Error, Result};
 use crate::format::CellKey;
 use crate::motion::Motion;
 use crate::pose::{transforms_into, Space, Transform};
-use crate::roles::Role;
 use crate::skeleton::Skeleton;
 
 /// What the build needs to know about the rig, resolved once from the skeleton.
@@ -30,7 +30,7 @@ impl RigPlan {
         let roles = skeleton.roles();
         let effectors = effectors
             .iter()
-            .map(|name| resolve_effector(skeleton, name))
+            .map(|name| skeleton.effector(name))
             .collect::<Result<Vec<_>>>()?;
         let feature_joints: Vec<usize> = roles
             .body_joints()
@@ -51,30 +51,6 @@ impl RigPlan {
             feet,
         })
     }
-}
-
-/// A joint by name or by role, which must lie below the character root.
-pub fn resolve_effector(skeleton: &Skeleton, name: &str) -> Result<usize> {
-    let roles = skeleton.roles();
-    let joint = skeleton
-        .find(name)
-        .or_else(|| Role::parse(name).and_then(|r| roles.get(r)));
-    let Some(joint) = joint else {
-        let role_names: Vec<String> = roles.assigned().iter().map(|(r, _)| r.name()).collect();
-        return Err(Error::invalid(format!(
-            "effector '{name}' is neither a joint nor a role of this rig; roles: {}; joints: {}",
-            list_choices(role_names.iter().map(String::as_str)),
-            list_choices(skeleton.names().iter().map(String::as_str))
-        )));
-    };
-    if joint == roles.root || !skeleton.is_ancestor(roles.root, joint) {
-        return Err(Error::invalid(format!(
-            "effector '{name}' ({}) must lie below the character root '{}'",
-            skeleton.name(joint),
-            skeleton.name(roles.root)
-        )));
-    }
-    Ok(joint)
 }
 
 /// One library frame, aligned in the root's space.
@@ -321,67 +297,6 @@ fn floor_height(world: &[DVec3], joints: usize, plan: &RigPlan, up: DVec3) -> f6
         .collect();
     lows.sort_by(f64::total_cmp);
     lows[lows.len() / 20]
-}
-
-/// Rotation about `up` that turns the rig's reference forward into the body's forward (the
-/// left-to-right line of `pair`, the thighs, crossed with up; the root's own forward when the rig
-/// has no such pair).
-pub fn heading_rotation(
-    world: &[Transform],
-    pair: Option<(usize, usize)>,
-    root: usize,
-    up: DVec3,
-) -> DQuat {
-    let sides = pair.map(|(l, r)| (world[l].translation, world[r].translation));
-    heading_of(world[root].rotation, sides, up)
-}
-
-/// The heading from the (left, right) joints' world positions, or from the root's rotation
-/// where there is no such pair or it stands along the up axis.
-fn heading_of(root_rotation: DQuat, sides: Option<(DVec3, DVec3)>, up: DVec3) -> DQuat {
-    let Some((left, right)) = sides else {
-        return yaw_only(root_rotation, up);
-    };
-    let forward = (left - right).cross(up);
-    if (forward - up * forward.dot(up)).length() < 1e-9 {
-        return yaw_only(root_rotation, up);
-    }
-    yaw_between(reference_forward(up), forward, up)
-}
-
-/// The left and right thighs (or upper arms on a legless rig): the line a heading is taken from.
-pub fn heading_pair(skeleton: &Skeleton) -> Option<(usize, usize)> {
-    use crate::roles::Side::{Left, Right};
-    let roles = skeleton.roles();
-    let pair = |a: Role, b: Role| roles.get(a).zip(roles.get(b));
-    pair(Role::Thigh(Left), Role::Thigh(Right))
-        .or_else(|| pair(Role::UpperArm(Left), Role::UpperArm(Right)))
-}
-
-/// The rotation about `up` taking `from` to `to` as seen from above (both projected onto the
-/// floor). Unlike a shortest arc, it never tilts, even for opposite directions.
-pub fn yaw_between(from: DVec3, to: DVec3, up: DVec3) -> DQuat {
-    let flat = |v: DVec3| v - up * v.dot(up);
-    let (a, b) = (flat(from), flat(to));
-    let angle = a.cross(b).dot(up).atan2(a.dot(b));
-    DQuat::from_axis_angle(up, angle)
-}
-
-/// +Z for Y-up rigs, -Y for Z-up rigs (the same direction after turning Y-up into Z-up).
-pub fn reference_forward(up: DVec3) -> DVec3 {
-    if up.z.abs() > 0.5 {
-        DVec3::NEG_Y
-    } else {
-        DVec3::Z
-    }
-}
-
-fn yaw_only(q: DQuat, up: DVec3) -> DQuat {
-    let f = q * reference_forward(up);
-    if (f - up * f.dot(up)).length() < 1e-9 {
-        return DQuat::IDENTITY;
-    }
-    yaw_between(reference_forward(up), f, up)
 }
 
 impl PoseSample {

@@ -6,7 +6,6 @@ use super::ik::tasks::TaskJoints;
 use super::settings::SolverSettings;
 use crate::database::PoseDatabase;
 use crate::error::{Error, Result};
-use crate::offline::resolve_effector;
 use crate::pose::Transform;
 use crate::roles::{Role, Side};
 use crate::skeleton::Skeleton;
@@ -83,7 +82,7 @@ pub fn effectors(db: &PoseDatabase, settings: &SolverSettings) -> Result<Effecto
     let mut joints = Vec::new();
     let mut slots = Vec::new();
     for name in &names {
-        let joint = resolve_effector(skeleton, name)?;
+        let joint = skeleton.effector(name)?;
         let slot = db.effectors().iter().position(|&e| e == joint).ok_or_else(|| {
             let known: Vec<&str> = db.effectors().iter().map(|&j| skeleton.name(j)).collect();
             Error::invalid(format!(
