@@ -78,7 +78,7 @@ def test_a_low_target_makes_the_character_crouch(five_db):
     for i in range(150):
         pose = solver.step(hand + (target - hand) * min(1.0, i / 60))
     positions = pose.positions("world")
-    assert solver.last_step["reached"]
+    assert solver.last_step.reached
     assert solver.root[1] < hips_standing - 20, "the hips come down"
     shoulder, hand_now = positions[skeleton.joint("right_upper_arm")], positions[skeleton.joint("right_hand")]
     reach = np.linalg.norm(skeleton.offsets[skeleton.joint("right_forearm")]) + np.linalg.norm(

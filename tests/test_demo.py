@@ -14,8 +14,6 @@ from conftest import LIBRARY, needs_library, run_cli
 from posefield import demo, library
 from posefield.library import LibraryUnavailable
 
-pytestmark = needs_library
-
 #: A few clips of dataset-1, served under the upstream layout (data/NAME.bvh).
 CLIPS = [
     "dataset-1_bye_normal_001.bvh",
@@ -88,6 +86,7 @@ def served(tmp_path, monkeypatch):
     server.close()
 
 
+@needs_library
 def test_download_lands_in_the_cache_and_is_reused(served, tmp_path):
     said: list[str] = []
     found = library.locate(None, say=said.append)
@@ -106,6 +105,7 @@ def test_download_lands_in_the_cache_and_is_reused(served, tmp_path):
     assert len(served.requests) == len(FILES)  # nothing fetched the second time
 
 
+@needs_library
 def test_a_partial_download_never_counts_and_the_next_run_fetches_only_the_rest(served):
     served.truncate.add(FILES[3])
     with pytest.raises(LibraryUnavailable, match=r"got \d+ of \d+ bytes.*--library DIR or POSEFIELD_LIBRARY"):
@@ -122,6 +122,7 @@ def test_a_partial_download_never_counts_and_the_next_run_fetches_only_the_rest(
     assert FILES[3] in served.requests and set(served.requests).isdisjoint(fetched - {FILES[3]})
 
 
+@needs_library
 def test_a_web_page_instead_of_a_clip_is_refused(served):
     served.html.add(FILES[1])
     with pytest.raises(LibraryUnavailable, match="not a BVH file"):
@@ -129,6 +130,7 @@ def test_a_web_page_instead_of_a_clip_is_refused(served):
     assert library.cached_copy() is None
 
 
+@needs_library
 def test_demo_builds_once_then_reuses_the_cached_database(tmp_path, monkeypatch):
     clips = tmp_path / "clips"
     clips.mkdir()
@@ -153,6 +155,7 @@ def test_demo_builds_once_then_reuses_the_cached_database(tmp_path, monkeypatch)
     assert motion.num_frames == 120 and (tmp_path / "a.bvh").read_bytes() == (tmp_path / "b.bvh").read_bytes()
 
 
+@needs_library
 def test_the_cache_key_follows_the_files_and_the_settings(tmp_path):
     clips = tmp_path / "clips"
     clips.mkdir()
@@ -169,6 +172,7 @@ def test_the_cache_key_follows_the_files_and_the_settings(tmp_path):
     assert demo.library_key(clips, demo.BUILD_SETTINGS)[0] != key
 
 
+@needs_library
 def test_demo_from_a_fresh_machine_downloads_builds_and_animates(served, tmp_path):
     env_run = run_cli("demo", "--no-view", "--output", str(tmp_path / "reach.bvh"), cwd=tmp_path, timeout=120)
     assert env_run.returncode == 0, env_run.stderr
@@ -197,6 +201,7 @@ def test_a_missing_library_folder_is_one_line(tmp_path):
     assert "no such file or folder" in result.stderr and "Traceback" not in result.stderr
 
 
+@needs_library
 def test_the_built_in_file_list_is_the_shared_copy_of_dataset_1(monkeypatch):
     monkeypatch.delenv("POSEFIELD_DATASET_FILES", raising=False)
     monkeypatch.delenv("POSEFIELD_DATASET_URL", raising=False)

@@ -28,7 +28,7 @@ def test_step_meets_targets_and_reports(db):
         pose = solver.step(target)
         np.testing.assert_allclose(pose.positions("world")[hand], target, atol=0.01)
         step = solver.last_step
-        assert step["reached"] and step["residual_cm"] < 0.01
+        assert step.reached and step.residual_cm < 0.01
     indices, weights = solver.candidates
     assert len(indices) == len(weights) > 0
     assert weights.sum() == pytest.approx(1.0)
@@ -43,7 +43,7 @@ def test_root_moves_the_character(db):
     moved = root.copy()
     moved[0] += 100
     pose = solver.step(target, root=moved)
-    assert solver.last_step["reached"]
+    assert solver.last_step.reached
     np.testing.assert_allclose(pose.positions("world")[db.skeleton.root], moved[:3], atol=1e-9)
     matrix = np.eye(4)
     matrix[:3, 3] = moved[:3] + [0, 0, 50]
@@ -91,7 +91,7 @@ def test_never_nan_out_of_reach_and_through_the_body(db):
     for target in ([root + [0, 0, 0]] * 10) + ([root + [-900, 50, 0]] * 30) + ([root + [0, -200, 300]] * 30):
         pose = solver.step(target)
         assert np.all(np.isfinite(pose.rotations)) and np.all(np.isfinite(pose.translations))
-    assert not solver.last_step["reached"]
+    assert not solver.last_step.reached
 
 
 @needs_library

@@ -20,8 +20,6 @@ from conftest import library_clips, needs_library
 from posefield.build import build_database
 from posefield.viewer import InvalidMessage, Session, Viewer, as_choice, as_number, as_position, as_vector3
 
-pytestmark = needs_library
-
 REQUIRE_BROWSER = os.environ.get("POSEFIELD_REQUIRE_BROWSER") == "1"
 CHROMIUM_FLAGS = [
     "--no-sandbox",
@@ -87,6 +85,7 @@ def test_validators_reject_what_is_not_a_value():
     assert clamped and point.tolist() == [1.0, 0.0, 0.5]
 
 
+@needs_library
 def test_session_rejects_malformed_values_and_keeps_working(db):
     s = Session(db)
     before = (s.target().tolist(), s.method, s.effector, s.path, s.path_period_s, s.path_size_cm)
@@ -119,6 +118,7 @@ def test_session_rejects_malformed_values_and_keeps_working(db):
     assert frame.reached and np.linalg.norm(s.effector_position() - frame.target) * db.skeleton.cm_per_unit < 0.5
 
 
+@needs_library
 def test_session_switches_method_effector_and_follows_a_path(db):
     s = Session(db, rate_hz=120)
     assert set(s.effectors) == {"right_hand", "left_hand"}
@@ -139,6 +139,7 @@ def test_session_switches_method_effector_and_follows_a_path(db):
     assert np.allclose(s.step().target, s.target_centre())
 
 
+@needs_library
 def test_session_loop_survives_errors_and_records(db):
     calls = []
 
@@ -172,6 +173,7 @@ def viewer(db):
         yield v
 
 
+@needs_library
 def test_server_survives_malformed_messages_from_the_wire(viewer, db):
     from posefield.viewer.wire import WireClient
 
@@ -218,6 +220,7 @@ def test_server_survives_malformed_messages_from_the_wire(viewer, db):
         assert other_view.session.errors == 0
 
 
+@needs_library
 def test_five_clients_get_60_steps_per_second_each(viewer):
     from posefield.viewer.wire import WireClient
 
@@ -291,6 +294,7 @@ def rendered(png: bytes) -> tuple[float, int]:
 
 
 @pytest.mark.browser
+@needs_library
 def test_browser_shows_the_character_follows_the_target_and_downloads_bvh(browser, viewer, db, tmp_path):
     page = browser.new_page(viewport={"width": 1200, "height": 800}, accept_downloads=True)
     try:

@@ -3,19 +3,12 @@
     >>> from posefield.distributed import build_distributed
     >>> report = build_distributed(["library/"], "poses.pfdb", n_workers=2)  # doctest: +SKIP
 
-The same map and reduce as the local build, with the same core functions, so the file is
-byte-identical to `build_database`'s for the same inputs and settings:
+The same map, shuffle, reduce and assemble steps as the local build, run by the same core
+functions on dask workers, so the file is byte-identical to `build_database`'s for the same
+inputs and settings. ARCHITECTURE.md ("Distributed build") tells how and why; this module only
+orchestrates: `_core.map_clips`, `_core.merge_cells`, `_core.reduce_cell`,
+`_core.complete_clips`, `_core.assemble`.
 
-- **map** (workers, a task per batch of clips): the clips read and sampled, their samples kept
-  per cell in a bounded bottom-k reservoir (`_core.map_clips`), the cells split into
-  partitions by cell key;
-- **shuffle** (workers): per partition a tree of merges (`_core.merge_cells`, the bottom-k of
-  the parts: any order and grouping gives the same cell);
-- **reduce** (workers): k-means per cell (`_core.reduce_cell`);
-- **assemble** (client, once): sources, rest offsets and the reduced cells become the database
-  (`_core.assemble`), written atomically.
-
-Memory on every process is bounded by cells times `samples_per_cell`, whatever the library size.
 Workers that die are replaced (nanny) and their tasks rerun (up to
 `distributed.scheduler.allowed-failures` times each); a build that cannot finish raises
 `DistributedBuildError` and writes nothing.

@@ -15,7 +15,11 @@ fn shared_clip(name: &str) -> Option<String> {
         "{}/../../../shared/motion/bandai-namco/{name}",
         env!("CARGO_MANIFEST_DIR")
     );
-    std::path::Path::new(&path).exists().then_some(path)
+    let exists = std::path::Path::new(&path).exists();
+    if !exists && std::env::var("POSEFIELD_REQUIRE_SHARED").as_deref() == Ok("1") {
+        panic!("POSEFIELD_REQUIRE_SHARED=1 but {path} does not exist");
+    }
+    exists.then_some(path)
 }
 
 /// Write then read gives the same motion: offsets and translations exactly, rotations to 1e-4°.

@@ -14,6 +14,12 @@ fn shared_dataset2() -> Option<PathBuf> {
         env!("CARGO_MANIFEST_DIR"),
         "/../../../shared/motion/bandai-namco/dataset-2"
     ));
+    if !p.exists() && std::env::var("POSEFIELD_REQUIRE_SHARED").as_deref() == Ok("1") {
+        panic!(
+            "POSEFIELD_REQUIRE_SHARED=1 but {} does not exist",
+            p.display()
+        );
+    }
     p.exists().then_some(p)
 }
 

@@ -101,6 +101,44 @@ impl PySolver {
     }
 }
 
+/// What one step did.
+#[pyclass(name = "StepReport", module = "posefield._core", frozen, get_all)]
+#[derive(Clone, Copy)]
+pub struct StepReport {
+    /// IK iterations run.
+    iterations: usize,
+    /// Largest distance from an effector to its target after the step, cm.
+    residual_cm: f64,
+    /// Every target was met (within 0.5 cm); false means valid but out of reach.
+    reached: bool,
+    /// Candidates that attracted the pose this step.
+    candidates: usize,
+}
+
+impl From<posefield_core::solver::Solution> for StepReport {
+    fn from(s: posefield_core::solver::Solution) -> Self {
+        StepReport {
+            iterations: s.iterations,
+            residual_cm: s.residual_cm,
+            reached: s.reached,
+            candidates: s.candidates,
+        }
+    }
+}
+
+#[pymethods]
+impl StepReport {
+    fn __repr__(&self) -> String {
+        format!(
+            "StepReport(iterations={}, residual_cm={:.4}, reached={}, candidates={})",
+            self.iterations,
+            self.residual_cm,
+            if self.reached { "True" } else { "False" },
+            self.candidates
+        )
+    }
+}
+
 /// Potential-field guided IK that keeps its state across steps.
 #[pyclass(name = "Solver", module = "posefield._core")]
 pub struct PySolver {
@@ -293,16 +331,10 @@ impl PySolver {
         ]
     }
 
-    /// What the last step did: iterations, residual_cm, reached, candidates (None before any).
+    /// What the last step did (None before any step).
     #[getter]
-    fn last_step<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(s) = self.last else { return Ok(None) };
-        let d = PyDict::new(py);
-        d.set_item("iterations", s.iterations)?;
-        d.set_item("residual_cm", s.residual_cm)?;
-        d.set_item("reached", s.reached)?;
-        d.set_item("candidates", s.candidates)?;
-        Ok(Some(d))
+    fn last_step(&self) -> Option<StepReport> {
+        self.last.map(StepReport::from)
     }
 
     /// The current candidates and their importance: (pose indices, weights).

@@ -15,7 +15,7 @@ import numpy as np
 
 from posefield._core import PoseDatabase, Solver
 from posefield.reach import frame_axes
-from posefield.viewer.panel import ClientView
+from posefield.viewer.panel import ClientView, Shown
 from posefield.viewer.scene import Rig, add_ground
 from posefield.viewer.session import Session
 
@@ -47,14 +47,18 @@ class Viewer:
         import viser
 
         self.db = db if isinstance(db, PoseDatabase) else PoseDatabase.load(Path(db))
-        self.method = method
-        self.effector = effector
-        self.rate_hz = rate_hz
-        self.draw_hz = draw_hz
-        self.attribution = attribution
         Session(self.db, method=method, effector=effector)  # fail here, not per client, on bad settings
         self.rig = Rig(self.db.skeleton)
-        self.model_positions = np.asarray(self.db.model_positions)
+        self.shown = Shown(
+            self.db,
+            self.rig,
+            np.asarray(self.db.model_positions),
+            method=method,
+            effector=effector,
+            rate_hz=rate_hz,
+            draw_hz=draw_hz,
+            attribution=attribution,
+        )
         self._views: dict[int, ClientView] = {}
         self._lock = threading.Lock()
         self._closed = False
@@ -142,7 +146,7 @@ class Viewer:
 
     def _connect(self, client: Any) -> None:
         try:
-            view = ClientView(self, client)
+            view = ClientView(self.shown, client)
         except Exception:  # one client failing to set up must not stop the server
             log.exception("client %s: could not set up its session", client.client_id)
             return

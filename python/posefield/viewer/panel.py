@@ -12,6 +12,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -22,7 +23,8 @@ from posefield.viewer.session import METHODS, PATHS, Frame, InvalidMessage, Sess
 if TYPE_CHECKING:
     import viser
 
-    from posefield.viewer.app import Viewer
+    from posefield._core import PoseDatabase
+    from posefield.viewer.scene import Rig
 
 log = logging.getLogger("posefield.viewer")
 
@@ -30,30 +32,45 @@ RECORDING_NAME = "posefield-recording.bvh"
 STATUS_HZ = 8.0
 
 
+@dataclass(frozen=True)
+class Shown:
+    """What every client's panel shows and starts from (the server's choices, shared)."""
+
+    db: PoseDatabase
+    rig: Rig
+    #: Root-space joint positions of every stored pose, (poses, joints, 3): the candidates' ghosts.
+    model_positions: np.ndarray
+    method: str = "apf"
+    effector: str | None = None
+    rate_hz: float = 120.0
+    draw_hz: float = 60.0
+    attribution: str | None = None
+
+
 class ClientView:
     """The per-client part of the viewer; `session` is the solver state tests read."""
 
-    def __init__(self, viewer: Viewer, client: viser.ClientHandle) -> None:
-        self.viewer = viewer
+    def __init__(self, shown: Shown, client: viser.ClientHandle) -> None:
+        self.shown = shown
         self.client = client
-        self.skeleton = viewer.db.skeleton
+        self.skeleton = shown.db.skeleton
         self.session = Session(
-            viewer.db,
-            method=viewer.method,
-            effector=viewer.effector,
-            rate_hz=viewer.rate_hz,
-            draw_hz=viewer.draw_hz,
+            shown.db,
+            method=shown.method,
+            effector=shown.effector,
+            rate_hz=shown.rate_hz,
+            draw_hz=shown.draw_hz,
             on_frame=self._on_frame,
             name=f"client {client.client_id}",
         )
-        self.m = viewer.rig.metres_per_unit
+        self.m = shown.rig.metres_per_unit
         self._local = threading.local()  # .syncing: we are setting controls ourselves, on this thread
         self._callback_lock = threading.RLock()  # one callback of this client at a time
         self._status_at = 0.0
         self.frames_drawn = 0
         self._rate = (time.perf_counter(), 0, 0.0)
         first = self.session.step()
-        self.figure = Figure(client.scene, viewer.rig, first.positions, self.skeleton.joint(first.effector))
+        self.figure = Figure(client.scene, shown.rig, first.positions, self.skeleton.joint(first.effector))
         self.gizmo = client.scene.add_transform_controls(
             "/posefield/target",
             scale=0.22,
@@ -101,8 +118,8 @@ class ClientView:
         self.download.on_click(self.guarded(self._on_download))
         self.reset = gui.add_button("Reset")
         self.reset.on_click(self.guarded(self._on_reset))
-        if self.viewer.attribution:
-            gui.add_markdown(self.viewer.attribution)
+        if self.shown.attribution:
+            gui.add_markdown(self.shown.attribution)
 
     def guarded(self, fn: Callable[[Any], Any]) -> Callable[[Any], None]:
         """A callback that never raises: rejected values are logged and the GUI restored."""
@@ -198,7 +215,7 @@ class ClientView:
         self.figure.draw(frame.positions, frame.target, frame.reached, effector)
         indices, weights = frame.candidates
         if len(indices):
-            model = self.viewer.model_positions[indices]
+            model = self.shown.model_positions[indices]
             world = root_to_world(frame.root, model.reshape(-1, 3)).reshape(model.shape)
             self.figure.draw_ghosts(world, np.asarray(weights))
         else:

@@ -305,7 +305,8 @@ class Session:
                 self._phase = (self._phase + 2 * math.pi * dt / self._period_s) % (2 * math.pi)
                 self._target = np.clip(self._path_point(self._phase), *self.box)
             pose = self._solver.step(self._target)
-            info = self._solver.last_step or {}
+            report = self._solver.last_step
+            assert report is not None  # a step was just made
             self.steps += 1
             if self._recording and self.steps % self.draw_every == 0:
                 self._rotations.append(pose.rotations)
@@ -317,8 +318,8 @@ class Session:
                 root=np.asarray(self._solver.root, dtype=float),
                 target=self._target.copy(),
                 effector=self.effector_joint,
-                residual_cm=float(info.get("residual_cm", 0.0)),
-                reached=bool(info.get("reached", True)),
+                residual_cm=report.residual_cm,
+                reached=report.reached,
                 candidates=self._solver.candidates,
                 step=self.steps,
             )

@@ -1,18 +1,10 @@
 //! Offline: a motion library becomes a pose database.
 //!
-//! The build is a map and a reduce, so that it streams locally and distributes unchanged:
-//! - **map** ([`clip_samples`]): per clip, every `stride`-th frame aligned in the character
-//!   root's space, assigned to a grid cell by effector position, with a pose feature;
-//! - **shuffle** ([`CellReservoir`]): per cell, a bounded, order-independent sample of the poses
-//!   that fell in it (the ones with the smallest content-derived priorities: merging reservoirs in
-//!   any order gives the same result);
-//! - **reduce** ([`representatives`]): per cell, k-means over the pose features, keeping for each
-//!   cluster the real library pose nearest its centre;
-//! - **assemble** ([`assemble`]): the cells become a [`PoseDatabase`](crate::PoseDatabase).
-//!
-//! [`Builder`] runs the four steps in one process. A distributed build runs the same functions
-//! elsewhere: [`Builder::samples`] per clip, [`bottom_k`] to merge one cell's samples,
-//! [`reduce_cell`] per cell and [`assemble_build`] once, which [`Builder::finish`] calls too.
+//! The build is a map ([`clip_samples`]), a shuffle ([`CellReservoir`], [`bottom_k`]), a reduce
+//! ([`representatives`], per cell) and an assemble ([`assemble_build`]); [`Builder`] runs them in
+//! one process, a distributed build runs the same functions elsewhere. ARCHITECTURE.md
+//! ("Offline: the pose database", "Distributed build") tells the design and why it makes every
+//! build path byte-identical.
 
 mod builder;
 mod kmeans;

@@ -1,8 +1,5 @@
 //! The shuffle step: per cell, the `capacity` poses with the smallest sampling keys (a bottom-k
-//! sample). Keys come from clip content and frame index, so the result is the same whatever order
-//! clips arrive in or however reservoirs are merged: the property that makes local, streaming and
-//! distributed builds byte-identical. Memory is bounded by cells times capacity, not by library
-//! size.
+//! sample, order-independent; see ARCHITECTURE.md for why that makes every build path agree).
 
 use std::collections::BTreeMap;
 

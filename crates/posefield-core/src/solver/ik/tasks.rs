@@ -344,7 +344,9 @@ fn add_block(a: &mut [f64], n3: usize, t: usize, s: usize, w: f64, rt: DVec3, rs
 }
 
 /// Solves `a x = b` in place (`b` becomes `x`) for a symmetric positive-definite `a` (n × n,
-/// row-major; overwritten). False when `a` is not positive definite.
+/// row-major; overwritten). False when `a` is not positive definite. Written here rather than
+/// taken from nalgebra: the matrix is at most 15 × 15 and solved every IK iteration in a reused
+/// buffer, where a general decomposition would allocate each time.
 pub fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
