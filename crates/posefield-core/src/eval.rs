@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use glam::{DQuat, DVec3};
 
-use crate::character::{heading_pair, heading_rotation};
+use crate::character::heading::{heading_pair, heading_rotation};
 use crate::error::{Error, Result};
 use crate::math::angle_between;
 use crate::motion::Motion;

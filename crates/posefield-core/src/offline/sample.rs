@@ -4,7 +4,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::character::{heading_of, heading_pair};
+use crate::character::heading::{heading_of, heading_pair};
 use crate::error::{Error, Result};
 use crate::format::CellKey;
 use crate::motion::Motion;
