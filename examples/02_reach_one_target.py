@@ -26,4 +26,4 @@ for method in ("apf", "dls", "nearest"):
     for _ in range(30):  # one second at 30 fps toward a target that stays put
         pose = solver.step(target)
     step = solver.last_step
-    print(f"{method:8s} residual {step['residual_cm']:.3f} cm, reached {step['reached']}")
+    print(f"{method:8s} residual {step.residual_cm:.3f} cm, reached {step.reached}")

@@ -60,9 +60,16 @@ fn load_and_use(bytes: &[u8]) -> posefield_core::Result<()> {
         let _ = db.effector_history(neutral, e);
     }
     let mut found = Vec::new();
-    db.candidates(target, db.cell_size(), &mut found);
+    db.candidates(target, db.cell_size_cm(), &mut found);
     let _ = db.nearest(target);
-    db.nearest_k(target, 3, &mut found);
+    // What a solver does with it: retarget it onto its default character, then step.
+    let db = std::sync::Arc::new(db);
+    let mut solver = posefield_core::solver::Solver::new(
+        db.clone(),
+        posefield_core::solver::SolverSettings::default(),
+    )?;
+    let hand = solver.effector_position();
+    solver.step(hand, None)?;
     let saved = archive::to_bytes(&db).expect("a loaded database must save");
     if let Err(e) = archive::from_bytes(&saved, "saved.pfdb") {
         panic!("a loaded database, saved, does not load: {e}");

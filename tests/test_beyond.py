@@ -29,9 +29,9 @@ def test_both_hands(five_db):
     report = run_eval(five_db, validation_clips()[::3], methods=["apf", "dls"], effectors=["right_hand", "left_hand"])
     jsonschema.validate(report, SCHEMA)
     apf, dls = report["methods"]["apf"], report["methods"]["dls"]
-    assert report["effectors"] == ["Hand_R", "Hand_L"]
+    assert report["effectors"] == ["right_hand", "left_hand"]
     assert apf["mpjpe_cm"] <= 0.6 * dls["mpjpe_cm"]
-    for hand in ("Hand_R", "Hand_L"):
+    for hand in ("right_hand", "left_hand"):
         assert apf["effector_error_by_effector_cm"][hand]["p95"] <= 0.1
 
 

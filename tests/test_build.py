@@ -68,11 +68,11 @@ def test_builds_are_byte_identical_whatever_the_order(subset, subset_db, tmp_pat
 def test_database_contents(subset, subset_db):
     db = posefield.PoseDatabase.load(subset_db)
     header = db.header
-    assert header["format_version"] == 1
+    assert header["format_version"] == 2
     assert header["settings"]["cell_size_cm"] == 10 and header["settings"]["poses_per_cell"] == 8
     assert len(header["sources"]) == len(subset)
     assert all(len(s["blake3"]) == 64 for s in header["sources"])
-    assert db.effectors == ["Hand_R"]
+    assert db.effectors == ["right_hand"]
     assert db.cell_counts.max() <= 8 and db.cell_counts.sum() == len(db)
     # The neutral pose is the stored pose nearest the mean (of root-space body joint positions).
     skeleton = db.skeleton
@@ -109,27 +109,24 @@ def test_cli_summary_json_info_and_plot(subset, tmp_path):
     assert plot.stat().st_size > 10_000
     info = run_cli("info", str(out))
     assert info.returncode == 0, info.stderr
-    assert "pose database, format 1" in info.stdout and "effectors Hand_R" in info.stdout
+    assert "pose database, format 2" in info.stdout and "effectors right_hand" in info.stdout
 
 
 @needs_library
-def test_two_rigs_are_an_error_or_skipped(tmp_path):
+def test_clips_of_several_rigs_build_into_one_database(tmp_path):
     library = tmp_path / "mixed"
     library.mkdir()
     for p in library_clips()[:3]:
         shutil.copy(p, library / p.name)
-    shutil.copy(DATA / "arm_yup_cm.bvh", library / "other_rig.bvh")
-    result = run_cli("build", str(library), "-o", str(tmp_path / "x.pfdb"))
-    assert result.returncode != 0
-    assert "mixes 2 rigs" in result.stderr and "--skip-bad" in result.stderr
-    assert "Traceback" not in result.stderr
-    assert not (tmp_path / "x.pfdb").exists()
-    result = run_cli("build", str(library), "-o", str(tmp_path / "x.pfdb"), "--skip-bad", "--json")
+    shutil.copy(DATA / "mixamo_inches.bvh", library / "other_rig.bvh")
+    result = run_cli("build", str(library), "-o", str(tmp_path / "x.pfdb"), "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
-    assert report["clips"] == 3
-    assert [s["file"].endswith("other_rig.bvh") for s in report["skipped"]] == [True]
-    assert "another rig" in report["skipped"][0]["reason"]
+    assert report["clips"] == 4 and report["skipped"] == []
+    rigs = report["rigs"]
+    assert [r["clips"] for r in rigs] == [3, 1], rigs  # the main rig first: the default character
+    db = posefield.PoseDatabase.load(tmp_path / "x.pfdb")
+    assert db.skeleton.names[1] == "Hips"  # Bandai-Namco's rig, the library's main one
 
 
 @needs_library
@@ -157,7 +154,7 @@ def test_empty_library_and_missing_effector_are_clear_errors(tmp_path):
     (empty / "tiny.bvh").write_text(TINY)
     result = run_cli("build", str(empty), "-o", str(tmp_path / "x.pfdb"))
     assert result.returncode != 0
-    assert "effector 'right_hand' is neither a joint nor a role" in result.stderr
+    assert "no spine, neck or head above its root 'Hips'" in result.stderr and "--mapping" in result.stderr
     result = run_cli("build", str(DATA / "arm_yup_cm.bvh"), "-o", str(tmp_path / "x.pfdb"), "--effector", "Hnad_R")
     assert "effector 'Hnad_R'" in result.stderr and "RightHand" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
@@ -170,7 +167,7 @@ def test_left_hand_and_several_effectors(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     db = posefield.PoseDatabase.load(out)
-    assert db.effectors == ["LeftHand", "Head"]
+    assert db.effectors == ["left_hand", "head"]
     assert db.effector_positions.shape == (len(db), 2, 3)
 
 
@@ -180,7 +177,8 @@ def test_broken_database_files_fail_clearly(subset_db, tmp_path):
     cases = {
         "truncated.pfdb": (data[: len(data) // 2], "truncated"),
         "flipped.pfdb": (data[:-50] + bytes([data[-50] ^ 1]) + data[-49:], "checksum"),
-        "newer.pfdb": (data.replace(b'format_version\\":1', b'format_version\\":7', 1), "newer posefield"),
+        "newer.pfdb": (data.replace(b'format_version\\":2', b'format_version\\":7', 1), "newer posefield"),
+        "older.pfdb": (data.replace(b'format_version\\":2', b'format_version\\":1', 1), "older posefield"),
         "garbage.pfdb": (b"\x00garbage" * 10, "not a pose database"),
     }
     for name, (content, expected) in cases.items():

@@ -32,7 +32,7 @@ def report(training_db):
 @needs_library
 def test_report_follows_the_schema(report):
     jsonschema.validate(report, json.loads(SCHEMA.read_text()))
-    assert report["clips"] == 140 and report["effectors"] == ["Hand_R"]
+    assert report["clips"] == 140 and report["effectors"] == ["right_hand"]
     assert report["frames"] == sum(m.num_frames for m in posefield.load_motions(validation_clips()))
 
 
@@ -56,6 +56,8 @@ def test_summary_definitions_on_hand_made_tracks():
         "pops": np.array([False, True, False]),
         "reference_rot_speed_deg": np.array([0.0, 25.0, 0.0]),
         "reference_pops": np.array([False, True, False]),
+        "accel_deg": np.array([0.0, 0.0, 5.0]),
+        "reference_accel_deg": np.array([0.0, 0.0, 4.0]),
         "step_us": np.array([1.0, 2.0, 3.0]),
     }
     other = {**track, "pops": np.array([False, False, True]), "reference_pops": np.array([False, False, False])}
@@ -83,9 +85,17 @@ def test_cli_samples_clips_reproducibly_and_plots(training_db, tmp_path):
 
 
 @needs_library
-def test_clips_of_another_rig_are_a_clear_error(training_db):
-    result = run_cli("eval", str(training_db), str(DATA / "arm_yup_cm.bvh"))
-    assert result.returncode != 0
-    assert "arm_yup_cm.bvh: another rig" in result.stderr and "Traceback" not in result.stderr
+def test_clips_of_another_rig_are_measured_on_their_own_rig(training_db, tmp_path):
+    out = tmp_path / "other.json"
+    result = run_cli("eval", str(training_db), str(DATA / "mixamo_inches.bvh"), "--json", str(out))
+    assert result.returncode == 0, result.stderr
+    report = json.loads(out.read_text())
+    assert report["effectors"] == ["right_hand"] and report["clips"] == 1
+    assert report["methods"]["apf"]["effector_error_cm"]["max"] < 1.0
+    no_hands = tmp_path / "no_hands.bvh"
+    no_hands.write_text((DATA / "arm_yup_cm.bvh").read_text().replace("RightHand", "RightPalm"))
+    result = run_cli("eval", str(training_db), str(no_hands))
+    assert result.returncode != 0 and "Traceback" not in result.stderr
+    assert "no_hands.bvh" in result.stderr and "right_hand" in result.stderr
     result = run_cli("eval", str(training_db), str(DATA), "--methods", "apf,ik")
     assert result.returncode != 0 and "methods ['ik'] unknown" in result.stderr

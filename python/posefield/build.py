@@ -22,7 +22,6 @@ from posefield import _core
 from posefield._core import (
     Builder,
     InvalidInputError,
-    MismatchError,
     PoseDatabase,
     PosefieldError,
     find_clips,
@@ -34,37 +33,29 @@ from posefield._core import (
 BATCH = 16
 
 
-def choose_rig(clips: list[tuple[str, str]], skip_bad: bool) -> tuple[list[tuple[str, str]], list[dict[str, str]]]:
-    """Keeps the clips of the library's majority rig; the others are errors or, with
-    `skip_bad`, reported as skipped."""
+def choose_rig(clips: list[tuple[str, str]], skip_bad: bool) -> tuple[list[tuple[str, str]], list[dict[str, str]], str]:
+    """The clips whose hierarchy reads, their main rig first: the rig of the most clips (the
+    first seen of those on a tie) sets up the build and becomes the database's default character.
+    Clips of other rigs build into the same database (poses are stored rig-independently); an
+    unreadable clip is an error or, with `skip_bad`, reported as skipped."""
     survey = survey_rigs([path for _, path in clips])
     skipped: list[dict[str, str]] = []
-    rigs: dict[str, list[tuple[str, str]]] = {}
-    first_seen: dict[str, int] = {}
-    for at, (clip, (rig, error)) in enumerate(zip(clips, survey, strict=True)):
+    readable: list[tuple[tuple[str, str], str]] = []
+    for clip, (rig, error) in zip(clips, survey, strict=True):
         if rig is None:
             if not skip_bad:
                 raise PosefieldError(f"{error} (pass --skip-bad to build from the other clips)")
             skipped.append({"file": str(clip[1]), "reason": str(error)})
-            continue
-        rigs.setdefault(rig, []).append(clip)
-        first_seen.setdefault(rig, at)
-    if not rigs:
+        else:
+            readable.append((clip, rig))
+    if not readable:
         raise InvalidInputError("no readable clip in the library")
-    counts = Counter({rig: len(members) for rig, members in rigs.items()})
-    main_rig = max(rigs, key=lambda r: (counts[r], -first_seen[r]))
-    if len(rigs) > 1:
-        others = [r for r in rigs if r != main_rig]
-        if not skip_bad:
-            parts = [f"rig {r} ({counts[r]} clips, e.g. {rigs[r][0][1]})" for r in [main_rig, *others]]
-            raise MismatchError(
-                f"the library mixes {len(rigs)} rigs: {'; '.join(parts)}. A pose database holds one rig: "
-                f"build one per rig, or pass --skip-bad to keep rig {main_rig}"
-            )
-        for r in others:
-            for _, path in rigs[r]:
-                skipped.append({"file": str(path), "reason": f"another rig ({r}) than the library's ({main_rig})"})
-    return rigs[main_rig], skipped
+    counts = Counter(rig for _, rig in readable)
+    first_seen = {rig: at for at, (_, rig) in reversed(list(enumerate(readable)))}
+    main_rig = max(counts, key=lambda r: (counts[r], -first_seen[r]))
+    # The main rig's clips first, so that the first readable clip sets up the build.
+    ordered = [c for c, rig in readable if rig == main_rig] + [c for c, rig in readable if rig != main_rig]
+    return ordered, skipped, main_rig
 
 
 def build_database(
@@ -92,15 +83,19 @@ def build_database(
 
 
 def prepare(inputs: Sequence[str | Path], skip_bad: bool, units: str | None, up: str | None, mapping):
-    """The start every build shares (local or distributed): the clips of the library's rig as
-    (label, path), the clips skipped, the rig overrides and the first readable clip (whose
-    skeleton sets up the build)."""
+    """The start every build shares (local or distributed): the readable clips as (label,
+    path), the clips skipped, the rig overrides and the first readable clip of the main rig
+    (whose skeleton sets up the build: the default character, and the body size every pose is
+    normalised to)."""
     clips = find_clips([Path(p) for p in inputs])
     if not clips:
         raise InvalidInputError(f"no .bvh files found in {', '.join(map(str, inputs))}")
-    accepted, skipped = choose_rig(clips, skip_bad)
+    ordered, skipped, _ = choose_rig(clips, skip_bad)
     overrides = {"units": units, "up": up, "mapping": None if mapping is None else Path(mapping)}
-    first = _first_readable(accepted, overrides, skip_bad)
+    first = _first_readable(ordered, overrides, skip_bad)
+    # Clip indices follow the sorted file list whatever the rigs (the database's sources order).
+    position = {clip: at for at, clip in enumerate(clips)}
+    accepted = sorted(ordered, key=position.__getitem__)
     return accepted, skipped, overrides, first
 
 
@@ -121,6 +116,7 @@ def write_and_summarize(
         "bytes": size,
         "seconds": round(time.perf_counter() - start, 3),
         "effectors": db.effectors,
+        "rigs": db.header["rigs"],
         "skipped": skipped,
         "database": db,
     }

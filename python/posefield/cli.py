@@ -138,7 +138,8 @@ def _progress_bar(label: str, enabled: bool):
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from posefield._files import write_text
-    from posefield.evaluate import format_report, plot_report, run_eval
+    from posefield.evaluate import run_eval, warn_about_sources
+    from posefield.report import format_report, plot_report
 
     if not args.clips and not args.drag:
         raise InvalidInputError("give held-out CLIPS, or --drag N for dragged-target paths, or both")
@@ -160,6 +161,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.stop()
+    warn_about_sources(report)
     if args.json:
         write_text(args.json, json.dumps(report, indent=1) + "\n")
     if args.plot:

@@ -109,7 +109,7 @@ def _read_back(client, clips, sources, cells, rig, settings, overrides, workers)
     features)."""
     chosen = chosen_frames(cells)
     where = {index: (label, path) for index, label, path in clips}
-    hashes = {index: blake3 for index, _, blake3, _ in sources}
+    hashes = {index: blake3 for index, _, blake3, *_ in sources}
     wanted = [(i, *where[i], frames, hashes[i]) for i, frames in sorted(chosen.items())]
     per_task = max(1, math.ceil(len(wanted) / (4 * workers)))
     tasks = [

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from posefield._core import PoseDatabase, Solver, track_path
+from posefield.evaluate import accel_stats, stats
 
 FRAMES = 300
 FPS = 30.0
@@ -42,14 +43,9 @@ def _catmull_rom(knots: np.ndarray, frames: int) -> np.ndarray:
     )
 
 
-def reach_volume(db: PoseDatabase, slots: Sequence[int]) -> np.ndarray:
-    """The effector positions of every stored pose, root space: (poses, effectors, 3)."""
-    return db.effector_positions[:, list(slots)]
-
-
 def random_path(volume: np.ndarray, rng: np.random.Generator, cm_per_unit: float) -> np.ndarray:
-    """Root-space targets (frames, effectors, 3): a random walk over stored effector sets,
-    smoothed, with one stretch of about a tenth of the frames pushed beyond the volume."""
+    """Targets (frames, effectors, 3), in `volume`'s space: a random walk over stored effector
+    sets, smoothed, with one stretch of about a tenth of the frames pushed beyond the volume."""
     knots = FRAMES // KNOT_FRAMES + 1
     step = KNOT_STEP_CM / cm_per_unit
     centre = volume.mean(axis=0)
@@ -66,43 +62,24 @@ def random_path(volume: np.ndarray, rng: np.random.Generator, cm_per_unit: float
     return _catmull_rom(points, FRAMES)
 
 
-def _root_to_world(root: Sequence[float], p: np.ndarray) -> np.ndarray:
-    t, (x, y, z, w) = np.asarray(root[:3]), root[3:]
-    r = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    return t + p @ r.T
-
-
 def drag_paths(
     db: PoseDatabase, effectors: Sequence[str], n: int, seed: int
 ) -> tuple[list[np.ndarray], list[np.ndarray], list[float]]:
     """`n` world-space paths (frames, effectors, 3), their in-reach masks (frames,), and the root
     they are seen from (x, y, z, qx, qy, qz, qw: the solver's standing root)."""
-    skeleton = db.skeleton
-    slots = [db.effectors.index(skeleton.names[skeleton.joint(e)]) for e in effectors]
-    volume = reach_volume(db, slots)
-    root = Solver(db, effectors=list(effectors)).root
+    solver = Solver(db, effectors=list(effectors))
+    volume = np.asarray(solver.reach_volume)  # world, with the root standing where it starts
+    cm = db.skeleton.cm_per_unit
     rng = np.random.default_rng(seed)
     paths, masks = [], []
     for _ in range(n):
-        local = random_path(volume, rng, skeleton.cm_per_unit)
+        path = random_path(volume, rng, cm)
         gap = np.concatenate(
-            [np.linalg.norm(c[:, None] - volume[None], axis=3).max(axis=2).min(axis=1) for c in np.split(local, 10)]
+            [np.linalg.norm(c[:, None] - volume[None], axis=3).max(axis=2).min(axis=1) for c in np.split(path, 10)]
         )
-        masks.append(gap * skeleton.cm_per_unit <= IN_REACH_CM)
-        paths.append(_root_to_world(root, local))
-    return paths, masks, list(root)
-
-
-def _stats(values: np.ndarray) -> dict[str, float]:
-    if len(values) == 0:
-        return {"median": 0.0, "p95": 0.0, "max": 0.0}
-    return {"median": float(np.median(values)), "p95": float(np.percentile(values, 95)), "max": float(values.max())}
+        masks.append(gap * cm <= IN_REACH_CM)
+        paths.append(path)
+    return paths, masks, list(solver.root)
 
 
 def evaluate_drag(
@@ -126,8 +103,9 @@ def evaluate_drag(
         speed = np.concatenate([t["rot_speed_deg"][1:] for t in tracks])
         steps = np.concatenate([t["step_us"] for t in tracks])
         methods_out[method] = {
-            "effector_error_cm": _stats(errors[mask]),
-            "effector_error_out_of_reach_cm": _stats(errors[~mask]),
+            "effector_error_cm": stats(errors[mask]),
+            "effector_error_out_of_reach_cm": stats(errors[~mask]),
+            "accel_deg": accel_stats(tracks),
             "rot_speed_p99_deg": float(np.percentile(speed, 99)),
             "pops_per_1000": float(1000 * pops.mean()),
             "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},

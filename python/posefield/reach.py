@@ -21,32 +21,31 @@ SHAPES = ("circle", "line", "figure8")
 CM_PER = {"cm": 1.0, "m": 100.0, "inches": 2.54, "mm": 0.1}
 
 
-def frame_axes(db: PoseDatabase) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """World axes of the character standing at its default root: (side, up, forward)."""
-    up = np.array([0.0, 1.0, 0.0]) if db.skeleton.up == "y" else np.array([0.0, 0.0, 1.0])
-    forward = np.array([0.0, 0.0, 1.0]) if db.skeleton.up == "y" else np.array([0.0, -1.0, 0.0])
-    return np.cross(up, forward), up, forward
-
-
-def reach_centre(db: PoseDatabase) -> np.ndarray:
-    """World position of the middle of the effector's reach volume, character at its default root."""
-    solver = Solver(db)
-    root = np.asarray(solver.root)
-    mean = db.effector_positions[:, 0].mean(axis=0)
-    return _root_to_world(root, mean)
-
-
-def _root_to_world(root: np.ndarray, p: np.ndarray) -> np.ndarray:
-    t, q = root[:3], root[3:]
+def rotation_matrix(q: np.ndarray) -> np.ndarray:
+    """The 3x3 matrix of the unit quaternion (x, y, z, w)."""
     x, y, z, w = q
-    rotation = np.array(
+    return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
             [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
     )
-    return t + rotation @ p
+
+
+def frame_axes(db: PoseDatabase) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World axes of the character standing at its default root: (left, up, forward), from its
+    character frame (an upright body's up is the world's)."""
+    frame = rotation_matrix(np.asarray(Solver(db).character_frame[3:]))
+    up = np.array([0.0, 1.0, 0.0]) if db.skeleton.up == "y" else np.array([0.0, 0.0, 1.0])
+    forward = frame[:, 2] - up * (frame[:, 2] @ up)
+    forward /= np.linalg.norm(forward)
+    return np.cross(up, forward), up, forward
+
+
+def reach_centre(db: PoseDatabase) -> np.ndarray:
+    """World position of the middle of the effector's reach volume, character at its default root."""
+    return np.asarray(Solver(db).reach_volume)[:, 0].mean(axis=0)
 
 
 def shape_path(

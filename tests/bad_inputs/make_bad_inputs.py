@@ -78,9 +78,10 @@ def main() -> None:
         ),
     }
     database = tiny_database()
-    header_version = b'format_version\\":1'
+    header_version = b'format_version\\":2'
     cases["flipped_byte.pfdb"] = (flip(database, len(database) - 40), "checksum mismatch", None)
-    cases["newer_version.pfdb"] = (database.replace(header_version, b'format_version\\":2', 1), "newer posefield", None)
+    cases["newer_version.pfdb"] = (database.replace(header_version, b'format_version\\":3', 1), "newer posefield", None)
+    cases["older_version.pfdb"] = (database.replace(header_version, b'format_version\\":1', 1), "older posefield", None)
     cases["truncated.pfdb"] = (database[: len(database) // 2], "truncated", None)
     expected = {}
     for name, (content, message, line) in sorted(cases.items()):

@@ -78,7 +78,8 @@ fn held_out_effectors(db: &posefield_core::PoseDatabase) -> Vec<Vec<DVec3>> {
             queries.push(
                 db.effectors()
                     .iter()
-                    .map(|&e| model[f * joints + e])
+                    .filter_map(|&e| db.character().slot(e))
+                    .map(|e| model[f * joints + e])
                     .collect(),
             );
         }
@@ -101,7 +102,7 @@ fn five_effectors(c: &mut Criterion) {
         effectors: names,
         ..Default::default()
     };
-    let field = Solver::field_data(&db, &settings).unwrap();
+    let field = Solver::field_data(&db, db.character(), &settings).unwrap();
     let queries = held_out_effectors(&db);
     // The radius the solver uses for five effectors (see RADIUS_GROWTH in solver/mod.rs).
     let radius = settings.radius_cm * 5f64.powf(0.25);

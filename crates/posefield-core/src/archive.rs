@@ -13,6 +13,7 @@ use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 
+use crate::character::SLOTS;
 use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
 use crate::format::{Header, FORMAT_VERSION};
@@ -49,12 +50,7 @@ fn f32_bytes(values: impl Iterator<Item = f64>) -> Vec<u8> {
 
 fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
     let a = db.arrays();
-    let (p, j, e, c) = (
-        db.len(),
-        db.skeleton().len(),
-        db.effectors().len(),
-        db.num_cells(),
-    );
+    let (p, j, e, c) = (db.len(), SLOTS, db.effectors().len(), db.num_cells());
     let h = db.header().settings.history_s.len();
     let quats = |q: &[DQuat]| f32_bytes(q.iter().flat_map(|q| [q.x, q.y, q.z, q.w]));
     let vecs = |v: &[DVec3]| f32_bytes(v.iter().flat_map(|v| [v.x, v.y, v.z]));
@@ -204,6 +200,13 @@ pub fn from_bytes(bytes: &[u8], label: &str) -> Result<PoseDatabase> {
             envelope.format_version
         )));
     }
+    if envelope.format_version < supported {
+        return Err(err(format!(
+            "written by an older posefield (format {}, one rig's rotations); this version reads \
+             format {supported} (any rig): build the database again with `posefield build`",
+            envelope.format_version
+        )));
+    }
     let stored: Vec<(String, TensorView)> = st.tensors();
     let sum = checksum(
         envelope.header.get(),
@@ -299,7 +302,7 @@ fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArr
             .map(|c| DVec3::new(c[0], c[1], c[2]))
             .collect::<Vec<_>>()
     };
-    let (j, e) = (header.skeleton.len(), header.effectors.len());
+    let (j, e) = (SLOTS, header.effectors.len());
     let (rot, p) = get("rotations", Dtype::F32, &[j, 4])?;
     let (eff, p_e) = get("effectors", Dtype::F32, &[e, 3])?;
     let h = header.settings.history_s.len();

@@ -1,45 +1,48 @@
 //! The pose database: representative library poses bucketed in a sparse 3D grid of cells by
-//! effector position in the character root's space. Read-only at runtime.
+//! effector position in the character frame. Read-only at runtime.
+//!
+//! Poses are stored rig-independently (see [`character`](crate::character)): each body slot's
+//! canonical orientation, and positions in the character frame in centimetres, normalised to one
+//! body size ([`Header::body_size_cm`]) so that a cell means the same reach for a tall and a
+//! short character. A solver retargets them onto its character once, when it is made.
 //!
 //! ```no_run
 //! # use posefield_core::{PoseDatabase, archive};
 //! # use glam::DVec3;
 //! let db = archive::load("poses.pfdb".as_ref()).unwrap();
 //! let mut found = Vec::new();
-//! db.candidates(DVec3::new(-20.0, 10.0, 25.0), 15.0 / db.skeleton().cm_per_unit(), &mut found);
+//! // 20 cm to the character's right, 10 up, 25 forward of its hips.
+//! db.candidates(DVec3::new(-20.0, 10.0, 25.0), 15.0, &mut found);
 //! for c in &found {
-//!     println!("pose {} at {:.1} cm", c.pose, c.distance * db.skeleton().cm_per_unit());
+//!     println!("pose {} at {:.1} cm", c.pose, c.distance);
 //! }
 //! ```
 
-use glam::{DQuat, DVec3, IVec3};
+use glam::{DQuat, DVec3};
 
+use crate::character::{Character, Slot, SLOTS};
 use crate::format::{CellKey, Header};
-use crate::pose::{transforms_into, Pose, Space, Transform};
+use crate::grid::CellGrid;
+use crate::pose::{world_from_joints, Pose, Transform};
 use crate::skeleton::Skeleton;
 
-/// A stored pose retrieved for a query.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Candidate {
-    /// Index of the stored pose.
-    pub pose: u32,
-    /// Distance from the query to the pose's (first) effector, rig units.
-    pub distance: f64,
-}
+pub use crate::grid::Candidate;
 
-/// Pose arrays, one entry per stored pose (joint-major within a pose).
+/// Pose arrays, one entry per stored pose.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PoseArrays {
-    /// Local rotations, `poses × joints`.
+    /// Canonical orientation of every slot (character frame), `poses × SLOTS`.
     pub rotations: Vec<DQuat>,
-    /// Effector positions in root space, `poses × effectors`, rig units.
+    /// Effector positions in the character frame (origin at the root), cm at the database's
+    /// body size, `poses × effectors`.
     pub effectors: Vec<DVec3>,
-    /// Past effector positions in each pose's root space, `poses × effectors × lags`, rig units
-    /// (lags in seconds: `settings.history_s`).
+    /// Where each effector was `history_s` seconds earlier, seen from the pose's root, in the
+    /// same space, `poses × effectors × lags`.
     pub history: Vec<DVec3>,
-    /// Root height above the floor, rig units.
+    /// Root height above the floor, cm at the database's body size.
     pub root_heights: Vec<f64>,
-    /// Root rotation relative to its heading.
+    /// The character frame's rotation relative to the body's heading, in canonical world axes
+    /// (`y` up): its tilt and roll.
     pub root_tilts: Vec<DQuat>,
     /// Source `(clip, frame)` of each pose.
     pub origins: Vec<[u32; 2]>,
@@ -54,22 +57,37 @@ pub struct PoseArrays {
 pub struct PoseDatabase {
     header: Header,
     arrays: PoseArrays,
-    /// Root-space joint positions of every stored pose (derived at load).
-    model: Vec<DVec3>,
-    grid: Grid,
+    /// The default character (the header's skeleton).
+    character: Character,
+    effectors: Vec<Slot>,
+    grid: CellGrid,
 }
 
 impl PoseDatabase {
-    /// A database from its parts; derives the lookup grid and root-space positions.
+    /// A database from its parts; checks them and derives the lookup grid.
     pub fn new(header: Header, arrays: PoseArrays) -> crate::Result<Self> {
+        let character = Character::new(header.skeleton.clone())
+            .map_err(|e| crate::Error::database("pose database", e.to_string()))?;
+        let effectors = header
+            .effectors
+            .iter()
+            .map(|name| Slot::parse(name))
+            .collect::<crate::Result<Vec<_>>>()
+            .map_err(|e| crate::Error::database("pose database", e.to_string()))?;
         validate(&header, &arrays)?;
-        let model = model_positions(&header.skeleton, &arrays.rotations);
-        let cell = header.settings.cell_size_cm / header.skeleton.cm_per_unit();
-        let grid = Grid::new(&arrays.cell_keys, cell);
+        let e = effectors.len();
+        let first: Vec<DVec3> = arrays.effectors.iter().step_by(e).copied().collect();
+        let grid = CellGrid::grouped(
+            &arrays.cell_keys,
+            &arrays.cell_starts,
+            first,
+            header.settings.cell_size_cm,
+        );
         Ok(PoseDatabase {
             header,
             arrays,
-            model,
+            character,
+            effectors,
             grid,
         })
     }
@@ -84,9 +102,14 @@ impl PoseDatabase {
         &self.arrays
     }
 
-    /// The rig.
+    /// The default character's rig.
     pub fn skeleton(&self) -> &Skeleton {
         &self.header.skeleton
+    }
+
+    /// The default character.
+    pub fn character(&self) -> &Character {
+        &self.character
     }
 
     /// Number of stored poses.
@@ -104,47 +127,66 @@ impl PoseDatabase {
         self.arrays.cell_keys.len()
     }
 
-    /// Effector joints.
-    pub fn effectors(&self) -> &[usize] {
-        &self.header.effectors
+    /// The effector slots; the first picks the cell.
+    pub fn effectors(&self) -> &[Slot] {
+        &self.effectors
     }
 
-    /// Cell edge in rig units.
-    pub fn cell_size(&self) -> f64 {
-        self.grid.cell
+    /// The body size positions are normalised to, cm.
+    pub fn body_size_cm(&self) -> f64 {
+        self.header.body_size_cm
     }
 
-    /// Local rotations of stored pose `i`.
-    pub fn rotations(&self, i: usize) -> &[DQuat] {
-        let j = self.skeleton().len();
-        &self.arrays.rotations[i * j..(i + 1) * j]
+    /// Cell edge, cm.
+    pub fn cell_size_cm(&self) -> f64 {
+        self.header.settings.cell_size_cm
     }
 
-    /// Root-space joint positions of stored pose `i`.
-    pub fn model_positions(&self, i: usize) -> &[DVec3] {
-        let j = self.skeleton().len();
-        &self.model[i * j..(i + 1) * j]
+    /// Canonical slot orientations of stored pose `i`.
+    pub fn rotations(&self, i: usize) -> &[DQuat; SLOTS] {
+        let at = i * SLOTS;
+        self.arrays.rotations[at..at + SLOTS]
+            .try_into()
+            .expect("validated: SLOTS rotations per pose")
     }
 
-    /// Root-space effector positions of stored pose `i`.
+    /// Effector positions of stored pose `i` (character frame, cm at the body size).
     pub fn effector_positions(&self, i: usize) -> &[DVec3] {
-        let e = self.header.effectors.len();
+        let e = self.effectors.len();
         &self.arrays.effectors[i * e..(i + 1) * e]
     }
 
-    /// Where effector `e` of stored pose `i` was at each history lag, in the pose's root space.
+    /// Where effector `e` of stored pose `i` was at each history lag, seen from the pose's root.
     pub fn effector_history(&self, i: usize, e: usize) -> &[DVec3] {
         let h = self.header.settings.history_s.len();
-        let at = (i * self.header.effectors.len() + e) * h;
+        let at = (i * self.effectors.len() + e) * h;
         &self.arrays.history[at..at + h]
     }
 
-    /// Stored pose `i` as a pose of the database's skeleton.
+    /// Stored pose `i` on the default character (its joints above the root at rest, the root at
+    /// identity).
     pub fn pose(&self, i: usize) -> Pose {
+        let c = &self.character;
+        let mut body = vec![DQuat::IDENTITY; c.body().skeleton().len()];
+        c.body_rotations(self.rotations(i), &mut body);
+        let (rotations, translations) = c.full_pose(&body, Transform::IDENTITY);
         Pose {
-            rotations: self.rotations(i).to_vec(),
-            translations: self.skeleton().offsets().to_vec(),
+            rotations,
+            translations,
         }
+    }
+
+    /// Every joint's position in the character frame (origin at the root, rig units) for stored
+    /// pose `i` on the default character.
+    pub fn model_positions(&self, i: usize) -> Vec<DVec3> {
+        let pose = self.pose(i);
+        let s = self.skeleton();
+        let mut t = vec![Transform::IDENTITY; s.len()];
+        world_from_joints(s.parents(), &pose.rotations, &pose.translations, &mut t);
+        let from_root = t[s.roles().root].inverse();
+        t.iter()
+            .map(|x| self.character.frame() * from_root.point(x.translation))
+            .collect()
     }
 
     /// The neutral pose's index.
@@ -152,98 +194,41 @@ impl PoseDatabase {
         self.header.neutral
     }
 
-    /// Every stored pose whose first effector lies within `radius` (rig units) of `target`
-    /// (root space, rig units), in cell order. `out` is cleared first.
-    pub fn candidates(&self, target: DVec3, radius: f64, out: &mut Vec<Candidate>) {
-        out.clear();
-        if !(target.is_finite() && radius.is_finite() && radius >= 0.0) {
-            return;
-        }
-        let e = self.header.effectors.len();
-        let r2 = radius * radius;
-        let effectors = &self.arrays.effectors;
-        self.grid.cells_near(target, radius, |c| {
-            let (start, end) = (self.arrays.cell_starts[c], self.arrays.cell_starts[c + 1]);
-            for p in start..end {
-                let d2 = effectors[p as usize * e].distance_squared(target);
-                if d2 <= r2 {
-                    out.push(Candidate {
-                        pose: p,
-                        distance: d2.sqrt(),
-                    });
-                }
-            }
-        });
+    /// Every stored pose whose first effector lies within `radius_cm` of `target_cm` (character
+    /// frame, cm at the body size), cell by cell. `out` is cleared first.
+    pub fn candidates(&self, target_cm: DVec3, radius_cm: f64, out: &mut Vec<Candidate>) {
+        self.grid.within(target_cm, radius_cm, out);
     }
 
-    /// The stored pose whose first effector is nearest `target` (root space).
-    pub fn nearest(&self, target: DVec3) -> Candidate {
-        let e = self.header.effectors.len();
-        let mut best = Candidate {
+    /// The stored pose whose first effector is nearest `target_cm`.
+    pub fn nearest(&self, target_cm: DVec3) -> Candidate {
+        let mut out = Vec::new();
+        self.grid.nearest_k(target_cm, 1, &mut out);
+        out.first().copied().unwrap_or(Candidate {
             pose: self.header.neutral as u32,
             distance: f64::INFINITY,
-        };
-        for (p, pos) in self.arrays.effectors.iter().step_by(e).enumerate() {
-            let d = pos.distance_squared(target);
-            if d < best.distance {
-                best = Candidate {
-                    pose: p as u32,
-                    distance: d,
-                };
-            }
-        }
-        best.distance = best.distance.sqrt();
-        best
+        })
     }
 
-    /// The `k` stored poses whose first effector is nearest `target`, nearest first. `out` is
-    /// cleared first.
-    pub fn nearest_k(&self, target: DVec3, k: usize, out: &mut Vec<Candidate>) {
-        out.clear();
-        let e = self.header.effectors.len();
-        out.extend(
-            self.arrays
-                .effectors
-                .iter()
-                .step_by(e)
-                .enumerate()
-                .map(|(p, pos)| Candidate {
-                    pose: p as u32,
-                    distance: pos.distance(target),
-                }),
-        );
-        let k = k.min(out.len());
-        if k == 0 {
-            out.clear();
-            return;
-        }
-        if k < out.len() {
-            out.select_nth_unstable_by(k - 1, |a, b| a.distance.total_cmp(&b.distance));
-            out.truncate(k);
-        }
-        out.sort_by(|a, b| a.distance.total_cmp(&b.distance));
-    }
-
-    /// Bytes the pose arrays take in memory (what the runtime holds, derived data included).
+    /// Bytes the pose arrays take in memory.
     pub fn memory_bytes(&self) -> usize {
         let a = &self.arrays;
-        32 * a.rotations.len()
-            + 24 * (a.effectors.len() + a.history.len() + self.model.len())
-            + 40 * a.root_heights.len()
-            + 8 * a.origins.len()
-            + 16 * a.cell_keys.len()
-            + 4 * self.grid.slots.len()
+        32 * (a.rotations.len() + a.root_tilts.len())
+            + 24 * (a.effectors.len() + a.history.len())
+            + 8 * (a.root_heights.len() + a.origins.len())
+            + 12 * a.cell_keys.len()
+            + self.grid.memory_bytes()
     }
 }
 
 fn validate(header: &Header, a: &PoseArrays) -> crate::Result<()> {
     let bad = |m: &str| Err(crate::Error::database("pose database", m));
     let poses = a.origins.len();
-    let (j, e) = (header.skeleton.len(), header.effectors.len());
+    let e = header.effectors.len();
     if poses == 0 {
         return bad("it holds no poses");
     }
-    if a.rotations.len() != poses * j
+    if a.rotations.len() != poses * SLOTS
         || a.effectors.len() != poses * e
         || a.history.len() != poses * e * header.settings.history_s.len()
         || a.root_heights.len() != poses
@@ -259,8 +244,11 @@ fn validate(header: &Header, a: &PoseArrays) -> crate::Result<()> {
     {
         return bad("cell index is inconsistent");
     }
-    if header.neutral >= poses || header.effectors.iter().any(|&x| x >= j) {
+    if header.neutral >= poses || e == 0 {
         return bad("an index points outside the arrays");
+    }
+    if !(header.body_size_cm.is_finite() && header.body_size_cm > 0.0) {
+        return bad("the body size is not a positive length");
     }
     let unit = |q: &DQuat| q.is_finite() && (q.length() - 1.0).abs() < 1e-4;
     let finite = a.rotations.iter().all(unit)
@@ -272,95 +260,4 @@ fn validate(header: &Header, a: &PoseArrays) -> crate::Result<()> {
         return bad("it holds non-finite values or rotations that are not unit quaternions");
     }
     Ok(())
-}
-
-fn model_positions(skeleton: &Skeleton, rotations: &[DQuat]) -> Vec<DVec3> {
-    let j = skeleton.len();
-    let offsets = skeleton.offsets();
-    let root = skeleton.roles().root;
-    let mut out = Vec::with_capacity(rotations.len());
-    let mut t = vec![Transform::IDENTITY; j];
-    for pose in rotations.chunks(j) {
-        transforms_into(skeleton, pose, offsets, Space::World, &mut t);
-        let root_from_world = t[root].inverse();
-        out.extend(t.iter().map(|x| root_from_world.point(x.translation)));
-    }
-    out
-}
-
-/// Dense lookup over the bounding box of the occupied cells (a few thousand slots for a human
-/// reach volume): one array read per cell instead of a hash lookup.
-#[derive(Clone, Debug)]
-struct Grid {
-    cell: f64,
-    min: IVec3,
-    dims: IVec3,
-    /// Cell index per slot, `u32::MAX` where empty.
-    slots: Vec<u32>,
-}
-
-impl Grid {
-    fn new(keys: &[CellKey], cell: f64) -> Grid {
-        let (mut min, mut max) = (IVec3::MAX, IVec3::MIN);
-        for k in keys {
-            let k = IVec3::from_array(*k);
-            min = min.min(k);
-            max = max.max(k);
-        }
-        if keys.is_empty() {
-            return Grid {
-                cell,
-                min: IVec3::ZERO,
-                dims: IVec3::ZERO,
-                slots: vec![],
-            };
-        }
-        let dims = max - min + IVec3::ONE;
-        let mut slots = vec![u32::MAX; (dims.x * dims.y * dims.z) as usize];
-        for (c, k) in keys.iter().enumerate() {
-            let k = IVec3::from_array(*k) - min;
-            slots[((k.z * dims.y + k.y) * dims.x + k.x) as usize] = c as u32;
-        }
-        Grid {
-            cell,
-            min,
-            dims,
-            slots,
-        }
-    }
-
-    /// Calls `visit(cell index)` for each occupied cell overlapping the ball.
-    fn cells_near(&self, target: DVec3, radius: f64, mut visit: impl FnMut(usize)) {
-        if self.slots.is_empty() {
-            return;
-        }
-        let lo = ((target - radius) / self.cell).floor();
-        let hi = ((target + radius) / self.cell).floor();
-        let clamp = |v: f64, min: i32, dim: i32| {
-            (v.clamp(i32::MIN as f64 / 2.0, i32::MAX as f64 / 2.0) as i32 - min).clamp(-1, dim)
-        };
-        let (x0, x1) = (
-            clamp(lo.x, self.min.x, self.dims.x).max(0),
-            clamp(hi.x, self.min.x, self.dims.x).min(self.dims.x - 1),
-        );
-        let (y0, y1) = (
-            clamp(lo.y, self.min.y, self.dims.y).max(0),
-            clamp(hi.y, self.min.y, self.dims.y).min(self.dims.y - 1),
-        );
-        let (z0, z1) = (
-            clamp(lo.z, self.min.z, self.dims.z).max(0),
-            clamp(hi.z, self.min.z, self.dims.z).min(self.dims.z - 1),
-        );
-        for z in z0..=z1 {
-            for y in y0..=y1 {
-                let row = ((z * self.dims.y + y) * self.dims.x) as usize;
-                for x in x0..=x1 {
-                    let c = self.slots[row + x as usize];
-                    if c != u32::MAX {
-                        visit(c as usize);
-                    }
-                }
-            }
-        }
-    }
 }

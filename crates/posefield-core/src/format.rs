@@ -8,10 +8,13 @@ use crate::error::{Error, Result};
 use crate::settings::{check_positive, define_settings, Settings};
 use crate::skeleton::Skeleton;
 
-/// Database file format version written by this build.
-pub const FORMAT_VERSION: u32 = 1;
+/// Database file format version written by this build. Version 2 stores poses in a
+/// rig-independent form (canonical orientations, positions in the character frame normalised to
+/// one body size); version 1 files stored one rig's local rotations and must be rebuilt.
+pub const FORMAT_VERSION: u32 = 2;
 
-/// A grid cell: effector position (root space, cm) divided by the cell size, floored.
+/// A grid cell: effector position (character frame, cm at the database's body size) divided by
+/// the cell size, floored.
 pub type CellKey = [i32; 3];
 
 /// One library clip as the database records it.
@@ -23,6 +26,20 @@ pub struct SourceClip {
     pub blake3: String,
     /// Frames in the clip.
     pub frames: u64,
+    /// Its rig's fingerprint ([`Skeleton::rig_id`]).
+    pub rig: String,
+}
+
+impl SourceClip {
+    /// The record of `motion`, read from `path` whose bytes hash to `blake3`.
+    pub fn of(path: impl Into<String>, blake3: impl Into<String>, motion: &crate::Motion) -> Self {
+        SourceClip {
+            path: path.into(),
+            blake3: blake3.into(),
+            frames: motion.num_frames() as u64,
+            rig: motion.skeleton().rig_id(),
+        }
+    }
 }
 
 define_settings! {
@@ -84,15 +101,31 @@ impl Settings for BuildSettings {
     }
 }
 
+/// A rig the library's clips were of.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RigSummary {
+    /// Its fingerprint ([`Skeleton::rig_id`]).
+    pub rig: String,
+    /// Its joints.
+    pub joints: usize,
+    /// The library clips of it.
+    pub clips: u64,
+}
+
 /// What the database file says about itself besides the pose arrays.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Header {
     /// File format version.
     pub format_version: u32,
-    /// The rig, with rest offsets the median over the library.
+    /// The default character: the library's main rig (the rig of the most clips), rest offsets
+    /// the median over its clips. A solver given no character animates it.
     pub skeleton: Skeleton,
-    /// Effector joint indices; the first picks the cell.
-    pub effectors: Vec<usize>,
+    /// The body size every stored position is normalised to, cm (the main rig's).
+    pub body_size_cm: f64,
+    /// The rigs of the library's clips, main rig first.
+    pub rigs: Vec<RigSummary>,
+    /// Effector slots (body joint names: `right_hand`, `head`, ...); the first picks the cell.
+    pub effectors: Vec<String>,
     /// How the database was built.
     pub settings: BuildSettings,
     /// The library clips, sorted, with content hashes.

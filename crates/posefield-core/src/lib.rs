@@ -32,6 +32,7 @@ pub mod error;
 pub mod eval;
 pub mod field;
 pub mod format;
+pub mod grid;
 pub mod hierarchy;
 pub mod io;
 pub mod math;

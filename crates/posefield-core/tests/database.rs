@@ -73,7 +73,7 @@ fn stored_poses_are_real_library_frames_in_their_cells() {
         db.len(),
         db.num_cells()
     );
-    let cell = db.cell_size();
+    let cell = db.cell_size_cm();
     let a = db.arrays();
     for c in 0..db.num_cells() {
         let key = a.cell_keys[c];
@@ -83,8 +83,9 @@ fn stored_poses_are_real_library_frames_in_their_cells() {
             let eff = db.effector_positions(p)[0];
             let k = (eff / cell).floor();
             assert_eq!([k.x as i32, k.y as i32, k.z as i32], key);
-            // The effector stored equals FK of the stored rotations (a real, consistent pose).
-            let hand = db.effectors()[0];
+            // The effector stored equals FK of the stored rotations on the default character (a
+            // real, consistent pose; the library's rig, so no rescaling).
+            let hand = db.character().slot(db.effectors()[0]).unwrap();
             assert!(
                 (db.model_positions(p)[hand] - eff).length() < 0.5,
                 "pose {p}"
@@ -97,8 +98,9 @@ fn stored_poses_are_real_library_frames_in_their_cells() {
     let found = clips.iter().find(|c| c.label == source.path).unwrap();
     let (m, _) = read_clip(found, &Default::default()).unwrap();
     let q = m.frame_rotations(frame as usize);
-    let hand_parent = db.skeleton().parent(db.effectors()[0]).unwrap();
-    let stored = db.rotations(0)[hand_parent];
+    let hand = db.character().slot(db.effectors()[0]).unwrap();
+    let hand_parent = db.skeleton().parent(hand).unwrap();
+    let stored = db.pose(0).rotations[hand_parent];
     assert!(posefield_core::math::angle_between(stored, q[hand_parent]) < 1e-5);
 }
 
@@ -136,13 +138,21 @@ fn file_round_trip_and_failure_modes() {
     flipped[last] ^= 0x40;
     is_db_error(archive::from_bytes(&flipped, "x.pfdb"), "checksum");
     let text = String::from_utf8_lossy(&bytes[8..200]).into_owned();
-    assert!(text.contains(r#"\"format_version\":1"#), "{text}");
+    assert!(text.contains(r#"\"format_version\":2"#), "{text}");
+    let version_at =
+        |b: &[u8]| find(b, br#"\"format_version\":2"#).unwrap() + br#"\"format_version\":"#.len();
     let mut bumped = bytes.clone();
-    let at = find(&bumped, br#"\"format_version\":1"#).unwrap() + br#"\"format_version\":"#.len();
+    let at = version_at(&bumped);
     bumped[at] = b'9';
     is_db_error(
         archive::from_bytes(&bumped, "x.pfdb"),
         "newer posefield (format 9)",
+    );
+    let mut old = bytes.clone();
+    old[at] = b'1';
+    is_db_error(
+        archive::from_bytes(&old, "x.pfdb"),
+        "older posefield (format 1",
     );
     is_db_error(
         archive::from_bytes(b"hello", "x.pfdb"),

@@ -88,11 +88,7 @@ fn seed() -> Vec<u8> {
     );
     let motion = bvh::read(path, &Default::default()).unwrap();
     let mut builder = Builder::new(BuildSettings::default(), motion.skeleton()).unwrap();
-    let source = SourceClip {
-        path: "arm_yup_cm.bvh".into(),
-        blake3: "00".repeat(32),
-        frames: 3,
-    };
+    let source = SourceClip::of("arm_yup_cm.bvh", "00".repeat(32), &motion);
     builder.add(0, &motion, source).unwrap();
     archive::to_bytes(&builder.finish().unwrap()).unwrap()
 }
@@ -171,7 +167,7 @@ fn header_format_version_unlike_the_files() {
     let file = edited(|h, _| h["format_version"] = 8.into());
     assert_eq!(
         load_error(&file),
-        "case.pfdb: corrupted header (format 8 inside a file of format 1)"
+        "case.pfdb: corrupted header (format 8 inside a file of format 2)"
     );
 }
 

@@ -37,12 +37,8 @@ fn db_from(text: &str) -> Arc<PoseDatabase> {
     }
     let swung = posefield_core::Motion::from_poses(s.clone(), 1.0 / 30.0, &poses).unwrap();
     let mut builder = Builder::new(BuildSettings::default(), &s).unwrap();
-    let source = |f| SourceClip {
-        path: "synthetic.bvh".into(),
-        blake3: "ab".repeat(32),
-        frames: f,
-    };
-    builder.add(0, &swung, source(60)).unwrap();
+    let source = SourceClip::of("synthetic.bvh", "ab".repeat(32), &swung);
+    builder.add(0, &swung, source).unwrap();
     Arc::new(builder.finish().unwrap())
 }
 
@@ -199,7 +195,7 @@ fn bad_input_is_an_error_and_changes_nothing() {
     };
     let err = Solver::new(db.clone(), unknown).err().unwrap().to_string();
     assert!(
-        err.contains("not in this database") && err.contains("RightHand"),
+        err.contains("not in this database") && err.contains("effectors are: right_hand"),
         "{err}"
     );
     let typo = SolverSettings {

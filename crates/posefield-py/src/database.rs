@@ -75,15 +75,23 @@ impl PyPoseDatabase {
         self.inner.num_cells()
     }
 
-    /// Effector joint names; the first picks the cell.
+    /// The effectors, as body joint (role) names: `right_hand`, `head`, ...; the first picks the
+    /// cell.
     #[getter]
     fn effectors(&self) -> Vec<String> {
-        let s = self.inner.skeleton();
-        self.inner
-            .effectors()
-            .iter()
-            .map(|&j| s.name(j).to_string())
-            .collect()
+        self.inner.effectors().iter().map(|s| s.name()).collect()
+    }
+
+    /// The body joint (role) name an effector name means for this database's default character
+    /// (a role name, or a joint name of its rig): `Hand_R` -> `right_hand`.
+    fn effector_name(&self, name: &str) -> PyResult<String> {
+        Ok(self.inner.character().effector_slot(name).py_err()?.name())
+    }
+
+    /// The body size every stored position is normalised to, cm (the default character's).
+    #[getter]
+    fn body_size_cm(&self) -> f64 {
+        self.inner.body_size_cm()
     }
 
     /// The header as a dict: format version, settings, sources, neutral pose, frames.
@@ -132,7 +140,9 @@ impl PyPoseDatabase {
         })
     }
 
-    /// Effector positions of every pose in root space, shape (poses, effectors, 3), rig units.
+    /// Effector positions of every pose in the character frame (x the character's left, y up,
+    /// z forward; origin at its root), cm at the database's body size; shape (poses, effectors,
+    /// 3).
     #[getter]
     fn effector_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let e = self.inner.effectors().len();
@@ -143,17 +153,23 @@ impl PyPoseDatabase {
         )
     }
 
-    /// Root-space joint positions of every pose, shape (poses, joints, 3), rig units.
+    /// Every joint's position of every pose on the default character, in its character frame
+    /// (origin at the root), rig units; shape (poses, joints, 3).
     #[getter]
     fn model_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let j = self.inner.skeleton().len();
-        let all: Vec<_> = (0..self.inner.len())
-            .flat_map(|i| self.inner.model_positions(i).to_vec())
-            .collect();
+        let db = &self.inner;
+        let all: Vec<_> = py.detach(|| {
+            (0..db.len())
+                .into_par_iter()
+                .flat_map_iter(|i| db.model_positions(i))
+                .collect()
+        });
         vecs(py, &all, &[self.inner.len(), j, 3])
     }
 
-    /// Cell keys, shape (cells, 3): effector position (cm) divided by the cell size, floored.
+    /// Cell keys, shape (cells, 3): the first effector's position (character frame, cm) divided
+    /// by the cell size, floored.
     #[getter]
     fn cell_keys<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
         let flat: Vec<i64> = self
@@ -188,38 +204,36 @@ impl PyPoseDatabase {
         PyArray1::from_vec(py, flat).reshape(vec![self.inner.len(), 2])
     }
 
-    /// Every stored pose whose effector lies within `radius_cm` of `target` (root space, rig
-    /// units). Returns (pose indices, distances in cm).
+    /// Every stored pose whose first effector lies within `radius_cm` of `target_cm` (character
+    /// frame: x the character's left, y up, z forward, from its root; cm at the database's body
+    /// size). Returns (pose indices, distances in cm).
     fn candidates<'py>(
         &self,
         py: Python<'py>,
-        target: [f64; 3],
+        target_cm: [f64; 3],
         radius_cm: f64,
     ) -> PyResult<IndicesAndDistances<'py>> {
-        let cm = self.inner.skeleton().cm_per_unit();
-        if !(target.iter().all(|v| v.is_finite()) && radius_cm.is_finite() && radius_cm >= 0.0) {
+        if !(target_cm.iter().all(|v| v.is_finite()) && radius_cm.is_finite() && radius_cm >= 0.0) {
             return Err(InvalidInputError::new_err(
                 "target must be finite and the radius a non-negative number of cm",
             ));
         }
         let mut found = Vec::new();
         self.inner
-            .candidates(glam::DVec3::from_array(target), radius_cm / cm, &mut found);
+            .candidates(glam::DVec3::from_array(target_cm), radius_cm, &mut found);
         let idx = found.iter().map(|c| c.pose as i64).collect();
-        let dist = found.iter().map(|c| c.distance * cm).collect();
+        let dist = found.iter().map(|c| c.distance).collect();
         Ok((PyArray1::from_vec(py, idx), PyArray1::from_vec(py, dist)))
     }
 
-    /// The stored pose whose effector is nearest `target` (root space): (index, distance cm).
-    fn nearest(&self, target: [f64; 3]) -> PyResult<(usize, f64)> {
-        if !target.iter().all(|v| v.is_finite()) {
+    /// The stored pose whose first effector is nearest `target_cm` (character frame, cm):
+    /// (index, distance cm).
+    fn nearest(&self, target_cm: [f64; 3]) -> PyResult<(usize, f64)> {
+        if !target_cm.iter().all(|v| v.is_finite()) {
             return Err(InvalidInputError::new_err("target must be finite"));
         }
-        let c = self.inner.nearest(glam::DVec3::from_array(target));
-        Ok((
-            c.pose as usize,
-            c.distance * self.inner.skeleton().cm_per_unit(),
-        ))
+        let c = self.inner.nearest(glam::DVec3::from_array(target_cm));
+        Ok((c.pose as usize, c.distance))
     }
 
     /// Bytes the runtime holds for this database.
@@ -299,12 +313,7 @@ impl PyBuilder {
                         };
                         let (motion, source) = library::read_clip(&clip, &o)?;
                         let samples = builder.samples(index, &motion, &source)?;
-                        Ok::<_, core::Error>((
-                            index,
-                            source,
-                            motion.skeleton().offsets().to_vec(),
-                            samples,
-                        ))
+                        Ok::<_, core::Error>((index, source, builder.offsets_of(&motion), samples))
                     })
                     .collect();
                 let mut failures = Vec::new();

@@ -29,11 +29,12 @@ use crate::motion::{overrides, PySkeleton};
 use crate::settings::from_kwargs;
 
 type Key = (i32, i32, i32);
-/// One clip's result in `map_clips`: index, label, source, offsets, error.
+/// One clip's result in `map_clips`: index, label, source (label, blake3, frames, rig), rest
+/// offsets (empty for a clip of another rig than the main one), error.
 type ClipResult<'py> = (
     u32,
     String,
-    Option<(String, String, u64)>,
+    Option<(String, String, u64, String)>,
     Option<Bound<'py, PyBytes>>,
     Option<(String, String)>,
 );
@@ -140,7 +141,9 @@ pub fn map_clips<'py>(
                     };
                     let (motion, source) = library::read_clip(&clip, &o)?;
                     let samples = builder.samples(*index, &motion, &source)?;
-                    let offsets = encode_offsets(motion.skeleton().offsets());
+                    let offsets = builder
+                        .offsets_of(&motion)
+                        .map_or_else(Vec::new, |o| encode_offsets(&o));
                     Ok::<_, core::Error>((source, offsets, samples))
                 })
                 .collect();
@@ -168,7 +171,7 @@ pub fn map_clips<'py>(
             Ok((source, offsets)) => (
                 index,
                 label,
-                Some((source.path, source.blake3, source.frames)),
+                Some((source.path, source.blake3, source.frames, source.rig)),
                 Some(PyBytes::new(py, &offsets)),
                 None,
             ),
@@ -282,13 +285,14 @@ pub fn complete_clips<'py>(
 }
 
 /// The assemble step, once: the database from the first clip's skeleton, the sources as
-/// (clip index, label, blake3, frames), every clip's rest offsets and the reduced cells.
+/// (clip index, label, blake3, frames, rig), every clip's rest offsets (empty for clips of other
+/// rigs) and the reduced cells.
 #[pyfunction]
 #[pyo3(signature = (skeleton, sources, offsets, reduced, completed, *, settings = None))]
 pub fn assemble(
     py: Python<'_>,
     skeleton: &PySkeleton,
-    sources: Vec<(u32, String, String, u64)>,
+    sources: Vec<(u32, String, String, u64, String)>,
     offsets: Vec<PyBackedBytes>,
     reduced: BTreeMap<Key, PyBackedBytes>,
     completed: Vec<PyBackedBytes>,
@@ -299,20 +303,21 @@ pub fn assemble(
     // The same bounded, content-chosen clips as the local build's median skeleton.
     let mut kept = ClipOffsets::default();
     for (source, bytes) in sources.iter().zip(&offsets) {
-        kept.offer(source.0, &source.2, decode_offsets(bytes, first.len())?);
+        if !bytes.is_empty() {
+            kept.offer(source.0, &source.2, decode_offsets(bytes, first.len())?);
+        }
     }
     let offsets = kept.offsets();
     let sources: BTreeMap<u32, SourceClip> = sources
         .into_iter()
-        .map(|(index, path, blake3, frames)| {
-            (
-                index,
-                SourceClip {
-                    path,
-                    blake3,
-                    frames,
-                },
-            )
+        .map(|(index, path, blake3, frames, rig)| {
+            let source = SourceClip {
+                path,
+                blake3,
+                frames,
+                rig,
+            };
+            (index, source)
         })
         .collect();
     let db = py.detach(|| {

@@ -1,6 +1,7 @@
 //! Thin PyO3 bindings of posefield-core: extract arguments, release the GIL, call the core,
 //! convert the result. No logic lives here.
 
+mod character;
 mod convert;
 mod database;
 mod distributed;

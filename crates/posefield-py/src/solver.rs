@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use posefield_core::character::Character;
 use posefield_core::eval;
 use posefield_core::pose::Transform;
 use posefield_core::solver::{Method, RootInput, Solver, SolverSettings};
@@ -14,7 +15,7 @@ use pyo3::types::PyDict;
 use crate::convert::quats;
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
-use crate::motion::{PyMotion, PyPose};
+use crate::motion::{PyMotion, PyPose, PySkeleton};
 use crate::settings::{from_kwargs, to_dict};
 
 /// Settings from keyword arguments (names as in `SolverSettings`), unknown names rejected.
@@ -57,6 +58,11 @@ fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
             "root must be 7 numbers (x, y, z, qx, qy, qz, qw) or a 4x4 matrix, got {n} values"
         ))),
     }
+}
+
+fn seven(t: Transform) -> [f64; 7] {
+    let (p, q) = (t.translation, t.rotation);
+    [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
 }
 
 fn transform7(c: &[f64]) -> Transform {
@@ -149,21 +155,40 @@ pub struct PySolver {
 
 #[pymethods]
 impl PySolver {
-    /// A solver on `db`; `method` is "apf", "dls" or "nearest"; keyword settings as in
-    /// `SolverSettings` (e.g. `max_iterations=20`, `radius_cm=15`).
+    /// A solver on `db`; `method` is "apf", "dls" or "nearest"; `character` the skeleton to
+    /// animate (a `Skeleton`, a `Motion` whose first frame gives the fingers and face their pose,
+    /// or a path to a BVH file; default the database's own character): the database is
+    /// retargeted onto it here, once. Keyword settings as in `SolverSettings` (e.g.
+    /// `max_iterations=20`, `radius_cm=15`).
     #[new]
-    #[pyo3(signature = (db, method = "apf", **kwargs))]
+    #[pyo3(signature = (db, method = "apf", character = None, **kwargs))]
     fn new(
+        py: Python<'_>,
         db: &PyPoseDatabase,
         method: &str,
+        character: Option<&Bound<'_, PyAny>>,
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let s = settings(method, kwargs)?;
+        let character = crate::character::character_from(py, &db.inner, character)?;
+        let db = Arc::clone(&db.inner);
+        let skeleton = Arc::new(character.skeleton().clone());
+        let inner = py
+            .detach(|| Solver::with_character(db, character, s))
+            .py_err()?;
         Ok(PySolver {
-            inner: Solver::new(Arc::clone(&db.inner), s).py_err()?,
-            skeleton: Arc::new(db.inner.skeleton().clone()),
+            inner,
+            skeleton,
             last: None,
         })
+    }
+
+    /// The character the solver animates.
+    #[getter]
+    fn character(&self) -> PySkeleton {
+        PySkeleton {
+            inner: self.inner.character().skeleton().clone(),
+        }
     }
 
     /// The settings as a dict.
@@ -257,19 +282,19 @@ impl PySolver {
                 inner.step_many(&targets[f * e..(f + 1) * e], input)?;
                 poses.push(inner.pose());
             }
-            Motion::from_poses(inner.database().skeleton().clone(), frame_time, &poses)
+            Motion::from_poses(inner.character().skeleton().clone(), frame_time, &poses)
         });
         Ok(PyMotion {
             inner: motion.py_err()?,
         })
     }
 
-    /// The effector joints' names, in target order.
+    /// The effector joints' names (of the character's rig), in target order.
     #[getter]
     fn effectors(&self) -> Vec<String> {
-        let s = self.inner.database().skeleton();
+        let s = self.inner.character().skeleton();
         self.inner
-            .effectors()
+            .effector_joints()
             .iter()
             .map(|&j| s.name(j).to_string())
             .collect()
@@ -306,29 +331,39 @@ impl PySolver {
         self.inner.effector_position().to_array()
     }
 
-    /// The (first) effector joint's name.
+    /// The (first) effector joint's name (of the character's rig).
     #[getter]
     fn effector(&self) -> String {
-        self.inner
-            .database()
-            .skeleton()
-            .name(self.inner.effectors()[0])
-            .to_string()
+        let joint = self.inner.effector_joints()[0];
+        self.inner.character().skeleton().name(joint).to_string()
     }
 
     /// The root's world transform now: (x, y, z, qx, qy, qz, qw).
     #[getter]
     fn root(&self) -> [f64; 7] {
-        let r = self.inner.root();
-        [
-            r.translation.x,
-            r.translation.y,
-            r.translation.z,
-            r.rotation.x,
-            r.rotation.y,
-            r.rotation.z,
-            r.rotation.w,
-        ]
+        seven(self.inner.root())
+    }
+
+    /// The character frame's world transform now (x the character's left, y up, z forward, at
+    /// the root): (x, y, z, qx, qy, qz, qw).
+    #[getter]
+    fn character_frame(&self) -> [f64; 7] {
+        seven(self.inner.world_from_character())
+    }
+
+    /// The effectors' positions in every stored pose, in the world with the root where it is
+    /// now (rig units): the reach volume the database shows, shape (poses, effectors, 3).
+    #[getter]
+    fn reach_volume<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let root = self.inner.root();
+        let e = self.inner.effectors().len();
+        let world: Vec<DVec3> = self
+            .inner
+            .stored_effector_positions()
+            .iter()
+            .map(|&p| root.point(p))
+            .collect();
+        crate::convert::vecs(py, &world, &[world.len() / e.max(1), e, 3])
     }
 
     /// What the last step did (None before any step).
@@ -351,7 +386,8 @@ impl PySolver {
     }
 }
 
-/// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`).
+/// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`). The clip's
+/// own rig is the character (the database retargeted onto it), its feet's low point the floor.
 #[pyfunction]
 #[pyo3(signature = (db, motion, method = "apf", label = "clip", keep_rotations = false, **kwargs))]
 pub fn track_clip<'py>(
@@ -364,11 +400,43 @@ pub fn track_clip<'py>(
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut s = settings(method, kwargs)?;
-    s.frame_time_s = motion.inner.frame_time();
-    let mut solver = Solver::new(Arc::clone(&db.inner), s).py_err()?;
+    let m = &motion.inner;
+    s.frame_time_s = m.frame_time();
+    s.floor_cm = eval::clip_floor(m) * m.skeleton().cm_per_unit();
+    let db = Arc::clone(&db.inner);
     let track = py
-        .detach(|| eval::track_clip(&mut solver, &motion.inner, label))
-        .py_err()?;
+        .detach(|| {
+            let character = Character::new(m.skeleton().clone())?;
+            let character = match m.num_frames() {
+                0 => character,
+                _ => character.with_base_pose(&m.pose(0))?,
+            };
+            let mut solver = Solver::with_character(db, Arc::new(character), s)?;
+            eval::track_clip(&mut solver, m, label).map(|t| (t, solver.skeleton().len()))
+        })
+        .map_err(|e| prefixed(label, e))?;
+    clip_track_dict(py, track.0, track.1, keep_rotations)
+}
+
+/// A core error about a clip, named by the clip (once).
+fn prefixed(label: &str, e: posefield_core::Error) -> PyErr {
+    let text = e.to_string();
+    if text.starts_with(label) {
+        crate::errors::to_py(e)
+    } else {
+        crate::errors::to_py(match e {
+            posefield_core::Error::Rig(m) => posefield_core::Error::Rig(format!("{label}: {m}")),
+            other => other,
+        })
+    }
+}
+
+fn clip_track_dict(
+    py: Python<'_>,
+    track: eval::ClipTrack,
+    joints: usize,
+    keep_rotations: bool,
+) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     let f64s = |v: Vec<f64>| PyArray1::from_vec(py, v);
     let bools = |v: Vec<bool>| PyArray1::from_vec(py, v);
@@ -377,14 +445,17 @@ pub fn track_clip<'py>(
     d.set_item("mpjpe_upper_cm", f64s(track.mpjpe_upper_cm))?;
     d.set_item("rot_speed_deg", f64s(track.rot_speed_deg))?;
     d.set_item("pops", bools(track.pops))?;
+    d.set_item("accel_deg", f64s(track.accel_deg))?;
     d.set_item(
         "reference_rot_speed_deg",
         f64s(track.reference_rot_speed_deg),
     )?;
     d.set_item("reference_pops", bools(track.reference_pops))?;
+    d.set_item("reference_accel_deg", f64s(track.reference_accel_deg))?;
     d.set_item("step_us", f64s(track.step_us))?;
     d.set_item("root_error_cm", f64s(track.root_error_cm))?;
     d.set_item("root_flips", bools(track.root_flips))?;
+    d.set_item("below_floor_cm", f64s(track.below_floor_cm))?;
     let e = track.effector_error_cm.len() / frames.max(1);
     d.set_item(
         "effector_error_cm",
@@ -395,27 +466,29 @@ pub fn track_clip<'py>(
         PyArray1::from_vec(py, track.foot_skate_cm).reshape(vec![frames, 2])?,
     )?;
     if keep_rotations {
-        let j = db.inner.skeleton().len();
-        let r: Bound<'py, PyArrayDyn<f64>> = quats(py, &track.rotations, &[frames, j, 4])?;
+        let r: Bound<'_, PyArrayDyn<f64>> = quats(py, &track.rotations, &[frames, joints, 4])?;
         d.set_item("rotations", r)?;
     }
     Ok(d)
 }
 
 /// The dragged-target evaluation on one path: `targets` (frames, effectors, 3) world, the root
-/// held at `root` (x, y, z, qx, qy, qz, qw). Per-frame arrays (see `posefield.evaluate`).
+/// at `roots`: one (x, y, z, qx, qy, qz, qw) for every frame, or (frames, 7). Per-frame arrays
+/// (see `posefield.drag`); `keep_rotations` adds the solved body rotations and roots.
 #[pyfunction]
-#[pyo3(signature = (db, targets, root, method = "apf", **kwargs))]
+#[pyo3(signature = (db, targets, roots, method = "apf", keep_rotations = false, **kwargs))]
 pub fn track_path<'py>(
     py: Python<'py>,
     db: &PyPoseDatabase,
     targets: &Bound<'py, PyAny>,
-    root: &Bound<'py, PyAny>,
+    roots: &Bound<'py, PyAny>,
     method: &str,
+    keep_rotations: bool,
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = settings(method, kwargs)?;
-    let mut solver = Solver::new(Arc::clone(&db.inner), s).py_err()?;
+    let db = Arc::clone(&db.inner);
+    let mut solver = py.detach(|| Solver::new(db, s)).py_err()?;
     let values = flat(targets, "targets")?;
     let e = solver.effectors().len();
     if values.len() % (3 * e) != 0 || values.iter().any(|v| !v.is_finite()) {
@@ -427,10 +500,15 @@ pub fn track_path<'py>(
         .chunks_exact(3)
         .map(|c| DVec3::new(c[0], c[1], c[2]))
         .collect();
-    let root =
-        root_from(Some(root))?.ok_or_else(|| InvalidInputError::new_err("root is required"))?;
+    let roots = flat(roots, "roots")?;
+    if roots.is_empty() || roots.len() % 7 != 0 {
+        return Err(InvalidInputError::new_err(
+            "roots must be 7 numbers (x, y, z, qx, qy, qz, qw) or (frames, 7)",
+        ));
+    }
+    let roots: Vec<Transform> = roots.chunks_exact(7).map(transform7).collect();
     let track = py
-        .detach(|| eval::track_path(&mut solver, &targets, root))
+        .detach(|| eval::track_path(&mut solver, &targets, &roots))
         .py_err()?;
     let frames = track.step_us.len();
     let d = PyDict::new(py);
@@ -440,6 +518,11 @@ pub fn track_path<'py>(
     )?;
     d.set_item("rot_speed_deg", PyArray1::from_vec(py, track.rot_speed_deg))?;
     d.set_item("pops", PyArray1::from_vec(py, track.pops))?;
+    d.set_item("accel_deg", PyArray1::from_vec(py, track.accel_deg))?;
     d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
+    if keep_rotations {
+        let j = solver.skeleton().len();
+        d.set_item("rotations", quats(py, &track.rotations, &[frames, j, 4])?)?;
+    }
     Ok(d)
 }

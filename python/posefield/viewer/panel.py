@@ -216,7 +216,7 @@ class ClientView:
         indices, weights = frame.candidates
         if len(indices):
             model = self.shown.model_positions[indices]
-            world = root_to_world(frame.root, model.reshape(-1, 3)).reshape(model.shape)
+            world = root_to_world(frame.character, model.reshape(-1, 3)).reshape(model.shape)
             self.figure.draw_ghosts(world, np.asarray(weights))
         else:
             self.figure.draw_ghosts(np.zeros((0, len(frame.positions), 3)), np.zeros(0))

@@ -87,9 +87,10 @@ def as_choice(value: Any, choices: Sequence[str]) -> str:
 
 
 def effector_labels(db: PoseDatabase) -> dict[str, str]:
-    """Dropdown label -> joint name for each effector of the database (its role where it has one)."""
-    by_joint = {joint: role for role, joint in db.skeleton.roles.items() if isinstance(joint, str)}
-    return {by_joint.get(joint, joint): joint for joint in db.effectors}
+    """Dropdown label (the role) -> joint name of the character, for each effector of the
+    database."""
+    roles = db.skeleton.roles
+    return {role: str(roles.get(role, role)) for role in db.effectors}
 
 
 @dataclass
@@ -98,6 +99,9 @@ class Frame:
 
     positions: np.ndarray
     root: np.ndarray
+    #: The character frame's world transform (x, y, z, qx, qy, qz, qw): what the candidates'
+    #: character-frame positions are placed by.
+    character: np.ndarray
     target: np.ndarray
     effector: str
     residual_cm: float
@@ -316,6 +320,7 @@ class Session:
             frame = Frame(
                 positions=pose.positions("world"),
                 root=np.asarray(self._solver.root, dtype=float),
+                character=np.asarray(self._solver.character_frame, dtype=float),
                 target=self._target.copy(),
                 effector=self.effector_joint,
                 residual_cm=report.residual_cm,
@@ -383,10 +388,8 @@ class Session:
 
     def _default_centre(self) -> np.ndarray:
         """The middle of the effector's reach volume (what `posefield reach` centres its shapes on)."""
-        column = list(self.db.effectors).index(self.effector_joint)
-        mean = self.db.effector_positions[:, column].mean(axis=0)
-        root = np.asarray(self._solver.root, dtype=float)
-        return np.clip(root_to_world(root, mean[None])[0], *self.box)
+        mean = np.asarray(self._solver.reach_volume)[:, 0].mean(axis=0)
+        return np.clip(mean, *self.box)
 
     def _path_point(self, phase: float) -> np.ndarray:
         half = self._size_cm / 2 / self.cm_per_unit

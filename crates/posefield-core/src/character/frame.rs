@@ -46,7 +46,8 @@ pub(super) fn character_frame(skeleton: &Skeleton) -> Result<DQuat> {
         .filter(|v| v.length() > 1e-9)
         .ok_or_else(|| {
             Error::Rig(format!(
-                "the character has no spine, neck or head above its root '{}' to stand up by",
+                "the character has no spine, neck or head above its root '{}' to stand up by \
+                 (is it a human? name its joints' roles with a mapping file, --mapping)",
                 skeleton.name(roles.root)
             ))
         })?
@@ -61,7 +62,7 @@ pub(super) fn character_frame(skeleton: &Skeleton) -> Result<DQuat> {
     if left_axis.length() < 1e-6 * across.length().max(1e-9) || left_axis.length() < 1e-12 {
         return Err(Error::Rig(
             "the character has no left and right thighs (or clavicles) beside its spine: \
-             which way it faces is unknown"
+             which way it faces is unknown (name them with a mapping file, --mapping)"
                 .into(),
         ));
     }

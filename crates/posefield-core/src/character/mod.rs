@@ -29,7 +29,7 @@ use glam::{DQuat, DVec3};
 pub use body::Body;
 pub use slot::{Slot, SLOTS};
 
-use crate::error::{Error, Result};
+use crate::error::{list_choices, Error, Result};
 use crate::pose::{Pose, Transform};
 use crate::rig::UpAxis;
 use crate::skeleton::Skeleton;
@@ -172,6 +172,37 @@ impl Character {
             world_from_character * DVec3::Z
         };
         heading::yaw_between(heading::reference_forward(up), forward, up)
+    }
+
+    /// The slot an effector name means: a role name, or a joint of the rig that plays a slot.
+    pub fn effector_slot(&self, name: &str) -> Result<Slot> {
+        let character = self;
+        let skeleton = character.skeleton();
+        if let Some(j) = skeleton.find(name) {
+            return Slot::ALL
+                .into_iter()
+                .find(|&s| character.slot(s) == Some(j))
+                .ok_or_else(|| {
+                    let names: Vec<String> = Slot::ALL.iter().map(|s| s.name()).collect();
+                    Error::invalid(format!(
+                        "effector '{name}' is a joint but not a body joint of the rig; effectors are \
+                         body joints: {}",
+                        list_choices(names.iter().map(String::as_str))
+                    ))
+                });
+        }
+        let slot = Slot::parse(name).map_err(|_| {
+            // The message of a mistyped effector: the rig's joints too, for a rig with odd names.
+            let joint = skeleton.effector(name).err();
+            joint.unwrap_or_else(|| Error::invalid(format!("effector '{name}' unknown")))
+        })?;
+        if character.slot(slot).is_none() {
+            return Err(Error::Rig(format!(
+                "effector '{name}': the rig has no {} (map it with a mapping file)",
+                slot.name()
+            )));
+        }
+        Ok(slot)
     }
 }
 

@@ -40,6 +40,21 @@ impl Slot {
         all
     };
 
+    /// The body as the evaluation measures it: every slot but the toes.
+    pub fn body() -> impl Iterator<Item = Slot> {
+        Slot::ALL
+            .into_iter()
+            .filter(|s| !matches!(s, Slot::Limb(LimbPart::Toe, _)))
+    }
+
+    /// The upper body: spine and above (spine, chest, neck, head, both arms).
+    pub fn upper_body() -> impl Iterator<Item = Slot> {
+        Slot::ALL.into_iter().filter(|s| match s {
+            Slot::Limb(part, _) => (*part as usize) <= LimbPart::Hand as usize,
+            _ => true,
+        })
+    }
+
     /// Position in [`Slot::ALL`].
     pub fn index(self) -> usize {
         match self {

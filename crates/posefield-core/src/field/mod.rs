@@ -14,25 +14,34 @@ pub mod index;
 
 use glam::{DQuat, DVec3};
 
+use crate::character::{canonical_from_world, Character, Slot};
 use crate::database::PoseDatabase;
+use crate::grid::CellGrid;
 use crate::math;
+use crate::pose::{world_from_joints, Transform};
 use index::EffectorIndex;
 
-/// Per-database data the field needs, derived once when a solver is made.
+/// The database's poses on one character, and what the field derives from them, once when a
+/// solver is made (and shared by solvers of that character, database and effectors). Spaces and
+/// units are the character body's: its root's space, rig units.
 #[derive(Debug)]
 pub struct FieldData {
-    /// Joints the field moves: everything below the character root.
+    /// Joints the field moves: every body joint but the root (joint 0).
     pub moved: Vec<usize>,
+    /// Every stored pose's body local rotations, `poses × body joints`.
+    pub stored: Vec<DQuat>,
     /// Chart centre of each joint: the neutral pose's rotation.
     pub reference: Vec<DQuat>,
-    /// Chart coordinates `log(reference⁻¹ q)` of every stored pose, `poses × joints`.
+    /// Chart coordinates `log(reference⁻¹ q)` of every stored pose, `poses × body joints`.
     pub chart: Vec<DVec3>,
-    /// Joints whose root-space positions measure how close two poses are.
+    /// Body joints whose root-space positions measure how close two poses are.
     pub shape_joints: Vec<usize>,
     /// Their positions in every stored pose, `poses × shape joints`.
     pub shape: Vec<DVec3>,
     /// Which of the database's effectors attract (indices into its effector list).
     pub effectors: Vec<usize>,
+    /// Those effectors' positions in every stored pose, `poses × effectors`.
+    pub positions: Vec<DVec3>,
     /// Those effectors' recent paths in every stored pose (root space,
     /// `poses × effectors × lags`).
     pub history: Vec<DVec3>,
@@ -40,63 +49,91 @@ pub struct FieldData {
     pub lags_s: Vec<f64>,
     /// Chart centre of the root's tilt: the neutral pose's.
     pub tilt_reference: DQuat,
-    /// Chart coordinates of every stored pose's root tilt.
+    /// Chart coordinates of every stored pose's root tilt (the root in its heading frame).
     pub tilt_chart: Vec<DVec3>,
     /// Root height above the floor of every stored pose, rig units.
     pub root_heights: Vec<f64>,
+    /// Stored poses by their first effector's position (one effector).
+    pub grid: CellGrid,
     /// Stored poses by their effectors' positions, for several effectors at once.
     pub index: EffectorIndex,
 }
 
 impl FieldData {
-    /// Derives the field data of `db`, measuring pose closeness over `shape_joints`, for the
-    /// database's effectors at `effectors` (indices into its effector list).
-    pub fn new(db: &PoseDatabase, shape_joints: Vec<usize>, effectors: &[usize]) -> FieldData {
-        let skeleton = db.skeleton();
-        let root = skeleton.roles().root;
-        let joints = skeleton.len();
-        let moved: Vec<usize> = (0..joints)
-            .filter(|&j| j != root && skeleton.is_ancestor(root, j))
-            .collect();
-        let reference: Vec<DQuat> = db
-            .rotations(db.neutral())
+    /// The field data of `db`'s poses on `character`, measuring pose closeness over the body
+    /// joints of `shape_slots`, for the database's effectors at `effectors` (indices into its
+    /// effector list).
+    pub fn new(
+        db: &PoseDatabase,
+        character: &Character,
+        shape_slots: &[Slot],
+        effectors: &[usize],
+    ) -> FieldData {
+        let body = character.body();
+        let joints = body.skeleton().len();
+        let shape_joints: Vec<usize> = shape_slots.iter().filter_map(|&s| body.slot(s)).collect();
+        let effector_joints: Vec<usize> = effectors
             .iter()
-            .map(|q| q.normalize())
+            .map(|&e| body.slot(db.effectors()[e]).unwrap_or(0))
             .collect();
-        let tilts = &db.arrays().root_tilts;
-        let tilt_reference = tilts[db.neutral()].normalize();
-        let lags_s = db.header().settings.history_s.clone();
-        let mut chart = Vec::with_capacity(db.len() * joints);
-        let mut shape = Vec::with_capacity(db.len() * shape_joints.len());
-        let mut history = Vec::with_capacity(db.len() * lags_s.len() * effectors.len());
+        let stored = retargeted(db, character);
+        let model = body_positions(character, &stored);
+        let at = |p: usize, j: usize| model[p * joints + j];
+        let reference = stored[db.neutral() * joints..(db.neutral() + 1) * joints].to_vec();
+        let chart = stored
+            .chunks(joints)
+            .flat_map(|pose| (0..joints).map(|j| math::log(reference[j].conjugate() * pose[j])))
+            .collect();
+        let (to_body, scale) = to_body_space(db, character);
+        let mut history =
+            Vec::with_capacity(db.len() * effectors.len() * db.header().settings.history_s.len());
         let mut positions = Vec::with_capacity(db.len() * effectors.len());
+        let mut shape = Vec::with_capacity(db.len() * shape_joints.len());
         for p in 0..db.len() {
-            for &e in effectors {
-                history.extend_from_slice(db.effector_history(p, e));
-                positions.push(db.effector_positions(p)[e]);
+            for (&e, &j) in effectors.iter().zip(&effector_joints) {
+                history.extend(
+                    db.effector_history(p, e)
+                        .iter()
+                        .map(|&h| to_body * h * scale),
+                );
+                positions.push(at(p, j));
             }
-            let rotations = db.rotations(p);
-            chart.extend((0..joints).map(|j| math::log(reference[j].conjugate() * rotations[j])));
-            let model = db.model_positions(p);
-            shape.extend(shape_joints.iter().map(|&j| model[j]));
+            shape.extend(shape_joints.iter().map(|&j| at(p, j)));
         }
+        let (tilts, root_heights) = roots_of(db, character, scale);
+        let tilt_reference = tilts[db.neutral()];
+        let first: Vec<DVec3> = positions
+            .iter()
+            .step_by(effectors.len().max(1))
+            .copied()
+            .collect();
         FieldData {
-            moved,
-            reference,
+            moved: (1..joints).collect(),
             chart,
+            reference,
+            stored,
             shape_joints,
             shape,
             effectors: effectors.to_vec(),
+            grid: CellGrid::of_points(&first, db.cell_size_cm() * scale),
+            index: EffectorIndex::new(&positions, effectors.len()),
+            positions,
             history,
-            lags_s,
+            lags_s: db.header().settings.history_s.clone(),
             tilt_chart: tilts
                 .iter()
                 .map(|t| math::log(tilt_reference.conjugate() * *t))
                 .collect(),
             tilt_reference,
-            root_heights: db.arrays().root_heights.clone(),
-            index: EffectorIndex::new(&positions, effectors.len()),
+            root_heights,
         }
+    }
+
+    /// Body local rotations of stored pose `p`.
+    #[inline]
+    pub fn stored_of(&self, p: usize) -> &[DQuat] {
+        let j = self.reference.len();
+        &self.stored[p * j..(p + 1) * j]
     }
 
     /// Chart coordinates of stored pose `p`.
@@ -119,4 +156,54 @@ impl FieldData {
         let s = self.shape_joints.len();
         &self.shape[p * s..(p + 1) * s]
     }
+
+    /// The attracting effectors' positions in stored pose `p`.
+    #[inline]
+    pub fn positions_of(&self, p: usize) -> &[DVec3] {
+        let e = self.effectors.len();
+        &self.positions[p * e..(p + 1) * e]
+    }
+}
+
+/// Every stored pose's body local rotations on `character`, `poses × body joints`.
+fn retargeted(db: &PoseDatabase, character: &Character) -> Vec<DQuat> {
+    let joints = character.body().skeleton().len();
+    let mut out = vec![DQuat::IDENTITY; db.len() * joints];
+    for (p, pose) in out.chunks_mut(joints).enumerate() {
+        character.body_rotations(db.rotations(p), pose);
+    }
+    out
+}
+
+/// Every body joint's position in the root's space for body rotations `stored`.
+fn body_positions(character: &Character, stored: &[DQuat]) -> Vec<DVec3> {
+    let s = character.body().skeleton();
+    let mut frames = vec![Transform::IDENTITY; s.len()];
+    let mut out = Vec::with_capacity(stored.len());
+    for pose in stored.chunks(s.len()) {
+        world_from_joints(s.parents(), pose, s.offsets(), &mut frames);
+        out.extend(frames.iter().map(|t| t.translation));
+    }
+    out
+}
+
+/// From the database's space (character frame, cm at its body size) to the body's root space in
+/// rig units: a rotation, and a scale.
+fn to_body_space(db: &PoseDatabase, character: &Character) -> (DQuat, f64) {
+    let scale = character.size_cm() / db.body_size_cm() / character.skeleton().cm_per_unit();
+    (character.frame().conjugate(), scale)
+}
+
+/// Every stored pose's root in its heading frame on `character` (the frame's rotation in the
+/// rig's world axes) and its height above the floor, rig units.
+fn roots_of(db: &PoseDatabase, character: &Character, scale: f64) -> (Vec<DQuat>, Vec<f64>) {
+    let world_from_canonical = canonical_from_world(character.skeleton().up()).conjugate();
+    let tilts = db
+        .arrays()
+        .root_tilts
+        .iter()
+        .map(|t| (world_from_canonical * *t * character.frame()).normalize())
+        .collect();
+    let heights = db.arrays().root_heights.iter().map(|h| h * scale).collect();
+    (tilts, heights)
 }

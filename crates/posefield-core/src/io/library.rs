@@ -78,11 +78,7 @@ pub fn read_clip(clip: &ClipFile, overrides: &RigOverrides) -> Result<(Motion, S
     let bytes = std::fs::read(&clip.path).map_err(|e| Error::io(&clip.path, e))?;
     let hash = blake3::hash(&bytes).to_hex().to_string();
     let motion = bvh::parse(&bytes, &clip.path.display().to_string(), overrides)?;
-    let source = SourceClip {
-        path: clip.label.clone(),
-        blake3: hash,
-        frames: motion.num_frames() as u64,
-    };
+    let source = SourceClip::of(clip.label.clone(), hash, &motion);
     Ok((motion, source))
 }
 

@@ -7,11 +7,12 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use super::kmeans::representatives;
+use super::plan::{feature_slots, BuildPlan, ClipRig};
 use super::reservoir::CellReservoir;
-use super::sample::{clip_samples, splitmix64, Detail, PoseSample, RigPlan, SampleSpec};
+use super::sample::{clip_samples, splitmix64, Detail, PoseSample, SampleSpec};
 use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
-use crate::format::{BuildSettings, CellKey, Header, SourceClip, FORMAT_VERSION};
+use crate::format::{BuildSettings, CellKey, Header, RigSummary, SourceClip, FORMAT_VERSION};
 use crate::motion::Motion;
 use crate::settings::Settings;
 use crate::skeleton::Skeleton;
@@ -23,15 +24,16 @@ use crate::skeleton::Skeleton;
 /// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/arm_yup_cm.bvh");
 /// let motion = bvh::read(path, &Default::default()).unwrap();
 /// let mut builder = Builder::new(BuildSettings::default(), motion.skeleton()).unwrap();
-/// let source = SourceClip { path: "arm_yup_cm.bvh".into(), blake3: "00".repeat(32), frames: 3 };
+/// let source = SourceClip::of("arm_yup_cm.bvh", "00".repeat(32), &motion);
 /// builder.add(0, &motion, source).unwrap();
 /// let db = builder.finish().unwrap();
 /// assert_eq!(db.len(), 3);
 /// ```
 pub struct Builder {
     settings: BuildSettings,
+    /// The reference rig (the library's main rig): its median becomes the default character.
     skeleton: Skeleton,
-    plan: RigPlan,
+    plan: BuildPlan,
     detail: Detail,
     reservoir: CellReservoir,
     sources: BTreeMap<u32, SourceClip>,
@@ -69,10 +71,11 @@ impl ClipOffsets {
 }
 
 impl Builder {
-    /// A builder for clips of `skeleton`'s rig.
+    /// A builder for clips of any human rig; `skeleton` is the library's main rig (the default
+    /// character, and the body size every pose is normalised to).
     pub fn new(settings: BuildSettings, skeleton: &Skeleton) -> Result<Builder> {
         settings.validate()?;
-        let plan = RigPlan::new(skeleton, &settings.effectors)?;
+        let plan = BuildPlan::new(skeleton, &settings.effectors)?;
         Ok(Builder {
             reservoir: CellReservoir::new(settings.samples_per_cell),
             settings,
@@ -110,25 +113,14 @@ impl Builder {
         &self.settings
     }
 
-    /// The resolved rig plan (effector and feature joints).
-    pub fn plan(&self) -> &RigPlan {
+    /// The build's plan (effector slots, body size).
+    pub fn plan(&self) -> &BuildPlan {
         &self.plan
     }
 
-    /// Checks that `motion` is of this builder's rig.
-    pub fn check_rig(&self, motion: &Motion, label: &str) -> Result<()> {
-        let s = motion.skeleton();
-        if s.same_rig(&self.skeleton) {
-            return Ok(());
-        }
-        Err(Error::Mismatch(format!(
-            "{label}: another rig ({} joints, rig {}) than the library's first clip ({} joints, rig {}); \
-             a pose database holds one rig: build one per rig, or pass --skip-bad",
-            s.len(),
-            s.rig_id(),
-            self.skeleton.len(),
-            self.skeleton.rig_id()
-        )))
+    /// The plan of a clip of `motion`'s rig; `label` names the clip in errors.
+    fn clip_rig(&self, motion: &Motion, label: &str) -> Result<ClipRig> {
+        ClipRig::new(motion.skeleton(), &self.plan).map_err(|e| Error::Rig(format!("{label}: {e}")))
     }
 
     /// The map step for one clip (no state touched: call it in parallel).
@@ -138,7 +130,7 @@ impl Builder {
         motion: &Motion,
         source: &SourceClip,
     ) -> Result<Vec<PoseSample>> {
-        self.check_rig(motion, &source.path)?;
+        let rig = self.clip_rig(motion, &source.path)?;
         let hash = hash_bytes(&source.blake3);
         let reservoir = &self.reservoir;
         let accept = move |cell: CellKey, priority: u64, clip: u32, frame: u32| {
@@ -148,7 +140,7 @@ impl Builder {
             accept: Some(&accept),
             ..self.spec(self.detail, None)
         };
-        Ok(clip_samples(motion, &self.plan, clip, &hash, &spec))
+        Ok(clip_samples(motion, &rig, clip, &hash, &spec))
     }
 
     /// Full samples of the given frames of one clip: the read-back of a streaming build.
@@ -159,11 +151,11 @@ impl Builder {
         source: &SourceClip,
         frames: &[u32],
     ) -> Result<Vec<PoseSample>> {
-        self.check_rig(motion, &source.path)?;
+        let rig = self.clip_rig(motion, &source.path)?;
         let hash = hash_bytes(&source.blake3);
         Ok(clip_samples(
             motion,
-            &self.plan,
+            &rig,
             clip,
             &hash,
             &self.spec(Detail::Full, Some(frames)),
@@ -171,23 +163,34 @@ impl Builder {
     }
 
     /// Adds the samples of clip `clip` (its index in the sorted source list).
+    /// `offsets` are the clip's rest offsets where it is of the main rig (see
+    /// [`Builder::offsets_of`]): the default character's bones are their median.
     pub fn add_samples(
         &mut self,
         clip: u32,
         source: SourceClip,
-        offsets: Vec<DVec3>,
+        offsets: Option<Vec<DVec3>>,
         samples: Vec<PoseSample>,
     ) {
         self.frames += source.frames;
-        self.offsets.offer(clip, &source.blake3, offsets);
+        if let Some(offsets) = offsets {
+            self.offsets.offer(clip, &source.blake3, offsets);
+        }
         self.sources.insert(clip, source);
         self.reservoir.add(samples);
+    }
+
+    /// The rest offsets of `motion`'s rig where it is the main rig (the others' bones do not
+    /// make the default character).
+    pub fn offsets_of(&self, motion: &Motion) -> Option<Vec<DVec3>> {
+        let s = motion.skeleton();
+        s.same_rig(&self.skeleton).then(|| s.offsets().to_vec())
     }
 
     /// Adds one clip.
     pub fn add(&mut self, clip: u32, motion: &Motion, source: SourceClip) -> Result<()> {
         let samples = self.samples(clip, motion, &source)?;
-        self.add_samples(clip, source, motion.skeleton().offsets().to_vec(), samples);
+        self.add_samples(clip, source, self.offsets_of(motion), samples);
         Ok(())
     }
 
@@ -198,7 +201,8 @@ impl Builder {
             .map(|(i, m, s)| self.samples(*i, m, s))
             .collect();
         for ((clip, motion, source), samples) in clips.into_iter().zip(mapped) {
-            self.add_samples(clip, source, motion.skeleton().offsets().to_vec(), samples?);
+            let offsets = self.offsets_of(&motion);
+            self.add_samples(clip, source, offsets, samples?);
         }
         Ok(())
     }
@@ -370,7 +374,7 @@ pub fn assemble_build(
     if sources.is_empty() || reduced.iter().all(|(_, s)| s.is_empty()) {
         return Err(no_frames());
     }
-    let plan = RigPlan::new(first, &settings.effectors)?;
+    let plan = BuildPlan::new(first, &settings.effectors)?;
     let skeleton = median_skeleton(first, offsets)?;
     let renumber: BTreeMap<u32, u32> = sources
         .keys()
@@ -423,7 +427,7 @@ pub fn median_skeleton(skeleton: &Skeleton, offsets: &[Vec<DVec3>]) -> Result<Sk
 /// Lays the per-cell representatives out as a database.
 pub fn assemble(
     skeleton: Skeleton,
-    plan: &RigPlan,
+    plan: &BuildPlan,
     settings: BuildSettings,
     sources: Vec<SourceClip>,
     frames: u64,
@@ -438,43 +442,71 @@ pub fn assemble(
         }
         arrays.cell_keys.push(key);
         for s in samples {
-            // Normalised, then rounded to f32 as the file stores it: a database in memory equals
-            // the one loaded back from its file, bit for bit.
-            let quat = |q: [f32; 4]| {
-                let unit = DQuat::from_array(q.map(f64::from)).normalize();
-                DQuat::from_array(unit.to_array().map(|x| x as f32 as f64))
-            };
-            arrays
-                .rotations
-                .extend(s.rotations.iter().map(|&q| quat(q)));
-            let vec3 = |v: &[f32; 3]| DVec3::from_array(v.map(f64::from));
-            arrays.effectors.extend(s.effectors.iter().map(vec3));
-            arrays.history.extend(s.history.iter().map(vec3));
-            arrays.root_heights.push(s.root_height as f64);
-            arrays.root_tilts.push(quat(s.root_tilt));
-            arrays.origins.push([s.clip, s.frame]);
+            push_sample(&mut arrays, &s);
             features.push(s.feature);
         }
         arrays.cell_starts.push(arrays.origins.len() as u32);
     }
     if features.is_empty() {
-        return Err(Error::invalid(
-            "the library holds no frames to build a pose database from",
-        ));
+        return Err(no_frames());
     }
     let header = Header {
         format_version: FORMAT_VERSION,
+        rigs: rig_summary(&skeleton, &sources),
         skeleton,
-        effectors: plan.effectors.clone(),
+        body_size_cm: plan.body_size_cm,
+        effectors: plan.effectors.iter().map(|s| s.name()).collect(),
         settings,
         sources,
-        neutral: nearest_to_mean(&features, 3 * plan.feature_joints.len()),
+        neutral: nearest_to_mean(&features, 3 * feature_slots().count()),
         frames,
     };
     PoseDatabase::new(header, arrays)
 }
 
-/// Index of the pose whose body shape (the first `dim` feature values: root-space body joint
+/// One sample's arrays, normalised and rounded to f32 as the file stores them: a database in
+/// memory equals the one loaded back from its file, bit for bit.
+fn push_sample(arrays: &mut PoseArrays, s: &PoseSample) {
+    let quat = |q: [f32; 4]| {
+        let unit = DQuat::from_array(q.map(f64::from)).normalize();
+        DQuat::from_array(unit.to_array().map(|x| x as f32 as f64))
+    };
+    let vec3 = |v: &[f32; 3]| DVec3::from_array(v.map(f64::from));
+    arrays
+        .rotations
+        .extend(s.rotations.iter().map(|&q| quat(q)));
+    arrays.effectors.extend(s.effectors.iter().map(vec3));
+    arrays.history.extend(s.history.iter().map(vec3));
+    arrays.root_heights.push(s.root_height as f64);
+    arrays.root_tilts.push(quat(s.root_tilt));
+    arrays.origins.push([s.clip, s.frame]);
+}
+
+/// The rigs of the sources, the main one (`main`'s) first, then by clips.
+fn rig_summary(main: &Skeleton, sources: &[SourceClip]) -> Vec<RigSummary> {
+    let mut clips: BTreeMap<&str, u64> = BTreeMap::new();
+    for s in sources {
+        *clips.entry(s.rig.as_str()).or_default() += 1;
+    }
+    let main_id = main.rig_id();
+    let mut rigs: Vec<RigSummary> = clips
+        .into_iter()
+        .map(|(rig, clips)| RigSummary {
+            joints: if rig == main_id { main.len() } else { 0 },
+            rig: rig.to_string(),
+            clips,
+        })
+        .collect();
+    rigs.sort_by(|a, b| {
+        (b.rig == main_id)
+            .cmp(&(a.rig == main_id))
+            .then(b.clips.cmp(&a.clips))
+            .then(a.rig.cmp(&b.rig))
+    });
+    rigs
+}
+
+/// Index of the pose whose body shape (the first `dim` feature values: the feature slots'
 /// positions, without the effector path) is nearest the mean shape.
 fn nearest_to_mean(features: &[Vec<f32>], dim: usize) -> usize {
     let dim = dim.min(features[0].len());

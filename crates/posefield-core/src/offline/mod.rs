@@ -8,6 +8,7 @@
 
 mod builder;
 mod kmeans;
+mod plan;
 mod reservoir;
 mod sample;
 
@@ -16,7 +17,8 @@ pub use builder::{
     ClipOffsets, Reduced, OFFSET_CLIPS,
 };
 pub use kmeans::representatives;
+pub use plan::{feature_slots, BuildPlan, ClipRig};
 pub use reservoir::{bottom_k, CellReservoir};
-pub use sample::{clip_samples, Detail, PoseSample, RigPlan, SampleSpec};
+pub use sample::{clip_samples, Detail, PoseSample, SampleSpec};
 
-pub use crate::format::{BuildSettings, CellKey, SourceClip, FORMAT_VERSION};
+pub use crate::format::{BuildSettings, CellKey, RigSummary, SourceClip, FORMAT_VERSION};

@@ -1,59 +1,18 @@
-//! The map step: one clip's frames as aligned, cell-assigned pose samples.
+//! The map step: one clip's frames as aligned, cell-assigned pose samples, in the rig-independent
+//! form the database stores (canonical orientations, the character frame, one body size).
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
-use crate::character::heading::{heading_of, heading_pair};
+use super::plan::ClipRig;
+use crate::character::canonical_from_world;
 use crate::error::{Error, Result};
 use crate::format::CellKey;
+use crate::grid::cell_of;
 use crate::motion::Motion;
 use crate::pose::{transforms_into, Space, Transform};
-use crate::skeleton::Skeleton;
 
-/// What the build needs to know about the rig, resolved once from the skeleton.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RigPlan {
-    /// Effector joints; the first picks the cell.
-    pub effectors: Vec<usize>,
-    /// Joints whose root-space positions make the pose feature (body joints but the root).
-    pub feature_joints: Vec<usize>,
-    /// Joints that play left and right thighs (or shoulders on legless rigs), for the heading.
-    pub heading_pair: Option<(usize, usize)>,
-    /// Foot and toe joints, for the floor height.
-    pub feet: Vec<usize>,
-}
-
-impl RigPlan {
-    /// Resolves effector names (joint names or role names such as `right_hand`).
-    pub fn new(skeleton: &Skeleton, effectors: &[String]) -> Result<RigPlan> {
-        let roles = skeleton.roles();
-        let effectors = effectors
-            .iter()
-            .map(|name| skeleton.effector(name))
-            .collect::<Result<Vec<_>>>()?;
-        let feature_joints: Vec<usize> = roles
-            .body_joints()
-            .into_iter()
-            .filter(|&j| j != roles.root)
-            .collect();
-        let heading_pair = heading_pair(skeleton);
-        let feet = roles
-            .limbs
-            .iter()
-            .flat_map(|l| [l.foot, l.toe])
-            .flatten()
-            .collect();
-        Ok(RigPlan {
-            effectors,
-            feature_joints,
-            heading_pair,
-            feet,
-        })
-    }
-}
-
-/// One library frame, aligned in the root's space.
+/// One library frame, aligned in the character frame and normalised to the build's body size.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PoseSample {
     /// Order-independent sampling key, from the clip's content and the frame.
@@ -64,18 +23,20 @@ pub struct PoseSample {
     pub frame: u32,
     /// Cell of the first effector.
     pub cell: CellKey,
-    /// Height of the root above the clip's floor, rig units.
+    /// Height of the root above the clip's floor, cm at the build's body size.
     pub root_height: f32,
-    /// Root rotation relative to its heading (yaw removed): tilt and roll, `x, y, z, w`.
+    /// The character frame's rotation relative to its heading (canonical world axes): tilt and
+    /// roll, `x, y, z, w`.
     pub root_tilt: [f32; 4],
-    /// Local rotations of every joint, `x, y, z, w` (the root's and those above it: identity).
+    /// Canonical orientation of every slot, `x, y, z, w`.
     pub rotations: Vec<[f32; 4]>,
-    /// Effector positions in root space, rig units.
+    /// Effector positions in the character frame, cm at the build's body size.
     pub effectors: Vec<[f32; 3]>,
-    /// Where each effector was `history_s` seconds ago, in this frame's root space, rig units
-    /// (`effectors × lags`, effector-major; clamped at the clip's start).
+    /// Where each effector was `history_s` seconds ago, seen from this frame's root, in the same
+    /// space (`effectors × lags`, effector-major; clamped at the clip's start).
     pub history: Vec<[f32; 3]>,
-    /// Pose feature: root-space positions of the feature joints, cm.
+    /// Pose feature: the feature slots' positions in the character frame (cm at the body size),
+    /// then the first effector's recent path relative to where it is.
     pub feature: Vec<f32>,
 }
 
@@ -122,142 +83,161 @@ pub struct SampleSpec<'a> {
     pub accept: Option<&'a (dyn Fn(CellKey, u64, u32, u32) -> bool + Sync)>,
 }
 
-/// The map step: samples of the frames `spec` picks from `motion`.
+/// The map step: samples of the frames `spec` picks from `motion` (a clip of `rig`).
 pub fn clip_samples(
     motion: &Motion,
-    plan: &RigPlan,
+    rig: &ClipRig,
     clip: u32,
     clip_hash: &[u8; 32],
     spec: &SampleSpec,
 ) -> Vec<PoseSample> {
-    let SampleSpec {
-        cell_size_cm,
-        stride,
-        history_s,
-        detail,
-        frames: only,
-        accept,
-    } = *spec;
-    let light = detail == Detail::Light;
-    let skeleton = motion.skeleton();
-    let joints = skeleton.len();
-    let root = skeleton.roles().root;
-    let cm = skeleton.cm_per_unit();
-    let up = skeleton.up().vector();
-    let below_root: Vec<bool> = (0..joints)
-        .map(|j| j != root && skeleton.is_ancestor(root, j))
-        .collect();
+    let clip_frames = ClipFrames::new(motion, rig, spec.history_s);
     let hash64 = u64::from_le_bytes(clip_hash[..8].try_into().unwrap_or([0; 8]));
-    let (positions, roots) = world_positions(motion, root);
-    let floor = floor_height(&positions, joints, plan, up);
     let frames = motion.num_frames();
-    let dt = motion.frame_time();
-    let lags: Vec<usize> = history_s
-        .iter()
-        .map(|&s| ((s / dt).round() as usize).max(1))
-        .collect();
-    let all_frames = &positions;
-    let picked: Vec<usize> = match only {
+    let picked: Vec<usize> = match spec.frames {
         Some(list) => list
             .iter()
             .map(|&f| f as usize)
             .filter(|&f| f < frames)
             .collect(),
-        None => (0..frames).step_by(stride.max(1)).collect(),
+        None => (0..frames).step_by(spec.stride.max(1)).collect(),
     };
     let mut samples = Vec::with_capacity(picked.len());
     for f in picked {
-        let world = &positions[f * joints..(f + 1) * joints];
-        let rot = motion.frame_rotations(f);
-        let world_from_root = roots[f];
-        let root_from_world = world_from_root.inverse();
-        let model = |j: usize| root_from_world.point(world[j]);
         let priority = splitmix64(hash64 ^ splitmix64(f as u64));
-        let first = model(plan.effectors[0]) * cm / cell_size_cm;
-        let cell = [
-            first.x.floor() as i32,
-            first.y.floor() as i32,
-            first.z.floor() as i32,
-        ];
-        if accept.is_some_and(|accept| !accept(cell, priority, clip, f as u32)) {
+        let first = clip_frames.character_space(f, f, rig.effectors[0]);
+        let cell = cell_of(first, spec.cell_size_cm);
+        if spec
+            .accept
+            .is_some_and(|accept| !accept(cell, priority, clip, f as u32))
+        {
             continue;
         }
-        let effectors: Vec<[f32; 3]> = if light {
-            Vec::new()
-        } else {
-            plan.effectors
-                .iter()
-                .map(|&e| model(e).as_vec3().to_array())
-                .collect()
-        };
-        // Past effector positions seen from this frame's root: the path a solver has followed.
-        let history: Vec<[f32; 3]> = plan
-            .effectors
-            .iter()
-            .flat_map(|&e| {
-                lags.iter().map(move |&lag| {
-                    let past = &all_frames[f.saturating_sub(lag) * joints..];
-                    root_from_world.point(past[e]).as_vec3().to_array()
-                })
-            })
-            .collect();
-        // The feature k-means clusters on: the body's shape, and the first effector's recent path
-        // relative to where it is (so that a cell keeps poses reached from different directions).
-        let here = model(plan.effectors[0]);
-        let path = history[..lags.len()]
-            .iter()
-            .map(|p| (DVec3::from_array(p.map(f64::from)) - here) * cm);
-        let feature = plan
-            .feature_joints
-            .iter()
-            .map(|&j| model(j) * cm)
-            .chain(path)
-            .flat_map(|v| v.as_vec3().to_array())
-            .map(half_precision)
-            .collect();
-        let rotations = if light {
-            Vec::new()
-        } else {
-            (0..joints)
-                .map(|j| {
-                    if below_root[j] {
-                        rot[j].as_quat().to_array()
-                    } else {
-                        [0.0, 0.0, 0.0, 1.0]
-                    }
-                })
-                .collect()
-        };
-        let history = if light { Vec::new() } else { history };
-        // Light samples leave the root's height and tilt at rest: only the full read-back needs them.
-        let (root_height, root_tilt) = if light {
-            (0.0, [0.0, 0.0, 0.0, 1.0])
-        } else {
-            let sides = plan.heading_pair.map(|(l, r)| (world[l], world[r]));
-            let heading = heading_of(world_from_root.rotation, sides, up);
-            let tilt = (heading.conjugate() * world_from_root.rotation).normalize();
-            let height = world_from_root.translation.dot(up) - floor;
-            (height as f32, tilt.as_quat().to_array())
-        };
-        samples.push(PoseSample {
-            priority,
-            clip,
-            frame: f as u32,
-            cell,
-            root_height,
-            root_tilt,
-            rotations,
-            effectors,
-            history,
-            feature,
-        });
+        let mut sample = clip_frames.sample(f, spec.detail);
+        (sample.priority, sample.clip, sample.frame, sample.cell) =
+            (priority, clip, f as u32, cell);
+        samples.push(sample);
     }
     samples
 }
 
-/// World joint positions of every frame (frame-major) and the root's world transform per frame:
-/// all that sampling reads of other frames (history, floor), at under half the memory of whole
-/// transforms, which for a long clip is what sets a build's peak.
+/// A clip's frames as the map step reads them: world joint positions and root transforms of
+/// every frame (what sampling reads of other frames: history, floor), at under half the memory
+/// of whole transforms, which for a long clip is what sets a build's peak.
+struct ClipFrames<'a> {
+    motion: &'a Motion,
+    rig: &'a ClipRig,
+    positions: Vec<DVec3>,
+    roots: Vec<Transform>,
+    /// The clip's floor height along up, rig units.
+    floor: f64,
+    /// History lags, frames.
+    lags: Vec<usize>,
+}
+
+impl<'a> ClipFrames<'a> {
+    fn new(motion: &'a Motion, rig: &'a ClipRig, history_s: &[f64]) -> ClipFrames<'a> {
+        let root = motion.skeleton().roles().root;
+        let (positions, roots) = world_positions(motion, root);
+        let up = motion.skeleton().up().vector();
+        let floor = floor_height(&positions, motion.skeleton().len(), &rig.feet, up);
+        let dt = motion.frame_time();
+        let lags = history_s
+            .iter()
+            .map(|&s| ((s / dt).round() as usize).max(1))
+            .collect();
+        ClipFrames {
+            motion,
+            rig,
+            positions,
+            roots,
+            floor,
+            lags,
+        }
+    }
+
+    /// Where joint `j` was at frame `at`, seen from frame `f`'s root in the character frame, cm
+    /// at the build's body size.
+    fn character_space(&self, f: usize, at: usize, j: usize) -> DVec3 {
+        let joints = self.motion.skeleton().len();
+        let p = self.roots[f]
+            .inverse()
+            .point(self.positions[at * joints + j]);
+        self.rig.character.frame() * p * self.rig.scale
+    }
+
+    /// Frame `f` as a sample (its key, clip and cell left for the caller).
+    fn sample(&self, f: usize, detail: Detail) -> PoseSample {
+        let light = detail == Detail::Light;
+        let effector = |e: usize| self.character_space(f, f, self.rig.effectors[e]);
+        // Past effector positions seen from this frame's root: the path a solver has followed.
+        let history: Vec<DVec3> = (0..self.rig.effectors.len())
+            .flat_map(|e| {
+                let j = self.rig.effectors[e];
+                self.lags
+                    .iter()
+                    .map(move |&lag| self.character_space(f, f.saturating_sub(lag), j))
+            })
+            .collect();
+        // The feature k-means clusters on: the body's shape, and the first effector's recent path
+        // relative to where it is (so that a cell keeps poses reached from different directions).
+        let here = effector(0);
+        let feature = self
+            .rig
+            .feature
+            .iter()
+            .map(|&j| self.character_space(f, f, j))
+            .chain(history[..self.lags.len()].iter().map(|&p| p - here))
+            .flat_map(|v| v.as_vec3().to_array())
+            .map(half_precision)
+            .collect();
+        let mut sample = PoseSample {
+            priority: 0,
+            clip: 0,
+            frame: 0,
+            cell: [0; 3],
+            root_height: 0.0,
+            root_tilt: [0.0, 0.0, 0.0, 1.0],
+            rotations: Vec::new(),
+            effectors: Vec::new(),
+            history: Vec::new(),
+            feature,
+        };
+        // Light samples keep only what k-means needs: the full read-back fills in the rest.
+        if !light {
+            let c = &self.rig.character;
+            sample.rotations = c
+                .canonical(self.motion.frame_rotations(f))
+                .iter()
+                .map(|q| q.as_quat().to_array())
+                .collect();
+            sample.effectors = (0..self.rig.effectors.len())
+                .map(|e| effector(e).as_vec3().to_array())
+                .collect();
+            sample.history = history.iter().map(|p| p.as_vec3().to_array()).collect();
+            let (height, tilt) = self.root_placement(f);
+            (sample.root_height, sample.root_tilt) = (height as f32, tilt.as_quat().to_array());
+        }
+        sample
+    }
+
+    /// The root's height above the floor (cm at the body size) and the character frame's tilt
+    /// relative to the body's heading (canonical world axes).
+    fn root_placement(&self, f: usize) -> (f64, DQuat) {
+        let c = &self.rig.character;
+        let skeleton = self.motion.skeleton();
+        let world_from_root = self.roots[f];
+        let heading = c.heading(world_from_root.rotation);
+        let canonical = canonical_from_world(skeleton.up());
+        let tilt =
+            canonical * heading.conjugate() * world_from_root.rotation * c.frame().conjugate();
+        let up = skeleton.up().vector();
+        let height = (world_from_root.translation.dot(up) - self.floor) * self.rig.scale;
+        (height, tilt.normalize())
+    }
+}
+
+/// World joint positions of every frame (frame-major) and the root's world transform per frame.
 fn world_positions(motion: &Motion, root: usize) -> (Vec<DVec3>, Vec<Transform>) {
     let skeleton = motion.skeleton();
     let joints = skeleton.len();
@@ -282,15 +262,14 @@ fn world_positions(motion: &Motion, root: usize) -> (Vec<DVec3>, Vec<Transform>)
 }
 
 /// The clip's floor: a low percentile of its lowest foot point (robust to jumps).
-fn floor_height(world: &[DVec3], joints: usize, plan: &RigPlan, up: DVec3) -> f64 {
-    if plan.feet.is_empty() || world.is_empty() {
+fn floor_height(world: &[DVec3], joints: usize, feet: &[usize], up: DVec3) -> f64 {
+    if feet.is_empty() || world.is_empty() {
         return 0.0;
     }
     let mut lows: Vec<f64> = world
         .chunks(joints)
         .map(|frame| {
-            plan.feet
-                .iter()
+            feet.iter()
                 .map(|&j| frame[j].dot(up))
                 .fold(f64::INFINITY, f64::min)
         })

@@ -48,7 +48,7 @@ impl Solver {
 
     /// The importance kernel's radius (rig units) for `effectors` targets.
     fn kernel_radius(&self, effectors: usize) -> f64 {
-        let cm = self.db.skeleton().cm_per_unit();
+        let cm = self.skeleton().cm_per_unit();
         self.settings.radius_cm / cm * (effectors as f64).powf(RADIUS_GROWTH)
     }
 
@@ -56,10 +56,12 @@ impl Solver {
     /// nearest them.
     pub(super) fn retrieve(&mut self, targets: &[DVec3], radius: f64) {
         let out = &mut self.scratch.candidates;
-        if targets.len() == 1 && self.field.effectors[0] == 0 {
-            self.db.candidates(targets[0], radius, out);
+        if targets.len() == 1 {
+            self.field.grid.within(targets[0], radius, out);
             if out.is_empty() {
-                self.db.nearest_k(targets[0], self.settings.top_k, out);
+                self.field
+                    .grid
+                    .nearest_k(targets[0], self.settings.top_k, out);
             }
             return;
         }
@@ -88,7 +90,7 @@ impl Solver {
             .filter_map(|(arm, &e)| arm.map(|arm| arm.extension(frames, e)))
             .map(arm_singularity)
             .fold(0.0, f64::max);
-        let cm = self.db.skeleton().cm_per_unit();
+        let cm = self.skeleton().cm_per_unit();
         let params = ImportanceParams {
             radius,
             pose_sigma: self.settings.pose_sigma_cm / cm,
@@ -137,7 +139,7 @@ impl Solver {
         let Some((tilt, height)) = blended_root(&self.field, &self.scratch.weights) else {
             return;
         };
-        let up = self.db.skeleton().up().vector();
+        let up = self.skeleton().up().vector();
         let current_height = self.root_in_anchor.translation.dot(up);
         let new_tilt = toward(self.root_in_anchor.rotation, tilt, rate, max_angle);
         let new_height = current_height + (height - current_height) * rate;
@@ -154,7 +156,7 @@ impl Solver {
         let max_iterations = self.settings.max_iterations;
         self.fill_travel(budget, reach, false);
         let report = self.solve_reach(reach, max_iterations);
-        let cm = self.db.skeleton().cm_per_unit();
+        let cm = self.skeleton().cm_per_unit();
         if report.residual <= self.settings.catch_up_cm / cm {
             return report;
         }
@@ -198,7 +200,7 @@ impl Solver {
     }
 
     fn head_is_effector(&self) -> bool {
-        let head = self.db.skeleton().roles().head;
+        let head = self.skeleton().roles().head;
         head.is_some_and(|h| self.effectors.joints.contains(&h))
     }
 
@@ -222,7 +224,7 @@ impl Solver {
         let base = self.forward_anchor_space(single.reach.base);
         params.clamp_to_reach = true;
         params.max_error_step = single.reach.error_step();
-        let cm = self.db.skeleton().cm_per_unit();
+        let cm = self.skeleton().cm_per_unit();
         let (far, blend) = (self.settings.ik_gain_far, self.settings.ik_blend_cm / cm);
         let gain = |error: f64| 1.0 - (1.0 - far) * (error / blend).min(1.0);
         let target = self.scratch.local_targets[0];
@@ -270,9 +272,9 @@ impl Solver {
         targets.clear();
         targets.extend_from_slice(&self.scratch.local_targets);
         self.forward_anchor_space(0);
-        let up = self.db.skeleton().up().vector();
+        let up = self.skeleton().up().vector();
         let anchor = self.anchor;
-        let cm = self.db.skeleton().cm_per_unit();
+        let cm = self.skeleton().cm_per_unit();
         for foot in &mut self.feet {
             let frames = &self.scratch.frames;
             let context = FootContext {

@@ -8,15 +8,10 @@ use super::{Solution, Solver};
 impl Solver {
     pub(super) fn step_nearest(&mut self) -> Solution {
         let targets = self.root_space_targets();
-        let best = if targets.len() == 1 {
-            Some(self.db.nearest(targets[0]))
-        } else {
-            self.field.index.nearest(&targets)
-        };
-        let Some(best) = best else {
+        let Some(best) = self.field.index.nearest(&targets) else {
             return Solution::default();
         };
-        let stored = self.db.rotations(best.pose as usize);
+        let stored = self.field.stored_of(best.pose as usize);
         for &j in &self.field.moved {
             self.rotations[j] = stored[j].normalize();
         }

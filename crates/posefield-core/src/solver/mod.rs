@@ -9,7 +9,7 @@
 //! # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/arm_yup_cm.bvh");
 //! # let motion = bvh::read(path, &Default::default()).unwrap();
 //! # let mut builder = Builder::new(BuildSettings::default(), motion.skeleton()).unwrap();
-//! # builder.add(0, &motion, SourceClip { path: "a.bvh".into(), blake3: "00".repeat(32), frames: 3 }).unwrap();
+//! # builder.add(0, &motion, SourceClip::of("a.bvh", "00".repeat(32), &motion)).unwrap();
 //! let db = Arc::new(builder.finish().unwrap());
 //! let mut solver = Solver::new(db, SolverSettings::default()).unwrap();
 //! let hand = solver.effector_position();
@@ -42,11 +42,13 @@ pub use ik::{IkParams, IkReport};
 pub use root::{ground_of, RootInput};
 pub use settings::{Method, SolverSettings};
 
+use crate::character::Character;
 use crate::database::{Candidate, PoseDatabase};
 use crate::error::{Error, Result};
 use crate::field::importance::Weighted;
 use crate::field::FieldData;
 use crate::pose::{Pose, Transform};
+use crate::skeleton::Skeleton;
 use feet::Foot;
 use ik::tasks::{self, Body, RootFreedom, Task, TaskJoints, TaskScratch};
 use setup::{ApfJoints, ArmReach, Effectors, SingleChain};
@@ -76,6 +78,7 @@ pub struct Solution {
 /// Keeps the character's pose between steps and moves it toward targets.
 pub struct Solver {
     db: Arc<PoseDatabase>,
+    character: Arc<Character>,
     field: Arc<FieldData>,
     settings: SolverSettings,
     effectors: Effectors,
@@ -137,19 +140,35 @@ impl Solver {
         &self.db
     }
 
+    /// The character the solver animates.
+    pub fn character(&self) -> &Arc<Character> {
+        &self.character
+    }
+
+    /// The skeleton the solver moves: the character's compact body (joint 0 its root).
+    pub fn skeleton(&self) -> &Skeleton {
+        self.character.body().skeleton()
+    }
+
     /// The shared field data.
     pub fn field(&self) -> &Arc<FieldData> {
         &self.field
     }
 
-    /// The effector joints, in target order.
+    /// The effector joints (of the body), in target order.
     pub fn effectors(&self) -> &[usize] {
         &self.effectors.joints
     }
 
+    /// The effector joints of the character's rig, in target order.
+    pub fn effector_joints(&self) -> Vec<usize> {
+        let full = self.character.body().full_joints();
+        self.effectors.joints.iter().map(|&j| full[j]).collect()
+    }
+
     /// The IK chain of the first effector (without spine help).
     pub fn chain(&self) -> Chain {
-        let s = self.db.skeleton();
+        let s = self.skeleton();
         self.single
             .as_ref()
             .map(|single| single.arm.clone())
@@ -159,13 +178,13 @@ impl Solver {
             })
     }
 
-    /// Back to the neutral pose (or `pose`, a pose of the database's rig) and the default root.
+    /// Back to the neutral pose (or `pose`, a pose of the character's rig) and the default root.
     pub fn reset(&mut self, pose: Option<&Pose>) -> Result<()> {
+        let joints = self.character.skeleton().len();
         if let Some(pose) = pose {
-            if pose.len() != self.rotations.len() || !pose.is_valid() {
+            if pose.len() != joints || !pose.is_valid() {
                 return Err(Error::invalid(format!(
-                    "reset pose must have {} joints of unit rotations and finite values",
-                    self.rotations.len()
+                    "reset pose must have {joints} joints of unit rotations and finite values"
                 )));
             }
         }
@@ -176,8 +195,9 @@ impl Solver {
         self.rotations.clone_from(&self.neutral);
         self.feet.iter_mut().for_each(Foot::reset);
         if let Some(pose) = pose {
+            let full = self.character.body().full_joints();
             for &j in &self.field.moved {
-                self.rotations[j] = pose.rotations[j].normalize();
+                self.rotations[j] = pose.rotations[full[j]].normalize();
             }
         }
         Ok(())
@@ -243,13 +263,9 @@ impl Solver {
 
     /// The neutral pose's root in its heading frame.
     fn standing_root(&self) -> Transform {
-        let n = self.db.neutral();
-        let up = self.db.skeleton().up().vector();
-        root::root_in_ground(
-            self.db.arrays().root_tilts[n],
-            self.db.arrays().root_heights[n],
-            up,
-        )
+        let up = self.skeleton().up().vector();
+        let height = self.field.root_heights[self.db.neutral()];
+        root::root_in_ground(self.field.tilt_reference, height, up)
     }
 
     /// Keeps the world targets and refreshes their recent paths seen from the current root.
@@ -282,7 +298,7 @@ impl Solver {
     /// The IK's parameters from the settings, in rig units; the largest correction per iteration
     /// a tenth of the longest effector chain's reach.
     fn ik_params(&self) -> IkParams {
-        let cm = self.db.skeleton().cm_per_unit();
+        let cm = self.skeleton().cm_per_unit();
         IkParams {
             damping: self.settings.damping_cm / cm,
             tolerance: self.settings.tolerance_cm / cm,
@@ -322,9 +338,9 @@ impl Solver {
         freedom: RootFreedom,
         params: &IkParams,
     ) -> IkReport {
-        let up = self.db.skeleton().up().vector();
+        let up = self.skeleton().up().vector();
         let mut body = Body {
-            skeleton: self.db.skeleton(),
+            skeleton: self.character.body().skeleton(),
             below_root: &self.below_root,
             rotations: &mut self.rotations,
             translations: &self.translations,
@@ -364,7 +380,7 @@ impl Solver {
     fn measure(&mut self, targets: &[DVec3], solution: &mut Solution) {
         let world_from_root = self.world_from_root();
         self.root_forward_world(world_from_root);
-        let cm = self.db.skeleton().cm_per_unit();
+        let cm = self.skeleton().cm_per_unit();
         for (k, (&e, t)) in self.effectors.joints.iter().zip(targets).enumerate() {
             self.residuals_cm[k] = (self.scratch.frames[e].translation - *t).length() * cm;
         }
@@ -406,6 +422,18 @@ impl Solver {
         self.world_from_root()
     }
 
+    /// The character frame's world transform now (`x` the character's left, `y` up, `z`
+    /// forward, at the root).
+    pub fn world_from_character(&self) -> Transform {
+        self.character.world_from_character(self.world_from_root())
+    }
+
+    /// Where the solver's effectors are in every stored pose, in the root's space (rig units):
+    /// the reach volume the database shows, `poses × effectors`.
+    pub fn stored_effector_positions(&self) -> &[DVec3] {
+        &self.field.positions
+    }
+
     fn world_from_root(&self) -> Transform {
         self.anchor.mul(&self.root_in_anchor)
     }
@@ -415,35 +443,22 @@ impl Solver {
         &self.scratch.weights
     }
 
-    /// Local rotations with the root and above at identity: the pose in the root's space.
+    /// The body's local rotations (the root, joint 0, at identity): the pose in the root's space.
     pub fn root_space_rotations(&self) -> &[DQuat] {
         &self.rotations
     }
 
-    /// The current pose, with the root's local transform placing it in the world.
+    /// The current pose of the character's whole rig: the body's joints as solved, the root at
+    /// its place in the world, fingers and the like at the character's own pose, twist helpers a
+    /// share of their limb's twist.
     pub fn pose(&self) -> Pose {
-        let skeleton = self.db.skeleton();
-        let root = skeleton.roles().root;
-        let mut pose = Pose {
-            rotations: self.rotations.clone(),
-            translations: skeleton.offsets().to_vec(),
-        };
-        // Joints above the root keep their rest transform; the root's local transform is what
-        // puts it at world_from_root under them.
-        let mut above = vec![Transform::IDENTITY; skeleton.len()];
-        crate::pose::world_from_joints(
-            skeleton.parents(),
-            &pose.rotations,
-            &pose.translations,
-            &mut above,
-        );
-        let parent = skeleton
-            .parent(root)
-            .map_or(Transform::IDENTITY, |p| above[p]);
-        let local = parent.inverse().mul(&self.world_from_root());
-        pose.rotations[root] = local.rotation.normalize();
-        pose.translations[root] = local.translation;
-        pose
+        let (rotations, translations) = self
+            .character
+            .full_pose(&self.rotations, self.world_from_root());
+        Pose {
+            rotations,
+            translations,
+        }
     }
 }
 
@@ -455,7 +470,7 @@ struct BodyView<'a> {
 impl BodyView<'_> {
     fn forward(&self, frames: &mut [Transform]) {
         let s = self.s;
-        let skeleton = s.db.skeleton();
+        let skeleton = s.skeleton();
         let root = skeleton.roles().root;
         frames[root] = s.root_in_anchor;
         for &j in &s.below_root {

@@ -90,7 +90,7 @@ define_settings! {
             "apf: weight of the spine joints in the IK (0 keeps the IK on the arm); a small weight lets the torso lean in when the arm alone cannot reach.";
         max_chain_field_speed_deg_s: f64 = 180.0, "deg/s",
             "apf: largest rotation speed the field may give the IK chain's joints (the IK moves them too; this keeps the sum smooth).";
-        max_spine_ik_speed_deg_s: f64 = 120.0, "deg/s",
+        max_spine_ik_speed_deg_s: f64 = 400.0, "deg/s",
             "apf: largest rotation speed the IK may give the spine joints when they only help the arms.";
         max_ik_speed_deg_s: f64 = 540.0, "deg/s",
             "apf: largest rotation speed of any joint the IK moves, the field's pull included: a target moving faster than smooth motion allows is met a frame later rather than with a pop.";

@@ -4,6 +4,7 @@
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
 use super::settings::SolverSettings;
+use crate::character::Character;
 use crate::database::PoseDatabase;
 use crate::error::{Error, Result};
 use crate::pose::Transform;
@@ -69,36 +70,41 @@ pub struct Effectors {
     pub weights: Vec<f64>,
 }
 
-/// Resolves the settings' effectors against the database's.
-pub fn effectors(db: &PoseDatabase, settings: &SolverSettings) -> Result<Effectors> {
-    let skeleton = db.skeleton();
+/// Resolves the settings' effectors (joint names of the character, or role names) against the
+/// database's effector slots; the joints are the character body's.
+pub fn effectors(
+    db: &PoseDatabase,
+    character: &Character,
+    settings: &SolverSettings,
+) -> Result<Effectors> {
     let names: Vec<String> = if !settings.effectors.is_empty() {
         settings.effectors.clone()
     } else if let Some(name) = &settings.effector {
         vec![name.clone()]
     } else {
-        vec![skeleton.name(db.effectors()[0]).to_string()]
+        vec![db.effectors()[0].name()]
     };
     let mut joints = Vec::new();
     let mut slots = Vec::new();
     for name in &names {
-        let joint = skeleton.effector(name)?;
-        let slot = db.effectors().iter().position(|&e| e == joint).ok_or_else(|| {
-            let known: Vec<&str> = db.effectors().iter().map(|&j| skeleton.name(j)).collect();
+        let slot = character.effector_slot(name)?;
+        let index = db.effectors().iter().position(|&e| e == slot).ok_or_else(|| {
+            let known: Vec<String> = db.effectors().iter().map(|s| s.name()).collect();
             Error::invalid(format!(
-                "effector '{}' is not in this database; its effectors are: {} (build it with --effector)",
-                skeleton.name(joint),
+                "effector '{name}' ({}) is not in this database; its effectors are: {} (build it with --effector)",
+                slot.name(),
                 known.join(", ")
             ))
         })?;
+        let joint = character
+            .body()
+            .slot(slot)
+            .ok_or_else(|| Error::Rig(format!("the character has no {}", slot.name())))?;
         if joints.contains(&joint) {
-            return Err(Error::invalid(format!(
-                "effector '{}' is listed twice",
-                skeleton.name(joint)
-            )));
+            return Err(Error::invalid(format!("effector '{name}' is listed twice")));
         }
         joints.push(joint);
-        slots.push(slot);
+        slots.push(index);
     }
     let weights = if settings.effector_weights.is_empty() {
         vec![1.0; joints.len()]

@@ -1,0 +1,234 @@
+//! The protocol's figures of one tracked clip, frame by frame: errors against the clip, the
+//! motion's smoothness and the clip's own, and full-body figures (root, feet, floor).
+
+use glam::{DQuat, DVec3};
+
+use super::{ClipTrack, PLANTED_HEIGHT_CM, PLANTED_SPEED_CM_S, POP_DEG_PER_S, ROOT_FLIP_DEG};
+use crate::math::angle_between;
+use crate::motion::Motion;
+use crate::pose::{world_from_joints, Transform};
+use crate::roles::{Role, Side};
+use crate::solver::Solver;
+
+/// Which joints each figure looks at, as body joints (of the solver) and rig joints (of the
+/// clip).
+struct Joints {
+    /// (body joint, rig joint) of the protocol's body joints, and of the upper body.
+    body: Vec<(usize, usize)>,
+    upper: Vec<(usize, usize)>,
+    /// The body joints below the root whose rotation speed counts.
+    speed: Vec<(usize, usize)>,
+    /// The rig's effector joints.
+    effectors: Vec<usize>,
+    /// Per foot (left, right): (body joint, rig joint).
+    feet: Vec<Option<(usize, usize)>>,
+}
+
+impl Joints {
+    fn of(solver: &Solver, motion: &Motion) -> Joints {
+        let body = solver.character().body().full_joints();
+        let of_rig = |j: usize| body.iter().position(|&k| k == j);
+        let roles = motion.skeleton().roles();
+        let pair = |joints: Vec<usize>| -> Vec<(usize, usize)> {
+            joints
+                .into_iter()
+                .filter_map(|j| of_rig(j).map(|b| (b, j)))
+                .collect()
+        };
+        let body_joints = pair(roles.body_joints());
+        let speed = body_joints
+            .iter()
+            .copied()
+            .filter(|&(_, j)| j != roles.root)
+            .collect();
+        Joints {
+            upper: pair(roles.upper_body_joints()),
+            body: body_joints,
+            speed,
+            effectors: solver.effector_joints(),
+            feet: [Side::Left, Side::Right]
+                .iter()
+                .map(|&s| {
+                    roles
+                        .get(Role::Foot(s))
+                        .and_then(|j| of_rig(j).map(|b| (b, j)))
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Fills every per-frame figure of `track` (whose rotations and roots the solve recorded).
+pub(super) fn measure(
+    track: &mut ClipTrack,
+    solver: &Solver,
+    motion: &Motion,
+    world: &[Transform],
+    floor: f64,
+) {
+    let joints = Joints::of(solver, motion);
+    let skeleton = motion.skeleton();
+    let n = skeleton.len();
+    let body = solver.skeleton();
+    let b = body.len();
+    let root = skeleton.roles().root;
+    let up = skeleton.up().vector();
+    let cm = skeleton.cm_per_unit();
+    let full_body = solver.settings().full_body;
+    let mut translations = body.offsets().to_vec();
+    translations[0] = DVec3::ZERO;
+    let mut solved = vec![Transform::IDENTITY; b];
+    let lowest = super::clip_floor(motion);
+    let mut previous_feet: Vec<Option<DVec3>> = vec![None; joints.feet.len()];
+    for f in 0..motion.num_frames() {
+        let rotations = &track.rotations[f * b..(f + 1) * b];
+        world_from_joints(body.parents(), rotations, &translations, &mut solved);
+        let truth = &world[f * n..(f + 1) * n];
+        let ours_root = track.roots[f];
+        errors(track, &joints, &solved, truth, ours_root, root, cm);
+        track
+            .root_error_cm
+            .push((ours_root.translation - truth[root].translation).length() * cm);
+        let below = solved
+            .iter()
+            .map(|t| (floor - ours_root.point(t.translation).dot(up)) * cm)
+            .fold(0.0, f64::max);
+        track.below_floor_cm.push(below);
+        smoothness(track, &joints, motion, world, f, full_body);
+        for (k, foot) in joints.feet.iter().enumerate() {
+            let skate = foot.and_then(|(bf, rf)| {
+                let ours = ours_root.point(solved[bf].translation);
+                let planted =
+                    f > 0 && planted(world, n, f, rf, up, lowest, motion.frame_time(), cm);
+                let slide = previous_feet[k].filter(|_| planted).map(|before| {
+                    let d = ours - before;
+                    (d - up * d.dot(up)).length() * cm
+                });
+                previous_feet[k] = Some(ours);
+                slide
+            });
+            track.foot_skate_cm.push(skate.unwrap_or(f64::NAN));
+        }
+    }
+}
+
+/// Effector errors and MPJPE of frame `truth` (world transforms of the clip's joints).
+fn errors(
+    track: &mut ClipTrack,
+    joints: &Joints,
+    solved: &[Transform],
+    truth: &[Transform],
+    ours_root: Transform,
+    root: usize,
+    cm: f64,
+) {
+    let of_rig = |j: usize| joints.body.iter().find(|&&(_, r)| r == j).map(|&(b, _)| b);
+    for &e in &joints.effectors {
+        let ours = of_rig(e).map_or(DVec3::ZERO, |b| ours_root.point(solved[b].translation));
+        track
+            .effector_error_cm
+            .push((ours - truth[e].translation).length() * cm);
+    }
+    let true_from_world = truth[root].inverse();
+    let err = |&(b, r): &(usize, usize)| {
+        (solved[b].translation - true_from_world.point(truth[r].translation)).length() * cm
+    };
+    let mean = |set: &[(usize, usize)]| set.iter().map(err).sum::<f64>() / set.len().max(1) as f64;
+    track.mpjpe_cm.push(mean(&joints.body));
+    track.mpjpe_upper_cm.push(mean(&joints.upper));
+}
+
+/// Rotation speed, pops, acceleration and root flips at frame `f`, ours and the clip's.
+fn smoothness(
+    track: &mut ClipTrack,
+    joints: &Joints,
+    motion: &Motion,
+    world: &[Transform],
+    f: usize,
+    full_body: bool,
+) {
+    let b = track.rotations.len() / track.roots.len().max(1);
+    let n = motion.skeleton().len();
+    let root = motion.skeleton().roles().root;
+    let pop = POP_DEG_PER_S * motion.frame_time();
+    let ours = |g: usize| &track.rotations[g * b..(g + 1) * b];
+    let theirs = |g: usize| motion.frame_rotations(g);
+    let (mut speed, mut reference, mut flip) = (0.0, 0.0, false);
+    if f > 0 {
+        let step = |a: &[DQuat], c: &[DQuat], pick: fn(&(usize, usize)) -> usize| {
+            joints
+                .speed
+                .iter()
+                .map(|j| angle_between(a[pick(j)], c[pick(j)]).to_degrees())
+                .fold(0.0, f64::max)
+        };
+        speed = step(ours(f - 1), ours(f), |j| j.0);
+        reference = step(theirs(f - 1), theirs(f), |j| j.1);
+        let our_turn =
+            angle_between(track.roots[f - 1].rotation, track.roots[f].rotation).to_degrees();
+        let true_turn = angle_between(
+            world[(f - 1) * n + root].rotation,
+            world[f * n + root].rotation,
+        )
+        .to_degrees();
+        if full_body {
+            speed = f64::max(speed, our_turn);
+            reference = f64::max(reference, true_turn);
+        }
+        flip = our_turn > ROOT_FLIP_DEG && true_turn <= ROOT_FLIP_DEG;
+    }
+    track.rot_speed_deg.push(speed);
+    track.pops.push(speed > pop);
+    track.reference_rot_speed_deg.push(reference);
+    track.reference_pops.push(reference > pop);
+    track.root_flips.push(flip);
+    let (mut accel, mut reference_accel) = (0.0, 0.0);
+    if f >= 2 {
+        let upper = || joints.upper.iter();
+        accel = acceleration(ours(f - 2), ours(f - 1), ours(f), upper().map(|j| j.0));
+        reference_accel = acceleration(
+            theirs(f - 2),
+            theirs(f - 1),
+            theirs(f),
+            upper().map(|j| j.1),
+        );
+    }
+    track.accel_deg.push(accel);
+    track.reference_accel_deg.push(reference_accel);
+}
+
+/// The largest angular acceleration of `joints` over three consecutive frames' local rotations:
+/// the angle between the two frame-to-frame changes, degrees.
+pub fn acceleration(
+    a: &[DQuat],
+    b: &[DQuat],
+    c: &[DQuat],
+    joints: impl Iterator<Item = usize>,
+) -> f64 {
+    joints
+        .map(|j| {
+            let first = a[j].conjugate() * b[j];
+            let second = b[j].conjugate() * c[j];
+            angle_between(first, second).to_degrees()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Whether the clip's foot `j` is planted at frame `f`: slow along the floor, near it.
+#[allow(clippy::too_many_arguments)]
+fn planted(
+    world: &[Transform],
+    n: usize,
+    f: usize,
+    j: usize,
+    up: DVec3,
+    lowest: f64,
+    frame_time: f64,
+    cm: f64,
+) -> bool {
+    let now = world[f * n + j].translation;
+    let before = world[(f - 1) * n + j].translation;
+    let d = now - before;
+    (d - up * d.dot(up)).length() * cm <= PLANTED_SPEED_CM_S * frame_time
+        && (now.dot(up) - lowest) * cm <= PLANTED_HEIGHT_CM
+}

@@ -1,0 +1,152 @@
+//! The evaluation protocol's inner loop (docs/evaluation.md): track a clip's own effectors with a
+//! solver, frame by frame, and measure against the clip.
+//!
+//! Per clip and frame: the root is set to the clip's root (or, in full-body mode, only its point
+//! on the floor and its heading are given), the targets are the clip's effector positions, the
+//! solver carries its state over from the previous frame (starting from the neutral pose). The
+//! clip's own rig is the character (the database retargeted onto it). Poses are compared in the
+//! root's space. Pooling over clips is the caller's.
+
+mod measure;
+mod path;
+
+use std::time::Instant;
+
+use glam::{DQuat, DVec3};
+
+use crate::error::{Error, Result};
+use crate::motion::Motion;
+use crate::pose::{Space, Transform};
+use crate::roles::{LimbPart, Side};
+use crate::solver::{RootInput, Solver};
+
+pub use path::{track_path, PathTrack};
+
+/// A joint rotating faster than this pops (20° per frame at 30 fps).
+pub const POP_DEG_PER_S: f64 = 600.0;
+
+/// A root turning more than this in one frame has flipped, degrees.
+pub const ROOT_FLIP_DEG: f64 = 45.0;
+
+/// A true foot moving slower than this along the floor (cm/s) and this close to the floor (cm)
+/// is planted.
+pub const PLANTED_SPEED_CM_S: f64 = 30.0;
+/// See [`PLANTED_SPEED_CM_S`].
+pub const PLANTED_HEIGHT_CM: f64 = 12.0;
+
+/// Frames at a clip's start left out of the acceleration figures (the solver's first steps
+/// leave the neutral pose).
+pub const ACCEL_SKIP_FRAMES: usize = 10;
+
+/// Per-frame measurements of one method on one clip.
+#[derive(Clone, Debug, Default)]
+pub struct ClipTrack {
+    /// Effector to target after the frame's solve, cm: `frames × effectors`.
+    pub effector_error_cm: Vec<f64>,
+    /// Mean per-joint position error over the body joints, root space, cm.
+    pub mpjpe_cm: Vec<f64>,
+    /// The same over the upper body.
+    pub mpjpe_upper_cm: Vec<f64>,
+    /// Largest rotation change of any joint since the previous frame, degrees (0 at frame 0).
+    pub rot_speed_deg: Vec<f64>,
+    /// Frames where some joint rotated faster than [`POP_DEG_PER_S`].
+    pub pops: Vec<bool>,
+    /// Largest upper-body joint angular acceleration (the angle between consecutive frame-to-frame
+    /// local rotation changes), degrees per frame² (0 for the first two frames).
+    pub accel_deg: Vec<f64>,
+    /// The clip's own rotation speed per frame, degrees.
+    pub reference_rot_speed_deg: Vec<f64>,
+    /// The clip's own pops.
+    pub reference_pops: Vec<bool>,
+    /// The clip's own upper-body acceleration.
+    pub reference_accel_deg: Vec<f64>,
+    /// Wall time of each frame's solve, microseconds.
+    pub step_us: Vec<f64>,
+    /// Distance between the solved and the true root, cm (0 when the root is given).
+    pub root_error_cm: Vec<f64>,
+    /// Frames where the solved root turned more than [`ROOT_FLIP_DEG`] and the true one did not.
+    pub root_flips: Vec<bool>,
+    /// Per frame and foot (left, right): how far our foot slid along the floor since the
+    /// previous frame, cm, where the true foot is planted; NaN where it is not.
+    pub foot_skate_cm: Vec<f64>,
+    /// Per frame, the lowest point of the solved body (any joint) below the clip's floor, cm
+    /// (0 when nothing is below it).
+    pub below_floor_cm: Vec<f64>,
+    /// The solved body local rotations (root space), `frames × body joints`.
+    pub rotations: Vec<DQuat>,
+    /// The solved roots (world).
+    pub roots: Vec<Transform>,
+}
+
+/// The clip's floor along its up axis, rig units: its feet's low point (a low percentile,
+/// robust to glitches); 0 for a rig without feet.
+pub fn clip_floor(motion: &Motion) -> f64 {
+    let s = motion.skeleton();
+    let roles = s.roles();
+    let feet: Vec<usize> = [Side::Left, Side::Right]
+        .into_iter()
+        .flat_map(|side| [LimbPart::Foot, LimbPart::Toe].map(|p| roles.limb(side).get(p)))
+        .flatten()
+        .collect();
+    let up = s.up().vector();
+    let world = motion.positions(Space::World);
+    let mut lows: Vec<f64> = world
+        .chunks(s.len())
+        .filter_map(|frame| feet.iter().map(|&j| frame[j].dot(up)).reduce(f64::min))
+        .collect();
+    if lows.is_empty() {
+        return 0.0;
+    }
+    lows.sort_by(f64::total_cmp);
+    lows[lows.len() / 20]
+}
+
+/// Runs the protocol on `motion` (a clip of the solver's character) for the solver's
+/// effectors. In full-body mode the root's point on the floor (at the solver's `floor_cm`) and
+/// its heading are given; otherwise the whole root.
+pub fn track_clip(solver: &mut Solver, motion: &Motion, label: &str) -> Result<ClipTrack> {
+    let character = solver.character().clone();
+    if !motion.skeleton().same_rig(character.skeleton()) {
+        return Err(Error::Mismatch(format!(
+            "{label}: another rig (rig {}) than the solver's character (rig {}); make the clip's \
+             own rig the character",
+            motion.skeleton().rig_id(),
+            character.skeleton().rig_id()
+        )));
+    }
+    let skeleton = motion.skeleton();
+    let effectors = solver.effector_joints();
+    let full_body = solver.settings().full_body;
+    let (root, joints) = (skeleton.roles().root, skeleton.len());
+    let up = skeleton.up().vector();
+    let floor = solver.settings().floor_cm / skeleton.cm_per_unit();
+    let world = motion.transforms(Space::World);
+    solver.reset(None)?;
+    let mut track = ClipTrack::default();
+    let mut targets = vec![DVec3::ZERO; effectors.len()];
+    for f in 0..motion.num_frames() {
+        let frame = &world[f * joints..(f + 1) * joints];
+        for (t, &e) in targets.iter_mut().zip(&effectors) {
+            *t = frame[e].translation;
+        }
+        let input = if full_body {
+            let p = frame[root].translation;
+            let on_floor = p - up * (p.dot(up) - floor);
+            RootInput::Ground(Transform::new(
+                character.heading(frame[root].rotation),
+                on_floor,
+            ))
+        } else {
+            RootInput::Given(frame[root])
+        };
+        let start = Instant::now();
+        solver.step_many(&targets, input)?;
+        track.step_us.push(start.elapsed().as_secs_f64() * 1e6);
+        track
+            .rotations
+            .extend_from_slice(solver.root_space_rotations());
+        track.roots.push(solver.root());
+    }
+    measure::measure(&mut track, solver, motion, &world, floor);
+    Ok(track)
+}

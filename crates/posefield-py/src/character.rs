@@ -1,0 +1,46 @@
+//! The `character=` argument: a skeleton, a motion or a file, as a core `Character`.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use posefield_core::character::Character;
+use posefield_core::io::bvh;
+use posefield_core::PoseDatabase;
+use pyo3::prelude::*;
+
+use crate::errors::{IntoPy, InvalidInputError};
+use crate::motion::{PyMotion, PySkeleton};
+
+/// The character to animate: the database's own (None), a `Skeleton`, a `Motion` (its first
+/// frame gives the joints no database moves their pose) or a path to a BVH file.
+pub fn character_from(
+    py: Python<'_>,
+    db: &PoseDatabase,
+    character: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Arc<Character>> {
+    let Some(value) = character.filter(|c| !c.is_none()) else {
+        return Ok(Arc::new(db.character().clone()));
+    };
+    if let Ok(skeleton) = value.cast::<PySkeleton>() {
+        let skeleton = skeleton.borrow().inner.clone();
+        return Ok(Arc::new(Character::new(skeleton).py_err()?));
+    }
+    let motion = if let Ok(motion) = value.cast::<PyMotion>() {
+        motion.borrow().inner.clone()
+    } else if let Ok(path) = value.extract::<PathBuf>() {
+        py.detach(|| bvh::read(&path, &Default::default()))
+            .py_err()?
+    } else {
+        return Err(InvalidInputError::new_err(format!(
+            "character must be a Skeleton, a Motion or a path to a BVH file, got {}",
+            value.get_type().name()?
+        )));
+    };
+    let character = Character::new(motion.skeleton().clone()).py_err()?;
+    if motion.num_frames() == 0 {
+        return Ok(Arc::new(character));
+    }
+    Ok(Arc::new(
+        character.with_base_pose(&motion.pose(0)).py_err()?,
+    ))
+}
