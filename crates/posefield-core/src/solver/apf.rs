@@ -4,8 +4,7 @@
 
 use glam::DVec3;
 
-use super::feet::FootContext;
-use super::ik::tasks::{RootFreedom, Task};
+use super::ik::tasks::RootFreedom;
 use super::ik::{IkParams, IkReport};
 use super::limits::SpeedBudget;
 use super::{Solution, Solver, RADIUS_GROWTH};
@@ -18,14 +17,26 @@ use crate::pose::Transform;
 enum Reach {
     /// One effector, the root given: its chain, extended by the spine.
     Single,
-    /// Several effectors, or the root solved (`true`): one stacked solve.
-    Stacked(bool),
+    /// Several effectors, or the root solved: one stacked solve.
+    Stacked(RootMode),
+}
+
+/// What of the root a stacked solve moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum RootMode {
+    /// The root is given.
+    Fixed,
+    /// Full body: its height and tilt.
+    Free,
+    /// Full body, the height settled (by the legs or the floor): the tilt only.
+    Tilt,
 }
 
 impl Solver {
     pub(super) fn step_apf(&mut self, solve_root: bool) -> Solution {
         let budget = SpeedBudget::new(&self.settings, self.fresh);
         self.scratch.previous.clone_from(&self.rotations);
+        self.scratch.previous_root = self.root_in_anchor;
         let targets = self.root_space_targets();
         let radius = self.kernel_radius(targets.len());
         self.retrieve(&targets, radius);
@@ -35,10 +46,17 @@ impl Solver {
             Some(_) => Reach::Single,
             None => {
                 self.stack_tasks();
-                Reach::Stacked(solve_root)
+                Reach::Stacked(if solve_root {
+                    RootMode::Free
+                } else {
+                    RootMode::Fixed
+                })
             }
         };
-        let report = self.reach(&budget, reach);
+        let mut report = self.reach(&budget, reach);
+        if solve_root && !self.feet.is_empty() {
+            report = self.carry_body(&budget, report);
+        }
         Solution {
             iterations: report.iterations,
             candidates: self.scratch.weights.len(),
@@ -130,7 +148,7 @@ impl Solver {
             |j| mask[j],
         );
         if solve_root {
-            self.pull_root(budget.rate, budget.field);
+            self.pull_root(budget.root_rate, budget.field);
         }
     }
 
@@ -210,7 +228,7 @@ impl Solver {
         params.max_iterations = iterations;
         match reach {
             Reach::Single => self.solve_single(params),
-            Reach::Stacked(solve_root) => self.solve_stacked(solve_root, params),
+            Reach::Stacked(root) => self.solve_stacked(root, params),
         }
     }
 
@@ -238,19 +256,22 @@ impl Solver {
 
     /// Several effectors (and planted feet, and the root in full-body mode): one stacked solve
     /// of the step's tasks ([`Solver::stack_tasks`]).
-    fn solve_stacked(&mut self, solve_root: bool, params: IkParams) -> IkReport {
+    fn solve_stacked(&mut self, root: RootMode, params: IkParams) -> IkReport {
         // A slide moves an effector one unit per unit, a joint about a lever's length per radian:
         // the height weight is scaled by a reach squared so that the two compare whatever the
         // rig's units.
         let lever = 10.0 * self.error_step;
-        let freedom = if solve_root {
-            RootFreedom {
-                height: self.settings.root_height_weight * lever * lever,
+        let freedom = match root {
+            RootMode::Fixed => RootFreedom::default(),
+            RootMode::Free | RootMode::Tilt => RootFreedom {
+                height: if root == RootMode::Free {
+                    self.settings.root_height_weight * lever * lever
+                } else {
+                    0.0
+                },
                 tilt: self.settings.root_tilt_weight,
                 heading: false,
-            }
-        } else {
-            RootFreedom::default()
+            },
         };
         let joints = std::mem::take(&mut self.apf_joints.task);
         let travel = std::mem::take(&mut self.scratch.travel);
@@ -260,37 +281,128 @@ impl Solver {
         self.apf_joints.task = joints;
         self.scratch.travel = travel;
         self.scratch.stack = (tasks, targets);
+        if root != RootMode::Fixed {
+            self.limit_root_speed();
+        }
         report
     }
 
-    /// The step's stacked tasks and targets into `scratch.stack`, once per step: the effectors',
-    /// then one per free foot (where it is planted, or where its step has got to).
+    /// Full body: the root no lower than the library's deepest crouch goes (a body does not sit
+    /// on its heels to reach); returns how far it went up.
+    fn keep_root_above_crouch(&mut self) -> f64 {
+        let up = self.skeleton().up().vector();
+        let height = self.root_in_anchor.translation.dot(up);
+        let lift = (self.lowest_root - height).max(0.0);
+        self.root_in_anchor.translation += up * lift;
+        lift
+    }
+
+    /// Full body: the root moves no faster than a body does (its height, and its tilt within the
+    /// hard joint speed limit), whatever the IK asked of it this step.
+    fn limit_root_speed(&mut self) {
+        if self.fresh {
+            return;
+        }
+        let dt = self.settings.frame_time_s;
+        let cm = self.skeleton().cm_per_unit();
+        let (from, to) = (self.scratch.previous_root, self.root_in_anchor);
+        let moved = to.translation - from.translation;
+        let most = ROOT_SPEED_CM_S * dt / cm;
+        if moved.length() > most {
+            self.root_in_anchor.translation = from.translation + moved * (most / moved.length());
+        }
+        let turn = (self.settings.max_joint_speed_deg_s * dt).to_radians();
+        let turned = crate::math::angle_between(from.rotation, to.rotation);
+        if turned > turn {
+            self.root_in_anchor.rotation =
+                from.rotation.slerp(to.rotation, turn / turned).normalize();
+        }
+    }
+
+    /// The step's stacked tasks and targets into `scratch.stack`, once per step: the effectors'
+    /// (in full-body mode, no effector below the floor).
     fn stack_tasks(&mut self) {
         let (mut tasks, mut targets) = std::mem::take(&mut self.scratch.stack);
         tasks.clear();
         tasks.extend(self.effector_tasks());
         targets.clear();
         targets.extend_from_slice(&self.scratch.local_targets);
-        self.forward_anchor_space(0);
-        let up = self.skeleton().up().vector();
-        let anchor = self.anchor;
-        let cm = self.skeleton().cm_per_unit();
-        for foot in &mut self.feet {
-            let frames = &self.scratch.frames;
-            let context = FootContext {
-                desired: anchor.point(frames[foot.chain.effector].translation),
-                hip: anchor.point(frames[foot.chain.joints[0]].translation),
-                up,
-                step_distance: self.settings.step_distance_cm / cm,
-                speed: self.settings.step_speed_cm_s / cm,
-                dt: self.settings.frame_time_s,
-            };
-            tasks.push(Task {
-                effector: foot.chain.effector,
-                weight: self.settings.planted_foot_weight,
-            });
-            targets.push(anchor.inverse().point(foot.target(&context)));
+        if self.settings.full_body {
+            let up = self.skeleton().up().vector();
+            let lowest = FLOOR_MARGIN_CM / self.skeleton().cm_per_unit();
+            for t in &mut targets {
+                *t += up * (lowest - t.dot(up)).max(0.0);
+            }
         }
         self.scratch.stack = (tasks, targets);
     }
+
+    /// Full body, after the upper body's solve: the free feet step or stay, the root comes down
+    /// where a planted foot could not be reached and up where a knee would go below the floor
+    /// (the upper body then solved again with the root's height settled), and the legs are placed
+    /// on their footings.
+    fn carry_body(&mut self, budget: &SpeedBudget, report: IkReport) -> IkReport {
+        let mut footings = self.footings();
+        let mut report = report;
+        let lowered = self.keep_feet_in_reach(&mut footings);
+        let lifted = self.keep_root_above_crouch();
+        self.place_legs(&footings, budget.hard);
+        let raised = self.keep_knees_above_floor(&footings, budget.hard) + lifted;
+        if lowered > 0.0 || raised > 0.0 {
+            let reach = Reach::Stacked(RootMode::Tilt);
+            report = self.reach(budget, reach);
+            self.place_legs(&footings, budget.hard);
+        }
+        if self.push_above_floor() {
+            report = self.reach(budget, Reach::Stacked(RootMode::Tilt));
+            self.stack_tasks();
+            self.place_legs(&footings, budget.hard);
+        }
+        report
+    }
+
+    /// Where an IK joint (an elbow reaching low, far) went below the floor: a task per such joint
+    /// holding it on the floor joins the step's tasks (an active set), for one more solve. True
+    /// when there are any.
+    fn push_above_floor(&mut self) -> bool {
+        self.forward_anchor_space(0);
+        let up = self.skeleton().up().vector();
+        let floor = FLOOR_MARGIN_CM / self.skeleton().cm_per_unit();
+        let frames = &self.scratch.frames;
+        let below: Vec<(usize, f64)> = self
+            .apf_joints
+            .task
+            .joints
+            .iter()
+            .copied()
+            .chain(self.effectors.joints.iter().copied())
+            .filter(|&j| frames[j].translation.dot(up) < floor)
+            .map(|j| (j, floor - frames[j].translation.dot(up)))
+            .collect();
+        if below.is_empty() {
+            return false;
+        }
+        let (tasks, targets) = &mut self.scratch.stack;
+        // Each joint's target is where it is, raised by as much as it is below the floor (an
+        // effector's own target raised likewise): the solve lifts it clear.
+        for (j, depth) in below {
+            if let Some(at) = tasks.iter().position(|t| t.effector == j) {
+                targets[at] += up * depth;
+            } else {
+                let p = self.scratch.frames[j].translation;
+                tasks.push(crate::solver::ik::tasks::Task {
+                    effector: j,
+                    weight: 1.0,
+                });
+                targets.push(p + up * (2.0 * depth));
+            }
+        }
+        true
+    }
 }
+
+/// Full body: the root's height changes no faster than this, cm/s (a quick crouch or rise).
+const ROOT_SPEED_CM_S: f64 = 150.0;
+
+/// Full body: effector targets stay at least this far above the floor, cm.
+const FLOOR_MARGIN_CM: f64 = 1.0;

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
-use super::feet::Foot;
+use super::feet::{Foot, Footing};
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
 use super::setup::{self, ApfJoints, ArmReach, Effectors, SingleChain};
@@ -16,7 +16,7 @@ use crate::character::{Character, Slot};
 use crate::database::PoseDatabase;
 use crate::error::{Error, Result};
 use crate::field::FieldData;
-use crate::pose::Transform;
+use crate::pose::{world_from_joints, Transform};
 use crate::roles::LimbPart;
 use crate::settings::Settings;
 use crate::skeleton::Skeleton;
@@ -90,6 +90,10 @@ impl Solver {
             .collect();
         let (default_anchor, default_root_in_anchor) =
             default_root(&db, &field, skeleton, &settings);
+        let up = skeleton.up().vector();
+        let standing =
+            root::root_in_ground(field.tilt_reference, field.root_heights[db.neutral()], up);
+        let stance = stance(skeleton, &neutral, standing, &ik.feet);
         Ok(Solver {
             rotations: neutral.clone(),
             neutral,
@@ -111,6 +115,14 @@ impl Solver {
             apf_joints: ik.apf_joints,
             dls_joints: ik.dls_joints,
             feet: ik.feet,
+            stance,
+            lowest_root: field
+                .root_heights
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min),
+            ground_velocity: DVec3::ZERO,
+            last_ground: None,
             ik_mask: ik.ik_mask,
             error_step: ik.error_step,
             arm_reach,
@@ -148,17 +160,16 @@ impl IkSetup {
             .iter()
             .map(|c| setup::spine_extended(skeleton, c, settings.spine_ik_weight))
             .collect();
+        // Free feet are carried by their own legs' IK after the upper body's (see legs.rs).
         let feet: Vec<Foot> = if settings.full_body {
             setup::free_feet(skeleton, &effectors.joints)
                 .into_iter()
-                .map(Foot::new)
+                .map(|(chain, toe)| Foot::new(chain, toe))
                 .collect()
         } else {
             Vec::new()
         };
-        let mut apf_chains = extended.clone();
-        apf_chains.extend(feet.iter().map(|f| f.chain.clone()));
-        let apf_joints = setup::union_joints(skeleton, &apf_chains);
+        let apf_joints = setup::union_joints(skeleton, &extended);
         let dls_joints = setup::union_joints(skeleton, &chains).task;
         let single = (effectors.joints.len() == 1 && !settings.full_body).then(|| SingleChain {
             arm: chains[0].clone(),
@@ -168,8 +179,20 @@ impl IkSetup {
             Some(single) => &single.reach.joints,
             None => &apf_joints.task.joints,
         };
+        // The legs the feet's IK carries count as IK joints too: the field turns them as slowly.
+        let legs: Vec<usize> = feet
+            .iter()
+            .flat_map(|f| {
+                f.chain
+                    .joints
+                    .iter()
+                    .copied()
+                    .chain([f.chain.effector])
+                    .chain(f.toe)
+            })
+            .collect();
         let ik_mask = (0..skeleton.len())
-            .map(|j| ik_joints.contains(&j))
+            .map(|j| ik_joints.contains(&j) || legs.contains(&j))
             .collect();
         let error_step = 0.1 * chains.iter().map(|c| c.reach).fold(1e-9, f64::max);
         Ok(IkSetup {
@@ -182,6 +205,39 @@ impl IkSetup {
         })
     }
 }
+
+/// Where each free foot stands (anchor space, the body standing at `standing`): under its hip,
+/// a little outward, at the neutral pose's ankle height, the foot turned as in the neutral pose.
+/// The footing a step goes to, turned and moved with the body.
+fn stance(
+    skeleton: &Skeleton,
+    neutral: &[DQuat],
+    standing: Transform,
+    feet: &[Foot],
+) -> Vec<Footing> {
+    let mut frames = vec![Transform::IDENTITY; skeleton.len()];
+    let mut translations = skeleton.offsets().to_vec();
+    translations[0] = DVec3::ZERO;
+    world_from_joints(skeleton.parents(), neutral, &translations, &mut frames);
+    let at = |j: usize| standing.mul(&frames[j]);
+    let up = skeleton.up().vector();
+    let centre = standing.translation - up * standing.translation.dot(up);
+    feet.iter()
+        .map(|f| {
+            let (hip, foot) = (at(f.chain.joints[0]), at(f.chain.effector));
+            let under_hip = hip.translation - up * hip.translation.dot(up);
+            let outward = (under_hip - centre) * STANCE_OUTWARD;
+            Footing {
+                position: under_hip + outward + up * foot.translation.dot(up),
+                foot: foot.rotation,
+                toe: f.toe.map_or(foot.rotation, |t| at(t).rotation),
+            }
+        })
+        .collect()
+}
+
+/// A stance puts each foot this share of its hip's sideways offset further out.
+const STANCE_OUTWARD: f64 = 0.2;
 
 /// The anchor and the root in it a solver starts from: standing at the neutral pose's height and
 /// tilt on the floor (full-body mode solves them from there), or that root given.

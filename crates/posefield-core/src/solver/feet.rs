@@ -1,40 +1,84 @@
-//! Feet that are not effectors in full-body mode: planted where they stand, so the body moves
-//! over them (a crouch bends the knees instead of sinking the feet). A foot steps only when the
-//! hip has moved too far from it (along the floor, or beyond the leg's reach): it then walks to
-//! where the candidates place it under the hip, along a low arc at a bounded speed, and plants
-//! again on the floor it left.
+//! Feet that are not effectors in full-body mode: planted where they stand (position and
+//! orientation, sole on the floor), so the body moves over them. A foot steps when the body has
+//! moved or turned away from it, or its leg can no longer reach it: to where the body's stance
+//! puts it (ahead of a moving body), along a low arc, in a bounded time at a bounded speed, one
+//! foot at a time, and plants again on the floor.
+//!
+//! Everything here is in world space, so that a planted foot stays put whatever the root does.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use super::ik::chain::Chain;
 
-/// Highest point of a step's arc, as a fraction of the step's length.
-const STEP_LIFT: f64 = 0.2;
+/// Highest point of a step's arc, as a fraction of the step's length (and at most a tenth of
+/// the leg).
+const STEP_LIFT: f64 = 0.25;
+/// A step takes at least this long, seconds (people's swing phase is 0.3 to 0.4 s).
+const MIN_STEP_S: f64 = 0.35;
+/// A planted foot steps when the body has turned this far from it, radians.
+const TURN_TO_STEP: f64 = 0.6;
+/// A planted foot steps when its leg would have to stretch beyond this share of its length.
+const REACH_TO_STEP: f64 = 0.97;
+/// A moving body puts its next foothold this share of a step's time ahead of where it is now.
+const LEAD: f64 = 0.5;
+
+/// Where a foot is held: the ankle's position and the foot's and toe's orientations (world).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Footing {
+    /// The ankle (the foot joint).
+    pub position: DVec3,
+    /// The foot joint's world rotation.
+    pub foot: DQuat,
+    /// The toe joint's world rotation (the foot's, where the leg has no toe).
+    pub toe: DQuat,
+}
+
+impl Footing {
+    fn lerp(&self, to: &Footing, s: f64) -> Footing {
+        Footing {
+            position: self.position.lerp(to.position, s),
+            foot: self.foot.slerp(to.foot, s).normalize(),
+            toe: self.toe.slerp(to.toe, s).normalize(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Step {
+    from: Footing,
+    to: Footing,
+    /// Seconds taken so far, and in all.
+    done: f64,
+    duration: f64,
+}
 
 /// One free foot's state.
 #[derive(Clone, Debug)]
 pub struct Foot {
     /// The leg, thigh to foot.
     pub chain: Chain,
-    /// Where the foot is planted (world), if it is.
-    pub anchor: Option<DVec3>,
-    /// A step under way: from, to, and how far along (0 to 1).
-    step: Option<(DVec3, DVec3, f64)>,
+    /// The toe joint, where the leg has one.
+    pub toe: Option<usize>,
+    /// Where the foot is planted, if it is.
+    planted: Option<Footing>,
+    step: Option<Step>,
 }
 
-/// What a foot needs to know each step (world space).
+/// What the feet need to know each step (world space).
 pub struct FootContext {
-    /// Where the candidates would put the foot.
-    pub desired: DVec3,
+    /// Where the body's stance would put this foot now.
+    pub stance: Footing,
+    /// How fast the body moves along the floor (world units per second).
+    pub velocity: DVec3,
     /// The hip (the leg's first joint).
     pub hip: DVec3,
     /// The up axis.
     pub up: DVec3,
-    /// Along-floor distance from hip to foot beyond which a step is taken.
+    /// Along-floor distance from the stance beyond which a planted foot steps.
     pub step_distance: f64,
-    /// Step speed (rig units per second) and frame time.
+    /// Step speed at most (world units per second).
     pub speed: f64,
-    /// Seconds per step.
+    /// Seconds per solver step.
     pub dt: f64,
 }
 
@@ -44,47 +88,119 @@ fn along_floor(v: DVec3, up: DVec3) -> DVec3 {
 
 impl Foot {
     /// A foot that plants where it stands on the first step.
-    pub fn new(chain: Chain) -> Foot {
+    pub fn new(chain: Chain, toe: Option<usize>) -> Foot {
         Foot {
             chain,
-            anchor: None,
+            toe,
+            planted: None,
             step: None,
         }
     }
 
     /// Forgets where it was.
     pub fn reset(&mut self) {
-        self.anchor = None;
+        self.planted = None;
         self.step = None;
     }
 
-    /// Where the IK should hold the foot this step.
-    pub fn target(&mut self, c: &FootContext) -> DVec3 {
-        let anchor = *self.anchor.get_or_insert(c.desired);
-        if self.step.is_none() {
-            let far = along_floor(anchor - c.hip, c.up).length() > c.step_distance;
-            let out_of_reach = (anchor - c.hip).length() > 0.98 * self.chain.reach;
-            if !(far || out_of_reach) {
-                return anchor;
-            }
-            // Step to where the candidates put the foot relative to the hip, on the same floor.
-            let goal = c.hip + along_floor(c.desired - c.hip, c.up);
-            let goal = goal + c.up * (anchor.dot(c.up) - goal.dot(c.up));
-            self.step = Some((anchor, goal, 0.0));
-        }
-        let Some((from, to, done)) = self.step else {
-            return anchor;
+    /// True while the foot is on its way to a new foothold.
+    pub fn stepping(&self) -> bool {
+        self.step.is_some()
+    }
+
+    /// True when the planted foot should step (the body moved or turned away, or the leg cannot
+    /// reach it).
+    pub fn wants_to_step(&self, c: &FootContext) -> bool {
+        let Some(planted) = self.planted else {
+            return false;
         };
-        let length = (to - from).length().max(1e-9);
-        let done = (done + c.speed * c.dt / length).min(1.0);
-        let lift = c.up * (STEP_LIFT * length * (std::f64::consts::PI * done).sin());
-        let at = from.lerp(to, done) + lift;
-        if done >= 1.0 {
-            self.anchor = Some(to);
+        if self.step.is_some() {
+            return false;
+        }
+        let moved =
+            along_floor(c.stance.position - planted.position, c.up).length() > c.step_distance;
+        let turned = planted.foot.angle_between(c.stance.foot) > TURN_TO_STEP;
+        let stretched = (planted.position - c.hip).length() > REACH_TO_STEP * self.chain.reach;
+        moved || turned || stretched
+    }
+
+    /// True when the leg cannot reach its planted foot at all: it must step now, whatever the
+    /// other foot does.
+    pub fn cannot_reach(&self, c: &FootContext) -> bool {
+        self.planted
+            .is_some_and(|p| (p.position - c.hip).length() > self.chain.reach)
+    }
+
+    /// Starts a step toward where the stance will be by the time it lands (on the floor the foot
+    /// left).
+    pub fn start_step(&mut self, c: &FootContext) {
+        let Some(from) = self.planted else {
+            return;
+        };
+        let flat_velocity = along_floor(c.velocity, c.up);
+        let guess = (along_floor(c.stance.position - from.position, c.up).length() / c.speed)
+            .max(MIN_STEP_S);
+        let mut to = c.stance;
+        to.position += flat_velocity * guess * (1.0 + LEAD);
+        to.position += c.up * (from.position.dot(c.up) - to.position.dot(c.up));
+        let length = (to.position - from.position).length();
+        let duration = (length / c.speed).max(MIN_STEP_S);
+        self.step = Some(Step {
+            from,
+            to,
+            done: 0.0,
+            duration,
+        });
+    }
+
+    /// Where the foot is held this step: planted (on the first call, where the body's stance
+    /// puts it), or along its step's arc.
+    pub fn footing(&mut self, c: &FootContext) -> Footing {
+        let planted = *self.planted.get_or_insert(c.stance);
+        let Some(mut step) = self.step else {
+            return planted;
+        };
+        step.done = (step.done + c.dt).min(step.duration);
+        let t = step.done / step.duration;
+        let s = t * t * (3.0 - 2.0 * t);
+        let length = (step.to.position - step.from.position).length();
+        let lift = (STEP_LIFT * length).min(0.1 * self.chain.reach);
+        let mut at = step.from.lerp(&step.to, s);
+        at.position += c.up * (lift * 4.0 * s * (1.0 - s));
+        if t >= 1.0 {
+            self.planted = Some(step.to);
             self.step = None;
         } else {
-            self.step = Some((from, to, done));
+            self.step = Some(step);
         }
         at
     }
+}
+
+/// Which free feet start a step this frame: a foot that cannot reach always; otherwise the one
+/// that most wants to, while no other is stepping (feet alternate).
+pub fn choose_steps(feet: &[Foot], contexts: &[FootContext]) -> Vec<bool> {
+    let mut start: Vec<bool> = feet
+        .iter()
+        .zip(contexts)
+        .map(|(f, c)| f.cannot_reach(c) && !f.stepping())
+        .collect();
+    if feet.iter().any(Foot::stepping) || start.iter().any(|&s| s) {
+        return start;
+    }
+    let distance = |f: &Foot, c: &FootContext| {
+        f.planted.map_or(0.0, |p| {
+            along_floor(c.stance.position - p.position, c.up).length()
+        })
+    };
+    let wanting = feet
+        .iter()
+        .zip(contexts)
+        .enumerate()
+        .filter(|(_, (f, c))| f.wants_to_step(c))
+        .max_by(|a, b| distance(a.1 .0, a.1 .1).total_cmp(&distance(b.1 .0, b.1 .1)));
+    if let Some((k, _)) = wanting {
+        start[k] = true;
+    }
+    start
 }

@@ -14,6 +14,8 @@ use crate::math::angle_between;
 pub struct SpeedBudget {
     /// Fraction of the way to the blended candidates the field covers this step.
     pub rate: f64,
+    /// The same for the root's height and tilt (full body).
+    pub root_rate: f64,
     /// The field's turn of a joint the IK does not move.
     pub field: f64,
     /// The field's turn of a joint the IK moves too.
@@ -33,6 +35,7 @@ impl SpeedBudget {
         if fresh {
             return SpeedBudget {
                 rate: 1.0,
+                root_rate: 1.0,
                 field: f64::INFINITY,
                 chain_field: f64::INFINITY,
                 spine: f64::INFINITY,
@@ -43,11 +46,13 @@ impl SpeedBudget {
         let per_step = |deg_s: f64| (deg_s * dt).to_radians();
         SpeedBudget {
             rate: 1.0 - (-dt / settings.field_time_constant_s).exp(),
+            root_rate: 1.0 - (-dt / settings.root_time_constant_s).exp(),
             field: per_step(settings.max_field_speed_deg_s),
             chain_field: per_step(settings.max_chain_field_speed_deg_s),
             spine: per_step(settings.max_spine_ik_speed_deg_s),
             soft: per_step(settings.max_ik_speed_deg_s),
-            hard: per_step(settings.max_joint_speed_deg_s),
+            // A hair under: a joint held at the limit must not read as faster than it in rounding.
+            hard: per_step(settings.max_joint_speed_deg_s) * (1.0 - 1e-6),
         }
     }
 

@@ -27,6 +27,7 @@ mod baselines;
 mod construct;
 mod feet;
 pub mod ik;
+mod legs;
 mod limits;
 mod root;
 mod settings;
@@ -58,6 +59,9 @@ use setup::{ApfJoints, ArmReach, Effectors, SingleChain};
 /// several effectors at once earns a tighter kernel than that).
 const RADIUS_GROWTH: f64 = 0.25;
 
+/// Time constant of the ground point's smoothed velocity, seconds.
+const GROUND_VELOCITY_S: f64 = 0.1;
+
 /// Largest coordinate accepted for targets and roots (rig units): far beyond any scene, small
 /// enough that squares stay finite.
 const HUGE: f64 = 1e7;
@@ -88,6 +92,14 @@ pub struct Solver {
     apf_joints: ApfJoints,
     dls_joints: TaskJoints,
     feet: Vec<Foot>,
+    /// Where each free foot stands in the neutral pose, in the heading frame.
+    stance: Vec<feet::Footing>,
+    /// The lowest root height of the stored poses (rig units): full body comes no lower.
+    lowest_root: f64,
+    /// How fast the given ground point moves (world units per second, smoothed): where a step
+    /// lands ahead of a walking body.
+    ground_velocity: DVec3,
+    last_ground: Option<DVec3>,
     /// Joints the apf IK moves (their field pull is slower: the IK moves them too).
     ik_mask: Vec<bool>,
     /// How far one IK iteration moves an effector at most (a tenth of the longest reach).
@@ -122,6 +134,8 @@ struct Scratch {
     local_targets: Vec<DVec3>,
     /// The rotations at the start of the step.
     previous: Vec<DQuat>,
+    /// The root in the anchor at the start of the step.
+    previous_root: Transform,
     /// How far each IK joint may still turn this step.
     travel: Vec<f64>,
     /// The step's stacked tasks and their targets (anchor space).
@@ -194,6 +208,8 @@ impl Solver {
         self.fresh = true;
         self.rotations.clone_from(&self.neutral);
         self.feet.iter_mut().for_each(Foot::reset);
+        self.ground_velocity = DVec3::ZERO;
+        self.last_ground = None;
         if let Some(pose) = pose {
             let full = self.character.body().full_joints();
             for &j in &self.field.moved {
@@ -250,6 +266,7 @@ impl Solver {
             RootInput::Ground(world_from_ground) => {
                 let ground = checked_transform(world_from_ground, "ground")?;
                 if self.settings.full_body {
+                    self.track_ground(ground.translation);
                     self.anchor = ground;
                     Ok(true)
                 } else {
@@ -259,6 +276,16 @@ impl Solver {
                 }
             }
         }
+    }
+
+    /// Follows how fast the given ground point moves (a tenth of a second's smoothing).
+    fn track_ground(&mut self, at: DVec3) {
+        let dt = self.settings.frame_time_s;
+        if let Some(last) = self.last_ground {
+            let rate = 1.0 - (-dt / GROUND_VELOCITY_S).exp();
+            self.ground_velocity += ((at - last) / dt - self.ground_velocity) * rate;
+        }
+        self.last_ground = Some(at);
     }
 
     /// The neutral pose's root in its heading frame.

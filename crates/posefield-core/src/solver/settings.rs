@@ -61,8 +61,10 @@ define_settings! {
             "Weight of each of effectors (how much meeting its target matters relative to the others); default 1 each.";
         full_body: bool = false, "",
             "Full-body mode: the root is solved (height and tilt, and heading unless given), pulled by the candidates, and feet that are not effectors stay planted until a step is needed.";
-        root_height_weight: f64 = 0.5, "", "Full body: weight of the root's height in the IK (lets a low reach crouch).";
+        root_height_weight: f64 = 0.1, "", "Full body: weight of the root's height in the IK (lets a low reach crouch).";
         root_tilt_weight: f64 = 0.05, "", "Full body: weight of the root's tilt in the IK (lets a far reach lean).";
+        root_time_constant_s: f64 = 0.5, "s",
+            "Full body: time constant of the root's pull toward the candidates' height and tilt (slower than the joints': a body's weight moves slowly).";
         floor_cm: f64 = 0.0, "cm", "Full body: height of the floor along the up axis.";
         step_distance_cm: f64 = 25.0, "cm",
             "Full body: a planted foot steps when the hip has moved this far from it along the floor.";
@@ -115,6 +117,7 @@ impl Settings for SolverSettings {
             ("pose_sigma_cm", self.pose_sigma_cm),
             ("history_sigma_cm", self.history_sigma_cm),
             ("field_time_constant_s", self.field_time_constant_s),
+            ("root_time_constant_s", self.root_time_constant_s),
             ("max_field_speed_deg_s", self.max_field_speed_deg_s),
             (
                 "max_chain_field_speed_deg_s",

@@ -228,13 +228,19 @@ pub fn union_joints(skeleton: &Skeleton, chains: &[Chain]) -> ApfJoints {
     }
 }
 
-/// The leg chains (thigh to foot) of the feet that are not effectors, for planting.
-pub fn free_feet(skeleton: &Skeleton, effectors: &[usize]) -> Vec<Chain> {
+/// The leg chains (thigh to foot) of the feet that are not effectors, and their toes, for
+/// planting.
+pub fn free_feet(skeleton: &Skeleton, effectors: &[usize]) -> Vec<(Chain, Option<usize>)> {
     let roles = skeleton.roles();
     [Side::Left, Side::Right]
         .into_iter()
-        .filter_map(|side| roles.get(Role::Foot(side)))
-        .filter(|foot| !effectors.contains(foot))
-        .filter_map(|foot| effector_chain(skeleton, foot, 1.0).ok())
+        .filter_map(|side| roles.get(Role::Foot(side)).map(|foot| (side, foot)))
+        .filter(|(_, foot)| !effectors.contains(foot))
+        .filter_map(|(side, foot)| {
+            let toe = roles
+                .get(Role::Toe(side))
+                .filter(|&t| skeleton.parent(t) == Some(foot));
+            effector_chain(skeleton, foot, 1.0).ok().map(|c| (c, toe))
+        })
         .collect()
 }
