@@ -79,7 +79,8 @@ fn held_out_effectors(db: &posefield_core::PoseDatabase) -> Vec<Vec<DVec3>> {
                 db.effectors()
                     .iter()
                     .filter_map(|&e| db.character().slot(e))
-                    .map(|e| model[f * joints + e])
+                    // Model space is the character frame; the solver's index is in the root's.
+                    .map(|e| db.character().frame().conjugate() * model[f * joints + e])
                     .collect(),
             );
         }

@@ -4,9 +4,12 @@
 //! joint is, builds a pose database offline and solves reaching at runtime.
 //!
 //! # Conventions
-//! - **Spaces.** `local` is a joint's parent space, `model` is the character root's space (the
-//!   hips joint, see [`Roles::root`]), `world` is the file's global space. Transforms name both
-//!   ends: `world_from_joint = world_from_parent * parent_from_joint`.
+//! - **Spaces.** `local` is a joint's parent space; `model` is the character's space: origin at
+//!   the character root (the hips joint, see [`Roles::root`]), axes the character frame derived
+//!   from the rig's rest pose (`x` the character's left, `y` up, `z` forward: glTF's convention,
+//!   right-handed, so its right is `-x`), whatever the rig's joint axes; `world` is the file's
+//!   global space. Transforms name both ends: `world_from_joint = world_from_parent *
+//!   parent_from_joint`. The root joint's own axes are internal to the solver.
 //! - **Handedness and up.** Right-handed, as BVH. Rigs are Y-up or Z-up ([`UpAxis`]); nothing
 //!   in the core assumes one of them except where it asks [`Skeleton::up`].
 //! - **Units.** Lengths are kept in the rig's own units (so a file written back is the file read);

@@ -75,7 +75,8 @@ impl Transform {
 pub enum Space {
     /// The parent joint's space.
     Local,
-    /// The character root's (hips') space.
+    /// The character's space: origin at its root joint (the hips), axes the character frame's
+    /// (`x` its left, `y` up, `z` forward), whatever the rig's joint axes.
     Model,
     /// The file's global space.
     World,
@@ -200,7 +201,9 @@ pub fn transforms_into(
         Space::World => world_from_joints(skeleton.parents(), rotations, translations, out),
         Space::Model => {
             world_from_joints(skeleton.parents(), rotations, translations, out);
-            let model_from_world = out[skeleton.roles().root].inverse();
+            let root_from_world = out[skeleton.roles().root].inverse();
+            let model_from_world =
+                Transform::new(skeleton.character_frame(), DVec3::ZERO).mul(&root_from_world);
             for t in out.iter_mut() {
                 *t = model_from_world.mul(t);
             }

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use glam::DVec3;
+use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -152,6 +152,65 @@ impl RigOverrides {
             roles: file.roles,
         })
     }
+}
+
+/// Rest positions of every joint in the root's space (identity rotations; zero above the root).
+pub fn rest_positions(hierarchy: &Hierarchy, root: usize) -> Vec<DVec3> {
+    let mut p = vec![DVec3::ZERO; hierarchy.len()];
+    let mut below = vec![false; hierarchy.len()];
+    for j in 0..hierarchy.len() {
+        let Some(parent) = hierarchy.parents[j] else {
+            continue;
+        };
+        below[j] = parent == root || below[parent];
+        if below[j] {
+            p[j] = p[parent] + hierarchy.offsets[j];
+        }
+    }
+    p
+}
+
+/// `character_from_root`: up along the rest spine (root to neck, head, chest or the clavicles'
+/// middle), left from the right thigh to the left (or the right clavicle to the left),
+/// forward = left × up.
+pub fn character_frame(hierarchy: &Hierarchy, roles: &Roles) -> Result<DQuat> {
+    let p = rest_positions(hierarchy, roles.root);
+    let [left, right] = roles.limbs;
+    let shoulders = left.shoulder.zip(right.shoulder);
+    let top = roles
+        .neck
+        .or(roles.head)
+        .or(roles.spine.last().copied())
+        .map(|j| p[j])
+        .or(shoulders.map(|(l, r)| (p[l] + p[r]) / 2.0));
+    let up = top
+        .filter(|v| v.length() > 1e-9)
+        .ok_or_else(|| {
+            Error::Rig(format!(
+                "the character has no spine, neck or head above its root '{}' to stand up by \
+                 (is it a human? name its joints' roles with a mapping file, --mapping)",
+                hierarchy.names[roles.root]
+            ))
+        })?
+        .normalize();
+    let pair = left
+        .thigh
+        .zip(right.thigh)
+        .or(left.upper_arm.zip(right.upper_arm))
+        .or(shoulders);
+    let across = pair.map_or(DVec3::ZERO, |(l, r)| p[l] - p[r]);
+    let left_axis = across - up * across.dot(up);
+    if left_axis.length() < 1e-6 * across.length().max(1e-9) || left_axis.length() < 1e-12 {
+        return Err(Error::Rig(
+            "the character has no left and right thighs (or clavicles) beside its spine: \
+             which way it faces is unknown (name them with a mapping file, --mapping)"
+                .into(),
+        ));
+    }
+    let left_axis = left_axis.normalize();
+    let forward = left_axis.cross(up);
+    // Rows are the character axes in root coordinates: v_character = M v_root.
+    Ok(DQuat::from_mat3(&DMat3::from_cols(left_axis, up, forward).transpose()).normalize())
 }
 
 /// World positions of a few frames, used to detect up axis and height.

@@ -1,6 +1,6 @@
 //! The skeleton: a frozen [`Hierarchy`] plus what the rig means: units, up axis, roles.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{list_choices, Error, Result};
@@ -19,11 +19,43 @@ use crate::roles::{Role, Roles};
 /// assert_eq!(skeleton.name(hand), "RightHand");
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SkeletonData", into = "SkeletonData")]
 pub struct Skeleton {
     hierarchy: Hierarchy,
     units: Units,
     up: UpAxis,
     roles: Roles,
+    /// `character_from_root`, derived from the rest pose (identity for a rig that is not a
+    /// human body: its model space is then the root's own).
+    frame: DQuat,
+}
+
+/// What a skeleton stores: the derived frame is derived again (and everything checked) when it
+/// is read back.
+#[derive(Clone, Serialize, Deserialize)]
+struct SkeletonData {
+    hierarchy: Hierarchy,
+    units: Units,
+    up: UpAxis,
+    roles: Roles,
+}
+
+impl TryFrom<SkeletonData> for Skeleton {
+    type Error = Error;
+    fn try_from(d: SkeletonData) -> Result<Skeleton> {
+        Skeleton::new(d.hierarchy, d.units, d.up, d.roles)
+    }
+}
+
+impl From<Skeleton> for SkeletonData {
+    fn from(s: Skeleton) -> SkeletonData {
+        SkeletonData {
+            hierarchy: s.hierarchy,
+            units: s.units,
+            up: s.up,
+            roles: s.roles,
+        }
+    }
 }
 
 impl Skeleton {
@@ -31,12 +63,21 @@ impl Skeleton {
     pub fn new(hierarchy: Hierarchy, units: Units, up: UpAxis, roles: Roles) -> Result<Self> {
         hierarchy.validate()?;
         roles.validate(hierarchy.len())?;
+        let frame = crate::rig::character_frame(&hierarchy, &roles).unwrap_or(DQuat::IDENTITY);
         Ok(Skeleton {
             hierarchy,
             units,
             up,
             roles,
+            frame,
         })
+    }
+
+    /// `character_from_root`: the rotation taking the root joint's axes to the character
+    /// frame's (`x` the character's left, `y` up, `z` forward; see
+    /// [`character`](crate::character)). Model space is the character frame at the root.
+    pub fn character_frame(&self) -> DQuat {
+        self.frame
     }
 
     /// The raw hierarchy.

@@ -124,14 +124,23 @@ fn character_creator_helpers_and_structure() {
 }
 
 #[test]
-fn model_space_is_the_hips_space() {
+fn model_space_is_the_character_frame_at_the_root() {
     let m = load("arm_yup_cm.bvh");
     let s = m.skeleton();
     let model = m.positions(Space::Model);
     let j = s.joint("RightHand").unwrap();
-    // Frame 1: hips turned and moved; in hips space the hand is at (-20, 100, 0).
+    // This rig's rest stands up along +y with its left at +x: its character frame is its hips'
+    // own axes. Frame 1: hips turned and moved; in their space the hand is at (-20, 100, 0): 20 cm
+    // to the character's right (x is its left), 100 up.
+    assert!(s.character_frame().angle_between(glam::DQuat::IDENTITY) < 1e-12);
     close(model[s.len() + j], DVec3::new(-20.0, 100.0, 0.0));
     close(model[s.len() + s.roles().root], DVec3::ZERO);
+    // A rig whose hips have other axes (Z up, metres) gets the same kind of frame: its head is
+    // up, its left hand to its left.
+    let z = load("arm_zup_m.bvh");
+    let rest = z.skeleton().character_frame();
+    let up = rest * z.skeleton().offsets()[z.skeleton().joint("neck_01").unwrap()];
+    assert!(up.normalize().y > 0.9, "{up}");
 }
 
 #[test]

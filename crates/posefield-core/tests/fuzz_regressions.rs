@@ -185,25 +185,27 @@ fn header_without_effectors() {
     assert_eq!(load_error(&file), "case.pfdb: the header names no effector");
 }
 
-/// The header's skeleton is deserialized, not built: a root role outside the joints panicked
-/// in `PoseDatabase::new` (model positions), a short offsets array in forward kinematics.
+/// The header's skeleton was once deserialized without being built: a root role outside the
+/// joints panicked in `PoseDatabase::new` (model positions), a short offsets array in forward
+/// kinematics. A skeleton is now checked as it is read.
 #[test]
 fn header_with_an_invalid_rig() {
+    let corrupted = |file: &[u8], what: &str| {
+        let e = load_error(file);
+        assert!(
+            e.starts_with("case.pfdb: corrupted header (") && e.contains(what),
+            "{e}"
+        );
+    };
     let file = edited(|h, _| h["skeleton"]["roles"]["root"] = 25.into());
-    assert_eq!(
-        load_error(&file),
-        "case.pfdb: invalid rig in the header (a role names a joint outside the skeleton)"
-    );
+    corrupted(&file, "a role names a joint outside the skeleton");
     let file = edited(|h, _| {
         h["skeleton"]["hierarchy"]["offsets"]
             .as_array_mut()
             .unwrap()
             .pop();
     });
-    assert_eq!(
-        load_error(&file),
-        "case.pfdb: invalid rig in the header (skeleton arrays have different lengths)"
-    );
+    corrupted(&file, "skeleton arrays have different lengths");
 }
 
 /// A zero cell size divided by zero in every lookup.

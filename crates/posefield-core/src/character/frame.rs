@@ -9,68 +9,8 @@
 use glam::{DMat3, DQuat, DVec3};
 
 use super::slot::{Slot, SLOTS};
-use crate::error::{Error, Result};
 use crate::roles::{LimbPart, Side};
 use crate::skeleton::Skeleton;
-
-/// Rest positions of every joint in the root's space (identity rotations; zero above the root).
-pub(super) fn rest_positions(skeleton: &Skeleton) -> Vec<DVec3> {
-    let root = skeleton.roles().root;
-    let mut p = vec![DVec3::ZERO; skeleton.len()];
-    for j in 0..skeleton.len() {
-        if j == root || !skeleton.is_ancestor(root, j) {
-            continue;
-        }
-        if let Some(parent) = skeleton.parent(j) {
-            p[j] = p[parent] + skeleton.offsets()[j];
-        }
-    }
-    p
-}
-
-/// `character_from_root`: up along the rest spine (root to neck, head, chest or the clavicles'
-/// middle), left from the right thigh to the left (or the right clavicle to the left),
-/// forward = left × up.
-pub(super) fn character_frame(skeleton: &Skeleton) -> Result<DQuat> {
-    let roles = skeleton.roles();
-    let p = rest_positions(skeleton);
-    let [left, right] = roles.limbs;
-    let shoulders = left.shoulder.zip(right.shoulder);
-    let top = roles
-        .neck
-        .or(roles.head)
-        .or(roles.spine.last().copied())
-        .map(|j| p[j])
-        .or(shoulders.map(|(l, r)| (p[l] + p[r]) / 2.0));
-    let up = top
-        .filter(|v| v.length() > 1e-9)
-        .ok_or_else(|| {
-            Error::Rig(format!(
-                "the character has no spine, neck or head above its root '{}' to stand up by \
-                 (is it a human? name its joints' roles with a mapping file, --mapping)",
-                skeleton.name(roles.root)
-            ))
-        })?
-        .normalize();
-    let pair = left
-        .thigh
-        .zip(right.thigh)
-        .or(left.upper_arm.zip(right.upper_arm))
-        .or(shoulders);
-    let across = pair.map_or(DVec3::ZERO, |(l, r)| p[l] - p[r]);
-    let left_axis = across - up * across.dot(up);
-    if left_axis.length() < 1e-6 * across.length().max(1e-9) || left_axis.length() < 1e-12 {
-        return Err(Error::Rig(
-            "the character has no left and right thighs (or clavicles) beside its spine: \
-             which way it faces is unknown (name them with a mapping file, --mapping)"
-                .into(),
-        ));
-    }
-    let left_axis = left_axis.normalize();
-    let forward = left_axis.cross(up);
-    // Rows are the character axes in root coordinates: v_character = M v_root.
-    Ok(DQuat::from_mat3(&DMat3::from_cols(left_axis, up, forward).transpose()).normalize())
-}
 
 /// Each slot's rest orientation in the character frame (`F`): the character frame itself for
 /// the torso; for a limb joint, `y` along its bone (toward the next limb joint, its end site,
@@ -81,7 +21,7 @@ pub(super) fn rest_orientations(
     frame: DQuat,
     slots: &[Option<usize>; SLOTS],
 ) -> [DQuat; SLOTS] {
-    let p = rest_positions(skeleton);
+    let p = crate::rig::rest_positions(skeleton.hierarchy(), skeleton.roles().root);
     let mut out = [DQuat::IDENTITY; SLOTS];
     for slot in Slot::ALL {
         let Some(j) = slots[slot.index()] else {

@@ -68,7 +68,7 @@ impl Character {
     /// The character of `skeleton`, whose roles must make a human body (a root, a spine or neck
     /// above it, and thighs or clavicles beside it).
     pub fn new(skeleton: Skeleton) -> Result<Character> {
-        let frame = frame::character_frame(&skeleton)?;
+        let frame = crate::rig::character_frame(skeleton.hierarchy(), skeleton.roles())?;
         let slots = Slot::ALL.map(|s| s.joint(&skeleton));
         let rest = frame::rest_orientations(&skeleton, frame, &slots);
         let size = frame::body_size(&skeleton);
