@@ -16,7 +16,7 @@ print("roles:", skeleton.roles)
 
 hand = skeleton.joint("right_hand")  # a role or a joint name
 world = motion.world_positions()  # (frames, joints, 3), rig units
-model = motion.model_positions()  # in the hips' space
+model = motion.model_positions()  # in the character's frame: x its left, y up, z forward
 for frame in range(min(3, motion.num_frames)):
     cm = world[frame, hand] * skeleton.cm_per_unit
     print(f"frame {frame}: right hand at {cm.round(2)} cm (world), {model[frame, hand].round(2)} (hips space)")

@@ -5,15 +5,15 @@
 LIBRARY defaults to ../shared/motion/bandai-namco (every 20th clip, for speed).
 """
 
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 import posefield
+from posefield.library import example_library
 
-library = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "shared/motion/bandai-namco"
+library = example_library()  # argv[1], $POSEFIELD_LIBRARY, the demo's download
 clips = sorted(library.rglob("*.bvh"))[::20]
 db_path = Path(tempfile.mkdtemp()) / "poses.pfdb"
 report = posefield.build_database(clips, db_path, progress=False)

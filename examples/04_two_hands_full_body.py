@@ -4,15 +4,15 @@ hands come down to a box on the floor.
     python examples/04_two_hands_full_body.py [LIBRARY]
 """
 
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 import posefield
+from posefield.library import example_library
 
-library = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "shared/motion/bandai-namco"
+library = example_library()  # argv[1], $POSEFIELD_LIBRARY, the demo's download
 db_path = Path(tempfile.mkdtemp()) / "hands.pfdb"
 clips = sorted(library.rglob("*.bvh"))[::20]
 posefield.build_database(clips, db_path, effectors=["right_hand", "left_hand"], progress=False)

@@ -30,7 +30,8 @@ TOLERANCE = 1e-3
 
 def _reach(sources: list[Path], out: Path) -> None:
     db = build_database(sources, None, progress=False)["database"]
-    motion, summary = reach(db, shape_path(db, "figure8", seconds=1.0))
+    solver = posefield.Solver(db)
+    motion, summary = reach(solver, shape_path(solver, "figure8", seconds=1.0))
     assert summary["frames"] == 30
     motion.save_bvh(out)
 

@@ -55,7 +55,7 @@ def test_root_moves_the_character(db):
 def test_follow_other_effector_and_reset(db):
     solver = posefield.Solver(db, effector="left_hand")
     assert solver.effector == "Hand_L"
-    targets = shape_path(db, "circle", seconds=1.0) + [40, 0, 0]
+    targets = shape_path(posefield.Solver(db), "circle", seconds=1.0) + [40, 0, 0]
     motion = solver.follow(targets)
     assert motion.num_frames == len(targets)
     hand = db.skeleton.joint("left_hand")
@@ -105,12 +105,13 @@ def test_reach_cli_writes_a_bvh_our_reader_loads(db, tmp_path):
     motion = posefield.load_motion(out)
     assert motion.num_frames == 60 and motion.skeleton.names == db.skeleton.names
     csv = tmp_path / "path.csv"
-    csv.write_text("x,y,z\n" + "\n".join(f"{x},{y},{z}" for x, y, z in shape_path(db, "line", seconds=1)))
+    line = shape_path(posefield.Solver(db), "line", seconds=1)
+    csv.write_text("x,y,z\n" + "\n".join(f"{x},{y},{z}" for x, y, z in line))
     result = run_cli("reach", str(path), "--path", str(csv), "-o", str(tmp_path / "line.bvh"))
     assert result.returncode == 0, result.stderr
     csv.write_text("x,y,z\n1,2,three\n")
     result = run_cli("reach", str(path), "--path", str(csv), "-o", str(tmp_path / "bad.bvh"))
-    assert result.returncode != 0 and f"{csv}:2: expected three numbers" in result.stderr
+    assert result.returncode != 0 and f"{csv}:2: 'three' is not a number; expected three numbers" in result.stderr
     assert not (tmp_path / "bad.bvh").exists()
 
 
@@ -118,6 +119,23 @@ def test_reach_on_a_tiny_rig(tmp_path):
     out = tmp_path / "tiny.pfdb"
     build_database([DATA / "arm_yup_cm.bvh"], out, progress=False)
     db = posefield.PoseDatabase.load(out)
-    motion, summary = reach(db, shape_path(db, "circle", size_cm=4, seconds=1))
+    solver = posefield.Solver(db)
+    motion, summary = reach(solver, shape_path(solver, "circle", size_cm=4, seconds=1))
     assert summary["frames"] == 30 and motion.num_frames == 30
-    assert read_path.__doc__
+
+
+def test_path_files_name_the_line_and_token_that_do_not_parse(tmp_path):
+    csv = tmp_path / "p.csv"
+    csv.write_text("1,2,3\n4,5,6\n")
+    np.testing.assert_allclose(read_path(csv, "m", 1.0), [[100, 200, 300], [400, 500, 600]])
+    csv.write_text("x,y,z\n1,2,3\n")  # a header of names
+    assert read_path(csv).shape == (1, 3)
+    csv.write_text("1,2,oops\n1,2,3\n")  # a first row that does not parse is no header
+    with pytest.raises(posefield.InvalidInputError, match=r"p.csv:1: 'oops' is not a number"):
+        read_path(csv)
+    csv.write_text("1,2\n")
+    with pytest.raises(posefield.InvalidInputError, match=r"p.csv:1: 2 values; expected three numbers"):
+        read_path(csv)
+    csv.write_text("x,y,z\n")
+    with pytest.raises(posefield.InvalidInputError, match="no targets found"):
+        read_path(csv)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import library_clips, needs_library
+from conftest import SHARED, library_clips, needs_library
 from posefield.build import build_database
 from posefield.viewer import InvalidMessage, Session, Viewer, as_choice, as_number, as_position, as_vector3
 
@@ -116,6 +116,19 @@ def test_session_rejects_malformed_values_and_keeps_working(db):
     for _ in range(120):
         frame = s.step()
     assert frame.reached and np.linalg.norm(s.effector_position() - frame.target) * db.skeleton.cm_per_unit < 0.5
+
+
+@needs_library
+def test_a_session_animates_another_character(db):
+    character = posefield.load_motion(SHARED / "motion" / "cmu-cc" / "003_01.bvh")
+    s = Session(db, rate_hz=120, character=character)
+    assert s.effector_joint == "CC_Base_R_Hand"
+    s.set_target(s.from_character_cm([-25.0, 20.0, 30.0]))
+    for _ in range(90):
+        frame = s.step()
+    assert frame.positions.shape == (100, 3) and frame.ghosts.shape[1:] == (100, 3)
+    assert np.linalg.norm(s.effector_position() - s.target()) * s.cm_per_unit < 0.5
+    np.testing.assert_allclose(s.in_character_cm(s.target()), [-25.0, 20.0, 30.0], atol=1e-9)
 
 
 @needs_library
@@ -327,14 +340,15 @@ def test_browser_shows_the_character_follows_the_target_and_downloads_bvh(browse
         assert abs(moved[0] - 12.0) < 2.0 and np.allclose(moved[1:], 0.0, atol=0.01), moved
         wait_until(lambda: np.linalg.norm(s.effector_position() - s.target()) * cm < 0.5, timeout=10)
 
-        # Move the target through the GUI: one number box, then Enter, is one server callback.
-        goal_x = round(float(s.target()[0] * cm) + 9.0, 1)
+        # Move the target through the GUI: one number box, then Enter, is one server callback. The
+        # numbers are the character's frame (x its left, y up, z forward, from its hips).
+        goal_x = round(float(s.in_character_cm(s.target())[0]) + 9.0, 1)
         box = page.get_by_label("Target x")
         box.fill(f"{goal_x}")
         box.press("Enter")
-        wait_until(lambda: abs(s.target()[0] * cm - goal_x) < 1e-6, timeout=15)
+        wait_until(lambda: abs(s.in_character_cm(s.target())[0] - goal_x) < 1e-6, timeout=15)
         wait_until(lambda: np.linalg.norm(s.effector_position() - s.target()) * cm < 0.5, timeout=10)
-        assert abs(viewer.hand_position_cm(next(iter(viewer.sessions())))[0] - goal_x) < 0.5
+        assert abs(s.in_character_cm(s.effector_position())[0] - goal_x) < 0.5
 
         # Record a second of it and download the BVH.
         page.get_by_role("button", name="Record").click()

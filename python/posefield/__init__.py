@@ -30,6 +30,7 @@ from posefield._core import (
     load_motion,
     load_motions,
     parse_bvh,
+    retarget,
 )
 from posefield.build import build_database, load_database
 from posefield.evaluate import evaluate
@@ -56,4 +57,5 @@ __all__ = [
     "load_motion",
     "load_motions",
     "parse_bvh",
+    "retarget",
 ]

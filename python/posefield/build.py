@@ -28,6 +28,7 @@ from posefield._core import (
     load_motion,
     survey_rigs,
 )
+from posefield._text import plural
 
 #: Clips parsed per batch: enough for both cores, small enough to report progress often.
 BATCH = 16
@@ -177,6 +178,18 @@ def _progress(total: int):
     )
     bar.start()
     return bar, bar.add_task("build", total=total)
+
+
+def format_build(report: dict[str, Any]) -> str:
+    """The build's one-line summary for people."""
+    rigs = report.get("rigs", [])
+    kinds = f", {plural(len(rigs), 'rig')}" if len(rigs) > 1 else ""
+    skipped = f" ({plural(len(report['skipped']), 'clip')} skipped)" if report["skipped"] else ""
+    return (
+        f"{report['output']}: {plural(report['clips'], 'clip')}{kinds}, {plural(report['frames'], 'frame')} -> "
+        f"{plural(report['cells'], 'cell')}, {plural(report['poses'], 'pose')}, {report['bytes']:,} bytes "
+        f"in {report['seconds']:.2f} s{skipped}"
+    )
 
 
 def load_database(path: str | Path) -> PoseDatabase:

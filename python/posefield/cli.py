@@ -1,32 +1,85 @@
 """The `posefield` command line: argument parsing only; the work lives in the modules it calls.
 
 Every failure the user can cause ends as one line on stderr and a non-zero exit, never a
-traceback.
+traceback; a mistyped command or option gets the command's own usage and a suggestion.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from posefield._core import METHODS, InvalidInputError, PosefieldError, build_settings_info
+from posefield._core import METHODS, InvalidInputError, PosefieldError, __version__, build_settings_info
+from posefield._text import plural
 
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = 130
+UNITS = ["cm", "m", "inches", "mm"]
 
 
-def _rig_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--units", choices=["cm", "m", "inches", "mm"], help="override the detected units")
-    p.add_argument("--up", choices=["y", "z"], help="override the detected up axis")
-    p.add_argument("--mapping", type=Path, help="JSON file mapping roles to joint names")
+class Parser(argparse.ArgumentParser):
+    """argparse, with a suggestion for a mistyped choice (a command, a method)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        if "invalid choice:" in message:
+            word = message.split("invalid choice:")[1].split("(")[0].strip().strip("'")
+            choices = message.split("choose from")[-1].replace("'", "").replace(")", "").split(",")
+            close = difflib.get_close_matches(word, [c.strip() for c in choices], n=1)
+            if close:
+                message += f"; did you mean '{close[0]}'?"
+        super().error(message)
+
+
+def _unknown_options(parser: argparse.ArgumentParser, extra: list[str]) -> str:
+    """'unrecognized arguments: --efector (did you mean --effector?)'."""
+    known = [s for a in parser._actions for s in a.option_strings]
+    hints = []
+    for word in extra:
+        close = difflib.get_close_matches(word.split("=")[0], known, n=1) if word.startswith("-") else []
+        hints.append(f"{word} (did you mean {close[0]}?)" if close else word)
+    return "unrecognized arguments: " + " ".join(hints)
+
+
+# ---- shared options -----------------------------------------------------------------------------
+
+
+def _rig_options(p: argparse.ArgumentParser, what: str = "the clips") -> None:
+    p.add_argument("--units", choices=UNITS, help=f"the units of {what}, instead of detecting them from the height")
+    p.add_argument("--up", choices=["y", "z"], help=f"the up axis of {what}, instead of detecting it")
+    p.add_argument(
+        "--mapping",
+        type=Path,
+        metavar="JSON",
+        help=f"a role mapping file for {what} (write one to edit: posefield info FILE --write-mapping map.json)",
+    )
 
 
 def _overrides(args: argparse.Namespace) -> dict:
     return {"units": args.units, "up": args.up, "mapping": args.mapping}
+
+
+def _character_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--character",
+        type=Path,
+        metavar="FILE",
+        help="the character to animate (a BVH file of any human rig; default the database's own): "
+        "the database is retargeted onto it",
+    )
+
+
+def _character(args: argparse.Namespace):
+    """The --character file as a Motion (read with the rig options), or None."""
+    if args.character is None:
+        return None
+    from posefield._core import load_motion
+
+    return load_motion(args.character, **_overrides(args))
 
 
 def _flag(name: str, default: Any) -> str:
@@ -36,17 +89,19 @@ def _flag(name: str, default: Any) -> str:
     return "--" + name.replace("_", "-")
 
 
+def _shown(default: Any) -> str:
+    if isinstance(default, list):
+        return ", ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in default)
+    return str(default)
+
+
 def _setting_options(p: argparse.ArgumentParser, infos: list[dict[str, Any]]) -> None:
     """One option per setting the core describes (name, default, unit, doc): flags and help are
     derived, never written out here."""
     for info in infos:
         name, default, unit = info["name"], info["default"], info["unit"]
-        shown = (
-            ", ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in default)
-            if isinstance(default, list)
-            else default
-        )
-        help_text = f"{info['doc']} (default {shown}{' ' + unit if unit and default is not None else ''})"
+        suffix = f" {unit}" if unit and default is not None else ""
+        help_text = f"{info['doc']} (default {_shown(default)}{suffix})"
         kwargs: dict[str, Any] = {"dest": name, "default": None, "help": help_text.replace("%", "%%")}
         if isinstance(default, bool):
             kwargs["action"] = "store_true"
@@ -64,11 +119,31 @@ def _given_settings(args: argparse.Namespace, infos: list[dict[str, Any]]) -> di
     return {i["name"]: getattr(args, i["name"]) for i in infos if getattr(args, i["name"]) is not None}
 
 
-def cmd_info(args: argparse.Namespace) -> int:
-    from posefield.info import describe_file, format_description
+def _progress_bar(label: str, enabled: bool):
+    """A rich progress bar (or nothing) and an update callback (done, total)."""
+    if not enabled:
+        return None, None
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    failures = 0
-    results = []
+    bar = Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), transient=True)
+    task = bar.add_task(label, total=None)
+    bar.start()
+    return bar, lambda done, total: bar.update(task, completed=done, total=total)
+
+
+# ---- commands -----------------------------------------------------------------------------------
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from posefield.info import describe_file, format_description, write_mapping
+
+    if args.write_mapping is not None:
+        if len(args.files) != 1:
+            raise InvalidInputError("--write-mapping writes the mapping of one file: give one FILE")
+        write_mapping(args.files[0], args.write_mapping, **_overrides(args))
+        print(f"{args.write_mapping}: the role mapping of {args.files[0]} (edit it, then pass --mapping)")
+        return 0
+    failures, results = 0, []
     for path in args.files:
         try:
             results.append(describe_file(path, **_overrides(args)))
@@ -85,7 +160,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_build(args: argparse.Namespace) -> int:
-    from posefield.build import build_database
+    from posefield.build import build_database, format_build
     from posefield.database import plot_coverage
 
     build, engine = build_database, {}
@@ -114,26 +189,8 @@ def cmd_build(args: argparse.Namespace) -> int:
         return 0
     for item in report["skipped"]:
         print(f"skipped {item['file']}: {item['reason']}", file=sys.stderr)
-    print(
-        f"{report['output']}: {report['clips']} clips, {report['frames']:,} frames -> {report['cells']} cells, "
-        f"{report['poses']} poses, {report['bytes']:,} bytes in {report['seconds']:.2f} s"
-        + (f" ({len(report['skipped'])} clips skipped)" if report["skipped"] else "")
-    )
-    if args.plot:
-        print(f"coverage plot: {args.plot}")
+    print(format_build(report))
     return 0
-
-
-def _progress_bar(label: str, enabled: bool):
-    """A rich progress bar (or nothing) and an update callback (done, total)."""
-    if not enabled:
-        return None, None
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    bar = Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), transient=True)
-    task = bar.add_task(label, total=None)
-    bar.start()
-    return bar, lambda done, total: bar.update(task, completed=done, total=total)
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
@@ -157,6 +214,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
             full_body=args.full_body,
             drag=args.drag,
             progress=update,
+            **_overrides(args),
         )
     finally:
         if bar is not None:
@@ -167,10 +225,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.plot:
         plot_report(report, args.plot)
     print(format_report(report))
-    if args.json:
-        print(f"report: {args.json}")
-    if args.plot:
-        print(f"plot: {args.plot}")
+    for path, what in ((args.json, "report"), (args.plot, "plot")):
+        if path:
+            print(f"{what}: {path}")
     return 0
 
 
@@ -189,61 +246,94 @@ def cmd_settings(args: argparse.Namespace) -> int:
 
 
 def cmd_reach(args: argparse.Namespace) -> int:
-    import numpy as np
+    from posefield.reach import reach_command
 
-    from posefield._core import PoseDatabase
-    from posefield.reach import reach, read_path, shape_path
-
-    db = PoseDatabase.load(args.database)
-    if args.path is not None:
-        targets = read_path(args.path, args.path_units, db)
-    else:
-        centre = None
-        if args.centre is not None:
-            centre = (
-                np.asarray(args.centre, dtype=float)
-                * {"cm": 1, "m": 100, "inches": 2.54, "mm": 0.1}[args.path_units]
-                / db.skeleton.cm_per_unit
-            )
-        targets = shape_path(
-            db,
-            args.shape,
-            centre=centre,
-            size_cm=args.size_cm,
-            seconds=args.seconds,
-            fps=args.fps,
-            cycles=args.cycles,
-        )
-    settings = {} if args.effector is None else {"effector": args.effector}
-    motion, summary = reach(db, targets, method=args.method, fps=args.fps, **settings)
-    motion.save_bvh(args.output)
+    summary = reach_command(
+        args.database,
+        args.output,
+        path=args.path,
+        path_units=args.path_units,
+        path_space=args.path_space,
+        shape=args.shape,
+        centre=args.centre,
+        size_cm=args.size_cm,
+        seconds=args.seconds,
+        fps=args.fps,
+        cycles=args.cycles,
+        method=args.method,
+        effector=args.effector,
+        character=_character(args),
+    )
     r = summary["residual_cm"]
     print(
-        f"{args.output}: {summary['frames']} frames at {summary['fps']:g} fps, {summary['effector']} "
+        f"{args.output}: {plural(summary['frames'], 'frame')} at {summary['fps']:g} fps, {summary['effector']} "
         f"within {r['median']:.3f} cm (median), {r['max']:.3f} cm (max); "
-        f"{summary['out_of_reach_frames']} frames out of reach"
+        f"{plural(summary['out_of_reach_frames'], 'frame')} out of reach"
     )
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="posefield",
-        description="Potential-field guided IK: characters reaching for moving targets in natural poses.",
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+def cmd_retarget(args: argparse.Namespace) -> int:
+    from posefield._core import load_motion, retarget
 
-    p = sub.add_parser("info", help="describe BVH files or a pose database")
-    p.add_argument("files", nargs="+", type=Path, metavar="FILE")
+    clip = load_motion(args.clip, **_overrides(args))
+    character_overrides = {"units": args.character_units, "up": args.character_up, "mapping": args.character_mapping}
+    character = load_motion(args.character, **character_overrides)
+    motion = retarget(clip, character)
+    motion.save_bvh(args.output)
+    print(f"{args.output}: {args.clip} on {args.character}'s rig, {plural(motion.num_frames, 'frame')}")
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from posefield._core import PoseDatabase
+    from posefield.viewer import Viewer
+
+    db = PoseDatabase.load(args.database)
+    viewer = Viewer(
+        db, host=args.host, port=args.port, method=args.method, effector=args.effector, character=_character(args)
+    )
+    print(f"posefield viewer: {viewer.url}  (open it in a browser; Ctrl-C to stop)", flush=True)
+    viewer.serve_forever()
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from posefield.demo import run_demo
+
+    return run_demo(
+        args.library,
+        view=not args.no_view,
+        host=args.host,
+        port=args.port,
+        output=args.output,
+        browser=not args.no_browser,
+    )
+
+
+# ---- the parser ---------------------------------------------------------------------------------
+
+
+def _info(sub) -> None:
+    p = sub.add_parser("info", help="describe motion files or a pose database")
+    p.add_argument("files", nargs="+", type=Path, metavar="FILE", help="BVH files or pose databases (.pfdb)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
-    _rig_options(p)
+    p.add_argument(
+        "--write-mapping",
+        type=Path,
+        metavar="JSON",
+        help="write FILE's detected roles, units and up axis as a mapping file to edit (then pass --mapping)",
+    )
+    _rig_options(p, "the files")
     p.set_defaults(run=cmd_info)
 
-    p = sub.add_parser("build", help="preprocess a motion library into a pose database")
+
+def _build(sub) -> None:
+    p = sub.add_parser("build", help="preprocess a motion library (any rigs) into a pose database")
     p.add_argument("library", nargs="+", type=Path, metavar="LIBRARY", help="BVH files or folders (recursive)")
     p.add_argument("-o", "--output", type=Path, required=True, help="the pose database file to write (.pfdb)")
     _setting_options(p, build_settings_info())
-    p.add_argument("--skip-bad", action="store_true", help="skip unreadable clips and clips of other rigs")
+    p.add_argument("--skip-bad", action="store_true", help="skip unreadable clips instead of stopping")
     p.add_argument("--plot", type=Path, metavar="PNG", help="draw the reach volume (cells, poses per cell)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument(
@@ -260,15 +350,17 @@ def build_parser() -> argparse.ArgumentParser:
     _rig_options(p)
     p.set_defaults(run=cmd_build)
 
-    p = sub.add_parser("eval", help="the evaluation protocol on held-out clips")
+
+def _eval(sub) -> None:
+    p = sub.add_parser("eval", help="the evaluation protocol on held-out clips (of any rig)")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
     p.add_argument("clips", nargs="*", type=Path, metavar="CLIPS", help="held-out BVH files or folders")
-    p.add_argument("--json", type=Path, help="write the protocol's JSON report here")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write the protocol's JSON report here")
     p.add_argument(
         "--methods", default=",".join(METHODS), help=f"comma-separated, of {', '.join(METHODS)} (default all)"
     )
-    p.add_argument("--max-clips", type=int, help="evaluate this many clips, drawn with --seed")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-clips", type=int, metavar="N", help="evaluate this many clips, drawn with --seed")
+    p.add_argument("--seed", type=int, default=0, help="seed of the clip draw and of the dragged paths (default 0)")
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
     p.add_argument(
         "--effectors",
@@ -283,43 +375,47 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--drag", type=int, metavar="N", help="also N seeded random dragged-target paths (300 frames)")
     p.add_argument("--plot", type=Path, metavar="PNG", help="draw the methods side by side")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _rig_options(p)
     p.set_defaults(run=cmd_eval)
 
-    p = sub.add_parser("reach", help="animate the character following a target path, as BVH")
+
+def _reach(sub) -> None:
+    p = sub.add_parser("reach", help="animate a character following a target path (BVH out)")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
     source = p.add_mutually_exclusive_group(required=True)
-    source.add_argument("--path", type=Path, help="CSV of world targets x, y, z per frame")
+    source.add_argument("--path", type=Path, metavar="CSV", help="CSV of targets x, y, z per frame (a header allowed)")
     source.add_argument("--shape", choices=["circle", "line", "figure8"], help="a generated path")
     p.add_argument("-o", "--output", type=Path, required=True, help="the BVH file to write")
-    p.add_argument("--path-units", default="cm", choices=["cm", "m", "inches", "mm"], help="units of --path/--centre")
-    p.add_argument("--centre", type=float, nargs=3, metavar=("X", "Y", "Z"), help="shape centre, world")
+    p.add_argument("--path-units", default="cm", choices=UNITS, help="units of --path and --centre (default cm)")
+    p.add_argument(
+        "--path-space",
+        default="world",
+        choices=["world", "model"],
+        help="world: the file's space (default); model: the character's frame at its starting root "
+        "(x its left, y up, z forward)",
+    )
+    p.add_argument("--centre", type=float, nargs=3, metavar=("X", "Y", "Z"), help="shape centre (world)")
     p.add_argument("--size-cm", type=float, default=25.0, help="shape size (default 25)")
     p.add_argument("--seconds", type=float, default=4.0, help="duration of one pass (default 4)")
     p.add_argument("--cycles", type=float, default=1.0, help="passes over the shape (default 1)")
     p.add_argument("--fps", type=float, default=30.0, help="frame rate (default 30)")
     p.add_argument("--method", default="apf", choices=METHODS, help="the method (default apf)")
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
+    _character_option(p)
+    _rig_options(p, "the character")
     p.set_defaults(run=cmd_reach)
 
-    p = sub.add_parser("settings", help="list every build and solver setting: default, unit, meaning")
-    p.add_argument("--markdown", action="store_true", help="print the page docs/settings.md holds")
-    p.set_defaults(run=cmd_settings)
 
-    # ---- view and demo: the browser viewer -----------------------------------------------------
-    p = sub.add_parser("view", help="the browser viewer: drag a target, the character reaches for it")
-    p.add_argument("database", type=Path, help="pose database (.pfdb)")
-    _viewer_options(p)
-    p.add_argument("--method", default="apf", choices=METHODS, help="initial method (default apf)")
-    p.add_argument("--effector", help="initial effector joint or role (default: the database's first)")
-    p.set_defaults(run=cmd_view)
-
-    p = sub.add_parser("demo", help="find or download a motion library, build, animate, open the viewer")
-    p.add_argument("--library", type=Path, help="folder of BVH files (default $POSEFIELD_LIBRARY, else a download)")
-    p.add_argument("--no-view", action="store_true", help="build and write the animation, then exit")
-    p.add_argument("-o", "--output", type=Path, help="the reach animation to write (default: in the user cache)")
-    _viewer_options(p)
-    p.set_defaults(run=cmd_demo)
-    return parser
+def _retarget(sub) -> None:
+    p = sub.add_parser("retarget", help="a clip of one rig on another character's rig (BVH out)")
+    p.add_argument("clip", type=Path, help="the clip to retarget (BVH)")
+    p.add_argument("--character", type=Path, required=True, metavar="FILE", help="the character's rig (BVH)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="the BVH file to write")
+    _rig_options(p, "the clip")
+    p.add_argument("--character-units", choices=UNITS, help="the character's units, instead of detecting them")
+    p.add_argument("--character-up", choices=["y", "z"], help="the character's up axis, instead of detecting it")
+    p.add_argument("--character-mapping", type=Path, metavar="JSON", help="a role mapping file for the character")
+    p.set_defaults(run=cmd_retarget)
 
 
 def _viewer_options(p: argparse.ArgumentParser) -> None:
@@ -327,39 +423,69 @@ def _viewer_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; the next free one if taken)")
 
 
-def cmd_view(args: argparse.Namespace) -> int:
-    from posefield._core import PoseDatabase
-    from posefield.viewer import Viewer
-
-    db = PoseDatabase.load(args.database)
-    viewer = Viewer(db, host=args.host, port=args.port, method=args.method, effector=args.effector)
-    print(f"posefield viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
-    viewer.serve_forever()
-    return 0
-
-
-def cmd_demo(args: argparse.Namespace) -> int:
-    from posefield.demo import run_demo
-
-    return run_demo(args.library, view=not args.no_view, host=args.host, port=args.port, output=args.output)
+def _view(sub) -> None:
+    p = sub.add_parser("view", help="the browser viewer: drag a target, the character reaches for it")
+    p.add_argument("database", type=Path, help="pose database (.pfdb)")
+    _viewer_options(p)
+    p.add_argument("--method", default="apf", choices=METHODS, help="initial method (default apf)")
+    p.add_argument("--effector", help="initial effector joint or role (default: the database's first)")
+    _character_option(p)
+    _rig_options(p, "the character")
+    p.set_defaults(run=cmd_view)
 
 
-# ---- end of view and demo ---------------------------------------------------------------------
+def _demo(sub) -> None:
+    p = sub.add_parser("demo", help="find or download a motion library, build, animate, open the viewer")
+    p.add_argument("--library", type=Path, help="folder of BVH files (default $POSEFIELD_LIBRARY, else a download)")
+    p.add_argument("--no-view", action="store_true", help="build and write the animation, then exit")
+    p.add_argument("--no-browser", action="store_true", help="serve the viewer without opening a browser")
+    p.add_argument("-o", "--output", type=Path, help="the reach animation to write (default: in the user cache)")
+    _viewer_options(p)
+    p.set_defaults(run=cmd_demo)
+
+
+def _settings(sub) -> None:
+    p = sub.add_parser("settings", help="list every build and solver setting: default, unit, meaning")
+    p.add_argument("--markdown", action="store_true", help="print the page docs/settings.md holds")
+    p.set_defaults(run=cmd_settings)
+
+
+COMMANDS: list[Callable[[Any], None]] = [_info, _build, _eval, _reach, _retarget, _view, _demo, _settings]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = Parser(
+        prog="posefield",
+        description="Potential-field guided IK: characters reaching for moving targets in natural poses.",
+    )
+    parser.add_argument("--version", action="version", version=f"posefield {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
+    for add in COMMANDS:
+        add(sub)
+    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        command = subparsers.choices[args.command]
+        command.error(_unknown_options(command, extra))
     try:
         return int(args.run(args) or 0)
     except PosefieldError as e:
         print(f"posefield {args.command}: {e}", file=sys.stderr)
         return EXIT_ERROR
+    except BrokenPipeError:
+        return 0
+    except OSError as e:  # a file that cannot be opened: one line, the file named
+        name = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"posefield {args.command}: {name}{e.strerror or e}", file=sys.stderr)
+        return EXIT_ERROR
     except KeyboardInterrupt:
         print(f"posefield {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except BrokenPipeError:
-        return 0
 
 
 if __name__ == "__main__":

@@ -72,7 +72,10 @@ def plot_coverage(db: PoseDatabase, path: str | Path) -> None:
     counts = db.cell_counts
     size = db.cell_size_cm
     fig, axes = plt.subplots(2, 2, figsize=(10, 9))
-    views = [((0, 1), "front (x, y)"), ((2, 1), "side (z, y)"), ((0, 2), "top (x, z)")]
+    # The character frame: x the character's left, y up, z forward. Seen from the front, its
+    # left is on the viewer's right; from its right side, forward is to the viewer's right.
+    views = [((0, 1), "front (x: its left, y: up)"), ((2, 1), "right side (z: forward, y: up)"), ((0, 2), "top (x, z)")]
+    labels = {0: "x, the character's left", 1: "y, up", 2: "z, forward"}
     for ax, ((a, b), title) in zip(axes.flat[:3], views, strict=True):
         lo = keys[:, [a, b]].min(axis=0)
         span = keys[:, [a, b]].max(axis=0) - lo + 1
@@ -83,8 +86,8 @@ def plot_coverage(db: PoseDatabase, path: str | Path) -> None:
         extent = [lo[0] * size, (lo[0] + span[0]) * size, lo[1] * size, (lo[1] + span[1]) * size]
         shown = ax.imshow(np.ma.masked_equal(image, 0), origin="lower", extent=extent, cmap="viridis")
         ax.set_title(f"cells, {title}")
-        ax.set_xlabel(f"root-space {'xyz'[a]} (cm)")
-        ax.set_ylabel(f"root-space {'xyz'[b]} (cm)")
+        ax.set_xlabel(f"{labels[a]} (cm)")
+        ax.set_ylabel(f"{labels[b]} (cm)")
         fig.colorbar(shown, ax=ax, label="poses along the line of sight")
     hist = axes.flat[3]
     hist.hist(counts, bins=np.arange(0.5, counts.max() + 1.5))

@@ -81,11 +81,15 @@ def cached_database(
 
 def write_animation(db: PoseDatabase, output: Path, *, say: Callable[[str], None] = _say) -> dict[str, Any]:
     """The right hand tracing a figure-8 in front of the character, as BVH."""
+    from posefield._core import Solver
     from posefield.reach import reach, shape_path
 
     fps = ANIMATION["fps"]
-    targets = shape_path(db, ANIMATION["shape"], size_cm=ANIMATION["size_cm"], seconds=ANIMATION["seconds"], fps=fps)
-    motion, summary = reach(db, targets, fps=fps)
+    solver = Solver(db, frame_time_s=1.0 / fps)
+    targets = shape_path(
+        solver, ANIMATION["shape"], size_cm=ANIMATION["size_cm"], seconds=ANIMATION["seconds"], fps=fps
+    )
+    motion, summary = reach(solver, targets, fps=fps)
     output.parent.mkdir(parents=True, exist_ok=True)
     motion.save_bvh(output)
     r = summary["residual_cm"]
@@ -103,9 +107,11 @@ def run_demo(
     host: str = "127.0.0.1",
     port: int = 8080,
     output: str | Path | None = None,
+    browser: bool = True,
     say: Callable[[str], None] = _say,
 ) -> int:
-    """The whole demo; returns the exit status. With `view`, serves until Ctrl-C."""
+    """The whole demo; returns the exit status. With `view`, serves the viewer until Ctrl-C and,
+    with `browser`, opens it in the user's web browser where there is one (a desktop session)."""
     start = time.perf_counter()
     found: Library = locate(library, say=say)
     say(f"motion library: {found.path} (from {_SOURCES[found.source]})")
@@ -120,9 +126,25 @@ def run_demo(
     from posefield.viewer import Viewer
 
     viewer = Viewer(db, host=host, port=port, attribution=found.attribution)
-    say(f"posefield viewer: {viewer.url}  (ready in {time.perf_counter() - start:.1f} s; Ctrl-C to stop)")
+    opened = browser and open_browser(viewer.url)
+    how = "opened in your browser" if opened else "open it in a browser"
+    say(f"posefield viewer: {viewer.url}  ({how}; ready in {time.perf_counter() - start:.1f} s; Ctrl-C to stop)")
     viewer.serve_forever()
     return 0
+
+
+def open_browser(url: str) -> bool:
+    """Opens `url` in the user's browser where there is a desktop to show it on (a display on
+    Linux; always on macOS and Windows); False where it did not."""
+    import os
+    import webbrowser
+
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return False
+    try:
+        return webbrowser.open(url, new=2)
+    except webbrowser.Error:
+        return False
 
 
 _SOURCES = {

@@ -159,11 +159,13 @@ def evaluate(
     full_body: bool = False,
     settings: dict[str, dict[str, Any]] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    **overrides: Any,
 ) -> dict[str, Any]:
     """Runs the protocol; returns the JSON-ready report. `effectors` (role names, or joint names
     of the database's default character; the database's first by default) are tracked together;
     `full_body` gives the solver only the root's point on the floor and heading. `settings` maps a
-    method to solver settings (keyword arguments of `posefield.Solver`)."""
+    method to solver settings (keyword arguments of `posefield.Solver`); `overrides` (units, up,
+    mapping) say how to read the clips' rigs."""
     check_methods(methods)
     db = PoseDatabase.load(Path(database))
     paths = sample_clips(clips, max_clips, seed)
@@ -173,7 +175,7 @@ def evaluate(
     detail = []
     for at in range(0, len(paths), BATCH):
         batch = paths[at : at + BATCH]
-        for path, motion in zip(batch, load_motions(batch), strict=True):
+        for path, motion in zip(batch, load_motions(batch, **overrides), strict=True):
             tracked = {}
             for method in methods:
                 kwargs = {**common, **(settings or {}).get(method, {})}

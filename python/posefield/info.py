@@ -61,3 +61,22 @@ def format_motion(d: dict[str, Any]) -> str:
         f"  height   {height}   up {d['up']}   units {d['units']}   rig {d['rig_id']}",
     ]
     return "\n".join(lines)
+
+
+def mapping_of(motion: Motion) -> dict[str, Any]:
+    """The mapping file a rig's detection amounts to: units, up axis, and every role's joint (the
+    spine as its joints, comma-separated)."""
+    roles = dict(motion.skeleton.roles)
+    spine = roles.pop("spine", [])
+    if spine:
+        roles["spine"] = ",".join(spine)
+    return {"units": motion.skeleton.units, "up": motion.skeleton.up, "roles": roles}
+
+
+def write_mapping(path: Path, out: Path, **overrides: Any) -> None:
+    """Writes `path`'s detected (or overridden) mapping as JSON to `out`, atomically."""
+    import json
+
+    from posefield._files import write_text
+
+    write_text(out, json.dumps(mapping_of(load_motion(path, **overrides)), indent=1) + "\n")

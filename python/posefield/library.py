@@ -124,6 +124,19 @@ def locate(explicit: str | Path | None, *, download: bool = True, say: Callable[
     return Library(path, "download", _attribution_of(path))
 
 
+def example_library() -> Path:
+    """The motion library an example script runs on, found the way `posefield demo` finds one:
+    the script's first argument, else $POSEFIELD_LIBRARY, else the copy downloaded earlier, else a
+    download. Where there is none, one line on stderr and exit status 1."""
+    import sys
+
+    try:
+        return locate(sys.argv[1] if len(sys.argv) > 1 else None, say=lambda m: print(m, file=sys.stderr)).path
+    except LibraryUnavailable as e:
+        print(f"{Path(sys.argv[0]).name}: {e}", file=sys.stderr)
+        raise SystemExit(1) from None
+
+
 def cached_copy() -> Path | None:
     """The downloaded copy in the user cache, if a complete one is there."""
     folder = cache_dir() / CACHE_FOLDER

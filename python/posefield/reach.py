@@ -3,8 +3,11 @@
 >>> import posefield
 >>> from posefield.reach import shape_path, reach
 >>> db = posefield.PoseDatabase.load("poses.pfdb")  # doctest: +SKIP
->>> motion, summary = reach(db, shape_path(db, "figure8"))  # doctest: +SKIP
+>>> motion, summary = reach(db, shape_path(posefield.Solver(db), "figure8"))  # doctest: +SKIP
 >>> motion.save_bvh("reach.bvh")  # doctest: +SKIP
+
+Paths are in the world (the character's file's space) or, with `space="model"`, in the
+character's frame at its starting root: x its left, y up, z forward, from its hips.
 """
 
 from __future__ import annotations
@@ -33,23 +36,30 @@ def rotation_matrix(q: np.ndarray) -> np.ndarray:
     )
 
 
-def frame_axes(db: PoseDatabase) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """World axes of the character standing at its default root: (left, up, forward), from its
+def model_to_world(solver: Solver, points: np.ndarray) -> np.ndarray:
+    """Points in the solver's character frame (rig units) in the world, where it stands now."""
+    frame = np.asarray(solver.character_frame)
+    return frame[:3] + np.asarray(points, dtype=float) @ rotation_matrix(frame[3:]).T
+
+
+def frame_axes(solver: Solver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World axes of the solver's character as it stands now: (left, up, forward), from its
     character frame (an upright body's up is the world's)."""
-    frame = rotation_matrix(np.asarray(Solver(db).character_frame[3:]))
-    up = np.array([0.0, 1.0, 0.0]) if db.skeleton.up == "y" else np.array([0.0, 0.0, 1.0])
+    frame = rotation_matrix(np.asarray(solver.character_frame[3:]))
+    up = np.array([0.0, 1.0, 0.0]) if solver.character.up == "y" else np.array([0.0, 0.0, 1.0])
     forward = frame[:, 2] - up * (frame[:, 2] @ up)
     forward /= np.linalg.norm(forward)
     return np.cross(up, forward), up, forward
 
 
-def reach_centre(db: PoseDatabase) -> np.ndarray:
-    """World position of the middle of the effector's reach volume, character at its default root."""
-    return np.asarray(Solver(db).reach_volume)[:, 0].mean(axis=0)
+def reach_centre(solver: Solver) -> np.ndarray:
+    """World position of the middle of the first effector's reach volume (the stored poses'),
+    the character where it stands now."""
+    return np.asarray(solver.reach_volume)[:, 0].mean(axis=0)
 
 
 def shape_path(
-    db: PoseDatabase,
+    solver: Solver,
     shape: str,
     *,
     centre: np.ndarray | None = None,
@@ -58,18 +68,18 @@ def shape_path(
     fps: float = 30.0,
     cycles: float = 1.0,
 ) -> np.ndarray:
-    """World targets (frames, 3) in rig units: a circle, a line (there and back) or a figure-8
-    of `size_cm` in the character's frontal plane, around `centre` (default the middle of the
-    reach volume)."""
+    """World targets (frames, 3) in the character's rig units: a circle, a line (there and back)
+    or a figure-8 of `size_cm` in the character's frontal plane, around `centre` (default the
+    middle of the reach volume)."""
     if shape not in SHAPES:
         raise InvalidInputError(f"shape '{shape}' unknown; shapes are: {', '.join(SHAPES)}")
     if not (seconds > 0 and fps > 0 and size_cm > 0):
         raise InvalidInputError("seconds, fps and size must be positive")
     frames = max(round(seconds * fps), 2)
     phase = 2 * np.pi * cycles * np.arange(frames) / frames
-    side, up, _ = frame_axes(db)
-    half = size_cm / 2 / db.skeleton.cm_per_unit
-    centre = reach_centre(db) if centre is None else np.asarray(centre, dtype=float)
+    side, up, _ = frame_axes(solver)
+    half = size_cm / 2 / solver.character.cm_per_unit
+    centre = reach_centre(solver) if centre is None else np.asarray(centre, dtype=float)
     if shape == "circle":
         a, b = np.cos(phase), np.sin(phase)
     elif shape == "line":
@@ -79,46 +89,49 @@ def shape_path(
     return centre + half * (a[:, None] * side + b[:, None] * up)
 
 
-def read_path(path: str | Path, units: str = "cm", db: PoseDatabase | None = None) -> np.ndarray:
-    """World targets from a CSV file of x, y, z per row (a header row is allowed), in `units`,
-    converted to the rig's units."""
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def read_path(path: str | Path, units: str = "cm", cm_per_unit: float = 1.0) -> np.ndarray:
+    """Targets from a CSV file of x, y, z per row, in `units`, converted to rig units (of
+    `cm_per_unit` cm). A first row of names only (no number in it) is a header; anything else
+    that is not three finite numbers is an error naming the line and the token."""
+    if units not in CM_PER:
+        raise InvalidInputError(f"units '{units}' unknown; units are: {', '.join(CM_PER)}")
     rows: list[list[float]] = []
     with open(path, newline="") as f:
         for n, row in enumerate(csv.reader(f), start=1):
-            if not row or all(not c.strip() for c in row):
+            cells = [c.strip() for c in row]
+            if not any(cells):
                 continue
-            try:
-                values = [float(c) for c in row[:3]]
-            except ValueError:
-                if n == 1:
-                    continue  # a header
-                raise InvalidInputError(f"{path}:{n}: expected three numbers x, y, z, found {row}") from None
-            if len(values) != 3 or not np.all(np.isfinite(values)):
+            if n == 1 and not any(_is_number(c) for c in cells):
+                continue  # a header: names, no numbers
+            bad = next((c for c in cells[:3] if not _is_number(c)), None)
+            if bad is not None or len(cells) < 3:
+                token = f"'{bad}' is not a number" if bad is not None else f"{len(cells)} values"
+                raise InvalidInputError(f"{path}:{n}: {token}; expected three numbers x, y, z")
+            values = [float(c) for c in cells[:3]]
+            if not np.all(np.isfinite(values)):
                 raise InvalidInputError(f"{path}:{n}: expected three finite numbers x, y, z, found {row}")
             rows.append(values)
     if not rows:
         raise InvalidInputError(f"{path}: no targets found; expected rows of x, y, z")
-    if units not in CM_PER:
-        raise InvalidInputError(f"units '{units}' unknown; units are: {', '.join(CM_PER)}")
-    scale = CM_PER[units] / (db.skeleton.cm_per_unit if db is not None else 1.0)
-    return np.asarray(rows) * scale
+    return np.asarray(rows) * (CM_PER[units] / cm_per_unit)
 
 
-def reach(
-    db: PoseDatabase,
-    targets: np.ndarray,
-    *,
-    method: str = "apf",
-    fps: float = 30.0,
-    **settings: Any,
-) -> tuple[Motion, dict[str, Any]]:
-    """The character following `targets` (world, rig units) at `fps`; returns the motion and
-    a summary (frames, residual statistics in cm, frames out of reach)."""
-    solver = Solver(db, method, frame_time_s=1.0 / fps, **settings)
-    motion = solver.follow(np.asarray(targets, dtype=float), frame_time=1.0 / fps)
-    effector = db.skeleton.joint(solver.effector)
+def reach(solver: Solver, targets: np.ndarray, *, fps: float = 30.0) -> tuple[Motion, dict[str, Any]]:
+    """`solver`'s character following `targets` (world, rig units) at `fps`; returns the motion
+    and a summary (frames, residual statistics in cm, frames out of reach)."""
+    targets = np.asarray(targets, dtype=float)
+    motion = solver.follow(targets, frame_time=1.0 / fps)
+    effector = solver.character.joint(solver.effector)
     reached = motion.world_positions()[:, effector]
-    residual = np.linalg.norm(reached - targets, axis=1) * db.skeleton.cm_per_unit
+    residual = np.linalg.norm(reached - targets, axis=1) * solver.character.cm_per_unit
     return motion, {
         "frames": motion.num_frames,
         "fps": fps,
@@ -126,3 +139,25 @@ def reach(
         "residual_cm": {"median": float(np.median(residual)), "max": float(residual.max())},
         "out_of_reach_frames": int((residual > 0.5).sum()),
     }
+
+
+def reach_command(database: Path, output: Path, **options: Any) -> dict[str, Any]:
+    """`posefield reach`: a path (CSV or shape) for the database's character (or `character`),
+    written to `output`; returns the summary."""
+    db = PoseDatabase.load(database)
+    fps = options["fps"]
+    settings = {} if options["effector"] is None else {"effector": options["effector"]}
+    solver = Solver(db, options["method"], character=options["character"], frame_time_s=1.0 / fps, **settings)
+    cm = solver.character.cm_per_unit
+    to_world = (lambda p: model_to_world(solver, p)) if options["path_space"] == "model" else (lambda p: p)
+    if options["path"] is not None:
+        targets = to_world(read_path(options["path"], options["path_units"], cm))
+    else:
+        centre = options["centre"]
+        if centre is not None:
+            centre = to_world(np.asarray(centre, dtype=float) * CM_PER[options["path_units"]] / cm)
+        shape = {k: options[k] for k in ("size_cm", "seconds", "fps", "cycles")}
+        targets = shape_path(solver, options["shape"], centre=centre, **shape)
+    motion, summary = reach(solver, targets, fps=fps)
+    motion.save_bvh(output)
+    return summary

@@ -18,9 +18,14 @@ pub fn character_from(
     db: &PoseDatabase,
     character: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Arc<Character>> {
-    let Some(value) = character.filter(|c| !c.is_none()) else {
-        return Ok(Arc::new(db.character().clone()));
-    };
+    match character.filter(|c| !c.is_none()) {
+        None => Ok(Arc::new(db.character().clone())),
+        Some(value) => given_character(py, value),
+    }
+}
+
+/// A character from a `Skeleton`, a `Motion` or a path to a BVH file.
+pub fn given_character(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<Arc<Character>> {
     if let Ok(skeleton) = value.cast::<PySkeleton>() {
         let skeleton = skeleton.borrow().inner.clone();
         return Ok(Arc::new(Character::new(skeleton).py_err()?));
@@ -43,4 +48,25 @@ pub fn character_from(
     Ok(Arc::new(
         character.with_base_pose(&motion.pose(0)).py_err()?,
     ))
+}
+
+/// `motion` retargeted onto `character` (a `Skeleton`, a `Motion` or a path to a BVH file): every
+/// frame's body pose carried over (each bone pointing the same way), the root moved with lengths
+/// scaled by the ratio of body sizes; helper bones take a share of their limb's twist, fingers
+/// and the like keep the character's own pose.
+#[pyfunction]
+pub fn retarget(
+    py: Python<'_>,
+    motion: &PyMotion,
+    character: &Bound<'_, PyAny>,
+) -> PyResult<PyMotion> {
+    let target = given_character(py, character)?;
+    let m = &motion.inner;
+    let inner = py
+        .detach(|| {
+            let source = Character::new(m.skeleton().clone())?;
+            target.retarget(&source, m)
+        })
+        .py_err()?;
+    Ok(PyMotion { inner })
 }

@@ -34,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(distributed::assemble, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::chosen_frames, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::complete_clips, m)?)?;
+    m.add_function(wrap_pyfunction!(character::retarget, m)?)?;
     m.add_class::<solver::PySolver>()?;
     m.add_class::<solver::StepReport>()?;
     m.add_function(wrap_pyfunction!(solver::track_clip, m)?)?;

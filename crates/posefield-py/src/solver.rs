@@ -372,6 +372,19 @@ impl PySolver {
         self.last.map(StepReport::from)
     }
 
+    /// The current candidates' poses on the character, every joint's world position with the root
+    /// where it is now: shape (candidates, joints, 3).
+    #[getter]
+    fn candidate_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let weights = self.inner.weights();
+        let joints = self.inner.character().skeleton().len();
+        let all: Vec<DVec3> = weights
+            .iter()
+            .flat_map(|w| self.inner.stored_pose_positions(w.pose as usize))
+            .collect();
+        crate::convert::vecs(py, &all, &[weights.len(), joints, 3])
+    }
+
     /// The current candidates and their importance: (pose indices, weights).
     #[getter]
     fn candidates<'py>(

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from posefield._core import PoseDatabase, Solver
+from posefield._core import Motion, PoseDatabase, Solver
 from posefield.reach import frame_axes
 from posefield.viewer.panel import ClientView, Shown
 from posefield.viewer.scene import Rig, add_ground
@@ -39,6 +39,7 @@ class Viewer:
         port: int = 8080,
         method: str = "apf",
         effector: str | None = None,
+        character: Motion | None = None,
         rate_hz: float = 120.0,
         draw_hz: float = 60.0,
         attribution: str | None = None,
@@ -47,12 +48,13 @@ class Viewer:
         import viser
 
         self.db = db if isinstance(db, PoseDatabase) else PoseDatabase.load(Path(db))
-        Session(self.db, method=method, effector=effector)  # fail here, not per client, on bad settings
-        self.rig = Rig(self.db.skeleton)
+        # Fail here, not per client, on bad settings.
+        Session(self.db, method=method, effector=effector, character=character)
+        self.rig = Rig(self.db.skeleton if character is None else character.skeleton)
         self.shown = Shown(
             self.db,
             self.rig,
-            np.asarray(self.db.model_positions),
+            character,
             method=method,
             effector=effector,
             rate_hz=rate_hz,
@@ -164,8 +166,8 @@ class Viewer:
 
     def _place_camera(self) -> None:
         """Looking at the character from its front, on its right-hand side, from chest height."""
-        side, up, forward = frame_axes(self.db)
-        hips = np.asarray(Solver(self.db).root[:3]) * self.rig.metres_per_unit
+        side, up, forward = frame_axes(Solver(self.db, character=self.shown.character))
+        hips = np.asarray(Solver(self.db, character=self.shown.character).root[:3]) * self.rig.metres_per_unit
         look_at = hips + 0.2 * up
         cam = self.server.initial_camera
         cam.look_at = tuple(float(v) for v in look_at)

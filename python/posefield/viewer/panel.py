@@ -18,12 +18,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from posefield.viewer.scene import Figure
-from posefield.viewer.session import METHODS, PATHS, Frame, InvalidMessage, Session, root_to_world
+from posefield.viewer.session import METHODS, PATHS, Frame, InvalidMessage, Session
 
 if TYPE_CHECKING:
     import viser
 
-    from posefield._core import PoseDatabase
+    from posefield._core import Motion, PoseDatabase
     from posefield.viewer.scene import Rig
 
 log = logging.getLogger("posefield.viewer")
@@ -38,8 +38,8 @@ class Shown:
 
     db: PoseDatabase
     rig: Rig
-    #: Root-space joint positions of every stored pose, (poses, joints, 3): the candidates' ghosts.
-    model_positions: np.ndarray
+    #: The character animated (None: the database's own).
+    character: Motion | None = None
     method: str = "apf"
     effector: str | None = None
     rate_hz: float = 120.0
@@ -53,11 +53,12 @@ class ClientView:
     def __init__(self, shown: Shown, client: viser.ClientHandle) -> None:
         self.shown = shown
         self.client = client
-        self.skeleton = shown.db.skeleton
+        self.skeleton = shown.db.skeleton if shown.character is None else shown.character.skeleton
         self.session = Session(
             shown.db,
             method=shown.method,
             effector=shown.effector,
+            character=shown.character,
             rate_hz=shown.rate_hz,
             draw_hz=shown.draw_hz,
             on_frame=self._on_frame,
@@ -94,8 +95,8 @@ class ClientView:
         self.effector.on_update(self.guarded(lambda e: s.set_effector(self.effector.value)))
         self.ghosts = gui.add_checkbox("Show candidate poses", initial_value=True)
         self.ghosts.on_update(self.guarded(lambda e: self.figure.show_ghosts(self.ghosts.value is True)))
-        with gui.add_folder("Target (cm)"):
-            centre = s.target_centre() * s.cm_per_unit
+        with gui.add_folder("Target (cm: x its left, y up, z forward, from the hips)"):
+            centre = s.in_character_cm(s.target_centre())
             self.target_boxes = [
                 gui.add_number(f"Target {axis}", initial_value=round(float(v), 1), step=0.5)
                 for axis, v in zip("xyz", centre, strict=True)
@@ -160,7 +161,7 @@ class ClientView:
     def _show_target(self, point: np.ndarray, gizmo: bool) -> None:
         was, self._local.syncing = getattr(self._local, "syncing", False), True
         try:
-            for box, v in zip(self.target_boxes, point * self.session.cm_per_unit, strict=True):
+            for box, v in zip(self.target_boxes, self.session.in_character_cm(point), strict=True):
                 box.value = round(float(v), 1)
             if gizmo:
                 self.gizmo.position = tuple(float(v) for v in point * self.m)
@@ -213,13 +214,8 @@ class ClientView:
     def _draw(self, frame: Frame) -> None:
         effector = self.skeleton.joint(frame.effector)
         self.figure.draw(frame.positions, frame.target, frame.reached, effector)
-        indices, weights = frame.candidates
-        if len(indices):
-            model = self.shown.model_positions[indices]
-            world = root_to_world(frame.character, model.reshape(-1, 3)).reshape(model.shape)
-            self.figure.draw_ghosts(world, np.asarray(weights))
-        else:
-            self.figure.draw_ghosts(np.zeros((0, len(frame.positions), 3)), np.zeros(0))
+        _, weights = frame.candidates
+        self.figure.draw_ghosts(frame.ghosts, np.asarray(weights))
 
     def _update_status(self, frame: Frame, now: float) -> None:
         t0, steps0, rate = self._rate

@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from posefield import _core
-from posefield._core import Motion, PoseDatabase, PosefieldError, Solver
-from posefield.reach import frame_axes
+from posefield._core import Motion, PoseDatabase, PosefieldError, Skeleton, Solver
+from posefield.reach import frame_axes, rotation_matrix
 
 log = logging.getLogger("posefield.viewer")
 
@@ -86,10 +86,10 @@ def as_choice(value: Any, choices: Sequence[str]) -> str:
     return value
 
 
-def effector_labels(db: PoseDatabase) -> dict[str, str]:
-    """Dropdown label (the role) -> joint name of the character, for each effector of the
-    database."""
-    roles = db.skeleton.roles
+def effector_labels(db: PoseDatabase, skeleton: Skeleton | None = None) -> dict[str, str]:
+    """Dropdown label (the role) -> joint name of the character (the database's own by default),
+    for each effector of the database."""
+    roles = (skeleton or db.skeleton).roles
     return {role: str(roles.get(role, role)) for role in db.effectors}
 
 
@@ -107,6 +107,8 @@ class Frame:
     residual_cm: float
     reached: bool
     candidates: tuple[np.ndarray, np.ndarray]
+    #: The candidates' poses where the character stands, (candidates, joints, 3), world.
+    ghosts: np.ndarray
     step: int
 
 
@@ -119,18 +121,21 @@ class Session:
         *,
         method: str = "apf",
         effector: str | None = None,
+        character: Motion | None = None,
         rate_hz: float = 120.0,
         draw_hz: float = 60.0,
         on_frame: Callable[[Frame], None] | None = None,
         name: str = "session",
     ) -> None:
         self.db = db
+        self.character = character
         self.name = name
-        self.cm_per_unit = db.skeleton.cm_per_unit
+        skeleton = db.skeleton if character is None else character.skeleton
+        self.cm_per_unit = skeleton.cm_per_unit
         self.rate_hz = float(rate_hz)
         self.draw_every = max(1, round(rate_hz / draw_hz))
         self.on_frame = on_frame
-        self.effectors = effector_labels(db)
+        self.effectors = effector_labels(db, skeleton)
         self._lock = threading.RLock()
         self._method = as_choice(method, METHODS)
         label = next(iter(self.effectors)) if effector is None else self._effector_label(effector)
@@ -139,7 +144,10 @@ class Session:
         root = np.asarray(self._solver.root[:3])
         half = TARGET_BOX_CM / self.cm_per_unit
         self.box = (root - half, root + half)
-        self._side, self._up, _ = frame_axes(db)
+        self._side, self._up, _ = frame_axes(self._solver)
+        #: Where the character frame stands (the viewer's root does not move): what the target's
+        #: numbers are measured in.
+        self._frame = np.asarray(self._solver.character_frame, dtype=float)
         self._centre = self._default_centre()
         self._target = self._centre.copy()
         self._path = "off"
@@ -171,14 +179,25 @@ class Session:
         return point
 
     def set_target_axis(self, axis: int, value_cm: Any) -> np.ndarray:
-        """Moves one coordinate of the target, in cm (the GUI's number boxes)."""
+        """Moves one coordinate of the target in the character's frame, cm (the GUI's number
+        boxes: x its left, y up, z forward, from its hips)."""
         if axis not in (0, 1, 2):
             raise InvalidMessage(f"axis {axis!r} is not 0, 1 or 2")
         v = as_number(value_cm, -1e9, 1e9)
         with self._lock:
-            point = self._centre * self.cm_per_unit
+            point = self.in_character_cm(self._centre)
             point[axis] = v
-        return self.set_target(point, unit="cm")
+        return self.set_target(self.from_character_cm(point), unit="rig")
+
+    def in_character_cm(self, world: np.ndarray) -> np.ndarray:
+        """A world point (rig units) in the character's frame as it stood at the start, cm."""
+        t, r = self._frame[:3], rotation_matrix(self._frame[3:])
+        return (np.asarray(world, dtype=float) - t) @ r * self.cm_per_unit
+
+    def from_character_cm(self, point_cm: np.ndarray) -> np.ndarray:
+        """A point of the character's frame (cm) in the world (rig units)."""
+        t, r = self._frame[:3], rotation_matrix(self._frame[3:])
+        return t + r @ (np.clip(np.asarray(point_cm, dtype=float), -1e12, 1e12) / self.cm_per_unit)
 
     def set_method(self, value: Any) -> str:
         method = as_choice(value, METHODS)
@@ -326,6 +345,7 @@ class Session:
                 residual_cm=report.residual_cm,
                 reached=report.reached,
                 candidates=self._solver.candidates,
+                ghosts=np.asarray(self._solver.candidate_positions),
                 step=self.steps,
             )
         self._last = frame
@@ -378,7 +398,13 @@ class Session:
         raise PosefieldError(f"effector '{effector}' is not one of the database's: {', '.join(self.effectors)}")
 
     def _new_solver(self) -> Solver:
-        return Solver(self.db, self._method, effector=self.effector_joint, frame_time_s=1.0 / self.rate_hz)
+        return Solver(
+            self.db,
+            self._method,
+            character=self.character,
+            effector=self._effector,
+            frame_time_s=1.0 / self.rate_hz,
+        )
 
     def _swap_solver(self) -> None:
         """A new solver for the new method or effector, continuing from the current pose."""

@@ -32,6 +32,9 @@ pub fn write_via(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<
     let tmp = temp_path(path);
     let result = fill(&tmp).and_then(|()| {
         let finish = || -> std::io::Result<()> {
+            // A writer may make its file private (safetensors' temporary files are 0600): the
+            // file gets the mode any new file gets here, the user's umask applied.
+            match_new_file_mode(&tmp)?;
             std::fs::File::open(&tmp)?.sync_all()?;
             std::fs::rename(&tmp, path)
         };
@@ -41,6 +44,24 @@ pub fn write_via(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Gives `file` the permissions a file newly created beside it gets (0666 less the umask).
+#[cfg(unix)]
+fn match_new_file_mode(file: &Path) -> std::io::Result<()> {
+    use std::os::unix::fs::PermissionsExt;
+    let probe = file.with_extension("mode");
+    let mode = {
+        let created = std::fs::File::create(&probe)?;
+        created.metadata()?.permissions().mode()
+    };
+    let _ = std::fs::remove_file(&probe);
+    std::fs::set_permissions(file, std::fs::Permissions::from_mode(mode & 0o777))
+}
+
+#[cfg(not(unix))]
+fn match_new_file_mode(_: &Path) -> std::io::Result<()> {
+    Ok(())
 }
 
 /// Removes temporary files of earlier writes to `path` whose process is gone (killed before it

@@ -465,6 +465,18 @@ impl Solver {
         self.anchor.mul(&self.root_in_anchor)
     }
 
+    /// Every joint's world position (the character's rig) in stored pose `p`, the root where it is
+    /// now: a candidate drawn where the character stands.
+    pub fn stored_pose_positions(&self, p: usize) -> Vec<DVec3> {
+        let (rotations, translations) = self
+            .character
+            .full_pose(self.field.stored_of(p), self.world_from_root());
+        let skeleton = self.character.skeleton();
+        let mut frames = vec![Transform::IDENTITY; skeleton.len()];
+        crate::pose::world_from_joints(skeleton.parents(), &rotations, &translations, &mut frames);
+        frames.iter().map(|t| t.translation).collect()
+    }
+
     /// The candidates that attracted the pose in the last step, with their importance.
     pub fn weights(&self) -> &[Weighted] {
         &self.scratch.weights
