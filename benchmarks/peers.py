@@ -17,6 +17,11 @@ All DLS solvers share λ = 1.5 cm, tolerance 0.005 cm and 20 iterations at most.
 table per target set with each solver's median time per solve as a multiple of posefield dls's.
 Targets (the benchmark's issue): posefield dls at least 5x faster than pinocchio driven from
 Python and 1000x faster than ikpy.
+
+pinocchio's C++ loop is measured by peers_cpp.py (it builds a C++ program, so this script leaves it
+out), side by side with posefield's core step in the same run:
+
+    python benchmarks/peers_cpp.py [--json out.json]
 """
 
 from __future__ import annotations
@@ -63,10 +68,9 @@ REACHED_CM = 0.5
 #: The models must agree this closely for the timings to compare the same problem, cm.
 AGREEMENT_CM = 1e-6
 TARGET_PINOCCHIO, TARGET_IKPY = 5.0, 1000.0
-CPP_PINOCCHIO_US = 0.94
 CPP_NOTE = (
-    f"pinocchio's C++ DLS measured {CPP_PINOCCHIO_US} µs per warm solve on such a chain on this machine "
-    "(a figure given to us, not measured by this script)"
+    "pinocchio's C++ DLS loop is not timed here: python benchmarks/peers_cpp.py builds it and times it "
+    "beside posefield's core step, in one run"
 )
 
 
