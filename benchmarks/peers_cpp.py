@@ -1,7 +1,7 @@
 """pinocchio's C++ DLS loop and posefield's core dls step, measured side by side in one run.
 
     pip install -e ".[bench]"      # pin (pinocchio with its C++ headers and CMake config), cmeel-eigen, ...
-    python benchmarks/peers_cpp.py [--database train.pfdb] [--repeat 10] [--json out.json]
+    python benchmarks/peers_cpp.py [--database train.pfdb] [--repeat 10] [--rounds 5] [--json out.json]
 
 Needs cmake and a C++17 compiler (ninja if present). The script builds benchmarks/peers_cpp/ (the
 loop of pinocchio's documented inverse-kinematics example, position task, unit step: see dls.cpp)
@@ -21,8 +21,13 @@ Instant, no Python inside), for dls with peers.py's plain settings and for apf a
 dls solve is the second step of a fresh core solver whose first, untimed, targets the neutral hand
 (0 iterations: the arm stays at neutral), a cold apf solve the first step of one (apf's first step
 after a reset is its cold start by design: no smoothing). Iteration counts come
-from an untimed replay through Solver.step whose errors must equal the core's exactly. The table
-gives median and p99 µs per solve and each median as a multiple of posefield dls's.
+from an untimed replay through Solver.step whose errors must equal the core's exactly.
+
+The C++ program and posefield's core take turns: --rounds turns of the C++ program on both sets,
+then posefield's core on both, --repeat / --rounds timed laps each (after a first C++ run whose
+output gives the kinematics check and whose timings are dropped), so that a shared machine's
+shifting load falls on both alike. The tables give each solver's median and p99 µs per solve over
+all its turns and each median as a multiple of posefield dls's, with mean iterations and errors.
 """
 
 from __future__ import annotations
@@ -104,24 +109,25 @@ def main() -> None:
         "cold": (random_targets(arm, args.cold_targets, np.random.default_rng(args.seed + 1)), False),
     }
     euler_rad = np.random.default_rng(args.seed).uniform(-np.pi / 3, np.pi / 3, (KINEMATIC_CONFIGURATIONS, 3, 3))
-    program = build(args.build_dir)
-    cpp = run_cpp(program, pinocchio, euler_rad, sets, db.skeleton.cm_per_unit, args.repeat)
-    print(f"pinocchio {cpp['pinocchio']}, {cpp['compiler']}, {cpp['flags']}")
-    report = {"settings": settings(args, solvers), "cpp": {k: cpp[k] for k in ("pinocchio", "compiler", "flags")}}
-    report["kinematics"] = check_kinematics(cpp, solvers["dls"], arm, euler_rad)
+    cpp = Cpp(build(args.build_dir), pinocchio, euler_rad, sets, db.skeleton.cm_per_unit)
+    first = cpp.run(1)
+    print(f"pinocchio {first['pinocchio']}, {first['compiler']}, {first['flags']}")
+    report = {"settings": settings(args, solvers), "cpp": {k: first[k] for k in ("pinocchio", "compiler", "flags")}}
+    report["kinematics"] = check_kinematics(first, solvers["dls"], arm, euler_rad)
     root = np.array(solvers["dls"].root)
+    laps = args.repeat // args.rounds
+    runs, ours = alternate(cpp, db, sets, root, args.rounds, laps)
     for set_name, (targets, warm) in sets.items():
-        ours = {m: core_times(db, targets, warm, root, m, args.repeat) for m in METHODS}
-        replays = {m: replay(RootedContender(m, s, root), targets, warm, args.repeat) for m, s in solvers.items()}
+        replays = {m: replay(RootedContender(m, s, root), targets, warm, laps) for m, s in solvers.items()}
         python_loop = PinocchioContender(pinocchio, DAMPING_CM, TOLERANCE_CM, MAX_ITERATIONS)
-        peer = replay(python_loop, targets, warm, args.repeat)
-        rows = table_rows(ours, replays, cpp["variants"], set_name)
-        agreement = check_solves(ours, replays, peer, cpp["variants"], set_name, targets)
-        print_table(set_name, targets, warm, rows, agreement)
+        peer = replay(python_loop, targets, warm, laps)
+        rows = table_rows(ours[set_name], replays, [run["variants"] for run in runs], set_name)
+        agreement = check_solves(ours[set_name], replays, peer, runs[-1]["variants"], set_name, len(targets))
+        print_table(set_name, targets, warm, rows, agreement, args)
         report[set_name] = {"targets": len(targets), "warm": warm, "rows": [asdict(r) for r in rows]}
         report[set_name]["agreement"] = agreement
     fresh_us = fresh_solver_overhead_us(db, root, solvers["dls"])
-    report["notes"] = print_notes(cpp, fresh_us, time.perf_counter() - started, load)
+    report["notes"] = print_notes(first, fresh_us, time.perf_counter() - started, load)
     if args.json:
         args.json.write_text(json.dumps(report, indent=2) + "\n")
         print(f"wrote {args.json}")
@@ -130,13 +136,17 @@ def main() -> None:
 def parse_args() -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--database", type=Path, help="a pose database (default: build one from training_clips())")
-    ap.add_argument("--repeat", type=int, default=10, help="timed laps of each target set")
+    ap.add_argument("--repeat", type=int, default=10, help="timed laps of each target set, in all")
+    ap.add_argument("--rounds", type=int, default=5, help="turns of C++ then posefield the laps are split into")
     ap.add_argument("--path-points", type=int, default=300)
     ap.add_argument("--cold-targets", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--build-dir", type=Path, default=SOURCE / "build", help="cmake's build tree")
     ap.add_argument("--json", type=Path, help="write every number here")
-    return ap.parse_args()
+    args = ap.parse_args()
+    if args.rounds < 1 or args.repeat % args.rounds:
+        ap.error(f"--repeat ({args.repeat}) must be a positive multiple of --rounds ({args.rounds})")
+    return args
 
 
 def settings(args: argparse.Namespace, solvers: dict[str, posefield.Solver]) -> dict:
@@ -144,9 +154,26 @@ def settings(args: argparse.Namespace, solvers: dict[str, posefield.Solver]) -> 
         "solvers": {name: s.settings for name, s in solvers.items()},
         **SHARED,
         "repeat": args.repeat,
+        "rounds": args.rounds,
         "seed": args.seed,
         "database": str(args.database or "built from training_clips()"),
     }
+
+
+def alternate(cpp: Cpp, db: posefield.PoseDatabase, sets: dict, root: np.ndarray, rounds: int, laps: int):
+    """`rounds` turns of the C++ program on both sets, then posefield's core on both, `laps` timed laps
+    each: the load of a shared machine moves within seconds, and taking turns spreads it over both.
+    Returns the C++ outputs and, per set and method, posefield's times and errors over all turns."""
+    runs, ours = [], {name: {m: ([], []) for m in METHODS} for name in sets}
+    for _ in range(rounds):
+        runs.append(cpp.run(laps))
+        for name, (targets, warm) in sets.items():
+            for method in METHODS:
+                times, errors = core_times(db, targets, warm, root, method, laps)
+                ours[name][method][0].append(times)
+                ours[name][method][1].append(errors)
+    pooled = {name: {m: tuple(map(np.concatenate, te)) for m, te in by.items()} for name, by in ours.items()}
+    return runs, pooled
 
 
 # ---- the C++ side ----------------------------------------------------------------------------
@@ -168,21 +195,24 @@ def build(build_dir: Path) -> Path:
     return build_dir / "peers_dls"
 
 
-def run_cpp(
-    program: Path,
-    pinocchio: PinocchioArm,
-    euler_rad: np.ndarray,
-    sets: dict,
-    cm_per_unit: float,
-    repeat: int,
-) -> dict:
-    with tempfile.TemporaryDirectory() as folder:
-        given, written = Path(folder) / "input.txt", Path(folder) / "output.json"
-        given.write_text(cpp_input(pinocchio, euler_rad, sets, cm_per_unit, repeat))
-        done = subprocess.run([str(program), str(given), str(written)], capture_output=True, text=True)
-        if done.returncode != 0:
-            sys.exit(f"{program} failed:\n{done.stdout}{done.stderr}")
-        return json.loads(written.read_text())
+@dataclass
+class Cpp:
+    """The built program and what every run of it reads."""
+
+    program: Path
+    pinocchio: PinocchioArm
+    euler_rad: np.ndarray
+    sets: dict
+    cm_per_unit: float
+
+    def run(self, laps: int) -> dict:
+        with tempfile.TemporaryDirectory() as folder:
+            given, written = Path(folder) / "input.txt", Path(folder) / "output.json"
+            given.write_text(cpp_input(self.pinocchio, self.euler_rad, self.sets, self.cm_per_unit, laps))
+            done = subprocess.run([str(self.program), str(given), str(written)], capture_output=True, text=True)
+            if done.returncode != 0:
+                sys.exit(f"{self.program} failed:\n{done.stdout}{done.stderr}")
+            return json.loads(written.read_text())
 
 
 def cpp_input(pinocchio: PinocchioArm, euler_rad: np.ndarray, sets: dict, cm_per_unit: float, repeat: int) -> str:
@@ -307,58 +337,50 @@ def p99(values: np.ndarray) -> float:
     return float(np.percentile(values, 99, method="inverted_cdf"))
 
 
-def table_rows(ours: dict, replays: dict, variants: dict, set_name: str) -> list[Row]:
-    rows = []
-    for method, (times, errors) in ours.items():
-        iterations = float(np.mean(replays[method]["iterations"]))
-        rows.append(
-            Row(
-                f"posefield {method} (core step)",
-                len(times),
-                float(np.median(times)),
-                p99(times),
-                np.nan,
-                iterations,
-                float(np.median(errors)),
-                float(np.max(errors)),
-                float(np.mean(errors <= REACHED_CM)),
-            )
-        )
+def table_rows(ours: dict, replays: dict, runs: list[dict], set_name: str) -> list[Row]:
+    """Every row's figures from its solves pooled over the rounds, computed alike for all."""
+    rows = [row(f"posefield {m} (core step)", *ours[m], float(np.mean(replays[m]["iterations"]))) for m in ours]
     for key, name in CPP_VARIANTS.items():
-        c = variants[key][set_name]
-        rows.append(
-            Row(
-                name,
-                c["solves"],
-                c["median_us"],
-                c["p99_us"],
-                np.nan,
-                c["mean_iterations"],
-                c["median_error_cm"],
-                c["max_error_cm"],
-                float(np.mean(np.array(c["errors_cm"]) <= REACHED_CM)),
-            )
-        )
-    for row in rows:
-        row.ratio = row.median_us / rows[0].median_us
+        timed = [run[key][set_name] for run in runs]
+        times, errors = (np.concatenate([t[k] for t in timed]) for k in ("times_us", "errors_cm"))
+        rows.append(row(name, times, errors, float(np.mean([t["mean_iterations"] for t in timed]))))
+    for r in rows:
+        r.ratio = r.median_us / rows[0].median_us
     return rows
 
 
-def check_solves(ours: dict, replays: dict, peer: dict, variants: dict, set_name: str, targets: np.ndarray) -> dict:
-    """Did the timed runs solve the same problem? posefield's replay against its core run (must be
-    exact: the iteration counts come from it), the C++ loop against pinocchio's Python loop (the
-    same algorithm: same iterations, same hands), and posefield dls against the C++ loop."""
-    exact = {m: float(np.abs(replays[m]["errors_cm"] - ours[m][1]).max()) for m in ours}
+def row(name: str, times_us: np.ndarray, errors_cm: np.ndarray, mean_iterations: float) -> Row:
+    return Row(
+        name=name,
+        solves=len(times_us),
+        median_us=float(np.median(times_us)),
+        p99_us=p99(times_us),
+        ratio=np.nan,
+        mean_iterations=mean_iterations,
+        median_error_cm=float(np.median(errors_cm)),
+        max_error_cm=float(np.max(errors_cm)),
+        reached=float(np.mean(np.asarray(errors_cm) <= REACHED_CM)),
+    )
+
+
+def check_solves(ours: dict, replays: dict, peer: dict, variants: dict, set_name: str, lap: int) -> dict:
+    """Did the timed runs solve the same problem? posefield's replay of one round against every round
+    of its core run (must be exact: the iteration counts come from it), the C++ loop's last lap against
+    pinocchio's Python loop (the same algorithm: same iterations, same hands), and against posefield dls."""
+    exact = {}
+    for m, (_, errors) in ours.items():
+        replayed = np.tile(replays[m]["errors_cm"], len(errors) // len(replays[m]["errors_cm"]))
+        exact[m] = float(np.abs(replayed - errors).max()) if len(replayed) == len(errors) else np.inf
     if max(exact.values()) != 0.0:
         sys.exit(f"posefield's replay strayed from its core run ({exact} cm): its iteration counts would not hold")
-    lap = slice(-len(targets), None)
     result = {"replay_vs_core_cm": exact}
     for key in CPP_VARIANTS:
         c = variants[key][set_name]
         hands, iterations = np.array(c["last_lap_hands"]), np.array(c["last_lap_iterations"])
+        ours_dls = replays["dls"]
         result[key] = {
-            "python_pinocchio": comparison(iterations, hands, peer["iterations"][lap], peer["hands"]),
-            "posefield_dls": comparison(iterations, hands, replays["dls"]["iterations"][lap], replays["dls"]["hands"]),
+            "python_pinocchio": comparison(iterations, hands, peer["iterations"][-lap:], peer["hands"]),
+            "posefield_dls": comparison(iterations, hands, ours_dls["iterations"][-lap:], ours_dls["hands"]),
         }
     return result
 
@@ -372,9 +394,11 @@ def comparison(iterations: np.ndarray, hands: np.ndarray, other_iterations: np.n
     }
 
 
-def print_table(set_name: str, targets: np.ndarray, warm: bool, rows: list[Row], agreement: dict) -> None:
+def print_table(
+    set_name: str, targets: np.ndarray, warm: bool, rows: list[Row], agreement: dict, args: argparse.Namespace
+) -> None:
     how = "warm-started from the previous solve" if warm else "each from the neutral configuration"
-    print(f"\n{set_name}: {len(targets)} targets, {how}")
+    print(f"\n{set_name}: {len(targets)} targets, {how}; {args.repeat} timed laps in {args.rounds} turns")
     print(
         f"{'solver':48s} {'solves':>6s} {'median µs':>10s} {'p99 µs':>8s} {'x dls':>6s} {'iters':>6s} "
         f"{'med err cm':>10s} {'max err cm':>10s} {'reached':>7s}"

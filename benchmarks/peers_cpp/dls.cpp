@@ -14,7 +14,7 @@
 // getFrameJacobian).
 //
 // Each solve is timed with std::chrono::steady_clock; OUTPUT gets median and p99 µs per solve,
-// mean iterations, every solve's error, and the last lap's hand positions and iterations.
+// mean iterations, every solve's time and error, and the last lap's hands and iterations.
 
 #include <algorithm>
 #include <chrono>
@@ -310,6 +310,7 @@ std::string summary(const Result& r) {
          ", \"max_error_cm\": " + number(s.max_error_cm) +
          ", \"last_lap_iterations\": " + list(last_lap, integer) +
          ", \"last_lap_hands\": " + list(r.hands, point) +
+         ", \"times_us\": " + list(r.times_us, number) +
          ", \"errors_cm\": " + list(r.errors_cm, number) + "}";
 }
 
