@@ -260,15 +260,15 @@ def check_kinematics(cpp: dict, solver: posefield.Solver, arm: Arm, euler_rad: n
 # ---- posefield's side -----------------------------------------------------------------------
 
 
-def core_times(db: posefield.PoseDatabase, targets: np.ndarray, warm: bool, root: np.ndarray, method: str, repeat: int):
+def core_times(db: posefield.PoseDatabase, targets: np.ndarray, warm: bool, root: np.ndarray, method: str, laps: int):
     """Per-solve core step times (µs) and errors (cm), in the order of the timed solves."""
     kwargs = {**METHODS[method], **SHARED}
     if warm:
-        laps = np.tile(targets, (repeat + 1, 1))[:, None]
-        track = _core.track_path(db, laps, root, method, **kwargs)
+        path = np.tile(targets, (laps + 1, 1))[:, None]
+        track = _core.track_path(db, path, root, method, **kwargs)
         return track["step_us"][len(targets) :], track["effector_error_cm"][len(targets) :, 0]
     first = cold_lead(db, root) if method == "dls" else np.empty((0, 3))
-    paths = [np.vstack([first, t])[:, None] for _ in range(repeat) for t in targets]
+    paths = [np.vstack([first, t])[:, None] for _ in range(laps) for t in targets]
     tracks = [_core.track_path(db, path, root, method, **kwargs) for path in paths]
     return np.array([t["step_us"][-1] for t in tracks]), np.array([t["effector_error_cm"][-1, 0] for t in tracks])
 
@@ -279,7 +279,8 @@ def cold_lead(db: posefield.PoseDatabase, root: np.ndarray) -> np.ndarray:
     solver = posefield.Solver(db, "dls", **PLAIN_DLS, **SHARED)
     solver.reset()
     solver.step(solver.effector_position, root=root)
-    assert solver.last_step["iterations"] == 0
+    if solver.last_step["iterations"] != 0:
+        sys.exit("the neutral hand took the dls solver away from neutral: cold dls solves would not start there")
     return np.array([solver.effector_position])
 
 
@@ -320,7 +321,7 @@ def replay(contender: Contender, targets: np.ndarray, warm: bool, repeat: int) -
 
 def fresh_solver_overhead_us(db: posefield.PoseDatabase, root: np.ndarray, solver: posefield.Solver) -> float:
     """What the first step of a fresh core solver costs beyond a later one, both at 0 iterations
-    (the target is the neutral hand): included in every cold posefield figure."""
+    (the target is the neutral hand): inside the cold apf figures, kept out of the cold dls ones."""
     solver.reset()
     hand = np.array(solver.effector_position)
     kwargs = {**PLAIN_DLS, **SHARED}
