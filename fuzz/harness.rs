@@ -7,8 +7,8 @@
 // Each fuzz target uses only its half.
 #![allow(dead_code)]
 
-use posefield_core::io::bvh;
-use posefield_core::{archive, Space};
+use posefield_core::io::{bvh, gltf};
+use posefield_core::{archive, Motion, Space};
 
 /// Parses `data` as BVH; on success does what callers do next (world positions, the rig
 /// height, writing the file back) and checks that the written file reads back as the same rig.
@@ -31,6 +31,53 @@ pub fn bvh_parse(data: &[u8]) {
     assert_eq!(a.channels, b.channels, "round trip changed the channels");
     assert_eq!(a.offsets, b.offsets, "round trip changed the offsets");
     assert_eq!(motion.num_frames(), again.num_frames());
+}
+
+/// Parses `data` as glTF (GLB or JSON); on success does what callers do next with every clip
+/// (world positions, the rig height) and checks that it writes as glTF and as BVH, each reading
+/// back as the same rig with the same frame count.
+pub fn gltf_parse(data: &[u8]) {
+    let Ok(clips) = gltf::parse(data, "fuzz.glb", &Default::default()) else {
+        return;
+    };
+    assert!(!clips.is_empty(), "a parsed file gave no clip");
+    for motion in &clips {
+        let positions = motion.positions(Space::World);
+        assert_eq!(
+            positions.len(),
+            motion.num_frames() * motion.skeleton().len()
+        );
+        let _ = bvh::height_cm(motion);
+        if let Ok(glb) = gltf::to_glb(motion) {
+            let again = match gltf::parse(&glb, "round-trip.glb", &Default::default()) {
+                Ok(again) => again,
+                Err(e) => panic!("a parsed file, written back as glTF, does not parse: {e}"),
+            };
+            assert_eq!(
+                again.len(),
+                1,
+                "one motion written gave {} clips",
+                again.len()
+            );
+            assert_same_rig(motion, &again[0]);
+        }
+        let text = bvh::to_string(motion);
+        match bvh::parse(text.as_bytes(), "round-trip.bvh", &Default::default()) {
+            Ok(again) => assert_same_rig(motion, &again),
+            Err(e) => panic!("a parsed glTF file, written as BVH, does not parse: {e}\n{text}"),
+        }
+    }
+}
+
+fn assert_same_rig(a: &Motion, b: &Motion) {
+    let (sa, sb) = (a.skeleton(), b.skeleton());
+    assert_eq!(sa.names(), sb.names(), "round trip changed the joint names");
+    assert_eq!(sa.parents(), sb.parents(), "round trip changed the parents");
+    assert_eq!(
+        a.num_frames(),
+        b.num_frames(),
+        "round trip changed the frame count"
+    );
 }
 
 /// Loads `data` as a pose database and uses it; then, since a fuzzer cannot forge a blake3

@@ -15,12 +15,13 @@ RUNS="${RUNS:-100000}"
 # A few real clips of 22 joints take about 10 KB; leave room above that.
 MAX_LEN="${MAX_LEN:-32768}"
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(bvh_parse database_load)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh_parse database_load gltf_parse)
 export RAYON_NUM_THREADS="${RAYON_NUM_THREADS:-1}"
 
 for target in "${targets[@]}"; do
     extra=()
     [ "$target" = bvh_parse ] && extra+=(-dict=bvh.dict)
+    [ "$target" = gltf_parse ] && extra+=(-dict=gltf.dict)
     mkdir -p "corpus/$target" "artifacts/$target"
     echo "== $target: $RUNS runs"
     cargo +nightly fuzz run "$target" "corpus/$target" -- \

@@ -15,6 +15,14 @@ pub enum Error {
         /// What was found and what was expected.
         message: String,
     },
+    /// A glTF file that does not follow the format, or holds what posefield cannot read.
+    #[error("{file}: {message}")]
+    Gltf {
+        /// The file (or label) being read.
+        file: String,
+        /// What was found and what was expected.
+        message: String,
+    },
     /// Reading or writing a file failed at the operating-system level.
     #[error("{path}: {source}")]
     Io {
@@ -59,6 +67,14 @@ impl Error {
     pub fn database(path: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Database {
             path: path.into(),
+            message: message.into(),
+        }
+    }
+
+    /// A glTF error in `file`.
+    pub fn gltf(file: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Gltf {
+            file: file.into(),
             message: message.into(),
         }
     }

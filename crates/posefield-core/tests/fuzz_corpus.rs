@@ -49,3 +49,8 @@ fn bvh_parse_corpus() {
 fn database_load_corpus() {
     replay("database_load", harness::database_load);
 }
+
+#[test]
+fn gltf_parse_corpus() {
+    replay("gltf_parse", harness::gltf_parse);
+}

@@ -17,8 +17,7 @@ use crate::math::Axis;
 use crate::motion::Motion;
 use crate::pose::{world_from_joints, Transform};
 use crate::rig::{detect_height, detect_up, PostureSample, RigOverrides, Units};
-use crate::roles;
-use crate::skeleton::{Channel, Hierarchy, Skeleton};
+use crate::skeleton::{Channel, Hierarchy};
 
 pub use write::to_string;
 
@@ -32,8 +31,6 @@ pub fn read(path: impl AsRef<Path>, overrides: &RigOverrides) -> Result<Motion> 
 /// Parses BVH text; `file` names it in error messages.
 pub fn parse(bytes: &[u8], file: &str, overrides: &RigOverrides) -> Result<Motion> {
     let raw = read::parse(bytes, file)?;
-    let roles = roles::detect(&raw.hierarchy, &overrides.roles)
-        .map_err(|e| Error::Rig(format!("{file}: {e}")))?;
     let (rotations, translations) = pose_arrays(&raw.hierarchy, &raw.values, raw.frames);
     let joints = raw.hierarchy.len();
     let sample = posture_sample(&raw.hierarchy, &rotations, &translations, raw.frames);
@@ -41,15 +38,17 @@ pub fn parse(bytes: &[u8], file: &str, overrides: &RigOverrides) -> Result<Motio
         frames: &sample.0,
         end_sites: &sample.1,
     };
-    let up = overrides.up.unwrap_or_else(|| detect_up(&roles, &posture));
-    let units = match overrides.units {
-        Some(units) => units,
-        None => detect_height(&raw.hierarchy, &roles, up, &posture)
-            .map_or(Units::Cm, Units::from_height),
-    };
     debug_assert_eq!(rotations.len(), raw.frames * joints);
-    let skeleton = Skeleton::new(raw.hierarchy, units, up, roles)
-        .map_err(|e| Error::Rig(format!("{file}: {e}")))?;
+    let skeleton = crate::io::rig_skeleton(raw.hierarchy, file, overrides, |hierarchy, roles| {
+        let up = overrides.up.unwrap_or_else(|| detect_up(roles, &posture));
+        let units = match overrides.units {
+            Some(units) => units,
+            None => {
+                detect_height(hierarchy, roles, up, &posture).map_or(Units::Cm, Units::from_height)
+            }
+        };
+        (up, units)
+    })?;
     Motion::new(skeleton, raw.frame_time, rotations, translations)
 }
 

@@ -1,0 +1,189 @@
+//! glTF reading and writing: BVH → glTF → motion keeps every joint's world position and local
+//! rotation (in glTF's metres and +Y up), glTF → BVH → glTF keeps rotations, and broken files
+//! give one clear error each.
+
+use glam::{DQuat, DVec3};
+use posefield_core::io::{bvh, gltf};
+use posefield_core::math::angle_between;
+use posefield_core::{Error, Motion, Space, UpAxis};
+
+fn data(name: &str) -> String {
+    format!("{}/../../tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bvh_clips() -> Vec<(String, Motion)> {
+    let dir = data("");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".bvh"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 4);
+    names
+        .into_iter()
+        .map(|n| {
+            let m = bvh::read(data(&n), &Default::default()).unwrap();
+            (n, m)
+        })
+        .collect()
+}
+
+/// The rotation taking a rig's up axis to glTF's +Y.
+fn to_y_up(up: UpAxis) -> DQuat {
+    match up {
+        UpAxis::Y => DQuat::IDENTITY,
+        UpAxis::Z => DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2),
+    }
+}
+
+/// Largest world-position distance (metres) and local-rotation angle (radians) between a rig's
+/// motion and its glTF reading.
+fn differences(original: &Motion, back: &Motion) -> (f64, f64) {
+    let s = original.skeleton();
+    let a = to_y_up(s.up());
+    let metres = s.cm_per_unit() / 100.0;
+    assert_eq!(back.skeleton().names(), s.names());
+    assert_eq!(back.skeleton().parents(), s.parents());
+    assert_eq!(back.num_frames(), original.num_frames());
+    let ours = original.positions(Space::World);
+    let theirs = back.positions(Space::World);
+    let position = ours
+        .iter()
+        .zip(&theirs)
+        .map(|(p, q)| (a * (metres * *p) - *q).length())
+        .fold(0.0, f64::max);
+    let rotation = original
+        .rotations()
+        .iter()
+        .zip(back.rotations())
+        .map(|(p, q)| angle_between(a * *p * a.conjugate(), *q))
+        .fold(0.0, f64::max);
+    (position, rotation)
+}
+
+#[test]
+fn bvh_to_gltf_keeps_world_positions_and_rotations() {
+    for (name, m) in bvh_clips() {
+        let glb = gltf::to_glb(&m).unwrap();
+        let clips = gltf::parse(&glb, &name, &Default::default()).unwrap();
+        assert_eq!(clips.len(), 1, "{name}");
+        let back = &clips[0];
+        let (position, rotation) = differences(&m, back);
+        println!("{name}: {position:.2e} m, {rotation:.2e} rad");
+        assert!(position < 1e-6, "{name}: world positions {position} m off");
+        assert!(
+            rotation < 1e-6,
+            "{name}: local rotations {rotation} rad off"
+        );
+        // One frame has no key spacing to tell its frame time by.
+        let rate = (back.frame_time() - m.frame_time()).abs() / m.frame_time();
+        let frames = m.num_frames();
+        assert!(
+            frames < 2 || rate < 1e-6,
+            "{name}: frame time {} for {}",
+            back.frame_time(),
+            m.frame_time()
+        );
+        assert_eq!(back.skeleton().units().name(), "m");
+        assert_eq!(back.skeleton().up(), UpAxis::Y);
+        assert_eq!(back.skeleton().roles().root, m.skeleton().roles().root);
+        assert_eq!(
+            back.skeleton()
+                .hierarchy()
+                .end_sites
+                .iter()
+                .filter(|e| e.is_some())
+                .count(),
+            m.skeleton()
+                .hierarchy()
+                .end_sites
+                .iter()
+                .filter(|e| e.is_some())
+                .count(),
+        );
+    }
+}
+
+#[test]
+fn gltf_to_bvh_to_gltf_keeps_rotations() {
+    for (name, m) in bvh_clips() {
+        let first = gltf::parse(&gltf::to_glb(&m).unwrap(), &name, &Default::default()).unwrap();
+        let text = bvh::to_string(&first[0]);
+        let via_bvh = bvh::parse(text.as_bytes(), &name, &Default::default()).unwrap();
+        let again =
+            gltf::parse(&gltf::to_glb(&via_bvh).unwrap(), &name, &Default::default()).unwrap();
+        let worst = first[0]
+            .rotations()
+            .iter()
+            .zip(again[0].rotations())
+            .map(|(p, q)| angle_between(*p, *q))
+            .fold(0.0, f64::max);
+        println!("{name}: glTF -> BVH -> glTF rotations within {worst:.2e} rad");
+        assert!(worst < 1e-6, "{name}: {worst} rad");
+        assert_eq!(again[0].skeleton().names(), first[0].skeleton().names());
+    }
+}
+
+#[test]
+fn several_clips_in_one_file() {
+    let m = bvh::read(data("arm_yup_cm.bvh"), &Default::default()).unwrap();
+    let short = m.slice(0, 2).unwrap();
+    let glb = gltf::clips_to_glb(&[m.clone(), short]).unwrap();
+    let clips = gltf::parse(&glb, "two.glb", &Default::default()).unwrap();
+    assert_eq!(clips.len(), 2);
+    assert_eq!(clips[0].num_frames(), m.num_frames());
+    assert_eq!(clips[1].num_frames(), 2);
+}
+
+#[test]
+fn a_rigged_file_without_animation_is_one_frame_of_its_bind_pose() {
+    let m = bvh::read(data("arm_yup_cm.bvh"), &Default::default()).unwrap();
+    let empty = m.slice(0, 0).unwrap();
+    let clips = gltf::parse(
+        &gltf::to_glb(&empty).unwrap(),
+        "rig.glb",
+        &Default::default(),
+    )
+    .unwrap();
+    assert_eq!(clips.len(), 1);
+    assert_eq!(clips[0].num_frames(), 1);
+    assert!(clips[0]
+        .rotations()
+        .iter()
+        .all(|q| angle_between(*q, DQuat::IDENTITY) < 1e-9));
+    let rest: Vec<DVec3> = m.skeleton().offsets().iter().map(|o| *o * 0.01).collect();
+    for (a, b) in clips[0].skeleton().offsets().iter().zip(&rest) {
+        assert!((*a - *b).length() < 1e-12);
+    }
+}
+
+fn gltf_error(bytes: &[u8]) -> String {
+    match gltf::parse(bytes, "bad.glb", &Default::default()) {
+        Err(e @ Error::Gltf { .. }) => e.to_string(),
+        Err(e) => panic!("expected a glTF error, got {e:?}"),
+        Ok(_) => panic!("expected an error"),
+    }
+}
+
+#[test]
+fn broken_containers() {
+    let m = bvh::read(data("arm_yup_cm.bvh"), &Default::default()).unwrap();
+    let glb = gltf::to_glb(&m).unwrap();
+    assert!(gltf_error(&glb[..7]).contains("truncated"));
+    assert!(gltf_error(&glb[..glb.len() / 2]).contains("truncated"));
+    assert!(gltf_error(b"").contains("empty"));
+    assert!(gltf_error(b"PK\x03\x04 not a glTF").contains("not a glTF file"));
+    let mut version = glb.clone();
+    version[4] = 1;
+    assert!(gltf_error(&version).contains("GLB version 1"));
+    let mut chunk = glb.clone();
+    chunk[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
+    assert!(gltf_error(&chunk).contains("wrong chunk length"));
+    for message in [gltf_error(&glb[..7]), gltf_error(&chunk)] {
+        assert!(
+            message.starts_with("bad.glb: ") && !message.contains('\n'),
+            "{message}"
+        );
+    }
+}
