@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use posefield_core::io::bvh;
+use posefield_core::io::{bvh, gltf};
 use posefield_core::offline::{BuildSettings, Builder, SourceClip};
 use posefield_core::{archive, Motion, PoseDatabase};
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
@@ -38,8 +38,10 @@ fn replay_saved_crashes() {
             harness::bvh_parse(&bytes);
         } else if name.starts_with("database_load-") {
             harness::database_load(&bytes);
+        } else if name.starts_with("gltf_parse-") {
+            harness::gltf_parse(&bytes);
         } else {
-            panic!("{name}: name it bvh_parse-* or database_load-*");
+            panic!("{name}: name it bvh_parse-*, database_load-* or gltf_parse-*");
         }
     }
 }
@@ -73,6 +75,27 @@ fn a_billion_frames_declared_allocate_nothing_up_front() {
     );
     let text = b"HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\nMOTION\nFrames: 18446744073709551615\nFrame Time: 0.1\n";
     assert!(bvh_error(text).contains("file ends after 0 frames"));
+}
+
+// --- glTF --------------------------------------------------------------------------------------
+
+fn saved(name: &str) -> Vec<u8> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fuzz_regressions");
+    std::fs::read(format!("{dir}/{name}")).unwrap()
+}
+
+/// A skin listing its joints parents-first but not depth-first (a leg's joints after the
+/// other leg's thigh) kept that order, which BVH cannot write: the clip came back from BVH with
+/// its joints renumbered. Joints are now numbered depth first, as a BVH file numbers them.
+#[test]
+fn skin_order_that_is_not_depth_first() {
+    let bytes = saved("gltf_parse-skin-order-not-depth-first.gltf");
+    harness::gltf_parse(&bytes);
+    let clips = gltf::parse(&bytes, "case.gltf", &Default::default()).unwrap();
+    let skeleton = clips[0].skeleton();
+    let text = bvh::to_string(&clips[0]);
+    let again = bvh::parse(text.as_bytes(), "again.bvh", &Default::default()).unwrap();
+    assert_eq!(again.skeleton().names(), skeleton.names());
 }
 
 // --- pose database -----------------------------------------------------------------------------

@@ -199,16 +199,10 @@ fn joint_parents(
     Ok((up, statics))
 }
 
-/// Parents-before-children order of the skin's joints: the skin's own order where it is one
-/// (so a file posefield wrote reads back in its order), else depth first in skin order.
+/// Parents-before-children order of the skin's joints: depth first, children and top joints
+/// in skin order. That is the order a BVH file numbers its joints in, so a clip keeps its joint
+/// order through BVH and back (and a file posefield wrote reads back in its own order).
 fn joint_order(parents: &[Option<usize>]) -> Vec<usize> {
-    if parents
-        .iter()
-        .enumerate()
-        .all(|(k, p)| p.is_none_or(|p| p < k))
-    {
-        return (0..parents.len()).collect();
-    }
     let mut children = vec![Vec::new(); parents.len()];
     for (k, p) in parents.iter().enumerate() {
         if let Some(p) = p {
