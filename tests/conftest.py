@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -46,3 +47,22 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subpro
         cwd=cwd,
         timeout=timeout,
     )
+
+
+def glb_parts(data: bytes) -> tuple[dict, bytes]:
+    """The JSON and the BIN chunk of a GLB file (for tests that edit files posefield wrote)."""
+    json_length = int.from_bytes(data[12:16], "little")
+    document = json.loads(data[20 : 20 + json_length])
+    rest = data[20 + json_length :]
+    return document, rest[8 : 8 + int.from_bytes(rest[:4], "little")] if rest else b""
+
+
+def glb_pack(document: dict, binary: bytes) -> bytes:
+    """A GLB file of a JSON document and a BIN chunk, each padded to 4 bytes."""
+    text = json.dumps(document).encode()
+    text += b" " * (-len(text) % 4)
+    binary += b"\0" * (-len(binary) % 4)
+    chunks = len(text).to_bytes(4, "little") + b"JSON" + text
+    if binary:
+        chunks += len(binary).to_bytes(4, "little") + b"BIN\0" + binary
+    return b"glTF" + (2).to_bytes(4, "little") + (12 + len(chunks)).to_bytes(4, "little") + chunks

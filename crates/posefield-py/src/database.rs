@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use posefield_core as core;
-use posefield_core::io::{bvh, library};
+use posefield_core::io::library;
 use posefield_core::offline::{BuildSettings, Builder};
 use posefield_core::{archive, PoseDatabase};
 use pyo3::prelude::*;
@@ -390,6 +390,7 @@ impl PyBuilder {
 fn error_class(e: &core::Error) -> &'static str {
     match e {
         core::Error::Bvh { .. } => "BvhError",
+        core::Error::Gltf { .. } => "GltfError",
         core::Error::Io { .. } => "FileError",
         core::Error::Rig(_) => "RigError",
         core::Error::Database { .. } => "DatabaseError",
@@ -398,7 +399,8 @@ fn error_class(e: &core::Error) -> &'static str {
     }
 }
 
-/// Every `.bvh` under `inputs` (folders recursively), sorted: (label, path) pairs. Paths come
+/// Every clip of the `.bvh`, `.glb` and `.gltf` files under `inputs` (folders recursively),
+/// sorted: (label, path) pairs; a glTF file of several animations gives `file.glb#k` labels. Paths come
 /// back as `str`, not `pathlib.Path`: a library of many thousand clips would otherwise hold a
 /// kilobyte of Python objects per clip for the whole build.
 #[pyfunction]
@@ -416,7 +418,7 @@ pub fn survey_rigs(py: Python<'_>, paths: Vec<PathBuf>) -> Vec<(Option<String>, 
     py.detach(|| {
         paths
             .par_iter()
-            .map(|p| match bvh::read_hierarchy(p) {
+            .map(|p| match core::io::read_hierarchy(p) {
                 Ok(h) => (Some(h.rig_id()), None),
                 Err(e) => (None, Some(e.to_string())),
             })

@@ -19,6 +19,12 @@ create_exception!(
 );
 create_exception!(
     _core,
+    GltfError,
+    PosefieldError,
+    "A glTF file that does not follow the format, or holds what posefield cannot read."
+);
+create_exception!(
+    _core,
     RigError,
     PosefieldError,
     "A rig posefield cannot work with."
@@ -53,6 +59,7 @@ pub fn to_py(err: Error) -> PyErr {
     let message = err.to_string();
     match err {
         Error::Bvh { .. } => BvhError::new_err(message),
+        Error::Gltf { .. } => GltfError::new_err(message),
         Error::Io { .. } => FileError::new_err(message),
         Error::Rig(_) => RigError::new_err(message),
         Error::Database { .. } => DatabaseError::new_err(message),
@@ -76,6 +83,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("PosefieldError", py.get_type::<PosefieldError>())?;
     m.add("BvhError", py.get_type::<BvhError>())?;
+    m.add("GltfError", py.get_type::<GltfError>())?;
     m.add("RigError", py.get_type::<RigError>())?;
     m.add("DatabaseError", py.get_type::<DatabaseError>())?;
     m.add("InvalidInputError", py.get_type::<InvalidInputError>())?;

@@ -19,6 +19,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<motion::PyMotion>()?;
     m.add_function(wrap_pyfunction!(motion::load_motion, m)?)?;
     m.add_function(wrap_pyfunction!(motion::load_motions, m)?)?;
+    m.add_function(wrap_pyfunction!(motion::load_clips, m)?)?;
     m.add_function(wrap_pyfunction!(motion::parse_bvh, m)?)?;
     m.add_class::<database::PyPoseDatabase>()?;
     m.add_class::<database::PyBuilder>()?;

@@ -4,9 +4,10 @@ use std::path::PathBuf;
 
 use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn};
 use posefield_core as core;
-use posefield_core::{io::bvh, RigOverrides, Role, Space, Units, UpAxis};
+use posefield_core::io::{bvh, gltf};
+use posefield_core::{RigOverrides, Role, Space, Units, UpAxis};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict};
 use rayon::prelude::*;
 
 use crate::convert::{quats, to_quats, to_vecs, vecs};
@@ -386,6 +387,22 @@ impl PyMotion {
         bvh::to_string(&self.inner)
     }
 
+    /// Writes the motion as binary glTF (atomically), in metres and +Y up.
+    fn save_gltf(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| gltf::write(&self.inner, &path)).py_err()
+    }
+
+    /// The motion as binary glTF bytes.
+    fn to_glb<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let bytes = py.detach(|| gltf::to_glb(&self.inner)).py_err()?;
+        Ok(PyBytes::new(py, &bytes))
+    }
+
+    /// Writes the motion in the format the extension names (`.bvh` or `.glb`), atomically.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| core::io::save(&self.inner, &path)).py_err()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Motion({} frames at {:.3} fps, {} joints)",
@@ -402,8 +419,8 @@ impl PyMotion {
     }
 }
 
-/// Reads a BVH file. `units` ("cm", "m", "inches"), `up` ("y", "z") and a role `mapping` file
-/// override what is detected.
+/// Reads a BVH or glTF file (`.glb`, `.gltf`: its first clip). `units` ("cm", "m", "inches"),
+/// `up` ("y", "z") and a role `mapping` file override what is detected.
 #[pyfunction]
 #[pyo3(signature = (path, units = None, up = None, mapping = None))]
 pub fn load_motion(
@@ -414,11 +431,28 @@ pub fn load_motion(
     mapping: Option<PathBuf>,
 ) -> PyResult<PyMotion> {
     let o = overrides(units, up, mapping)?;
-    let inner = py.detach(|| bvh::read(&path, &o)).py_err()?;
+    let inner = py.detach(|| core::io::read_motion(&path, &o)).py_err()?;
     Ok(PyMotion { inner })
 }
 
-/// Reads many BVH files in parallel; the first error (in input order) is raised.
+/// Every clip of a motion file: one for BVH, one per animation for glTF (in the file's order;
+/// a rigged glTF file without animation gives its bind pose).
+#[pyfunction]
+#[pyo3(signature = (path, units = None, up = None, mapping = None))]
+pub fn load_clips(
+    py: Python<'_>,
+    path: PathBuf,
+    units: Option<&str>,
+    up: Option<&str>,
+    mapping: Option<PathBuf>,
+) -> PyResult<Vec<PyMotion>> {
+    let o = overrides(units, up, mapping)?;
+    let clips = py.detach(|| core::io::read_clips(&path, &o)).py_err()?;
+    Ok(clips.into_iter().map(|inner| PyMotion { inner }).collect())
+}
+
+/// Reads many BVH or glTF files (the first clip of each) in parallel; the first error (in
+/// input order) is raised.
 #[pyfunction]
 #[pyo3(signature = (paths, units = None, up = None, mapping = None))]
 pub fn load_motions(
@@ -429,7 +463,12 @@ pub fn load_motions(
     mapping: Option<PathBuf>,
 ) -> PyResult<Vec<PyMotion>> {
     let o = overrides(units, up, mapping)?;
-    let motions: Vec<_> = py.detach(|| paths.par_iter().map(|p| bvh::read(p, &o)).collect());
+    let motions: Vec<_> = py.detach(|| {
+        paths
+            .par_iter()
+            .map(|p| core::io::read_motion(p, &o))
+            .collect()
+    });
     motions
         .into_iter()
         .map(|m| m.map(|inner| PyMotion { inner }).py_err())

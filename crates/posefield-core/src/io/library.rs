@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::io::bvh;
+use crate::io::{bvh, gltf, Format};
 use crate::motion::Motion;
 use crate::offline::SourceClip;
 use crate::rig::RigOverrides;
@@ -12,13 +12,16 @@ use crate::rig::RigOverrides;
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct ClipFile {
     /// Relative to the folder it was found under (that folder's name first), or the file name.
+    /// A glTF file of several animations gives one clip each, labelled `file.glb#0`,
+    /// `file.glb#1`, ... (0-based, in the file's order).
     pub label: String,
     /// Where it is.
     pub path: PathBuf,
 }
 
-/// Every `.bvh` file under `inputs` (folders are searched recursively; files are taken as they
-/// are), sorted by label so that the order never depends on the file system.
+/// Every clip of the `.bvh`, `.glb` and `.gltf` files under `inputs` (folders are searched
+/// recursively; files are taken as they are), sorted by label so that the order never depends
+/// on the file system.
 pub fn find_clips(inputs: &[PathBuf]) -> Result<Vec<ClipFile>> {
     let mut clips = Vec::new();
     for input in inputs {
@@ -35,14 +38,11 @@ pub fn find_clips(inputs: &[PathBuf]) -> Result<Vec<ClipFile>> {
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            clips.push(ClipFile {
-                label,
-                path: input.clone(),
-            });
+            push_clips(label, input.clone(), &mut clips);
         }
     }
     clips.sort();
-    clips.dedup_by(|a, b| a.path == b.path);
+    clips.dedup_by(|a, b| a.path == b.path && clip_index(a) == clip_index(b));
     Ok(clips)
 }
 
@@ -53,10 +53,7 @@ fn walk(root: &Path, dir: &Path, base: &str, out: &mut Vec<ClipFile>) -> Result<
     for path in paths {
         if path.is_dir() {
             walk(root, &path, base, out)?;
-        } else if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("bvh"))
-        {
+        } else if Format::of(&path).is_some() {
             let rel = path
                 .strip_prefix(root)
                 .unwrap_or(&path)
@@ -67,20 +64,65 @@ fn walk(root: &Path, dir: &Path, base: &str, out: &mut Vec<ClipFile>) -> Result<
             } else {
                 format!("{base}/{rel}")
             };
-            out.push(ClipFile { label, path });
+            push_clips(label, path, out);
         }
     }
     Ok(())
 }
 
-/// Reads a clip and describes it as a database source (content hash included).
+/// A file's clips: one for a BVH file or a glTF file of at most one animation, else one per
+/// animation, `#k` after the label. A glTF file that does not parse is listed once, so that
+/// reading it reports the error.
+fn push_clips(label: String, path: PathBuf, out: &mut Vec<ClipFile>) {
+    let count = match Format::of(&path) {
+        Some(Format::Gltf) => gltf::count_clips(&path).unwrap_or(1),
+        _ => 1,
+    };
+    if count == 1 {
+        out.push(ClipFile { label, path });
+        return;
+    }
+    for k in 0..count {
+        out.push(ClipFile {
+            label: format!("{label}#{k}"),
+            path: path.clone(),
+        });
+    }
+}
+
+/// Which clip of its file a label names (`file.glb#2`: 2; 0 without a `#k`).
+fn clip_index(clip: &ClipFile) -> usize {
+    if Format::of(&clip.path) != Some(Format::Gltf) {
+        return 0;
+    }
+    clip.label
+        .rsplit_once('#')
+        .and_then(|(_, k)| k.parse().ok())
+        .unwrap_or(0)
+}
+
+/// Reads a clip and describes it as a database source (content hash included). Clip `k > 0` of
+/// a glTF file hashes the file's bytes followed by `#k`, so that every clip of one file has a
+/// hash of its own (the database's sampling keys derive from it).
 pub fn read_clip(clip: &ClipFile, overrides: &RigOverrides) -> Result<(Motion, SourceClip)> {
     let bytes = std::fs::read(&clip.path).map_err(|e| Error::io(&clip.path, e))?;
-    let hash = blake3::hash(&bytes).to_hex().to_string();
-    let motion = bvh::parse(&bytes, &clip.path.display().to_string(), overrides)?;
+    let file = clip.path.display().to_string();
+    let (motion, hash) = match Format::of(&clip.path) {
+        Some(Format::Gltf) => {
+            let k = clip_index(clip);
+            let mut hasher = blake3::Hasher::new();
+            hasher.update(&bytes);
+            if k > 0 {
+                hasher.update(format!("#{k}").as_bytes());
+            }
+            let motion = gltf::parse_clip(&bytes, &clip.path, k, overrides)?;
+            (motion, hasher.finalize())
+        }
+        _ => (bvh::parse(&bytes, &file, overrides)?, blake3::hash(&bytes)),
+    };
     let source = SourceClip {
         path: clip.label.clone(),
-        blake3: hash,
+        blake3: hash.to_hex().to_string(),
         frames: motion.num_frames() as u64,
     };
     Ok((motion, source))

@@ -70,8 +70,24 @@ pub fn read(path: impl AsRef<Path>, overrides: &RigOverrides) -> Result<Vec<Moti
 
 /// Reads clip `clip` (0-based) of a glTF file.
 pub fn read_clip(path: impl AsRef<Path>, clip: usize, overrides: &RigOverrides) -> Result<Motion> {
-    let mut clips = read_selected(path.as_ref(), overrides, Select::One(clip))?.clips;
-    clips.pop().ok_or_else(|| Error::invalid("no clip read"))
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_clip(&bytes, path, clip, overrides)
+}
+
+/// Clip `clip` of a glTF file whose bytes are read already; external buffers are read from
+/// beside `path`.
+pub fn parse_clip(
+    bytes: &[u8],
+    path: &Path,
+    clip: usize,
+    overrides: &RigOverrides,
+) -> Result<Motion> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let beside = |uri: &str| external(dir, uri);
+    let file = path.display().to_string();
+    let mut clips = read::parse(bytes, &file, overrides, &beside, Select::One(clip))?.clips;
+    clips.pop().ok_or_else(|| Error::gltf(file, "no clip read"))
 }
 
 /// How many clips a glTF file holds: its animations, or 1 for a rigged file without any.
