@@ -28,7 +28,7 @@ def test_cli_reports_one_clear_line(name, tmp_path):
     assert len(lines) == 1, result.stderr
     assert where(name) in lines[0] and EXPECTED[name]["message"] in lines[0], lines[0]
     assert "Traceback" not in result.stderr
-    if name.endswith(".bvh"):
+    if name.endswith((".bvh", ".glb")):
         out = tmp_path / "out.pfdb"
         built = run_cli("build", str(BAD / name), "-o", str(out))
         assert built.returncode != 0 and EXPECTED[name]["message"] in built.stderr
@@ -38,7 +38,7 @@ def test_cli_reports_one_clear_line(name, tmp_path):
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_python_api_raises_a_posefield_error(name):
-    load = posefield.load_motion if name.endswith(".bvh") else posefield.PoseDatabase.load
+    load = posefield.load_motion if name.endswith((".bvh", ".glb")) else posefield.PoseDatabase.load
     with pytest.raises(posefield.PosefieldError) as info:
         load(BAD / name)
     message = str(info.value)

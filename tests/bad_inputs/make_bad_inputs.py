@@ -2,8 +2,8 @@
 
     python tests/bad_inputs/make_bad_inputs.py
 
-Every file is derived from tests/data/arm_yup_cm.bvh (or a tiny database built from it) and is
-committed; the test tests/test_bad_inputs.py feeds each through the CLI and the Python API.
+Every file is derived from tests/data/arm_yup_cm.bvh (or a tiny database or glTF file written from
+it) and is committed; the test tests/test_bad_inputs.py feeds each through the CLI and the Python API.
 """
 
 from __future__ import annotations
@@ -82,6 +82,7 @@ def main() -> None:
     cases["flipped_byte.pfdb"] = (flip(database, len(database) - 40), "checksum mismatch", None)
     cases["newer_version.pfdb"] = (database.replace(header_version, b'format_version\\":2', 1), "newer posefield", None)
     cases["truncated.pfdb"] = (database[: len(database) // 2], "truncated", None)
+    cases.update(broken_gltf())
     expected = {}
     for name, (content, message, line) in sorted(cases.items()):
         (HERE / name).write_bytes(content)
@@ -91,6 +92,47 @@ def main() -> None:
 
 def flip(data: bytes, at: int) -> bytes:
     return data[:at] + bytes([data[at] ^ 0x10]) + data[at + 1 :]
+
+
+def broken_gltf() -> dict[str, tuple[bytes, str, int | None]]:
+    """glTF files posefield wrote, each broken in one way."""
+    import struct
+    import sys
+
+    import posefield
+
+    sys.path.insert(0, str(HERE.parent))
+    from conftest import glb_pack, glb_parts
+
+    good = posefield.load_motion(HERE.parent / "data" / "arm_yup_cm.bvh").to_glb()
+    document, binary = glb_parts(good)
+
+    def edited(change) -> bytes:
+        copy = json.loads(json.dumps(document))
+        change(copy)
+        return glb_pack(copy, binary)
+
+    def nan_at(accessor: int) -> bytes:
+        a = document["accessors"][accessor]
+        at = document["bufferViews"][a["bufferView"]]["byteOffset"] + a.get("byteOffset", 0)
+        return glb_pack(document, binary[:at] + struct.pack("<f", float("nan")) + binary[at + 4 :])
+
+    bin_at = 20 + int.from_bytes(good[12:16], "little")  # the BIN chunk's length field
+    declared = int.from_bytes(good[bin_at : bin_at + 4], "little") + 4096
+    wrong_length = good[:bin_at] + declared.to_bytes(4, "little") + good[bin_at + 4 :]
+    first_rotation = document["animations"][0]["samplers"][0]["output"]
+    return {
+        "truncated.glb": (good[: len(good) // 2], "truncated", None),
+        "wrong_chunk_length.glb": (wrong_length, "wrong chunk length", None),
+        "accessor_out_of_range.glb": (
+            edited(lambda d: d["animations"][0]["samplers"][0].update(input=999)),
+            "accessor 999 out of range",
+            None,
+        ),
+        "skin_without_joints.glb": (edited(lambda d: d["skins"][0].update(joints=[])), "skin 0 has no joints", None),
+        "nan_inverse_bind_matrix.glb": (nan_at(document["skins"][0]["inverseBindMatrices"]), "not finite", None),
+        "nan_keyframe.glb": (nan_at(first_rotation), "not finite", None),
+    }
 
 
 def tiny_database() -> bytes:

@@ -117,10 +117,15 @@ fn chunk<'a>(
         .checked_add(length as usize)
         .filter(|&e| e <= bytes.len());
     let Some(end) = end else {
+        let name = match kind {
+            JSON => "JSON chunk",
+            BIN => "BIN chunk",
+            _ => "chunk",
+        };
         return Err(Error::gltf(
             file,
             format!(
-                "wrong chunk length: the chunk at byte {at} declares {length} bytes, \
+                "wrong chunk length: the {name} at byte {at} declares {length} bytes, \
                  but only {} follow",
                 bytes.len() - start
             ),
