@@ -76,7 +76,9 @@ def export_gltf(path: str, span: tuple[float, float]) -> None:
 def main(argv: list[str]) -> None:
     args = argv[argv.index("--") + 1 :] if "--" in argv else []
     if not args or len(args) % 5:
-        raise RuntimeError("usage: blender -b --python blender_gltf_import.py -- IN.glb FPS STRIDE OUT.json EXPORT|- ...")
+        raise RuntimeError(
+            "usage: blender -b --python blender_gltf_import.py -- IN.glb FPS STRIDE OUT.json EXPORT|- ..."
+        )
     for at in range(0, len(args), 5):
         path, fps, stride, out, export = args[at : at + 5]
         data, span = world_heads(path, float(fps), int(stride))
