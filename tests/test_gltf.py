@@ -50,9 +50,10 @@ def to_gltf_axes(motion: posefield.Motion, points: np.ndarray) -> np.ndarray:
 
 
 def rotation_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Angles (radians) between quaternions (x, y, z, w), either sign."""
-    dot = np.abs(np.sum(a * b, axis=-1)).clip(0, 1)
-    return 2 * np.arccos(dot)
+    """Angles (radians) between the rotations of quaternions (x, y, z, w), either sign; by atan2, which
+    stays exact for tiny angles (arccos of a dot product bottoms out near 1e-7)."""
+    b = b * np.sign(np.sum(a * b, axis=-1, keepdims=True) + 1e-300)
+    return 4 * np.arctan2(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
 
 
 def conjugated_z_up(motion: posefield.Motion) -> np.ndarray:
@@ -74,6 +75,20 @@ def test_data_round_trips_through_gltf(tmp_path):
         np.testing.assert_allclose(back.world_positions(), expected, rtol=0, atol=1e-6)
         assert rotation_angles(back.rotations, conjugated_z_up(original)).max() < 1e-6
         assert back.skeleton.roles == original.skeleton.roles
+
+
+@pytest.mark.skipif(not LIBRARY.exists(), reason="../shared/motion/bandai-namco not found")
+def test_real_clips_round_trip_through_gltf(tmp_path):
+    """Single-precision glTF keeps clips whose root travels metres to about 1e-7 m and 1e-7 rad."""
+    for clip in library_clips()[:: max(1, len(library_clips()) // 8)] + sorted(CMU.glob("*.bvh"))[:2]:
+        original = posefield.load_motion(clip)
+        back = posefield.load_motion(save(original, tmp_path / f"{clip.stem}.glb"))
+        expected = to_gltf_axes(original, original.world_positions())
+        position = np.abs(back.world_positions() - expected).max()
+        rotation = rotation_angles(back.rotations, conjugated_z_up(original)).max()
+        print(f"{clip.name}: {position:.1e} m, {rotation:.1e} rad, {back.frame_rate:.4f} fps")
+        assert position < 1e-6 and rotation < 1e-6
+        assert abs(back.frame_time - original.frame_time) < 1e-6 * original.frame_time
 
 
 def _through_bvh(clip: Path, tmp_path: Path) -> float:

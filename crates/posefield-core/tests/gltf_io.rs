@@ -187,3 +187,72 @@ fn broken_containers() {
         );
     }
 }
+
+/// The GLB as glTF JSON whose buffer is the file `uri` in `dir`.
+fn with_external_buffer(glb: &[u8], dir: &std::path::Path, uri: &str) -> Vec<u8> {
+    let json_length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let mut root: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_length]).unwrap();
+    let bin = &glb[20 + json_length + 8..];
+    std::fs::write(dir.join("clip data.bin"), bin).unwrap();
+    root["buffers"][0]["uri"] = serde_json::json!(uri);
+    serde_json::to_vec(&root).unwrap()
+}
+
+#[test]
+fn a_gltf_file_reads_its_buffer_from_beside_it() {
+    let dir = std::env::temp_dir().join(format!("posefield-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let m = bvh::read(data("arm_zup_m.bvh"), &Default::default()).unwrap();
+    let glb = gltf::to_glb(&m).unwrap();
+    let path = dir.join("clip.gltf");
+    std::fs::write(&path, with_external_buffer(&glb, &dir, "clip%20data.bin")).unwrap();
+    let from_file = gltf::read(&path, &Default::default()).unwrap();
+    assert_eq!(
+        from_file,
+        gltf::parse(&glb, "clip.glb", &Default::default()).unwrap()
+    );
+    let bytes = std::fs::read(&path).unwrap();
+    let err = gltf::parse(&bytes, "clip.gltf", &Default::default()).unwrap_err();
+    assert!(
+        err.to_string().contains("read the file from its path"),
+        "{err}"
+    );
+    for uri in ["../clip%20data.bin", "/etc/passwd", "file:///etc/passwd"] {
+        std::fs::write(&path, with_external_buffer(&glb, &dir, uri)).unwrap();
+        let err = gltf::read(&path, &Default::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("only from the glTF file's folder"),
+            "{uri}: {err}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn non_uniform_scale_is_an_error_naming_the_joint() {
+    let m = bvh::read(data("arm_yup_cm.bvh"), &Default::default()).unwrap();
+    let glb = gltf::to_glb(&m).unwrap();
+    let json_length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let mut root: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_length]).unwrap();
+    root["nodes"][1]["scale"] = serde_json::json!([1.0, 2.0, 1.0]);
+    let text = serde_json::to_vec(&root).unwrap();
+    let mut edited = Vec::new();
+    let padded = text.len().next_multiple_of(4);
+    let bin = &glb[20 + json_length..];
+    edited.extend_from_slice(b"glTF");
+    edited.extend_from_slice(&2u32.to_le_bytes());
+    edited.extend_from_slice(&((20 + padded + bin.len()) as u32).to_le_bytes());
+    edited.extend_from_slice(&(padded as u32).to_le_bytes());
+    edited.extend_from_slice(b"JSON");
+    edited.extend_from_slice(&text);
+    edited.resize(20 + padded, b' ');
+    edited.extend_from_slice(bin);
+    let message = gltf_error(&edited);
+    let name = m.skeleton().name(1);
+    assert!(
+        message.contains(&format!("joint '{name}'")) && message.contains("non-uniform scale"),
+        "{message}"
+    );
+}

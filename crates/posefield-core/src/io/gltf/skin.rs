@@ -61,10 +61,10 @@ pub(crate) fn node_label(root: &Root, n: usize, what: &str) -> String {
     }
 }
 
-/// Node `n`'s transform, checked.
-pub(crate) fn node_trs(root: &Root, n: usize, file: &str) -> Result<Trs> {
+/// Node `n`'s transform, checked; `what` ("joint", "node") names it in errors.
+pub(crate) fn node_trs(root: &Root, n: usize, what: &str, file: &str) -> Result<Trs> {
     let node = &root.nodes[n];
-    let fail = |m: String| Error::gltf(file, format!("{} {m}", node_label(root, n, "node")));
+    let fail = |m: String| Error::gltf(file, format!("{} {m}", node_label(root, n, what)));
     if let Some(m) = &node.matrix {
         let s = from_matrix(m).map_err(fail)?;
         return Ok(Trs {
@@ -190,7 +190,7 @@ fn joint_parents(
                 parent = Some(k);
                 break;
             }
-            s = node_trs(root, a, file)?.similar().mul(&s);
+            s = node_trs(root, a, "node", file)?.similar().mul(&s);
             at = parents[a];
         }
         up.push(parent);
@@ -269,7 +269,7 @@ impl Rig {
         }
         let defaults = nodes
             .iter()
-            .map(|&n| node_trs(root, n, file))
+            .map(|&n| node_trs(root, n, "joint", file))
             .collect::<Result<Vec<_>>>()?;
         let mut rig = Rig {
             names: joint_names(root, &nodes),
@@ -350,7 +350,7 @@ impl Rig {
                 self.joint_of[c].is_none() && child.children.is_empty() && child.mesh.is_none()
             });
             if let Some(c) = end {
-                let t = node_trs(root, c, file)?.translation;
+                let t = node_trs(root, c, "node", file)?.translation;
                 ends[j] = Some(self.bind[j] * (self.scale[j] * t));
             }
         }

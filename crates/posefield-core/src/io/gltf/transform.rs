@@ -69,7 +69,7 @@ pub(crate) fn uniform(scale: [f64; 3]) -> Result<f64, String> {
     }
     if hi - lo > TOLERANCE * hi {
         return Err(format!(
-            "has non-uniform scale ({}, {}, {}), which is not supported",
+            "has non-uniform scale ({}, {}, {}): non-uniform scale is not supported",
             scale[0], scale[1], scale[2]
         ));
     }
