@@ -96,6 +96,16 @@ pub(crate) fn unpack<'a>(bytes: &'a [u8], file: &str) -> Result<(&'a [u8], Optio
     Ok((json.1, bin))
 }
 
+/// The JSON chunk of a GLB file's start (header and first chunk; the rest may be missing), as
+/// glTF JSON text: for reading the JSON without the buffers.
+pub(crate) fn first_chunk<'a>(bytes: &'a [u8], file: &str) -> Result<&'a [u8]> {
+    let ((kind, json), _) = chunk(bytes, HEADER, "JSON", file)?;
+    if kind != JSON {
+        return Err(Error::gltf(file, "the first GLB chunk is not JSON"));
+    }
+    Ok(json)
+}
+
 /// The chunk at `at`: its type and data, and where the next one starts.
 fn chunk<'a>(
     bytes: &'a [u8],

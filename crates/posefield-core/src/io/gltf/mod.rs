@@ -91,12 +91,32 @@ pub fn parse_clip(
 }
 
 /// How many clips a glTF file holds: its animations, or 1 for a rigged file without any.
-/// Reads the JSON only (no buffers).
+/// Reads the JSON only: of a GLB file, its header and JSON chunk.
 pub fn count_clips(path: impl AsRef<Path>) -> Result<usize> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let (root, _) = read::document(&bytes, &path.display().to_string())?;
+    let bytes = json_part(path).map_err(|e| Error::io(path, e))?;
+    let file = path.display().to_string();
+    let json = match glb::is_glb(&bytes) {
+        true => glb::first_chunk(&bytes, &file)?,
+        false => &bytes[..],
+    };
+    let (root, _) = read::document(json, &file)?;
     Ok(root.animations.len().max(1))
+}
+
+/// The start of a file up to the end of a GLB's JSON chunk (the whole file if it is not GLB).
+fn json_part(path: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut file = std::fs::File::open(path)?;
+    let mut head = Vec::with_capacity(20);
+    (&mut file).take(20).read_to_end(&mut head)?;
+    if !glb::is_glb(&head) || head.len() < 20 {
+        file.read_to_end(&mut head)?;
+        return Ok(head);
+    }
+    let json_length = u32::from_le_bytes([head[12], head[13], head[14], head[15]]);
+    file.take(u64::from(json_length)).read_to_end(&mut head)?;
+    Ok(head)
 }
 
 /// The skeleton of a glTF file, without its animations: enough to tell which rig it is of.
