@@ -9,6 +9,9 @@ install:
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q -U pip
 	$(PY) -m pip install -q -e ".[test]"
+	@# Khronos' glTF validator for tests/test_gltf.py, where npm is (CI requires it: .ci/run).
+	@if command -v npm >/dev/null 2>&1; then npm ci --prefix tools/gltf-validator --no-audit --no-fund --silent; \
+	else echo "npm not found: the glTF validator tests will skip"; fi
 
 fmt:
 	cargo fmt --all
