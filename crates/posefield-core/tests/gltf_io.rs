@@ -230,29 +230,147 @@ fn a_gltf_file_reads_its_buffer_from_beside_it() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-#[test]
-fn non_uniform_scale_is_an_error_naming_the_joint() {
-    let m = bvh::read(data("arm_yup_cm.bvh"), &Default::default()).unwrap();
-    let glb = gltf::to_glb(&m).unwrap();
+/// A GLB file with its JSON changed by `change`.
+fn edited(glb: &[u8], change: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
     let json_length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
     let mut root: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_length]).unwrap();
-    root["nodes"][1]["scale"] = serde_json::json!([1.0, 2.0, 1.0]);
+    change(&mut root);
     let text = serde_json::to_vec(&root).unwrap();
-    let mut edited = Vec::new();
     let padded = text.len().next_multiple_of(4);
     let bin = &glb[20 + json_length..];
-    edited.extend_from_slice(b"glTF");
-    edited.extend_from_slice(&2u32.to_le_bytes());
-    edited.extend_from_slice(&((20 + padded + bin.len()) as u32).to_le_bytes());
-    edited.extend_from_slice(&(padded as u32).to_le_bytes());
-    edited.extend_from_slice(b"JSON");
-    edited.extend_from_slice(&text);
-    edited.resize(20 + padded, b' ');
-    edited.extend_from_slice(bin);
-    let message = gltf_error(&edited);
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&((20 + padded + bin.len()) as u32).to_le_bytes());
+    out.extend_from_slice(&(padded as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.resize(20 + padded, b' ');
+    out.extend_from_slice(bin);
+    out
+}
+
+fn arm_glb() -> (Motion, Vec<u8>) {
+    let m = bvh::read(data("arm_yup_cm.bvh"), &Default::default()).unwrap();
+    let glb = gltf::to_glb(&m).unwrap();
+    (m, glb)
+}
+
+#[test]
+fn non_uniform_scale_is_an_error_naming_the_joint() {
+    let (m, glb) = arm_glb();
+    let message = gltf_error(&edited(&glb, |r| {
+        r["nodes"][1]["scale"] = serde_json::json!([1.0, 2.0, 1.0])
+    }));
     let name = m.skeleton().name(1);
     assert!(
         message.contains(&format!("joint '{name}'")) && message.contains("non-uniform scale"),
         "{message}"
     );
+}
+
+type Change = Box<dyn FnOnce(&mut serde_json::Value)>;
+
+/// Each broken file gives its own one-line message naming what was expected.
+#[test]
+fn broken_documents() {
+    use serde_json::json;
+    let (m, glb) = arm_glb();
+    let s = m.skeleton();
+    let body = s.len() + s.hierarchy().end_sites.iter().flatten().count();
+    let cases: Vec<(Change, &str)> = vec![
+        (
+            Box::new(|r| r["asset"]["version"] = json!("1.0")),
+            "glTF version '1.0'",
+        ),
+        (
+            Box::new(|r| r["extensionsRequired"] = json!(["EXT_meshopt_compression"])),
+            "requires extension",
+        ),
+        (Box::new(|r| r["skins"] = json!([])), "no skin"),
+        (
+            Box::new(|r| r["skins"][0]["joints"] = json!([])),
+            "skin 0 has no joints",
+        ),
+        (
+            Box::new(|r| r["skins"][0]["joints"][1] = json!(0)),
+            "lists joint",
+        ),
+        (
+            Box::new(|r| r["skins"][0]["joints"][1] = json!(9999)),
+            "out of range",
+        ),
+        (
+            Box::new(|r| r["nodes"][2]["children"] = json!([0])),
+            "do not form a tree",
+        ),
+        (
+            Box::new(move |r| r["animations"][0]["channels"][0]["target"]["node"] = json!(body)),
+            "not a joint of the skin",
+        ),
+        (
+            Box::new(|r| r["animations"][0]["samplers"][0]["interpolation"] = json!("SMOOTH")),
+            "interpolation 'SMOOTH' unknown",
+        ),
+        (
+            Box::new(|r| r["animations"][0]["samplers"][0]["input"] = json!(999)),
+            "accessor 999 out of range",
+        ),
+        (
+            Box::new(|r| r["accessors"][0]["componentType"] = json!(5123)),
+            "expected FLOAT",
+        ),
+        (
+            Box::new(|r| r["accessors"][0]["count"] = json!(1_000_000)),
+            "reads past the end of its buffer",
+        ),
+        (
+            Box::new(|r| r["accessors"][0]["sparse"] = json!({})),
+            "sparse",
+        ),
+        (
+            Box::new(|r| r["accessors"][0]["type"] = json!("VEC2")),
+            "has type VEC2; expected MAT4",
+        ),
+        (
+            Box::new(|r| r["bufferViews"][0]["byteLength"] = json!(1u64 << 40)),
+            "reaches past the end of buffer 0",
+        ),
+        (
+            Box::new(|r| r["buffers"][0]["byteLength"] = json!(1u64 << 40)),
+            "declares 1099511627776 bytes",
+        ),
+        (
+            Box::new(|r| r["nodes"][0]["rotation"] = json!([0, 0, 0, 0])),
+            "not a unit quaternion",
+        ),
+        (
+            Box::new(|r| r["nodes"][0]["translation"] = json!("up")),
+            "the JSON is not valid glTF",
+        ),
+    ];
+    for (change, expected) in cases {
+        let message = gltf_error(&edited(&glb, change));
+        assert!(
+            message.starts_with("bad.glb: ") && message.contains(expected),
+            "{expected}: {message}"
+        );
+        assert!(!message.contains('\n'), "{message}");
+    }
+}
+
+#[test]
+fn step_samplers_read_keyed_frames_exactly() {
+    let (m, glb) = arm_glb();
+    let linear = gltf::parse(&glb, "a.glb", &Default::default()).unwrap();
+    let step = edited(&glb, |r| {
+        for s in r["animations"][0]["samplers"].as_array_mut().unwrap() {
+            s["interpolation"] = serde_json::json!("STEP");
+        }
+    });
+    assert_eq!(
+        gltf::parse(&step, "a.glb", &Default::default()).unwrap(),
+        linear
+    );
+    assert_eq!(linear[0].num_frames(), m.num_frames());
 }

@@ -209,3 +209,78 @@ pub(crate) fn frame_grid<'a>(tracks: &[&'a Track]) -> Grid<'a> {
         reference: None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn track(interpolation: Interpolation, values: Vec<f64>, rotation: bool) -> Track {
+        let width = if rotation { 4 } else { 3 };
+        Track {
+            times: vec![0.0, 1.0],
+            values,
+            width,
+            interpolation,
+            rotation,
+        }
+    }
+
+    #[test]
+    fn linear_step_and_cubic_spline() {
+        let linear = track(
+            Interpolation::Linear,
+            vec![0.0, 0.0, 0.0, 2.0, 4.0, 6.0],
+            false,
+        );
+        assert_eq!(linear.at(0.25, 0.1), DVec4::new(0.5, 1.0, 1.5, 0.0));
+        assert_eq!(
+            linear.at(-1.0, 0.1),
+            DVec4::ZERO,
+            "before the first key: the first value"
+        );
+        assert_eq!(linear.at(9.0, 0.1), DVec4::new(2.0, 4.0, 6.0, 0.0));
+        let step = track(
+            Interpolation::Step,
+            vec![0.0, 0.0, 0.0, 2.0, 4.0, 6.0],
+            false,
+        );
+        assert_eq!(step.at(0.9, 0.1), DVec4::ZERO);
+        // In tangent, value, out tangent per key: x goes 0 → 1 leaving with slope 3, arriving flat.
+        let values = vec![
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+            0.0,
+        ];
+        let spline = track(Interpolation::CubicSpline, values, false);
+        let s: f64 = 0.5;
+        let expected = 3.0 * (s.powi(3) - 2.0 * s * s + s) + (-2.0 * s.powi(3) + 3.0 * s * s);
+        assert!((spline.at(0.5, 0.1).x - expected).abs() < 1e-12);
+        assert_eq!(spline.at(1.0, 0.1).x, 1.0);
+    }
+
+    #[test]
+    fn rotations_slerp_and_keys_are_hit_exactly() {
+        let half = DQuat::from_rotation_z(1.0);
+        let values = [DQuat::IDENTITY.to_array(), half.to_array()].concat();
+        let rotation = track(Interpolation::Linear, values, true);
+        let mid = quat(rotation.at(0.5, 0.1));
+        assert!(mid.angle_between(DQuat::from_rotation_z(0.5)) < 1e-12);
+        // Within a thousandth of a frame of a key: the key itself.
+        assert_eq!(quat(rotation.at(1.0 - 1e-5, 0.1)), half);
+    }
+
+    #[test]
+    fn an_even_track_sets_the_grid() {
+        let times: Vec<f64> = (0..100).map(|k| (k as f64 / 30.0) as f32 as f64).collect();
+        let even = Track {
+            times,
+            values: vec![0.0; 300],
+            width: 3,
+            interpolation: Interpolation::Linear,
+            rotation: false,
+        };
+        let grid = frame_grid(&[&even]);
+        assert_eq!(grid.steps, 99.0);
+        assert_eq!(grid.time(42), even.times[42]);
+        assert!((grid.frame_time - 1.0 / 30.0).abs() < 1e-8);
+    }
+}
