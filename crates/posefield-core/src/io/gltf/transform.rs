@@ -120,3 +120,44 @@ pub(crate) fn from_matrix(m: &[f64; 16]) -> Result<Similar, String> {
         translation: DVec3::new(m[12], m[13], m[14]),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn columns(m: glam::DMat4) -> [f64; 16] {
+        m.to_cols_array()
+    }
+
+    #[test]
+    fn matrices_decompose_into_rotation_uniform_scale_and_translation() {
+        let q = DQuat::from_scaled_axis(DVec3::new(0.3, -1.2, 0.5));
+        let t = DVec3::new(1.0, 2.0, 3.0);
+        let m = glam::DMat4::from_scale_rotation_translation(DVec3::splat(0.01), q, t);
+        let s = from_matrix(&columns(m)).unwrap();
+        assert!(s.rotation.angle_between(q) < 1e-12);
+        assert!((s.scale - 0.01).abs() < 1e-15 && (s.translation - t).length() < 1e-15);
+    }
+
+    #[test]
+    fn what_a_skeleton_cannot_hold_is_an_error() {
+        let stretch = glam::DMat4::from_scale(DVec3::new(1.0, 2.0, 1.0));
+        assert!(from_matrix(&columns(stretch))
+            .unwrap_err()
+            .contains("non-uniform scale"));
+        let mirror = glam::DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));
+        assert!(from_matrix(&columns(mirror))
+            .unwrap_err()
+            .contains("mirroring"));
+        // Unit columns, but y leans towards x.
+        let mut shear = glam::DMat4::IDENTITY;
+        shear.y_axis = glam::DVec4::new(0.6, 0.8, 0.0, 0.0);
+        assert!(from_matrix(&columns(shear)).unwrap_err().contains("shear"));
+        let mut projective = columns(glam::DMat4::IDENTITY);
+        projective[3] = 0.5;
+        assert!(from_matrix(&projective).unwrap_err().contains("affine"));
+        assert!(uniform([0.0, 0.0, 0.0]).is_err());
+        assert!(unit_quat([0.0, 0.0, 0.0, 0.0]).is_err());
+        assert!(unit_quat([1e300, 1e300, 0.0, 0.0]).is_err());
+    }
+}
