@@ -90,7 +90,7 @@ def prepare(inputs: Sequence[str | Path], skip_bad: bool, units: str | None, up:
     normalised to)."""
     clips = find_clips([Path(p) for p in inputs])
     if not clips:
-        raise InvalidInputError(f"no .bvh files found in {', '.join(map(str, inputs))}")
+        raise InvalidInputError(f"no motion files (.bvh, .glb, .gltf) found in {', '.join(map(str, inputs))}")
     ordered, skipped, _ = choose_rig(clips, skip_bad)
     overrides = {"units": units, "up": up, "mapping": None if mapping is None else Path(mapping)}
     first = _first_readable(ordered, overrides, skip_bad)

@@ -35,6 +35,10 @@ class Parser(argparse.ArgumentParser):
         super().error(message)
 
 
+#: What an animation output may be (the format follows the extension).
+ANIMATION_OUT = "the animation to write: .bvh or .glb (glTF 2.0 with a skinned body)"
+
+
 def _unknown_options(parser: argparse.ArgumentParser, extra: list[str]) -> str:
     """'unrecognized arguments: --efector (did you mean --effector?)'."""
     known = [s for a in parser._actions for s in a.option_strings]
@@ -68,7 +72,7 @@ def _character_option(p: argparse.ArgumentParser) -> None:
         "--character",
         type=Path,
         metavar="FILE",
-        help="the character to animate (a BVH file of any human rig; default the database's own): "
+        help="the character to animate (a BVH or glTF file of any human rig; default the database's own): "
         "the database is retargeted onto it",
     )
 
@@ -280,7 +284,7 @@ def cmd_retarget(args: argparse.Namespace) -> int:
     character_overrides = {"units": args.character_units, "up": args.character_up, "mapping": args.character_mapping}
     character = load_motion(args.character, **character_overrides)
     motion = retarget(clip, character)
-    motion.save_bvh(args.output)
+    motion.save(args.output)
     print(f"{args.output}: {args.clip} on {args.character}'s rig, {plural(motion.num_frames, 'frame')}")
     return 0
 
@@ -316,7 +320,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def _info(sub) -> None:
     p = sub.add_parser("info", help="describe motion files or a pose database")
-    p.add_argument("files", nargs="+", type=Path, metavar="FILE", help="BVH files or pose databases (.pfdb)")
+    p.add_argument(
+        "files", nargs="+", type=Path, metavar="FILE", help="motion files (BVH, glTF) or pose databases (.pfdb)"
+    )
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.add_argument(
         "--write-mapping",
@@ -330,7 +336,13 @@ def _info(sub) -> None:
 
 def _build(sub) -> None:
     p = sub.add_parser("build", help="preprocess a motion library (any rigs) into a pose database")
-    p.add_argument("library", nargs="+", type=Path, metavar="LIBRARY", help="BVH files or folders (recursive)")
+    p.add_argument(
+        "library",
+        nargs="+",
+        type=Path,
+        metavar="LIBRARY",
+        help="motion files (.bvh, .glb, .gltf) or folders (recursive)",
+    )
     p.add_argument("-o", "--output", type=Path, required=True, help="the pose database file to write (.pfdb)")
     _setting_options(p, build_settings_info())
     p.add_argument("--skip-bad", action="store_true", help="skip unreadable clips instead of stopping")
@@ -354,7 +366,7 @@ def _build(sub) -> None:
 def _eval(sub) -> None:
     p = sub.add_parser("eval", help="the evaluation protocol on held-out clips (of any rig)")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
-    p.add_argument("clips", nargs="*", type=Path, metavar="CLIPS", help="held-out BVH files or folders")
+    p.add_argument("clips", nargs="*", type=Path, metavar="CLIPS", help="held-out motion files (BVH, glTF) or folders")
     p.add_argument("--json", type=Path, metavar="FILE", help="write the protocol's JSON report here")
     p.add_argument(
         "--methods", default=",".join(METHODS), help=f"comma-separated, of {', '.join(METHODS)} (default all)"
@@ -380,12 +392,12 @@ def _eval(sub) -> None:
 
 
 def _reach(sub) -> None:
-    p = sub.add_parser("reach", help="animate a character following a target path (BVH out)")
+    p = sub.add_parser("reach", help="animate a character following a target path (BVH or glTF out)")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
     source = p.add_mutually_exclusive_group(required=True)
     source.add_argument("--path", type=Path, metavar="CSV", help="CSV of targets x, y, z per frame (a header allowed)")
     source.add_argument("--shape", choices=["circle", "line", "figure8"], help="a generated path")
-    p.add_argument("-o", "--output", type=Path, required=True, help="the BVH file to write")
+    p.add_argument("-o", "--output", type=Path, required=True, help=ANIMATION_OUT)
     p.add_argument("--path-units", default="cm", choices=UNITS, help="units of --path and --centre (default cm)")
     p.add_argument(
         "--path-space",
@@ -407,10 +419,12 @@ def _reach(sub) -> None:
 
 
 def _retarget(sub) -> None:
-    p = sub.add_parser("retarget", help="a clip of one rig on another character's rig (BVH out)")
-    p.add_argument("clip", type=Path, help="the clip to retarget (BVH)")
-    p.add_argument("--character", type=Path, required=True, metavar="FILE", help="the character's rig (BVH)")
-    p.add_argument("-o", "--output", type=Path, required=True, help="the BVH file to write")
+    p = sub.add_parser("retarget", help="a clip of one rig on another character's rig (BVH or glTF out)")
+    p.add_argument("clip", type=Path, help="the clip to retarget (BVH or glTF)")
+    p.add_argument(
+        "--character", type=Path, required=True, metavar="FILE", help="the character's rig (BVH or glTF: a skin)"
+    )
+    p.add_argument("-o", "--output", type=Path, required=True, help=ANIMATION_OUT)
     _rig_options(p, "the clip")
     p.add_argument("--character-units", choices=UNITS, help="the character's units, instead of detecting them")
     p.add_argument("--character-up", choices=["y", "z"], help="the character's up axis, instead of detecting it")

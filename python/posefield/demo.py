@@ -91,7 +91,7 @@ def write_animation(db: PoseDatabase, output: Path, *, say: Callable[[str], None
     )
     motion, summary = reach(solver, targets, fps=fps)
     output.parent.mkdir(parents=True, exist_ok=True)
-    motion.save_bvh(output)
+    motion.save(output)
     r = summary["residual_cm"]
     say(
         f"reach animation: {output} ({summary['frames']} frames at {fps:g} fps, {summary['effector']} tracing a "

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from posefield import _core
-from posefield._core import InvalidInputError, PoseDatabase, find_clips, hash_file, load_motions, track_clip
+from posefield._core import InvalidInputError, PoseDatabase, find_clips, read_library_clips, track_clip
 
 PROTOCOL_VERSION = 1
 METHODS = tuple(_core.METHODS)
@@ -36,15 +36,24 @@ ACCEL_SKIP = 10
 WORST = 3
 
 
-def sample_clips(inputs: Sequence[str | Path], max_clips: int | None = None, seed: int = 0) -> list[Path]:
-    """The clips under `inputs` (folders recursively), sorted; `max_clips` of them drawn with
-    `seed` when given (the same draw for the same inputs, whatever the file system order)."""
-    clips = [Path(path) for _, path in find_clips([Path(p) for p in inputs])]
+def sample_clips(
+    inputs: Sequence[str | Path], max_clips: int | None = None, seed: int = 0
+) -> list[tuple[str, str]]:
+    """The clips under `inputs` (folders recursively), sorted, as (name, path): the name is the
+    path, with `#k` after it for animation k of a glTF file of several; `max_clips` of them drawn
+    with `seed` when given (the same draw for the same inputs, whatever the file system order)."""
+    clips = [(_clip_name(label, path), path) for label, path in find_clips([Path(p) for p in inputs])]
     if not clips:
         raise InvalidInputError(f"no motion files found in {', '.join(map(str, inputs))}")
     if max_clips is not None and max_clips < len(clips):
         clips = sorted(random.Random(seed).sample(clips, max_clips))
     return clips
+
+
+def _clip_name(label: str, path: str) -> str:
+    """The path, with the label's `#k` when it names one animation of several."""
+    _, hash_mark, k = label.rpartition("#")
+    return f"{path}#{k}" if hash_mark and k.isdigit() and not path.endswith(f"#{k}") else path
 
 
 def stats(values: np.ndarray) -> dict[str, float]:
@@ -118,7 +127,7 @@ def reference_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
     }
 
 
-def clip_detail(path: Path, frames: int, per_method: dict[str, dict[str, np.ndarray]]) -> dict[str, Any]:
+def clip_detail(path: str, frames: int, per_method: dict[str, dict[str, np.ndarray]]) -> dict[str, Any]:
     """One clip's main figures per method (`clips_detail` in the report)."""
     methods = {}
     for name, t in per_method.items():
@@ -142,10 +151,10 @@ def solver_effectors(db: PoseDatabase, effectors: Sequence[str] | None) -> list[
     return [db.effector_name(n) for n in (effectors or [db.effectors[0]])]
 
 
-def database_sources(db: PoseDatabase, paths: Sequence[Path]) -> list[str]:
+def database_sources(db: PoseDatabase, names: Sequence[str], hashes: Sequence[str]) -> list[str]:
     """The evaluated clips that are sources of the database (by content hash)."""
-    hashes = {s["blake3"] for s in db.header["sources"]}
-    return [str(p) for p in paths if hash_file(p) in hashes]
+    sources = {s["blake3"] for s in db.header["sources"]}
+    return [name for name, h in zip(names, hashes, strict=True) if h in sources]
 
 
 def evaluate(
@@ -173,21 +182,24 @@ def evaluate(
     common = {"effectors": names, "full_body": full_body}
     per_method: dict[str, list[dict[str, np.ndarray]]] = {m: [] for m in methods}
     detail = []
+    hashes = []
     for at in range(0, len(paths), BATCH):
         batch = paths[at : at + BATCH]
-        for path, motion in zip(batch, load_motions(batch, **overrides), strict=True):
+        for (name, _), (motion, blake3) in zip(batch, read_library_clips(batch, **overrides), strict=True):
             tracked = {}
             for method in methods:
                 kwargs = {**common, **(settings or {}).get(method, {})}
-                tracked[method] = track_clip(db, motion, method, label=str(path), **kwargs)
+                tracked[method] = track_clip(db, motion, method, label=name, **kwargs)
                 per_method[method].append(tracked[method])
-            detail.append(clip_detail(path, motion.num_frames, tracked))
+            detail.append(clip_detail(name, motion.num_frames, tracked))
+            hashes.append(blake3)
         if progress is not None:
             progress(min(at + BATCH, len(paths)), len(paths))
-    return _report(database, db, paths, names, full_body, per_method, detail, seed)
+    sources = database_sources(db, [name for name, _ in paths], hashes)
+    return _report(database, db, [name for name, _ in paths], names, full_body, per_method, detail, seed, sources)
 
 
-def _report(database, db, paths, names, full_body, per_method, detail, seed) -> dict[str, Any]:
+def _report(database, db, paths, names, full_body, per_method, detail, seed, sources) -> dict[str, Any]:
     methods = list(per_method)
     summaries = {m: summarize(per_method[m], names) for m in methods}
     if full_body:
@@ -204,7 +216,7 @@ def _report(database, db, paths, names, full_body, per_method, detail, seed) -> 
         "reference": reference_summary(per_method[methods[0]]),
         "clip_files": [str(p) for p in paths],
         "clips_detail": detail,
-        "database_sources_evaluated": database_sources(db, paths),
+        "database_sources_evaluated": sources,
         "seed": seed,
     }
 

@@ -159,5 +159,5 @@ def reach_command(database: Path, output: Path, **options: Any) -> dict[str, Any
         shape = {k: options[k] for k in ("size_cm", "seconds", "fps", "cycles")}
         targets = shape_path(solver, options["shape"], centre=centre, **shape)
     motion, summary = reach(solver, targets, fps=fps)
-    motion.save_bvh(output)
+    motion.save(output)
     return summary

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use posefield_core::character::Character;
-use posefield_core::io::bvh;
+use posefield_core::io;
 use posefield_core::PoseDatabase;
 use pyo3::prelude::*;
 
@@ -12,7 +12,7 @@ use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{PyMotion, PySkeleton};
 
 /// The character to animate: the database's own (None), a `Skeleton`, a `Motion` (its first
-/// frame gives the joints no database moves their pose) or a path to a BVH file.
+/// frame gives the joints no database moves their pose) or a path to a motion file (BVH or glTF).
 pub fn character_from(
     py: Python<'_>,
     db: &PoseDatabase,
@@ -24,7 +24,7 @@ pub fn character_from(
     }
 }
 
-/// A character from a `Skeleton`, a `Motion` or a path to a BVH file.
+/// A character from a `Skeleton`, a `Motion` or a path to a motion file (BVH or glTF).
 pub fn given_character(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<Arc<Character>> {
     if let Ok(skeleton) = value.cast::<PySkeleton>() {
         let skeleton = skeleton.borrow().inner.clone();
@@ -33,11 +33,11 @@ pub fn given_character(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<Arc
     let motion = if let Ok(motion) = value.cast::<PyMotion>() {
         motion.borrow().inner.clone()
     } else if let Ok(path) = value.extract::<PathBuf>() {
-        py.detach(|| bvh::read(&path, &Default::default()))
+        py.detach(|| io::read_motion(&path, &Default::default()))
             .py_err()?
     } else {
         return Err(InvalidInputError::new_err(format!(
-            "character must be a Skeleton, a Motion or a path to a BVH file, got {}",
+            "character must be a Skeleton, a Motion or a path to a motion file (BVH or glTF), got {}",
             value.get_type().name()?
         )));
     };
@@ -50,7 +50,7 @@ pub fn given_character(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<Arc
     ))
 }
 
-/// `motion` retargeted onto `character` (a `Skeleton`, a `Motion` or a path to a BVH file): every
+/// `motion` retargeted onto `character` (a `Skeleton`, a `Motion` or a path to a motion file (BVH or glTF)): every
 /// frame's body pose carried over (each bone pointing the same way), the root moved with lengths
 /// scaled by the ratio of body sizes; helper bones take a share of their limb's twist, fingers
 /// and the like keep the character's own pose.

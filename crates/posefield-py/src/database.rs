@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use posefield_core as core;
-use posefield_core::io::{bvh, library};
+use posefield_core::io::library;
 use posefield_core::offline::{BuildSettings, Builder};
 use posefield_core::{archive, PoseDatabase};
 use pyo3::prelude::*;
@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use crate::convert::vecs;
 use crate::errors::{IntoPy, InvalidInputError};
-use crate::motion::{overrides, PyPose, PySkeleton};
+use crate::motion::{overrides, PyMotion, PyPose, PySkeleton};
 use crate::settings::from_kwargs;
 
 /// A read-only pose database: representative library poses in a grid of cells by effector
@@ -396,6 +396,7 @@ impl PyBuilder {
 fn error_class(e: &core::Error) -> &'static str {
     match e {
         core::Error::Bvh { .. } => "BvhError",
+        core::Error::Gltf { .. } => "GltfError",
         core::Error::Io { .. } => "FileError",
         core::Error::Rig(_) => "RigError",
         core::Error::Database { .. } => "DatabaseError",
@@ -404,7 +405,8 @@ fn error_class(e: &core::Error) -> &'static str {
     }
 }
 
-/// Every `.bvh` under `inputs` (folders recursively), sorted: (label, path) pairs. Paths come
+/// Every clip of the `.bvh`, `.glb` and `.gltf` files under `inputs` (folders recursively),
+/// sorted: (label, path) pairs; a glTF file of several animations gives `file.glb#k` labels. Paths come
 /// back as `str`, not `pathlib.Path`: a library of many thousand clips would otherwise hold a
 /// kilobyte of Python objects per clip for the whole build.
 #[pyfunction]
@@ -416,13 +418,40 @@ pub fn find_clips(inputs: Vec<PathBuf>) -> PyResult<Vec<(String, std::ffi::OsStr
         .collect())
 }
 
+/// The clips `find_clips` listed, read in parallel: (motion, blake3 as the database records it)
+/// for each (label, path), `file.glb#k` read as animation k. The first error (in input order)
+/// is raised.
+#[pyfunction]
+#[pyo3(signature = (clips, units = None, up = None, mapping = None))]
+pub fn read_library_clips(
+    py: Python<'_>,
+    clips: Vec<(String, PathBuf)>,
+    units: Option<&str>,
+    up: Option<&str>,
+    mapping: Option<PathBuf>,
+) -> PyResult<Vec<(PyMotion, String)>> {
+    let o = overrides(units, up, mapping)?;
+    let read: Vec<_> = py.detach(|| {
+        clips
+            .into_par_iter()
+            .map(|(label, path)| library::read_clip(&library::ClipFile { label, path }, &o))
+            .collect()
+    });
+    read.into_iter()
+        .map(|r| {
+            r.map(|(inner, source)| (PyMotion { inner }, source.blake3))
+                .py_err()
+        })
+        .collect()
+}
+
 /// Rig id of each file from its hierarchy alone, in parallel: (rig id or None, error or None).
 #[pyfunction]
 pub fn survey_rigs(py: Python<'_>, paths: Vec<PathBuf>) -> Vec<(Option<String>, Option<String>)> {
     py.detach(|| {
         paths
             .par_iter()
-            .map(|p| match bvh::read_hierarchy(p) {
+            .map(|p| match core::io::read_hierarchy(p) {
                 Ok(h) => (Some(h.rig_id()), None),
                 Err(e) => (None, Some(e.to_string())),
             })

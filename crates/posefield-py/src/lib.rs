@@ -21,10 +21,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<motion::PyMotion>()?;
     m.add_function(wrap_pyfunction!(motion::load_motion, m)?)?;
     m.add_function(wrap_pyfunction!(motion::load_motions, m)?)?;
+    m.add_function(wrap_pyfunction!(motion::load_clips, m)?)?;
     m.add_function(wrap_pyfunction!(motion::parse_bvh, m)?)?;
     m.add_class::<database::PyPoseDatabase>()?;
     m.add_class::<database::PyBuilder>()?;
     m.add_function(wrap_pyfunction!(database::find_clips, m)?)?;
+    m.add_function(wrap_pyfunction!(database::read_library_clips, m)?)?;
     m.add_function(wrap_pyfunction!(database::survey_rigs, m)?)?;
     m.add_function(wrap_pyfunction!(database::hash_file, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::skeleton_to_json, m)?)?;
