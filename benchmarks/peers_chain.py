@@ -209,7 +209,7 @@ class PosefieldContender(Contender):
         return self.pose.positions("world")[self.effector]
 
     def iterations(self) -> int | None:
-        return self.solver.last_step["iterations"]
+        return self.solver.last_step.iterations
 
 
 class PinocchioContender(Contender):

@@ -279,7 +279,7 @@ def cold_lead(db: posefield.PoseDatabase, root: np.ndarray) -> np.ndarray:
     solver = posefield.Solver(db, "dls", **PLAIN_DLS, **SHARED)
     solver.reset()
     solver.step(solver.effector_position, root=root)
-    if solver.last_step["iterations"] != 0:
+    if solver.last_step.iterations != 0:
         sys.exit("the neutral hand took the dls solver away from neutral: cold dls solves would not start there")
     return np.array([solver.effector_position])
 
