@@ -69,11 +69,11 @@ def test_database_contents(subset, subset_db):
     db = posefield.PoseDatabase.load(subset_db)
     header = db.header
     assert header["format_version"] == 2
-    assert header["settings"]["cell_size_cm"] == 10 and header["settings"]["poses_per_cell"] == 8
+    assert header["settings"]["cell_size_cm"] == 10 and header["settings"]["poses_per_cell"] == 32
     assert len(header["sources"]) == len(subset)
     assert all(len(s["blake3"]) == 64 for s in header["sources"])
     assert db.effectors == ["right_hand"]
-    assert db.cell_counts.max() <= 8 and db.cell_counts.sum() == len(db)
+    assert db.cell_counts.max() <= header["settings"]["poses_per_cell"] and db.cell_counts.sum() == len(db)
     # The neutral pose is the stored pose nearest the mean (of root-space body joint positions).
     skeleton = db.skeleton
     body = [j for j in skeleton.body_joints if j != skeleton.root]
@@ -150,7 +150,7 @@ def test_empty_library_and_missing_effector_are_clear_errors(tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
     result = run_cli("build", str(empty), "-o", str(tmp_path / "x.pfdb"))
-    assert result.returncode != 0 and "no .bvh files found" in result.stderr
+    assert result.returncode != 0 and "no motion files (.bvh, .glb, .gltf) found" in result.stderr
     (empty / "tiny.bvh").write_text(TINY)
     result = run_cli("build", str(empty), "-o", str(tmp_path / "x.pfdb"))
     assert result.returncode != 0

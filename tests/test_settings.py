@@ -47,7 +47,9 @@ def test_every_build_setting_can_be_set_from_python(tmp_path):
     builder = posefield.Builder(motion.skeleton, history_s=[0.1, 0.2], kmeans_iterations=5)
     assert builder.settings["history_s"] == [0.1, 0.2]
     assert builder.settings["kmeans_iterations"] == 5
-    assert builder.settings["poses_per_cell"] == 8  # the core's default, merged in
+    # The core's default, merged in.
+    default = next(i["default"] for i in build_settings_info() if i["name"] == "poses_per_cell")
+    assert builder.settings["poses_per_cell"] == default
 
 
 def test_unknown_build_settings_are_rejected_with_the_valid_names():

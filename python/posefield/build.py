@@ -80,7 +80,7 @@ def build_database(
     builder = Builder(first.skeleton, **settings)
     failed = _feed(builder, accepted, overrides, skip_bad, progress)
     skipped += failed
-    return write_and_summarize(builder.finish(), output, start, skipped)
+    return write_and_summarize(builder.finish(), output, start, skipped, inputs)
 
 
 def prepare(inputs: Sequence[str | Path], skip_bad: bool, units: str | None, up: str | None, mapping):
@@ -101,9 +101,16 @@ def prepare(inputs: Sequence[str | Path], skip_bad: bool, units: str | None, up:
 
 
 def write_and_summarize(
-    db: PoseDatabase, output: str | Path | None, start: float, skipped: list[dict[str, str]]
+    db: PoseDatabase,
+    output: str | Path | None,
+    start: float,
+    skipped: list[dict[str, str]],
+    inputs: Sequence[str | Path],
 ) -> dict[str, Any]:
-    """Writes `db` to `output` (atomically) unless that is None; the build's summary."""
+    """Writes `db` to `output` (atomically) unless that is None, recording the library's
+    `inputs` (absolute, sorted: the same library in another order is the same database) in its
+    header; the build's summary."""
+    db = db.with_library(sorted({str(Path(p).resolve()) for p in inputs}))
     size = 0
     if output is not None:
         db.save(Path(output))

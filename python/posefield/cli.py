@@ -217,6 +217,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
             effectors=effectors,
             full_body=args.full_body,
             drag=args.drag,
+            reference=args.reference,
+            drag_roots=args.drag_roots,
             progress=update,
             **_overrides(args),
         )
@@ -385,6 +387,21 @@ def _eval(sub) -> None:
         help="give only the root's floor point and heading: height, tilt, legs solved",
     )
     p.add_argument("--drag", type=int, metavar="N", help="also N seeded random dragged-target paths (300 frames)")
+    p.add_argument(
+        "--reference",
+        nargs="+",
+        type=Path,
+        metavar="CLIPS",
+        help="real clips the drags' naturalness is measured against (default: the database's own library; "
+        "clips outside the database give the honest figure)",
+    )
+    p.add_argument(
+        "--drag-roots",
+        nargs="+",
+        type=Path,
+        metavar="CLIPS",
+        help="the drags' root follows stretches of these clips (walking, turning) instead of standing still",
+    )
     p.add_argument("--plot", type=Path, metavar="PNG", help="draw the methods side by side")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _rig_options(p)

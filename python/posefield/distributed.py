@@ -99,7 +99,7 @@ def build_distributed(
         cells = {key: samples for part in reduced for key, samples in part.items()}
         completed = _read_back(client, clips, sources, cells, rig, settings, overrides, workers)
     db = assemble(first.skeleton, sources, offsets, cells, completed, settings=settings)
-    report = write_and_summarize(db, output, start, skipped)
+    report = write_and_summarize(db, output, start, skipped, inputs)
     report["workers"] = workers
     return report
 

@@ -1,10 +1,14 @@
 """The dragged-target evaluation (`posefield eval --drag N --seed S`).
 
 A user dragging a target does not move it like motion capture does: N seeded random smooth paths
-(300 frames at 30 fps each) wander through the effectors' reach volume seen in the library, with
-about a tenth of the frames slightly beyond it, the root fixed at an upright standing pose. The
-report says how well each method meets the targets in reach and out of reach and how smooth it
-stays (pops, rotation speed); the loop over frames runs in the core (``_core.track_path``).
+(300 frames at 30 fps each) wander through the effectors' reach volume seen in the library, in
+the character's root space, with about a tenth of the frames slightly beyond it. The root stands
+still at an upright pose, or (`roots`) follows real clips, walking and turning, the targets
+moving with it. The report says how well each method meets the targets in reach and out of
+reach, how smooth it stays (pops, acceleration) and, against a `reference` of real clips, how
+natural its upper body is (`naturalness_cm`: the mean distance of its joints, in the root's
+space, to the nearest real pose; the reference's own floor beside it). The loop over frames runs
+in the core (``_core.track_path``).
 
 A target is *in reach* when it lies within `IN_REACH_CM` of an effector position the library
 shows (a stored pose's), else out of reach.
@@ -13,12 +17,14 @@ shows (a stored pose's), else out of reach.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from posefield._core import PoseDatabase, Solver, track_path
-from posefield.evaluate import accel_stats, stats
+from posefield._core import InvalidInputError, Motion, PoseDatabase, PoseReference, Solver, retarget, track_path
+from posefield.evaluate import accel_stats, read_clips, stats
+from posefield.reach import rotation_matrix
 
 FRAMES = 300
 FPS = 30.0
@@ -43,10 +49,10 @@ def _catmull_rom(knots: np.ndarray, frames: int) -> np.ndarray:
     )
 
 
-def random_path(volume: np.ndarray, rng: np.random.Generator, cm_per_unit: float) -> np.ndarray:
+def random_path(volume: np.ndarray, rng: np.random.Generator, cm_per_unit: float, frames: int = FRAMES) -> np.ndarray:
     """Targets (frames, effectors, 3), in `volume`'s space: a random walk over stored effector
     sets, smoothed, with one stretch of about a tenth of the frames pushed beyond the volume."""
-    knots = FRAMES // KNOT_FRAMES + 1
+    knots = max(frames // KNOT_FRAMES, 4) + 1
     step = KNOT_STEP_CM / cm_per_unit
     centre = volume.mean(axis=0)
     chosen = [rng.integers(len(volume))]
@@ -59,27 +65,73 @@ def random_path(volume: np.ndarray, rng: np.random.Generator, cm_per_unit: float
     for j in (k, k + 1, k + 2):
         out = points[j] - centre
         points[j] += out / np.linalg.norm(out, axis=-1, keepdims=True) * rng.uniform(*BEYOND_CM) / cm_per_unit
-    return _catmull_rom(points, FRAMES)
+    return _catmull_rom(points, frames)
+
+
+def to_root_space(roots: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """World points (frames, n, 3) seen from roots (frames, 7): x, y, z, qx, qy, qz, qw."""
+    return np.einsum("fji,fnj->fni", rotation_matrix(roots[:, 3:]), points - roots[:, None, :3])
+
+
+def to_world(roots: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Root-space points (frames, n, 3) in the world, the root at roots (frames, 7)."""
+    return roots[:, None, :3] + np.einsum("fij,fnj->fni", rotation_matrix(roots[:, 3:]), points)
+
+
+def root_paths(character, motions: Sequence[Motion], n: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """`n` root paths (frames, 7) at `FPS`: stretches of up to `FRAMES` frames of `motions`' roots,
+    each clip retargeted onto `character` first (so that its size and rig are the character's)."""
+    roots = []
+    for motion in motions:
+        on = retarget(motion, character)
+        root = on.skeleton.root
+        times = np.arange(0.0, on.num_frames * on.frame_time, 1.0 / FPS)
+        frames = np.minimum(np.round(times / on.frame_time).astype(int), on.num_frames - 1)
+        seven = np.concatenate([on.positions("world")[:, root], on.orientations("world")[:, root]], axis=1)
+        roots.append(seven[frames])
+    chosen = []
+    for _ in range(n):
+        clip = roots[rng.integers(len(roots))]
+        start = rng.integers(max(len(clip) - FRAMES, 0) + 1)
+        chosen.append(clip[start : start + FRAMES])
+    return chosen
 
 
 def drag_paths(
-    db: PoseDatabase, effectors: Sequence[str], n: int, seed: int
-) -> tuple[list[np.ndarray], list[np.ndarray], list[float]]:
-    """`n` world-space paths (frames, effectors, 3), their in-reach masks (frames,), and the root
-    they are seen from (x, y, z, qx, qy, qz, qw: the solver's standing root)."""
+    db: PoseDatabase, effectors: Sequence[str], n: int, seed: int, roots: Sequence[Motion] = ()
+) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+    """`n` world-space paths (frames, effectors, 3), their in-reach masks (frames,), and the roots
+    they are seen from (frames, 7): the solver's standing root, or stretches of `roots`' clips."""
     solver = Solver(db, effectors=list(effectors))
-    volume = np.asarray(solver.reach_volume)  # world, with the root standing where it starts
+    standing = np.asarray(solver.root, dtype=float)[None]
+    volume = to_root_space(standing, np.asarray(solver.reach_volume).transpose(1, 0, 2)).transpose(1, 0, 2)
     cm = db.skeleton.cm_per_unit
     rng = np.random.default_rng(seed)
+    moving = root_paths(solver.character, roots, n, rng) if roots else [np.repeat(standing, FRAMES, axis=0)] * n
     paths, masks = [], []
-    for _ in range(n):
-        path = random_path(volume, rng, cm)
-        gap = np.concatenate(
-            [np.linalg.norm(c[:, None] - volume[None], axis=3).max(axis=2).min(axis=1) for c in np.split(path, 10)]
+    for root in moving:
+        local = random_path(volume, rng, cm, len(root))
+        masks.append(_gap_to(volume, local) * cm <= IN_REACH_CM)
+        paths.append(to_world(root, local))
+    return paths, masks, moving
+
+
+def _gap_to(volume: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Per frame of `path` (frames, effectors, 3), the distance to the nearest effector set of
+    `volume` (poses, effectors, 3): the worst effector's (in chunks, to bound memory)."""
+    chunks = np.array_split(path, 10)
+    return np.concatenate([np.linalg.norm(c[:, None] - volume[None], axis=3).max(axis=2).min(axis=1) for c in chunks])
+
+
+def reference_of(db: PoseDatabase, clips: Sequence[str | Path] | None, overrides: dict[str, Any]) -> PoseReference:
+    """The real poses naturalness is measured against: `clips` (files or folders), else the
+    database's own library (as its header records it)."""
+    inputs = list(clips) if clips else db.header.get("library", [])
+    if not inputs:
+        raise InvalidInputError(
+            "the database records no library to measure naturalness against: give --reference CLIPS"
         )
-        masks.append(gap * cm <= IN_REACH_CM)
-        paths.append(path)
-    return paths, masks, list(solver.root)
+    return PoseReference(read_clips(inputs, overrides), db.skeleton)
 
 
 def evaluate_drag(
@@ -89,33 +141,50 @@ def evaluate_drag(
     n: int,
     seed: int,
     settings: dict[str, dict[str, Any]] | None = None,
+    reference: PoseReference | None = None,
+    roots: Sequence[Motion] = (),
 ) -> dict[str, Any]:
     """The drag report: per method, effector error in reach and out of reach (cm), pops per
-    1,000 frames, rotation speed p99 (degrees per frame) and solve time."""
-    paths, masks, root = drag_paths(db, effectors, n, seed)
+    1,000 frames, rotation speed p99 (degrees per frame), acceleration, solve time and, with a
+    `reference`, naturalness (cm) beside the reference's own floor."""
+    paths, masks, moving = drag_paths(db, effectors, n, seed, roots)
     mask = np.concatenate(masks)
     methods_out = {}
     for method in methods:
         kwargs = {"effectors": list(effectors), "frame_time_s": 1.0 / FPS, **(settings or {}).get(method, {})}
-        tracks = [track_path(db, path, root, method, **kwargs) for path in paths]
-        errors = np.concatenate([t["effector_error_cm"].max(axis=1) for t in tracks])
-        pops = np.concatenate([t["pops"][1:] for t in tracks])
-        speed = np.concatenate([t["rot_speed_deg"][1:] for t in tracks])
-        steps = np.concatenate([t["step_us"] for t in tracks])
-        methods_out[method] = {
-            "effector_error_cm": stats(errors[mask]),
-            "effector_error_out_of_reach_cm": stats(errors[~mask]),
-            "accel_deg": accel_stats(tracks),
-            "rot_speed_p99_deg": float(np.percentile(speed, 99)),
-            "pops_per_1000": float(1000 * pops.mean()),
-            "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
-        }
-    return {
+        tracks = [
+            track_path(db, path, root, method, reference=reference, **kwargs)
+            for path, root in zip(paths, moving, strict=True)
+        ]
+        methods_out[method] = _method_figures(tracks, mask)
+    report = {
         "paths": n,
         "frames": len(mask),
         "fps": FPS,
         "seed": seed,
+        "roots": "clips" if roots else "standing",
         "out_of_reach_fraction": float(1 - mask.mean()),
         "in_reach_cm": IN_REACH_CM,
         "methods": methods_out,
     }
+    if reference is not None:
+        report["reference"] = {"poses": len(reference), "floor_cm": float(np.mean(reference.floor_cm()))}
+    return report
+
+
+def _method_figures(tracks: list[dict[str, np.ndarray]], mask: np.ndarray) -> dict[str, Any]:
+    errors = np.concatenate([t["effector_error_cm"].max(axis=1) for t in tracks])
+    pops = np.concatenate([t["pops"][1:] for t in tracks])
+    speed = np.concatenate([t["rot_speed_deg"][1:] for t in tracks])
+    steps = np.concatenate([t["step_us"] for t in tracks])
+    figures = {
+        "effector_error_cm": stats(errors[mask]),
+        "effector_error_out_of_reach_cm": stats(errors[~mask]),
+        "accel_deg": accel_stats(tracks),
+        "rot_speed_p99_deg": float(np.percentile(speed, 99)),
+        "pops_per_1000": float(1000 * pops.mean()),
+        "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
+    }
+    if "naturalness_cm" in tracks[0]:
+        figures["naturalness_cm"] = float(np.concatenate([t["naturalness_cm"] for t in tracks]).mean())
+    return figures

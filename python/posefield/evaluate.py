@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from posefield import _core
-from posefield._core import InvalidInputError, PoseDatabase, find_clips, read_library_clips, track_clip
+from posefield._core import InvalidInputError, Motion, PoseDatabase, find_clips, read_library_clips, track_clip
 
 PROTOCOL_VERSION = 1
 METHODS = tuple(_core.METHODS)
@@ -36,9 +36,7 @@ ACCEL_SKIP = 10
 WORST = 3
 
 
-def sample_clips(
-    inputs: Sequence[str | Path], max_clips: int | None = None, seed: int = 0
-) -> list[tuple[str, str]]:
+def sample_clips(inputs: Sequence[str | Path], max_clips: int | None = None, seed: int = 0) -> list[tuple[str, str]]:
     """The clips under `inputs` (folders recursively), sorted, as (name, path): the name is the
     path, with `#k` after it for animation k of a glTF file of several; `max_clips` of them drawn
     with `seed` when given (the same draw for the same inputs, whatever the file system order)."""
@@ -227,13 +225,16 @@ def run_eval(
     *,
     methods: Sequence[str] = METHODS,
     drag: int | None = None,
+    reference: Sequence[str | Path] | None = None,
+    drag_roots: Sequence[str | Path] | None = None,
     seed: int = 0,
     effectors: Sequence[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
     **options: Any,
 ) -> dict[str, Any]:
     """`posefield eval`: the protocol on `clips` (if any) and, with `drag`, that many dragged
-    paths, whose report goes under the `drag` key."""
+    paths, whose report goes under the `drag` key: naturalness against `reference` (clips; the
+    database's own library by default), the root following `drag_roots` clips if given."""
     check_methods(methods)
     if clips:
         report = evaluate(
@@ -243,11 +244,22 @@ def run_eval(
         db = PoseDatabase.load(Path(database))
         report = {"version": PROTOCOL_VERSION, "database": str(database), "effectors": solver_effectors(db, effectors)}
     if drag:
-        from posefield.drag import evaluate_drag
+        from posefield.drag import evaluate_drag, reference_of
 
         db = PoseDatabase.load(Path(database))
-        report["drag"] = evaluate_drag(db, methods, report["effectors"], drag, seed)
+        overrides = {k: options.get(k) for k in ("units", "up", "mapping")}
+        poses = reference_of(db, reference, overrides)
+        roots = read_clips(drag_roots, overrides) if drag_roots else []
+        report["drag"] = evaluate_drag(
+            db, methods, report["effectors"], drag, seed, options.get("settings"), reference=poses, roots=roots
+        )
+        report["drag"]["reference_clips"] = [str(p) for p in reference] if reference else "library"
     return report
+
+
+def read_clips(inputs: Sequence[str | Path], overrides: dict[str, Any]) -> list[Motion]:
+    """Every clip under `inputs` (files or folders), read in parallel."""
+    return [motion for motion, _ in read_library_clips(sample_clips(inputs), **overrides)]
 
 
 def check_methods(methods: Sequence[str]) -> None:

@@ -17,7 +17,8 @@ DRAG_COLUMNS = (
     "out med: median error where it lies beyond it (how close the body gets); rot p99: 99th percentile "
     "of the largest joint rotation per frame (deg); pops: frames turning a joint faster than 600 deg/s, "
     "per 1,000; accel: median and 99th percentile of the largest upper-body angular acceleration "
-    "(deg/frame^2)"
+    "(deg/frame^2); natural: mean distance of the upper body's joints (root space) to the nearest real "
+    "reference pose (cm), the reference's own floor on the 'real' row"
 )
 
 
@@ -66,18 +67,23 @@ def _worst_rows(report: dict[str, Any]) -> list[str]:
 
 
 def _drag_rows(drag: dict[str, Any]) -> list[str]:
+    natural = "reference" in drag
     rows = [
         f"dragged targets: {drag['paths']} paths, {drag['frames']:,} frames, "
-        f"{100 * drag['out_of_reach_fraction']:.1f}% beyond the reach volume",
+        f"{100 * drag['out_of_reach_fraction']:.1f}% beyond the reach volume, root {drag.get('roots', 'standing')}",
         f"{'method':8} {'in p95':>8} {'in max':>8} {'out med':>8} {'rot p99':>8} {'pops':>6} {'accel':>11} "
-        f"{'step med':>9}",
+        f"{'step med':>9}" + (f" {'natural':>8}" if natural else ""),
     ]
     for name, m in drag["methods"].items():
         i, o, a = m["effector_error_cm"], m["effector_error_out_of_reach_cm"], m["accel_deg"]
         rows.append(
             f"{name:8} {i['p95']:8.4f} {i['max']:8.3f} {o['median']:8.3f} {m['rot_speed_p99_deg']:8.2f} "
             f"{m['pops_per_1000']:6.2f} {a['median']:5.2f}/{a['p99']:5.1f} {m['step_us']['median']:7.2f}µs"
+            + (f" {m['naturalness_cm']:8.3f}" if natural else "")
         )
+    if natural:
+        r = drag["reference"]
+        rows.append(f"{'real':8} {'':62} {r['floor_cm']:8.3f}  ({r['poses']:,} reference poses against each other)")
     rows.append(f"({DRAG_COLUMNS})")
     return rows
 
@@ -98,7 +104,8 @@ def format_report(report: dict[str, Any]) -> str:
 
 
 def plot_report(report: dict[str, Any], path: str | Path) -> None:
-    """Bars comparing the methods on accuracy, naturalness, smoothness and speed."""
+    """Bars comparing the methods: the protocol's accuracy, naturalness, smoothness and speed,
+    and the drags' where the report has them."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -106,34 +113,68 @@ def plot_report(report: dict[str, Any], path: str | Path) -> None:
 
     from posefield._files import atomic_output
 
-    if "methods" not in report:
+    rows = ([_protocol_panels(report)] if "methods" in report else []) + (
+        [_drag_panels(report["drag"])] if "drag" in report else []
+    )
+    if not rows:
         return
-    methods = list(report["methods"])
-    m = report["methods"]
-    panels = [
-        ("effector error p95 (cm)", [m[k]["effector_error_cm"]["p95"] for k in methods], True),
-        ("upper-body MPJPE (cm)", [m[k]["mpjpe_upper_cm"] for k in methods], False),
-        ("body MPJPE (cm)", [m[k]["mpjpe_cm"] for k in methods], False),
-        ("pops beyond the truth's (per 1,000 frames)", [m[k]["pops_excess_per_1000"] for k in methods], False),
-        ("rotation speed p99 (deg/frame)", [m[k]["rot_speed_p99_deg"] for k in methods], False),
-        ("acceleration median (deg/frame²)", [m[k]["accel_deg"]["median"] for k in methods], False),
-    ]
-    colours = {"apf": "tab:green", "dls": "tab:orange", "nearest": "tab:blue"}
-    fig, axes = plt.subplots(2, 3, figsize=(12, 7))
-    for ax, (title, values, log) in zip(axes.flat, panels, strict=True):
-        ax.bar(methods, values, color=[colours.get(k, "grey") for k in methods])
-        ax.set_title(title, fontsize=10)
-        if log:
-            ax.set_yscale("log")
-        for i, v in enumerate(values):
-            ax.annotate(f"{v:.3g}", (i, v), ha="center", va="bottom", fontsize=9)
-    truth = report["reference"]
-    for ax, value in ((axes.flat[4], truth["rot_speed_p99_deg"]), (axes.flat[5], truth["accel_deg"]["median"])):
-        ax.axhline(value, color="k", ls="--", lw=1, label="truth")
-        ax.legend()
+    fig, axes = plt.subplots(len(rows), 4, figsize=(15, 3.6 * len(rows)), squeeze=False)
+    for ax_row, panels in zip(axes, rows, strict=True):
+        for ax, panel in zip(ax_row, panels, strict=False):
+            _bars(ax, *panel)
+        for ax in ax_row[len(panels) :]:
+            ax.axis("off")
     effectors = ", ".join(report["effectors"])
-    fig.suptitle(f"posefield eval: {report['clips']} clips, {report['frames']:,} frames, {effectors}")
+    what = f"{report['clips']} clips, {report['frames']:,} frames" if "methods" in report else "drags"
+    fig.suptitle(f"posefield eval: {what}, {effectors}")
     fig.tight_layout()
     with atomic_output(path) as tmp:
         fig.savefig(tmp, dpi=90)
     plt.close(fig)
+
+
+COLOURS = {"apf": "tab:green", "dls": "tab:orange", "nearest": "tab:blue"}
+
+
+def _bars(ax, title: str, values: dict[str, float], log: bool, line: float | None, line_label: str) -> None:
+    names = list(values)
+    ax.bar(names, list(values.values()), color=[COLOURS.get(k, "grey") for k in names])
+    ax.set_title(title, fontsize=10)
+    if log:
+        ax.set_yscale("log")
+    for i, v in enumerate(values.values()):
+        ax.annotate(f"{v:.3g}", (i, v), ha="center", va="bottom", fontsize=9)
+    if line is not None:
+        ax.axhline(line, color="k", ls="--", lw=1, label=line_label)
+        ax.legend()
+
+
+def _protocol_panels(report: dict[str, Any]) -> list[tuple]:
+    m, truth = report["methods"], report["reference"]
+    per = lambda f: {k: f(v) for k, v in m.items()}  # noqa: E731
+    return [
+        ("effector error p95 (cm)", per(lambda v: v["effector_error_cm"]["p95"]), True, None, ""),
+        ("upper-body MPJPE (cm)", per(lambda v: v["mpjpe_upper_cm"]), False, None, ""),
+        ("pops beyond the truth's (per 1,000)", per(lambda v: v["pops_excess_per_1000"]), False, None, ""),
+        (
+            "acceleration median (deg/frame²)",
+            per(lambda v: v["accel_deg"]["median"]),
+            False,
+            truth["accel_deg"]["median"],
+            "truth",
+        ),
+    ]
+
+
+def _drag_panels(drag: dict[str, Any]) -> list[tuple]:
+    m = drag["methods"]
+    per = lambda f: {k: f(v) for k, v in m.items()}  # noqa: E731
+    panels = [
+        ("drags: in-reach error p95 (cm)", per(lambda v: v["effector_error_cm"]["p95"]), True, None, ""),
+        ("drags: pops (per 1,000)", per(lambda v: v["pops_per_1000"]), False, None, ""),
+        ("drags: acceleration median (deg/frame²)", per(lambda v: v["accel_deg"]["median"]), False, None, ""),
+    ]
+    if "reference" in drag:
+        floor = drag["reference"]["floor_cm"]
+        panels.append(("drags: naturalness (cm)", per(lambda v: v["naturalness_cm"]), False, floor, "real poses"))
+    return panels

@@ -97,6 +97,13 @@ impl PoseDatabase {
         &self.header
     }
 
+    /// The same database, recording that its library was read from `inputs` (see
+    /// [`Header::library`]).
+    pub fn with_library(mut self, inputs: Vec<String>) -> Self {
+        self.header.library = inputs;
+        self
+    }
+
     /// The pose arrays.
     pub fn arrays(&self) -> &PoseArrays {
         &self.arrays

@@ -50,7 +50,7 @@ define_settings! {
         effectors: Vec<String> = vec!["right_hand".into()], "",
             "Effector joints or roles; the first one's position picks the cell.";
         cell_size_cm: f64 = 10.0, "cm", "Edge of a grid cell.";
-        poses_per_cell: usize = 8, "", "Representative poses kept per cell (k of k-means, at most).";
+        poses_per_cell: usize = 32, "", "Representative poses kept per cell (k of k-means, at most).";
         stride: usize = 1, "", "Use every stride-th frame of each clip.";
         samples_per_cell: usize = 512, "",
             "Poses per cell fed to k-means at most (a bounded, order-independent sample: bounds the build's memory).";
@@ -134,4 +134,8 @@ pub struct Header {
     pub neutral: usize,
     /// Library frames that went into the build.
     pub frames: u64,
+    /// Where the library was read from: the build's inputs (folders or files), absolute. The
+    /// drag evaluation's default reference of real poses; nothing else reads it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub library: Vec<String>,
 }

@@ -78,7 +78,7 @@ fn stored_poses_are_real_library_frames_in_their_cells() {
     for c in 0..db.num_cells() {
         let key = a.cell_keys[c];
         let (s, e) = (a.cell_starts[c] as usize, a.cell_starts[c + 1] as usize);
-        assert!(e - s <= 8);
+        assert!(e - s <= BuildSettings::default().poses_per_cell);
         for p in s..e {
             let eff = db.effector_positions(p)[0];
             let k = (eff / cell).floor();

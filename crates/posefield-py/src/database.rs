@@ -102,6 +102,14 @@ impl PyPoseDatabase {
         json_to_py(py, &text)
     }
 
+    /// The same database, recording where its library was read from (`header["library"]`: the
+    /// drag evaluation's default reference of real poses).
+    fn with_library(&self, inputs: Vec<String>) -> PyPoseDatabase {
+        PyPoseDatabase {
+            inner: Arc::new((*self.inner).clone().with_library(inputs)),
+        }
+    }
+
     /// Library clips the database was built from (the header's sources, without converting them).
     #[getter]
     fn num_clips(&self) -> usize {

@@ -6,6 +6,7 @@ mod convert;
 mod database;
 mod distributed;
 mod errors;
+mod eval;
 mod memory;
 mod motion;
 mod settings;
@@ -39,8 +40,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(character::retarget, m)?)?;
     m.add_class::<solver::PySolver>()?;
     m.add_class::<solver::StepReport>()?;
-    m.add_function(wrap_pyfunction!(solver::track_clip, m)?)?;
-    m.add_function(wrap_pyfunction!(solver::track_path, m)?)?;
+    m.add_class::<eval::PyPoseReference>()?;
+    m.add_function(wrap_pyfunction!(eval::track_clip, m)?)?;
+    m.add_function(wrap_pyfunction!(eval::track_path, m)?)?;
     m.add_function(wrap_pyfunction!(settings::build_settings_info, m)?)?;
     m.add_function(wrap_pyfunction!(settings::solver_settings_info, m)?)?;
     // The names the core defines, once: Python's choices and messages are derived from them.

@@ -3,30 +3,30 @@
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
-use posefield_core::character::Character;
-use posefield_core::eval;
+use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn};
 use posefield_core::pose::Transform;
 use posefield_core::solver::{Method, RootInput, Solver, SolverSettings};
 use posefield_core::Motion;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::quats;
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{PyMotion, PyPose, PySkeleton};
 use crate::settings::{from_kwargs, to_dict};
 
 /// Settings from keyword arguments (names as in `SolverSettings`), unknown names rejected.
-fn settings(method: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<SolverSettings> {
+pub(crate) fn settings(
+    method: &str,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<SolverSettings> {
     let mut s: SolverSettings = from_kwargs(kwargs)?;
     s.method = Method::parse(method).py_err()?;
     Ok(s)
 }
 
 /// Any array-like (list, tuple, numpy array of any shape) as flat f64 values.
-fn flat(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+pub(crate) fn flat(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     let np = value.py().import("numpy")?;
     let array = np
         .call_method1("asarray", (value, "float64"))
@@ -65,7 +65,7 @@ fn seven(t: Transform) -> [f64; 7] {
     [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
 }
 
-fn transform7(c: &[f64]) -> Transform {
+pub(crate) fn transform7(c: &[f64]) -> Transform {
     Transform::new(
         DQuat::from_xyzw(c[3], c[4], c[5], c[6]),
         DVec3::new(c[0], c[1], c[2]),
@@ -397,145 +397,4 @@ impl PySolver {
             PyArray1::from_vec(py, w.iter().map(|w| w.weight).collect()),
         )
     }
-}
-
-/// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`). The clip's
-/// own rig is the character (the database retargeted onto it), its feet's low point the floor.
-#[pyfunction]
-#[pyo3(signature = (db, motion, method = "apf", label = "clip", keep_rotations = false, **kwargs))]
-pub fn track_clip<'py>(
-    py: Python<'py>,
-    db: &PyPoseDatabase,
-    motion: &PyMotion,
-    method: &str,
-    label: &str,
-    keep_rotations: bool,
-    kwargs: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let mut s = settings(method, kwargs)?;
-    let m = &motion.inner;
-    s.frame_time_s = m.frame_time();
-    s.floor_cm = eval::clip_floor(m) * m.skeleton().cm_per_unit();
-    let db = Arc::clone(&db.inner);
-    let track = py
-        .detach(|| {
-            let character = Character::new(m.skeleton().clone())?;
-            let character = match m.num_frames() {
-                0 => character,
-                _ => character.with_base_pose(&m.pose(0))?,
-            };
-            let mut solver = Solver::with_character(db, Arc::new(character), s)?;
-            eval::track_clip(&mut solver, m, label).map(|t| (t, solver.skeleton().len()))
-        })
-        .map_err(|e| prefixed(label, e))?;
-    clip_track_dict(py, track.0, track.1, keep_rotations)
-}
-
-/// A core error about a clip, named by the clip (once).
-fn prefixed(label: &str, e: posefield_core::Error) -> PyErr {
-    let text = e.to_string();
-    if text.starts_with(label) {
-        crate::errors::to_py(e)
-    } else {
-        crate::errors::to_py(match e {
-            posefield_core::Error::Rig(m) => posefield_core::Error::Rig(format!("{label}: {m}")),
-            other => other,
-        })
-    }
-}
-
-fn clip_track_dict(
-    py: Python<'_>,
-    track: eval::ClipTrack,
-    joints: usize,
-    keep_rotations: bool,
-) -> PyResult<Bound<'_, PyDict>> {
-    let d = PyDict::new(py);
-    let f64s = |v: Vec<f64>| PyArray1::from_vec(py, v);
-    let bools = |v: Vec<bool>| PyArray1::from_vec(py, v);
-    let frames = track.step_us.len();
-    d.set_item("mpjpe_cm", f64s(track.mpjpe_cm))?;
-    d.set_item("mpjpe_upper_cm", f64s(track.mpjpe_upper_cm))?;
-    d.set_item("rot_speed_deg", f64s(track.rot_speed_deg))?;
-    d.set_item("pops", bools(track.pops))?;
-    d.set_item("accel_deg", f64s(track.accel_deg))?;
-    d.set_item(
-        "reference_rot_speed_deg",
-        f64s(track.reference_rot_speed_deg),
-    )?;
-    d.set_item("reference_pops", bools(track.reference_pops))?;
-    d.set_item("reference_accel_deg", f64s(track.reference_accel_deg))?;
-    d.set_item("step_us", f64s(track.step_us))?;
-    d.set_item("root_error_cm", f64s(track.root_error_cm))?;
-    d.set_item("root_flips", bools(track.root_flips))?;
-    d.set_item("below_floor_cm", f64s(track.below_floor_cm))?;
-    let e = track.effector_error_cm.len() / frames.max(1);
-    d.set_item(
-        "effector_error_cm",
-        f64s(track.effector_error_cm).reshape(vec![frames, e])?,
-    )?;
-    d.set_item(
-        "foot_skate_cm",
-        PyArray1::from_vec(py, track.foot_skate_cm).reshape(vec![frames, 2])?,
-    )?;
-    if keep_rotations {
-        let r: Bound<'_, PyArrayDyn<f64>> = quats(py, &track.rotations, &[frames, joints, 4])?;
-        d.set_item("rotations", r)?;
-    }
-    Ok(d)
-}
-
-/// The dragged-target evaluation on one path: `targets` (frames, effectors, 3) world, the root
-/// at `roots`: one (x, y, z, qx, qy, qz, qw) for every frame, or (frames, 7). Per-frame arrays
-/// (see `posefield.drag`); `keep_rotations` adds the solved body rotations and roots.
-#[pyfunction]
-#[pyo3(signature = (db, targets, roots, method = "apf", keep_rotations = false, **kwargs))]
-pub fn track_path<'py>(
-    py: Python<'py>,
-    db: &PyPoseDatabase,
-    targets: &Bound<'py, PyAny>,
-    roots: &Bound<'py, PyAny>,
-    method: &str,
-    keep_rotations: bool,
-    kwargs: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let s = settings(method, kwargs)?;
-    let db = Arc::clone(&db.inner);
-    let mut solver = py.detach(|| Solver::new(db, s)).py_err()?;
-    let values = flat(targets, "targets")?;
-    let e = solver.effectors().len();
-    if values.len() % (3 * e) != 0 || values.iter().any(|v| !v.is_finite()) {
-        return Err(InvalidInputError::new_err(format!(
-            "targets must have shape (frames, {e}, 3) and be finite"
-        )));
-    }
-    let targets: Vec<DVec3> = values
-        .chunks_exact(3)
-        .map(|c| DVec3::new(c[0], c[1], c[2]))
-        .collect();
-    let roots = flat(roots, "roots")?;
-    if roots.is_empty() || roots.len() % 7 != 0 {
-        return Err(InvalidInputError::new_err(
-            "roots must be 7 numbers (x, y, z, qx, qy, qz, qw) or (frames, 7)",
-        ));
-    }
-    let roots: Vec<Transform> = roots.chunks_exact(7).map(transform7).collect();
-    let track = py
-        .detach(|| eval::track_path(&mut solver, &targets, &roots))
-        .py_err()?;
-    let frames = track.step_us.len();
-    let d = PyDict::new(py);
-    d.set_item(
-        "effector_error_cm",
-        PyArray1::from_vec(py, track.effector_error_cm).reshape(vec![frames, e])?,
-    )?;
-    d.set_item("rot_speed_deg", PyArray1::from_vec(py, track.rot_speed_deg))?;
-    d.set_item("pops", PyArray1::from_vec(py, track.pops))?;
-    d.set_item("accel_deg", PyArray1::from_vec(py, track.accel_deg))?;
-    d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
-    if keep_rotations {
-        let j = solver.skeleton().len();
-        d.set_item("rotations", quats(py, &track.rotations, &[frames, j, 4])?)?;
-    }
-    Ok(d)
 }

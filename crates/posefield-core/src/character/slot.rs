@@ -145,6 +145,19 @@ impl Slot {
             Slot::Limb(part, side) => roles.limb(side).get(part),
         }
     }
+
+    /// The joint standing for this slot in `skeleton`: its own, else the nearest slot's above
+    /// it, else the root (so that every rig gives the same number of points).
+    pub fn stand_in(self, skeleton: &Skeleton) -> usize {
+        let mut slot = Some(self);
+        while let Some(at) = slot {
+            if let Some(j) = at.joint(skeleton) {
+                return j;
+            }
+            slot = at.parent();
+        }
+        skeleton.roles().root
+    }
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@
 //! root's space. Pooling over clips is the caller's.
 
 mod measure;
+mod natural;
 mod path;
 
 use std::time::Instant;
@@ -20,6 +21,7 @@ use crate::pose::{Space, Transform};
 use crate::roles::{LimbPart, Side};
 use crate::solver::{RootInput, Solver};
 
+pub use natural::{PoseReference, UpperBody, FLOOR_GROUPS};
 pub use path::{track_path, PathTrack};
 
 /// A joint rotating faster than this pops (20° per frame at 30 fps).

@@ -18,26 +18,38 @@ pub fn blended(field: &FieldData, weights: &[Weighted], j: usize) -> DQuat {
     field.reference[j] * math::exp(v)
 }
 
+/// The blend of every joint of `field.moved` into `out[j]` (other entries left as they are).
+pub fn blend_into(field: &FieldData, weights: &[Weighted], out: &mut [DQuat]) {
+    for &j in &field.moved {
+        out[j] = blended(field, weights, j);
+    }
+}
+
+/// Moves each smoothed target of `field.moved` a fraction `rate` of the way to `blend` (the
+/// first of two cascaded low-pass stages: the pose's velocity then changes smoothly when the
+/// candidates change, where one stage would make it jump).
+pub fn smooth(smoothed: &mut [DQuat], blend: &[DQuat], field: &FieldData, rate: f64) {
+    for &j in &field.moved {
+        smoothed[j] = toward(smoothed[j], blend[j], rate, f64::INFINITY);
+    }
+}
+
 /// Moves each joint of `field.moved` for which `moved` is true a fraction `rate` of the way to
-/// its blended rotation, at most `max_angle` radians. Returns the largest rotation applied.
+/// its target in `targets`, at most `max_angle` radians. Returns the largest rotation applied.
 pub fn pull(
     rotations: &mut [DQuat],
+    targets: &[DQuat],
     field: &FieldData,
-    weights: &[Weighted],
     rate: f64,
     max_angle: f64,
     moved: impl Fn(usize) -> bool,
 ) -> f64 {
-    if weights.is_empty() {
-        return 0.0;
-    }
     let mut largest: f64 = 0.0;
     for &j in &field.moved {
         if !moved(j) {
             continue;
         }
-        let target = blended(field, weights, j);
-        let mut step = math::log(rotations[j].conjugate() * target) * rate;
+        let mut step = math::log(rotations[j].conjugate() * targets[j]) * rate;
         let angle = step.length();
         if angle > max_angle {
             step *= max_angle / angle;

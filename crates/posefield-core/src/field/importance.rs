@@ -20,6 +20,10 @@ pub struct ImportanceParams {
     /// Path closeness scale: a candidate whose effector came by a path this far (RMS over the
     /// history lags) from the target's recent path weighs `e^-1/2` of one that came the same way.
     pub history_sigma: f64,
+    /// The path scale is at least this many times the best candidate's path distance: a target
+    /// path unlike every stored one (a drag, not a person's motion) sorts candidates only as
+    /// far as their paths tell them apart (0: the scale is fixed).
+    pub history_widen: f64,
     /// At most this many candidates keep a weight (a soft cut: the weight of the first one left
     /// out is subtracted from all, so the cut never jumps).
     pub top_k: usize,
@@ -54,7 +58,24 @@ pub fn importance(
     let pose_scale = (1.0 - 0.8 * s) / (2.0 * params.pose_sigma * params.pose_sigma);
     let n_shape = current_shape.len().max(1) as f64;
     let points = (field.lags_s.len() * field.effectors.len()).max(1) as f64;
-    let history_scale = 1.0 / (2.0 * params.history_sigma * params.history_sigma * points);
+    let history_d2 = |pose: u32, path: &[DVec3]| -> f64 {
+        field
+            .history_of(pose as usize)
+            .iter()
+            .zip(path)
+            .map(|(a, b)| a.distance_squared(*b))
+            .sum()
+    };
+    let best_path = match history {
+        Some(path) if params.history_widen > 0.0 => candidates
+            .iter()
+            .map(|c| history_d2(c.pose, path))
+            .fold(f64::INFINITY, f64::min),
+        _ => 0.0,
+    };
+    let sigma2 = (params.history_sigma * params.history_sigma)
+        .max(params.history_widen * best_path / points);
+    let history_scale = 1.0 / (2.0 * sigma2 * points);
     let mut best = f64::NEG_INFINITY;
     for c in candidates {
         let u = (c.distance - nearest) / params.radius;
@@ -71,13 +92,7 @@ pub fn importance(
             / n_shape;
         let mut log_w = target_power * kernel.max(1e-300).ln() - pose_scale * d2;
         if let Some(path) = history {
-            let stored = field.history_of(c.pose as usize);
-            let d2: f64 = stored
-                .iter()
-                .zip(path)
-                .map(|(a, b)| a.distance_squared(*b))
-                .sum();
-            log_w -= history_scale * d2;
+            log_w -= history_scale * history_d2(c.pose, path);
         }
         best = best.max(log_w);
         out.push(Weighted {

@@ -460,6 +460,7 @@ pub fn assemble(
         sources,
         neutral: nearest_to_mean(&features, 3 * feature_slots().count()),
         frames,
+        library: Vec::new(),
     };
     PoseDatabase::new(header, arrays)
 }

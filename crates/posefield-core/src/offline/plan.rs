@@ -70,18 +70,7 @@ impl ClipRig {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        let root = skeleton.roles().root;
-        let stand_in = |slot: Slot| {
-            let mut s = Some(slot);
-            while let Some(at) = s {
-                if let Some(j) = character.slot(at) {
-                    return j;
-                }
-                s = at.parent();
-            }
-            root
-        };
-        let feature = feature_slots().map(stand_in).collect();
+        let feature = feature_slots().map(|s| s.stand_in(skeleton)).collect();
         let feet = [LimbPart::Foot, LimbPart::Toe]
             .into_iter()
             .flat_map(|p| {

@@ -2,13 +2,13 @@
 //! their importance, the field's attraction, then the IK that meets the targets under the joint
 //! speed limits (the spine helping, planted feet holding).
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use super::ik::tasks::RootFreedom;
 use super::ik::{IkParams, IkReport};
 use super::limits::SpeedBudget;
 use super::{Solution, Solver, RADIUS_GROWTH};
-use crate::field::attraction::{blended_root, pull, toward};
+use crate::field::attraction::{blend_into, blended_root, pull, smooth, toward};
 use crate::field::importance::{arm_singularity, importance, ImportanceParams};
 use crate::pose::Transform;
 
@@ -113,6 +113,7 @@ impl Solver {
             radius,
             pose_sigma: self.settings.pose_sigma_cm / cm,
             history_sigma: self.settings.history_sigma_cm / cm,
+            history_widen: self.settings.history_widen,
             singularity,
             top_k: self.settings.top_k,
         };
@@ -129,27 +130,40 @@ impl Solver {
     /// The field's pull: every joint (and in full-body mode the root's height and tilt) a
     /// fraction of the way toward the candidates' blend, the IK's joints more slowly.
     fn attract(&mut self, budget: &SpeedBudget, solve_root: bool) {
-        let mask = &self.ik_mask;
-        let weights = &self.scratch.weights;
-        pull(
-            &mut self.rotations,
-            &self.field,
-            weights,
-            budget.rate,
-            budget.field,
-            |j| !mask[j],
-        );
-        pull(
-            &mut self.rotations,
-            &self.field,
-            weights,
-            budget.rate,
-            budget.chain_field,
-            |j| mask[j],
-        );
+        if !self.scratch.weights.is_empty() {
+            self.field_targets(budget);
+            let mask = &self.ik_mask;
+            let targets = &self.smoothed;
+            let (rotations, field) = (&mut self.rotations, &self.field);
+            pull(rotations, targets, field, budget.rate, budget.field, |j| {
+                !mask[j]
+            });
+            pull(
+                rotations,
+                targets,
+                field,
+                budget.rate,
+                budget.chain_field,
+                |j| mask[j],
+            );
+        }
         if solve_root {
             self.pull_root(budget.root_rate, budget.field);
         }
+    }
+
+    /// The rotations the field pulls toward this step, into `smoothed`: the candidates' blend
+    /// low-passed (the first of the attraction's two stages; the blend itself on a fresh
+    /// solver's first step).
+    fn field_targets(&mut self, budget: &SpeedBudget) {
+        let blend = &mut self.scratch.blend;
+        blend.resize(self.rotations.len(), DQuat::IDENTITY);
+        blend_into(&self.field, &self.scratch.weights, blend);
+        if self.fresh || self.smoothed.len() != blend.len() {
+            self.smoothed.clone_from(blend);
+            return;
+        }
+        smooth(&mut self.smoothed, blend, &self.field, budget.smoothing);
     }
 
     /// Pulls the root's height and tilt toward the candidates' (full-body mode).

@@ -104,6 +104,7 @@ impl Solver {
             default_anchor,
             default_root_in_anchor,
             fresh: true,
+            smoothed: Vec::new(),
             past_targets: VecDeque::new(),
             lags: Vec::new(),
             residuals_cm: vec![0.0; effectors.joints.len()],

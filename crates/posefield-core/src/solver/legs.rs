@@ -144,11 +144,16 @@ impl Solver {
         if low <= 0.0 || bone.length() < 1e-9 || ankle.dot(up) <= clearance {
             return;
         }
-        // The toe raised to the floor, the bone's length kept: the turn about the ankle.
-        let raised = toe_at + up * low;
-        let flat = raised - ankle;
-        let lifted = ankle + flat * (bone.length() / flat.length());
-        let turn = arc(bone, lifted - ankle);
+        // The toe on the sphere of its bone about the ankle, at the floor's clearance, heading
+        // the way it heads now: the turn about the ankle.
+        let length = bone.length();
+        let along = bone - up * bone.dot(up);
+        if along.length() < 1e-9 * length {
+            return;
+        }
+        let rise = ((clearance - ankle.dot(up)) / length).clamp(-1.0, 1.0);
+        let lifted = along.normalize() * (1.0 - rise * rise).sqrt() * length + up * rise * length;
+        let turn = arc(bone, lifted);
         let foot_world = (turn * self.scratch.frames[foot].rotation).normalize();
         let shin = self
             .skeleton()

@@ -14,6 +14,9 @@ use crate::math::angle_between;
 pub struct SpeedBudget {
     /// Fraction of the way to the blended candidates the field covers this step.
     pub rate: f64,
+    /// Fraction of the way the smoothed blend follows the candidates' blend this step (1: no
+    /// smoothing).
+    pub smoothing: f64,
     /// The same for the root's height and tilt (full body).
     pub root_rate: f64,
     /// The field's turn of a joint the IK does not move.
@@ -35,6 +38,7 @@ impl SpeedBudget {
         if fresh {
             return SpeedBudget {
                 rate: 1.0,
+                smoothing: 1.0,
                 root_rate: 1.0,
                 field: f64::INFINITY,
                 chain_field: f64::INFINITY,
@@ -46,6 +50,10 @@ impl SpeedBudget {
         let per_step = |deg_s: f64| (deg_s * dt).to_radians();
         SpeedBudget {
             rate: 1.0 - (-dt / settings.field_time_constant_s).exp(),
+            smoothing: match settings.field_smoothing_s {
+                s if s > 0.0 => 1.0 - (-dt / s).exp(),
+                _ => 1.0,
+            },
             root_rate: 1.0 - (-dt / settings.root_time_constant_s).exp(),
             field: per_step(settings.max_field_speed_deg_s),
             chain_field: per_step(settings.max_chain_field_speed_deg_s),

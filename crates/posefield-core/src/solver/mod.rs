@@ -118,6 +118,8 @@ pub struct Solver {
     /// Per effector, its arm's base and reach (hands only), for the singularity measure.
     arm_reach: Vec<Option<ArmReach>>,
     fresh: bool,
+    /// The field's targets, low-passed (the first stage of the attraction's two).
+    smoothed: Vec<DQuat>,
     past_targets: VecDeque<Vec<DVec3>>,
     lags: Vec<usize>,
     residuals_cm: Vec<f64>,
@@ -141,6 +143,8 @@ struct Scratch {
     /// The step's stacked tasks and their targets (anchor space).
     stack: (Vec<Task>, Vec<DVec3>),
     tasks: TaskScratch,
+    /// The candidates' blend per joint.
+    blend: Vec<DQuat>,
 }
 
 impl Solver {

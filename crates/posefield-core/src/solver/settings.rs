@@ -77,18 +77,22 @@ define_settings! {
         max_ik_step_deg: f64 = 20.0, "deg", "Largest rotation of one joint in one IK iteration.";
         radius_cm: f64 = 8.0, "cm",
             "Candidates are the stored poses whose effector lies within this of the target (beyond the nearest one).";
-        pose_sigma_cm: f64 = 8.0, "cm", "Pose closeness scale of the importance (RMS over the upper body).";
-        history_sigma_cm: f64 = 5.0, "cm",
+        pose_sigma_cm: f64 = 6.0, "cm", "Pose closeness scale of the importance (RMS over the upper body).";
+        history_sigma_cm: f64 = 4.0, "cm",
             "Path closeness scale of the importance: candidates whose effector came by the path the target came by weigh more.";
+        history_widen: f64 = 2.0, "",
+            "A target path unlike every stored one (a user's drag rather than a person's motion) widens the path scale to this many times the best candidate's path distance (0 keeps it fixed).";
         top_k: usize = 24, "", "At most this many candidates attract at once.";
-        field_time_constant_s: f64 = 0.06, "s",
-            "Time constant of the field's pull: after this long the pose has covered 63% of the way to the blended candidates.";
+        field_time_constant_s: f64 = 0.04, "s",
+            "Time constant of the field's pull: after this long the pose has covered 63% of the way to the (smoothed) blend of the candidates.";
+        field_smoothing_s: f64 = 0.04, "s",
+            "Time constant of the low-pass on the candidates' blend before the pull (0 for none): two cascaded stages keep the pose's velocity continuous when candidates change.";
         max_field_speed_deg_s: f64 = 360.0, "deg/s", "Largest joint rotation speed the field may cause.";
         ik_gain_far: f64 = 0.35, "",
             "The IK step gain rises from this (error at or beyond ik_blend_cm) to 1 (error 0): IK does not simply override the field while the effector is far.";
         ik_blend_cm: f64 = 30.0, "cm", "Error at and beyond which the IK step gain is ik_gain_far.";
         clavicle_weight: f64 = 0.3, "", "Weight of the clavicle in the arm's IK (the shoulder and elbow have 1).";
-        spine_ik_weight: f64 = 0.1, "",
+        spine_ik_weight: f64 = 0.05, "",
             "apf: weight of the spine joints in the IK (0 keeps the IK on the arm); a small weight lets the torso lean in when the arm alone cannot reach.";
         max_chain_field_speed_deg_s: f64 = 180.0, "deg/s",
             "apf: largest rotation speed the field may give the IK chain's joints (the IK moves them too; this keeps the sum smooth).";
@@ -155,6 +159,14 @@ impl Settings for SolverSettings {
             |v| (0.0..=10.0).contains(&v),
         )?;
         check_range(&[("floor_cm", self.floor_cm)], "finite", |_| true)?;
+        check_range(
+            &[
+                ("history_widen", self.history_widen),
+                ("field_smoothing_s", self.field_smoothing_s),
+            ],
+            "0 or more",
+            |v| v >= 0.0,
+        )?;
         self.check_effector_weights()?;
         if self.max_iterations == 0 || self.max_iterations > 10_000 || self.top_k == 0 {
             return Err(Error::invalid(

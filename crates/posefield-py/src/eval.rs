@@ -1,0 +1,236 @@
+//! The evaluation's inner loops for Python: a clip tracked by the protocol, a target path
+//! followed (the drags), and the real poses naturalness is measured against.
+
+use std::sync::Arc;
+
+use glam::DVec3;
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use posefield_core::character::Character;
+use posefield_core::eval;
+use posefield_core::pose::Transform;
+use posefield_core::solver::Solver;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::character::given_character;
+use crate::convert::quats;
+use crate::database::PyPoseDatabase;
+use crate::errors::{IntoPy, InvalidInputError};
+use crate::motion::PyMotion;
+use crate::solver::{flat, settings, transform7};
+
+/// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`). The clip's
+/// own rig is the character (the database retargeted onto it), its feet's low point the floor.
+#[pyfunction]
+#[pyo3(signature = (db, motion, method = "apf", label = "clip", keep_rotations = false, **kwargs))]
+pub fn track_clip<'py>(
+    py: Python<'py>,
+    db: &PyPoseDatabase,
+    motion: &PyMotion,
+    method: &str,
+    label: &str,
+    keep_rotations: bool,
+    kwargs: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut s = settings(method, kwargs)?;
+    let m = &motion.inner;
+    s.frame_time_s = m.frame_time();
+    s.floor_cm = eval::clip_floor(m) * m.skeleton().cm_per_unit();
+    let db = Arc::clone(&db.inner);
+    let track = py
+        .detach(|| {
+            let character = Character::new(m.skeleton().clone())?;
+            let character = match m.num_frames() {
+                0 => character,
+                _ => character.with_base_pose(&m.pose(0))?,
+            };
+            let mut solver = Solver::with_character(db, Arc::new(character), s)?;
+            eval::track_clip(&mut solver, m, label).map(|t| (t, solver.skeleton().len()))
+        })
+        .map_err(|e| prefixed(label, e))?;
+    clip_track_dict(py, track.0, track.1, keep_rotations)
+}
+
+/// A core error about a clip, named by the clip (once).
+fn prefixed(label: &str, e: posefield_core::Error) -> PyErr {
+    let text = e.to_string();
+    if text.starts_with(label) {
+        crate::errors::to_py(e)
+    } else {
+        crate::errors::to_py(match e {
+            posefield_core::Error::Rig(m) => posefield_core::Error::Rig(format!("{label}: {m}")),
+            other => other,
+        })
+    }
+}
+
+fn clip_track_dict(
+    py: Python<'_>,
+    track: eval::ClipTrack,
+    joints: usize,
+    keep_rotations: bool,
+) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    let f64s = |v: Vec<f64>| PyArray1::from_vec(py, v);
+    let bools = |v: Vec<bool>| PyArray1::from_vec(py, v);
+    let frames = track.step_us.len();
+    d.set_item("mpjpe_cm", f64s(track.mpjpe_cm))?;
+    d.set_item("mpjpe_upper_cm", f64s(track.mpjpe_upper_cm))?;
+    d.set_item("rot_speed_deg", f64s(track.rot_speed_deg))?;
+    d.set_item("pops", bools(track.pops))?;
+    d.set_item("accel_deg", f64s(track.accel_deg))?;
+    d.set_item(
+        "reference_rot_speed_deg",
+        f64s(track.reference_rot_speed_deg),
+    )?;
+    d.set_item("reference_pops", bools(track.reference_pops))?;
+    d.set_item("reference_accel_deg", f64s(track.reference_accel_deg))?;
+    d.set_item("step_us", f64s(track.step_us))?;
+    d.set_item("root_error_cm", f64s(track.root_error_cm))?;
+    d.set_item("root_flips", bools(track.root_flips))?;
+    d.set_item("below_floor_cm", f64s(track.below_floor_cm))?;
+    let e = track.effector_error_cm.len() / frames.max(1);
+    d.set_item(
+        "effector_error_cm",
+        f64s(track.effector_error_cm).reshape(vec![frames, e])?,
+    )?;
+    d.set_item(
+        "foot_skate_cm",
+        PyArray1::from_vec(py, track.foot_skate_cm).reshape(vec![frames, 2])?,
+    )?;
+    if keep_rotations {
+        let r: Bound<'_, PyArrayDyn<f64>> = quats(py, &track.rotations, &[frames, joints, 4])?;
+        d.set_item("rotations", r)?;
+    }
+    Ok(d)
+}
+
+/// Real poses naturalness is measured against (`posefield.evaluate`'s drags): every frame of
+/// `motions` (any rigs), measured on `character` (a `Skeleton`, a `Motion` or a path: usually the
+/// database's default character, `db.skeleton`): each pose's bone directions on that body, its
+/// upper body's joint positions in model space, cm.
+#[pyclass(name = "PoseReference", module = "posefield._core", frozen)]
+pub struct PyPoseReference {
+    inner: Arc<eval::PoseReference>,
+}
+
+#[pymethods]
+impl PyPoseReference {
+    #[new]
+    fn new(
+        py: Python<'_>,
+        motions: Vec<PyRef<'_, PyMotion>>,
+        character: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let motions: Vec<posefield_core::Motion> =
+            motions.iter().map(|m| m.inner.clone()).collect();
+        let measure = (*given_character(py, character)?).clone();
+        let inner = py
+            .detach(|| eval::PoseReference::new(&motions, measure))
+            .py_err()?;
+        Ok(PyPoseReference {
+            inner: Arc::new(inner),
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+
+    /// The measuring character's body size, cm.
+    #[getter]
+    fn body_size_cm(&self) -> f64 {
+        self.inner.body_size_cm()
+    }
+
+    /// The reference's own floor: each pose's distance (cm) to the nearest pose of the other
+    /// clips (leaving out one of up to `FLOOR_GROUPS` groups of clips at a time).
+    fn floor_cm<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let floor = py.detach(|| self.inner.floor_cm()).py_err()?;
+        Ok(PyArray1::from_vec(py, floor))
+    }
+
+    /// Each motion frame's distance (cm) to the nearest reference pose: `motion` is seen on its
+    /// own rig, normalised to the reference's body size.
+    fn distances<'py>(
+        &self,
+        py: Python<'py>,
+        motion: &PyMotion,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let d = py
+            .detach(|| self.inner.distances_of_motion(&motion.inner))
+            .py_err()?;
+        Ok(PyArray1::from_vec(py, d))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("{:?}", self.inner)
+    }
+}
+
+/// The dragged-target evaluation on one path: `targets` (frames, effectors, 3) world, the root
+/// at `roots`: one (x, y, z, qx, qy, qz, qw) for every frame, or (frames, 7). Per-frame arrays
+/// (see `posefield.drag`); `keep_rotations` adds the solved body rotations and roots.
+#[pyfunction]
+#[pyo3(signature = (db, targets, roots, method = "apf", keep_rotations = false, reference = None, **kwargs))]
+#[allow(clippy::too_many_arguments)]
+pub fn track_path<'py>(
+    py: Python<'py>,
+    db: &PyPoseDatabase,
+    targets: &Bound<'py, PyAny>,
+    roots: &Bound<'py, PyAny>,
+    method: &str,
+    keep_rotations: bool,
+    reference: Option<&PyPoseReference>,
+    kwargs: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = settings(method, kwargs)?;
+    let db = Arc::clone(&db.inner);
+    let mut solver = py.detach(|| Solver::new(db, s)).py_err()?;
+    let values = flat(targets, "targets")?;
+    let e = solver.effectors().len();
+    if values.len() % (3 * e) != 0 || values.iter().any(|v| !v.is_finite()) {
+        return Err(InvalidInputError::new_err(format!(
+            "targets must have shape (frames, {e}, 3) and be finite"
+        )));
+    }
+    let targets: Vec<DVec3> = values
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect();
+    let roots = flat(roots, "roots")?;
+    if roots.is_empty() || roots.len() % 7 != 0 {
+        return Err(InvalidInputError::new_err(
+            "roots must be 7 numbers (x, y, z, qx, qy, qz, qw) or (frames, 7)",
+        ));
+    }
+    let roots: Vec<Transform> = roots.chunks_exact(7).map(transform7).collect();
+    let (track, naturalness) = py
+        .detach(|| {
+            let track = eval::track_path(&mut solver, &targets, &roots)?;
+            let natural = reference.map(|r| {
+                r.inner
+                    .distances_of_body(solver.character(), &track.rotations)
+            });
+            Ok::<_, posefield_core::Error>((track, natural))
+        })
+        .py_err()?;
+    let frames = track.step_us.len();
+    let d = PyDict::new(py);
+    if let Some(n) = naturalness {
+        d.set_item("naturalness_cm", PyArray1::from_vec(py, n))?;
+    }
+    d.set_item(
+        "effector_error_cm",
+        PyArray1::from_vec(py, track.effector_error_cm).reshape(vec![frames, e])?,
+    )?;
+    d.set_item("rot_speed_deg", PyArray1::from_vec(py, track.rot_speed_deg))?;
+    d.set_item("pops", PyArray1::from_vec(py, track.pops))?;
+    d.set_item("accel_deg", PyArray1::from_vec(py, track.accel_deg))?;
+    d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
+    if keep_rotations {
+        let j = solver.skeleton().len();
+        d.set_item("rotations", quats(py, &track.rotations, &[frames, j, 4])?)?;
+    }
+    Ok(d)
+}
