@@ -40,7 +40,13 @@ def frame_count(path: str) -> int:
 
 
 def import_bvh(path: str):
+    """The one armature of `path`, in an empty scene (Blender's factory settings)."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    return import_armature(path)
+
+
+def import_armature(path: str, global_scale: float = 1.0):
+    """`path` imported into the current scene (with the file's frame f at Blender frame f + 1)."""
     builtins.open = _open_without_u
     try:
         result = bpy.ops.import_anim.bvh(
@@ -50,6 +56,7 @@ def import_bvh(path: str):
             rotate_mode="NATIVE",
             use_fps_scale=False,
             frame_start=1,
+            global_scale=global_scale,
         )
     finally:
         builtins.open = _builtin_open

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -38,7 +39,9 @@ if os.environ.get("POSEFIELD_REQUIRE_SHARED") == "1" and not LIBRARY.exists():
 needs_library = pytest.mark.skipif(not LIBRARY.exists(), reason="../shared/motion/bandai-namco not found")
 
 
-def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
+def run_cli(
+    *args: str, cwd: Path | None = None, timeout: float = 600, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
     """Runs `posefield ARGS` in a fresh interpreter, as a user would."""
     return subprocess.run(
         [sys.executable, "-m", "posefield.cli", *args],
@@ -46,7 +49,20 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subpro
         text=True,
         cwd=cwd,
         timeout=timeout,
+        env=env,
     )
+
+
+def blender_or_skip() -> str:
+    """`blender` on PATH (Debian: apt-get install -y blender, 3.4); without it the test skips, unless
+    POSEFIELD_REQUIRE_BLENDER=1, where it fails."""
+    blender = shutil.which("blender")
+    if blender is None:
+        message = "blender not on PATH (Debian: apt-get install -y blender)"
+        if os.environ.get("POSEFIELD_REQUIRE_BLENDER") == "1":
+            pytest.fail(f"POSEFIELD_REQUIRE_BLENDER=1 but {message}")
+        pytest.skip(message)
+    return blender
 
 
 def glb_parts(data: bytes) -> tuple[dict, bytes]:

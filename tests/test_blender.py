@@ -9,8 +9,6 @@ POSEFIELD_REQUIRE_BLENDER=1, where it fails. Blender runs once, headless, on eve
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -19,7 +17,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import DATA, LIBRARY, library_clips, training_clips
+from conftest import DATA, LIBRARY, blender_or_skip, library_clips, training_clips
 from posefield.build import build_database
 from posefield.reach import reach, shape_path
 
@@ -58,20 +56,10 @@ CASES = {
 }
 
 
-def _blender() -> str:
-    blender = shutil.which("blender")
-    if blender is None:
-        message = "blender not on PATH (Debian: apt-get install -y blender)"
-        if os.environ.get("POSEFIELD_REQUIRE_BLENDER") == "1":
-            pytest.fail(f"POSEFIELD_REQUIRE_BLENDER=1 but {message}")
-        pytest.skip(message)
-    return blender
-
-
 @pytest.fixture(scope="module")
 def imported(tmp_path_factory) -> dict[str, tuple[Path, dict]]:
     """Every case's written file and what Blender made of it, from one Blender run."""
-    blender = _blender()
+    blender = blender_or_skip()
     folder = tmp_path_factory.mktemp("blender")
     files: dict[str, Path] = {}
     for name, (needs_library, write) in CASES.items():
