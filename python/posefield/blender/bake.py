@@ -1,0 +1,75 @@
+"""Baking: the solver follows the animated targets over the scene's frame range, one step per
+frame, and the poses become a new action on the armature (every pose bone's quaternion, the
+location of every bone that is not connected to its parent: a connected bone's location is
+ignored by Blender). The action replaces the armature's current one; undo brings that back.
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+from typing import Any
+
+import bpy
+import numpy as np
+
+from .session import Session
+
+
+def bake(pf: ModuleType, context, settings: dict[str, Any]) -> str:
+    """Bakes the active armature; returns what it did, in one line."""
+    scene, obj = context.scene, context.active_object
+    frame_time = scene.render.fps_base / scene.render.fps
+    session = Session.start(pf, obj, settings, frame_time)
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
+    current = scene.frame_current
+    quaternions, locations, residual_cm = [], [], 0.0
+    try:
+        for frame in frames:
+            scene.frame_set(frame)
+            q, loc = session.rig.blender_pose(*session.step(session.target_positions()))
+            quaternions.append(q)
+            locations.append(loc)
+            residual_cm = max(residual_cm, *session.solver.residuals_cm)
+    finally:
+        scene.frame_set(current)
+    action = write_action(obj, frames, continuous(np.array(quaternions)), np.array(locations))
+    scene.frame_set(current)
+    effectors = ", ".join(settings["targets"])
+    return f"baked {len(frames)} frames into '{action.name}': {effectors} within {residual_cm:.3f} cm (max)"
+
+
+def continuous(quaternions: np.ndarray) -> np.ndarray:
+    """(frames, bones, 4) quaternions with signs chosen so that consecutive frames agree: q and -q
+    are the same rotation, but Blender interpolates the components between keys."""
+    flips = np.einsum("fbk,fbk->fb", quaternions[1:], quaternions[:-1]) < 0
+    signs = np.cumprod(np.where(flips, -1.0, 1.0), axis=0)
+    out = quaternions.copy()
+    out[1:] *= signs[..., None]
+    return out
+
+
+def write_action(obj, frames: list[int], quaternions: np.ndarray, locations: np.ndarray):
+    """A new action keying every pose bone (in `obj.pose.bones` order) at `frames`, assigned."""
+    action = bpy.data.actions.new(f"{obj.name} posefield")
+    for b, pose_bone in enumerate(obj.pose.bones):
+        pose_bone.rotation_mode = "QUATERNION"
+        key_channels(action, pose_bone, "rotation_quaternion", frames, quaternions[:, b])
+        if not pose_bone.bone.use_connect:
+            key_channels(action, pose_bone, "location", frames, locations[:, b])
+    if obj.animation_data is None:
+        obj.animation_data_create()
+    obj.animation_data.action = action
+    return action
+
+
+def key_channels(action, pose_bone, prop: str, frames: list[int], values: np.ndarray) -> None:
+    """One F-curve per component of `pose_bone.prop`, keyed at every frame, linear between."""
+    path = pose_bone.path_from_id(prop)
+    for i in range(values.shape[1]):
+        curve = action.fcurves.new(path, index=i, action_group=pose_bone.name)
+        curve.keyframe_points.add(len(frames))
+        # Written in one call (keyframe_insert per key costs a depsgraph lookup each).
+        curve.keyframe_points.foreach_set("co", np.column_stack([frames, values[:, i]]).ravel())
+        for key in curve.keyframe_points:
+            key.interpolation = "LINEAR"
+        curve.update()
