@@ -315,6 +315,20 @@ def cmd_demo(args: argparse.Namespace) -> int:
     )
 
 
+def cmd_blender_addon(args: argparse.Namespace) -> int:
+    from posefield.blender_addon import install_addon, write_addon
+
+    if args.output is None and not args.install:
+        raise InvalidInputError("give -o ZIP to write the add-on, --install to install it, or both")
+    if args.output is not None:
+        write_addon(args.output)
+        print(f"{args.output}: the posefield add-on (Blender: Edit > Preferences > Add-ons > Install...)")
+    if args.install:
+        folder, version = install_addon(args.blender)
+        print(f"installed and enabled in Blender {version}: {folder}")
+    return 0
+
+
 # ---- the parser ---------------------------------------------------------------------------------
 
 
@@ -464,7 +478,29 @@ def _settings(sub) -> None:
     p.set_defaults(run=cmd_settings)
 
 
-COMMANDS: list[Callable[[Any], None]] = [_info, _build, _eval, _reach, _retarget, _view, _demo, _settings]
+def _blender_addon(sub) -> None:
+    p = sub.add_parser("blender-addon", help="the Blender add-on: write its zip, or install it into Blender")
+    p.add_argument("-o", "--output", type=Path, metavar="ZIP", help="write the installable add-on zip here")
+    p.add_argument(
+        "--install",
+        action="store_true",
+        help="install and enable it in your Blender configuration (honours BLENDER_USER_SCRIPTS, BLENDER_USER_CONFIG)",
+    )
+    p.add_argument("--blender", metavar="PATH", help="the Blender to install into (default blender on PATH)")
+    p.set_defaults(run=cmd_blender_addon)
+
+
+COMMANDS: list[Callable[[Any], None]] = [
+    _info,
+    _build,
+    _eval,
+    _reach,
+    _retarget,
+    _view,
+    _demo,
+    _settings,
+    _blender_addon,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
