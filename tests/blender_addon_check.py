@@ -1,0 +1,202 @@
+"""Run by Blender, not by pytest (tests/test_blender_addon.py): drives the installed posefield
+add-on as a user's script would and writes what it saw to a JSON file.
+
+    blender -b --python-exit-code 1 --python tests/blender_addon_check.py -- CLIP.bvh DB.pfdb OUT.json
+
+Blender must start with the add-on enabled (a user configuration it was installed into, through
+BLENDER_USER_SCRIPTS / BLENDER_USER_CONFIG). The script imports CLIP (a character, in metres),
+maps its roles, creates the right hand's target, animates it along a circle through the hand,
+bakes, reads the action back frame by frame, then runs live mode on the same target. Any failure
+raises, so that `--python-exit-code 1` makes Blender exit with status 1.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import addon_utils
+import bpy
+
+sys.path.insert(0, str(Path(__file__).parent))
+from blender_import import _builtin_open, import_armature
+
+ADDON = "posefield_blender"
+FRAMES = 120
+#: The target's circle: radius (m) and the world plane it lies in (x and z: sideways and up).
+RADIUS_M = 0.10
+LIVE_UPDATES = 300
+
+
+def addon():
+    """The add-on's package, checked to be installed and enabled by the user configuration."""
+    default, loaded = addon_utils.check(ADDON)
+    if not loaded:
+        raise RuntimeError(f"the add-on {ADDON} is not enabled (addon_utils.check: {default}, {loaded})")
+    return sys.modules[ADDON]
+
+
+def failure(**kwargs) -> str:
+    """The one-line error the bake operator reports for these arguments (it must fail)."""
+    try:
+        bpy.ops.posefield.bake(**kwargs)
+    except RuntimeError as e:
+        return str(e)
+    raise RuntimeError(f"bake({kwargs}) did not fail")
+
+
+def not_importable(database: str) -> str:
+    """The error when posefield cannot be found (run before anything imports posefield)."""
+    os.environ["POSEFIELD_PYTHONPATH"] = "/nonexistent/posefield"
+    try:
+        return failure(database=database, targets="right_hand=Empty")
+    finally:
+        del os.environ["POSEFIELD_PYTHONPATH"]
+
+
+def errors(database: str, arm) -> dict[str, str]:
+    """Every other failure a user can cause, as Blender reports it."""
+    good = {"database": database, "targets": "right_hand=right_hand target", "method": "apf"}
+    out = {}
+    out["missing database"] = failure(**{**good, "database": "/nonexistent/poses.pfdb"})
+    out["unknown role"] = failure(**{**good, "targets": "right_hnad=right_hand target"})
+    out["missing empty"] = failure(**{**good, "targets": "right_hand=Nowhere"})
+    out["bad method"] = failure(**{**good, "method": "apff"})
+    target = bpy.data.objects["right_hand target"]
+    select(target)
+    out["wrong object"] = failure(**good)
+    bpy.ops.object.armature_add()  # one bone: no human
+    out["wrong armature"] = failure(**good)
+    bpy.data.objects.remove(bpy.context.active_object)
+    select(arm)
+    return out
+
+
+def select(obj) -> None:
+    for other in bpy.context.view_layer.objects:
+        other.select_set(False)
+    obj.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+
+
+def circle(centre, frame: int) -> tuple[float, float, float]:
+    """The target at `frame` (1-based): once round a circle that starts (and ends) at `centre`'s side."""
+    angle = 2 * math.pi * (frame - 1) / FRAMES
+    return (centre[0] + RADIUS_M * (math.cos(angle) - 1), centre[1], centre[2] + RADIUS_M * math.sin(angle))
+
+
+def animate(empty, start) -> None:
+    for frame in range(1, FRAMES + 1):
+        empty.location = circle(start, frame)
+        empty.keyframe_insert("location", frame=frame)
+
+
+def hand_error_cm(arm, hand: str, empty) -> float:
+    head = arm.matrix_world @ arm.pose.bones[hand].head
+    return 100 * (head - empty.matrix_world.translation).length
+
+
+def baked_rotations(pf_rig, arm, frame: int) -> list:
+    """The baked action evaluated at `frame`, as posefield's local rotations (joints, 4)."""
+    import numpy as np
+
+    action = arm.animation_data.action
+    quaternions, locations = [], []
+    for pose_bone in arm.pose.bones:
+        rotation = pose_bone.path_from_id("rotation_quaternion")
+        location = pose_bone.path_from_id("location")
+        quaternions.append([action.fcurves.find(rotation, index=i).evaluate(frame) for i in range(4)])
+        curves = [action.fcurves.find(location, index=i) for i in range(3)]
+        locations.append([c.evaluate(frame) if c else 0.0 for c in curves])
+    rotations, _ = pf_rig.posefield_pose(np.array(quaternions), np.array(locations))
+    return rotations.tolist()
+
+
+def live_run(package, arm, hand: str, empty, start) -> dict:
+    """Live mode while a script moves the target: the handler's own cost and the hand's error."""
+    empty.animation_data_clear()
+    bpy.context.scene.frame_set(1)
+    empty.location = start
+    bpy.context.view_layer.update()
+    bpy.ops.posefield.live()
+    errors_cm, updates_s = [], []
+    for i in range(LIVE_UPDATES):
+        empty.location = circle(start, 1 + i % FRAMES)
+        began = time.perf_counter()
+        bpy.context.view_layer.update()  # the handler steps and writes the pose
+        updates_s.append(time.perf_counter() - began)
+        bpy.context.view_layer.update()  # Blender evaluates the pose written
+        errors_cm.append(hand_error_cm(arm, hand, empty))
+    bpy.ops.posefield.live()
+    return {
+        "handler_s": list(package.live.timings),
+        "update_s": updates_s,
+        "hand_error_cm": errors_cm,
+        "status": package.live.state["status"],
+    }
+
+
+def main(argv: list[str]) -> None:
+    clip, database, out = argv[argv.index("--") + 1 :]
+    package = addon()
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    scene = bpy.context.scene
+    arm = import_armature(clip, global_scale=0.01)  # the clip is in cm; Blender's scene in metres
+    scene.frame_start, scene.frame_end, scene.render.fps, scene.render.fps_base = 1, FRAMES, 30, 1.0
+    scene.frame_set(1)
+    select(arm)
+
+    missing_posefield = not_importable(database)
+    arm.posefield.database = database
+    bpy.ops.posefield.detect_roles()
+    bpy.ops.posefield.create_targets()
+    roles = {item.role: item.bones for item in arm.posefield.roles}
+    empty = arm.posefield.targets[0].target
+    start = tuple(empty.location)
+    reported = {"posefield not importable": missing_posefield, **errors(database, arm)}
+
+    # What the bake starts from, read as the add-on reads it, for posefield's own solution in pytest.
+    rig = package.rig.Rig.of(arm)
+    rotations, translations = rig.read_pose(arm)
+    heads = [list(arm.matrix_world @ arm.pose.bones[name].head) for name in rig.names]
+    animate(empty, start)
+    scene.frame_set(1)
+    began = time.perf_counter()
+    result = bpy.ops.posefield.bake(database=database, targets=f"right_hand={empty.name}", method="apf")
+    bake_s = time.perf_counter() - began
+    hand = roles["right_hand"]
+    hand_cm, baked, targets = [], [], []
+    for frame in range(1, FRAMES + 1):
+        scene.frame_set(frame)
+        # The target as Blender evaluates it (single precision), which is what the bake stepped to.
+        targets.append(list(empty.matrix_world.translation))
+        hand_cm.append(hand_error_cm(arm, hand, empty))
+        baked.append(baked_rotations(rig, arm, frame))
+    report = {
+        "blender": bpy.app.version_string,
+        "bake_result": sorted(result),
+        "bake_s": bake_s,
+        "action": arm.animation_data.action.name,
+        "roles": roles,
+        "errors": reported,
+        "skeleton_bvh": rig.bvh(),
+        "start_rotations": rotations.tolist(),
+        "start_translations": translations.tolist(),
+        "start_heads": heads,
+        "frame_time": scene.render.fps_base / scene.render.fps,
+        "targets": targets,
+        "hand_error_cm": hand_cm,
+        "baked_rotations": baked,
+        "live": live_run(package, arm, hand, empty, start),
+    }
+    with _builtin_open(out, "w") as f:
+        json.dump(report, f)
+
+
+if __name__ == "__main__":
+    main(sys.argv)
