@@ -27,9 +27,10 @@ from blender_import import _builtin_open, import_armature
 
 ADDON = "posefield_blender"
 FRAMES = 120
-#: The target's circle: radius (m) and the world plane it lies in (x and z: sideways and up).
+#: The target's circle's radius (m).
 RADIUS_M = 0.10
-LIVE_UPDATES = 300
+#: Live mode goes twice round the circle (and back to its start, where the bake begins).
+LIVE_UPDATES = 2 * FRAMES
 
 
 def addon():
@@ -83,10 +84,11 @@ def select(obj) -> None:
     bpy.context.view_layer.objects.active = obj
 
 
-def circle(centre, frame: int) -> tuple[float, float, float]:
-    """The target at `frame` (1-based): once round a circle that starts (and ends) at `centre`'s side."""
+def circle(start, frame: int) -> tuple[float, float, float]:
+    """The target at `frame` (1-based): once round a circle through `start` (frame 1's point) in
+    the world's x-z plane (across the character and up) over FRAMES frames."""
     angle = 2 * math.pi * (frame - 1) / FRAMES
-    return (centre[0] + RADIUS_M * (math.cos(angle) - 1), centre[1], centre[2] + RADIUS_M * math.sin(angle))
+    return (start[0] + RADIUS_M * (math.cos(angle) - 1), start[1], start[2] + RADIUS_M * math.sin(angle))
 
 
 def animate(empty, start) -> None:
@@ -117,14 +119,11 @@ def baked_rotations(pf_rig, arm, frame: int) -> list:
 
 
 def live_run(package, arm, hand: str, empty, start) -> dict:
-    """Live mode while a script moves the target: the handler's own cost and the hand's error."""
-    empty.animation_data_clear()
-    bpy.context.scene.frame_set(1)
-    empty.location = start
-    bpy.context.view_layer.update()
+    """Live mode while a script moves the target: the handler's own cost and the hand's error.
+    Run on the freshly imported armature, whose bones rotate in Euler modes."""
     bpy.ops.posefield.live()
     errors_cm, updates_s = [], []
-    for i in range(LIVE_UPDATES):
+    for i in range(1, LIVE_UPDATES + 1):
         empty.location = circle(start, 1 + i % FRAMES)
         began = time.perf_counter()
         bpy.context.view_layer.update()  # the handler steps and writes the pose
@@ -159,6 +158,7 @@ def main(argv: list[str]) -> None:
     empty = arm.posefield.targets[0].target
     start = tuple(empty.location)
     reported = {"posefield not importable": missing_posefield, **errors(database, arm)}
+    live = live_run(package, arm, roles["right_hand"], empty, start)
 
     # What the bake starts from, read as the add-on reads it, for posefield's own solution in pytest.
     rig = package.rig.Rig.of(arm)
@@ -192,7 +192,7 @@ def main(argv: list[str]) -> None:
         "targets": targets,
         "hand_error_cm": hand_cm,
         "baked_rotations": baked,
-        "live": live_run(package, arm, hand, empty, start),
+        "live": live,
     }
     with _builtin_open(out, "w") as f:
         json.dump(report, f)

@@ -155,7 +155,9 @@ def test_live_mode_follows_at_interactive_rates(setup):
         f"whole depsgraph update median {np.median(update_ms):.3f} ms; hand to target max {errors.max():.5f} cm"
     )
     assert live["status"] == ""
-    assert len(handler_ms) == len(errors)  # one step per move of the target, none for its own writes
+    # One step on the first update after live mode starts (where the targets are), then one per move
+    # of the target, none for the handler's own writes to the armature.
+    assert len(handler_ms) == 1 + len(errors)
     assert np.median(handler_ms) <= 1e3 * LIVE_BUDGET_S
     assert errors.max() < HAND_TOLERANCE_CM
 

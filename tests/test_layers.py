@@ -10,6 +10,7 @@ from conftest import REPO
 
 SRC = REPO / "crates" / "posefield-core" / "src"
 VIEWER = REPO / "python" / "posefield" / "viewer"
+ADDON = REPO / "python" / "posefield" / "blender"
 
 
 def _code(text: str) -> str:
@@ -32,9 +33,9 @@ def core_graph() -> dict[str, set[str]]:
     return dict(graph)
 
 
-def documented_graph() -> dict[str, set[str]]:
+def documented_graph(name: str = "module graph") -> dict[str, set[str]]:
     text = (REPO / "ARCHITECTURE.md").read_text()
-    block = text.split("<!-- module graph -->")[1].split("<!-- end module graph -->")[0]
+    block = text.split(f"<!-- {name} -->")[1].split(f"<!-- end {name} -->")[0]
     graph = {}
     for module, deps in re.findall(r"^- `(\w+)` → (.*)$", block, re.M):
         graph[module] = set() if deps.strip() == "(nothing)" else set(re.findall(r"`(\w+)`", deps))
@@ -84,3 +85,32 @@ def test_the_viewer_modules_have_no_import_cycle():
         for p in VIEWER.glob("*.py")
     }
     assert cycle(graph) is None, cycle(graph)
+
+
+def addon_graph() -> dict[str, set[str]]:
+    """The Blender add-on's module -> the add-on modules it imports (relative imports, lazy ones
+    inside functions included)."""
+    graph = {}
+    for path in ADDON.glob("*.py"):
+        text = path.read_text()
+        used = set(re.findall(r"^\s*from \.(\w+) import", text, re.M))
+        for names in re.findall(r"^\s*from \. import (.+)$", text, re.M):
+            used |= {n.strip() for n in names.split(",")}
+        graph[path.stem] = used
+    return graph
+
+
+def test_architecture_md_draws_the_blender_addon_as_it_is():
+    assert documented_graph("blender add-on graph") == addon_graph()
+    assert cycle({k: v for k, v in addon_graph().items() if k != "__init__"}) is None
+
+
+def test_the_blender_addon_stays_apart_from_the_package():
+    """The add-on imports posefield only through locate (it runs in Blender's Python, where
+    posefield is not on the path until locate puts it there), and posefield never imports the
+    add-on (it needs bpy)."""
+    for path in ADDON.glob("*.py"):
+        assert not re.search(r"^\s*(import posefield|from posefield)", path.read_text(), re.M), path.name
+    for path in (REPO / "python" / "posefield").rglob("*.py"):
+        if ADDON not in path.parents:
+            assert not re.search(r"^\s*(from|import) posefield\.blender\b", path.read_text(), re.M), path.name

@@ -12,6 +12,7 @@ from typing import Any
 import bpy
 import numpy as np
 
+from .rig import Rig
 from .session import Session
 
 
@@ -51,8 +52,8 @@ def continuous(quaternions: np.ndarray) -> np.ndarray:
 def write_action(obj, frames: list[int], quaternions: np.ndarray, locations: np.ndarray):
     """A new action keying every pose bone (in `obj.pose.bones` order) at `frames`, assigned."""
     action = bpy.data.actions.new(f"{obj.name} posefield")
+    Rig.use_quaternions(obj)
     for b, pose_bone in enumerate(obj.pose.bones):
-        pose_bone.rotation_mode = "QUATERNION"
         key_channels(action, pose_bone, "rotation_quaternion", frames, quaternions[:, b])
         if not pose_bone.bone.use_connect:
             key_channels(action, pose_bone, "location", frames, locations[:, b])

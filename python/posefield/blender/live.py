@@ -30,6 +30,7 @@ def running() -> bool:
 
 def start(session: Session) -> None:
     stop()
+    session.rig.use_quaternions(bpy.data.objects[session.armature])
     state.update(session=session, last=None, status="")
     timings.clear()
     bpy.app.handlers.depsgraph_update_post.append(on_update)

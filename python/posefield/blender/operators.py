@@ -159,6 +159,8 @@ class POSEFIELD_OT_live(bpy.types.Operator):
 
     bl_idname = "posefield.live"
     bl_label = "Live"
+    # Undo after live mode brings back the pose (and rotation modes) from before it.
+    bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
         if live.running():

@@ -21,8 +21,9 @@ class POSEFIELD_PT_panel(bpy.types.Panel):
             return
         settings = obj.posefield
         layout.label(text=obj.name, icon="ARMATURE_DATA")
-        layout.prop(settings, "database")
-        layout.prop(settings, "method")
+        layout.label(text="Pose database")
+        layout.prop(settings, "database", text="")
+        layout.row().prop(settings, "method", expand=True)
         self.draw_roles(layout.box(), obj, settings)
         self.draw_targets(layout.box(), settings)
         row = layout.row(align=True)
@@ -43,12 +44,12 @@ class POSEFIELD_PT_panel(bpy.types.Panel):
         if not settings.roles:
             box.label(text="Detect to map bones to roles")
         for item in settings.roles:
-            row = box.row(align=True)
-            row.label(text=item.role)
+            row = box.split(factor=0.42, align=True)
+            row.label(text=item.role.replace("_", " "))
             if item.role == "spine":
                 row.prop(item, "bones", text="")  # several bones: a comma-separated list
             else:
-                row.prop_search(item, "bones", obj.data, "bones", text="")
+                row.prop_search(item, "bones", obj.data, "bones", text="", icon="NONE")
 
     @staticmethod
     def draw_targets(box, settings) -> None:
@@ -58,7 +59,9 @@ class POSEFIELD_PT_panel(bpy.types.Panel):
         if not settings.targets:
             box.label(text="Create makes one per effector of the database")
         for item in settings.targets:
-            box.prop(item, "target", text=item.effector)
+            row = box.split(factor=0.42, align=True)
+            row.label(text=item.effector.replace("_", " "))
+            row.prop(item, "target", text="")
 
 
 CLASSES = [POSEFIELD_PT_panel]

@@ -201,8 +201,17 @@ class Rig:
         locations = np.einsum("jba,jb->ja", self.rest_matrices, translations - self.offsets) / self.scale
         return b[self.order][:, [3, 0, 1, 2]], locations[self.order]
 
+    @staticmethod
+    def use_quaternions(obj) -> None:
+        """Switches every pose bone to quaternion rotation, which is what posefield's poses write
+        (exactly, with no Euler order's gimbal lock); the pose stays as it is."""
+        for pose_bone in obj.pose.bones:
+            if pose_bone.rotation_mode != "QUATERNION":
+                pose_bone.rotation_mode = "QUATERNION"  # Blender converts the current rotation
+
     def write_pose(self, obj, rotations: np.ndarray, translations: np.ndarray) -> None:
-        """Puts posefield's pose on the armature's pose bones (quaternion rotation mode)."""
+        """Puts posefield's pose on the armature's pose bones (in quaternion rotation mode:
+        `use_quaternions` first)."""
         quaternions, locations = self.blender_pose(rotations, translations)
         bones = obj.pose.bones
         bones.foreach_set("rotation_quaternion", quaternions.ravel())
