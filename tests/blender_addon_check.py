@@ -180,6 +180,7 @@ def main(argv: list[str]) -> None:
     report = {
         "blender": bpy.app.version_string,
         "bake_result": sorted(result),
+        "bake_options": sorted(bpy.ops.posefield.bake.bl_options),
         "bake_s": bake_s,
         "action": arm.animation_data.action.name,
         "roles": roles,

@@ -53,12 +53,12 @@ def run_cli(
     )
 
 
-def blender_or_skip() -> str:
-    """`blender` on PATH (Debian: apt-get install -y blender, 3.4); without it the test skips, unless
-    POSEFIELD_REQUIRE_BLENDER=1, where it fails."""
+def blender_or_skip(packages: str = "blender") -> str:
+    """`blender` on PATH (Debian: apt-get install -y PACKAGES, Blender 3.4); without it the test
+    skips, unless POSEFIELD_REQUIRE_BLENDER=1, where it fails."""
     blender = shutil.which("blender")
     if blender is None:
-        message = "blender not on PATH (Debian: apt-get install -y blender)"
+        message = f"blender not on PATH (Debian: apt-get install -y {packages})"
         if os.environ.get("POSEFIELD_REQUIRE_BLENDER") == "1":
             pytest.fail(f"POSEFIELD_REQUIRE_BLENDER=1 but {message}")
         pytest.skip(message)

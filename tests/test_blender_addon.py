@@ -89,6 +89,7 @@ def test_install_goes_into_the_given_user_configuration(setup):
 def test_bake_puts_the_hand_on_the_target_on_every_frame(setup):
     report = setup["report"]
     assert report["bake_result"] == ["FINISHED"]
+    assert report["bake_options"] == ["REGISTER", "UNDO"]  # undoable (undo itself needs a window)
     errors = np.array(report["hand_error_cm"])
     assert len(errors) == 120
     travel = np.ptp(np.array(report["targets"]), axis=0).max()

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import DATA, LIBRARY, REPO, SHARED, glb_pack, glb_parts, library_clips, run_cli
+from conftest import DATA, LIBRARY, REPO, SHARED, blender_or_skip, glb_pack, glb_parts, library_clips, run_cli
 
 VALIDATOR = REPO / "tools" / "gltf-validator"
 BLENDER_SCRIPT = Path(__file__).with_name("blender_gltf_import.py")
@@ -186,16 +186,6 @@ def test_retarget_onto_a_gltf_character_writes_gltf(tmp_path):
 # --- Blender ---------------------------------------------------------------------------------------
 
 
-def _blender() -> str:
-    blender = shutil.which("blender")
-    if blender is None:
-        message = "blender not on PATH (Debian: apt-get install -y blender python3-numpy)"
-        if os.environ.get("POSEFIELD_REQUIRE_BLENDER") == "1":
-            pytest.fail(f"POSEFIELD_REQUIRE_BLENDER=1 but {message}")
-        pytest.skip(message)
-    return blender
-
-
 def _blender_cases() -> dict[str, tuple[Path, int]]:
     """name -> (a real clip, check every n-th frame)."""
     cases: dict[str, tuple[Path, int]] = {}
@@ -214,7 +204,7 @@ def _blender_cases() -> dict[str, tuple[Path, int]]:
 @pytest.fixture(scope="module")
 def blender_runs(tmp_path_factory) -> dict[str, tuple[posefield.Motion, dict, Path]]:
     """Each case's clip, what Blender's importer made of posefield's .glb, and Blender's own export."""
-    blender = _blender()
+    blender = blender_or_skip("blender python3-numpy")
     folder = tmp_path_factory.mktemp("blender-gltf")
     args, motions = [], {}
     for name, (clip, stride) in _blender_cases().items():

@@ -19,24 +19,31 @@ from .session import Session
 def bake(pf: ModuleType, context, settings: dict[str, Any]) -> str:
     """Bakes the active armature; returns what it did, in one line."""
     scene, obj = context.scene, context.active_object
-    frame_time = scene.render.fps_base / scene.render.fps
-    session = Session.start(pf, obj, settings, frame_time)
     frames = list(range(scene.frame_start, scene.frame_end + 1))
     current = scene.frame_current
-    quaternions, locations, residual_cm = [], [], 0.0
     try:
-        for frame in frames:
-            scene.frame_set(frame)
-            q, loc = session.rig.blender_pose(*session.step(session.target_positions()))
-            quaternions.append(q)
-            locations.append(loc)
-            residual_cm = max(residual_cm, *session.solver.residuals_cm)
+        scene.frame_set(frames[0])  # the character starts from its pose at the range's start
+        session = Session.start(pf, obj, settings, scene.render.fps_base / scene.render.fps)
+        quaternions, locations, residual_cm = follow(session, scene, frames)
     finally:
         scene.frame_set(current)
-    action = write_action(obj, frames, continuous(np.array(quaternions)), np.array(locations))
-    scene.frame_set(current)
+    action = write_action(obj, frames, continuous(quaternions), locations)
+    scene.frame_set(current)  # again: the armature now shows the new action
     effectors = ", ".join(settings["targets"])
     return f"baked {len(frames)} frames into '{action.name}': {effectors} within {residual_cm:.3f} cm (max)"
+
+
+def follow(session: Session, scene, frames: list[int]) -> tuple[np.ndarray, np.ndarray, float]:
+    """One step per frame toward the targets as animated: the pose bones' quaternions and
+    locations, (frames, bones, 4) and (frames, bones, 3), and the largest residual (cm)."""
+    quaternions, locations, residual_cm = [], [], 0.0
+    for frame in frames:
+        scene.frame_set(frame)
+        q, loc = session.rig.blender_pose(*session.step(session.target_positions()))
+        quaternions.append(q)
+        locations.append(loc)
+        residual_cm = max(residual_cm, *session.solver.residuals_cm)
+    return np.array(quaternions), np.array(locations), residual_cm
 
 
 def continuous(quaternions: np.ndarray) -> np.ndarray:

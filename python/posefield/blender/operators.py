@@ -40,6 +40,18 @@ def run(operator, context, work: Callable[[ModuleType], str]) -> set[str]:
     return {"FINISHED"}
 
 
+class Reporting:
+    """Mixin of the operators: `execute` runs the operator's `work(context, posefield)` through
+    `run` (a mixin, not an Operator subclass: Blender registers only the classes that use it).
+    Every operator here changes the file (roles, targets, the pose, the action): all undoable.
+    Undo after live mode brings back the pose (and rotation modes) from before it."""
+
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        return run(self, context, lambda pf: self.work(context, pf))
+
+
 def panel_settings(context) -> Any:
     """The active armature's panel settings, or None."""
     obj = context.active_object
@@ -78,29 +90,25 @@ def rest_character(pf: ModuleType, context, roles: dict[str, str] | None = None)
     return rig, character_motion(pf, rig, roles_of(panel_settings(context)) if roles is None else roles)
 
 
-class POSEFIELD_OT_detect_roles(bpy.types.Operator):
+class POSEFIELD_OT_detect_roles(Reporting, bpy.types.Operator):
     """Map the armature's bones to roles with posefield's role detection (edit them below)"""
 
     bl_idname = "posefield.detect_roles"
     bl_label = "Detect roles"
-    bl_options = {"REGISTER", "UNDO"}
 
-    def execute(self, context):
-        def detect(pf: ModuleType) -> str:
-            rig, character = rest_character(pf, context, roles={})  # afresh, not through the current mapping
-            panel = context.active_object.posefield
-            detected = character.skeleton.roles
-            bone = dict(zip(rig.joints, rig.names, strict=True))
-            panel.roles.clear()
-            for role in pf._core.ROLES:
-                joints = detected.get(role, [])
-                item = panel.roles.add()
-                item.role = role
-                item.bones = ",".join(bone[j] for j in ([joints] if isinstance(joints, str) else joints))
-            missing = [item.role for item in panel.roles if not item.bones]
-            return f"{len(detected)} roles detected" + (f"; none for {', '.join(missing)}" if missing else "")
-
-        return run(self, context, detect)
+    def work(self, context, pf: ModuleType) -> str:
+        rig, character = rest_character(pf, context, roles={})  # afresh, not through the current mapping
+        panel = context.active_object.posefield
+        detected = character.skeleton.roles
+        bone = dict(zip(rig.joints, rig.names, strict=True))
+        panel.roles.clear()
+        for role in pf._core.ROLES:
+            joints = detected.get(role, [])
+            item = panel.roles.add()
+            item.role = role
+            item.bones = ",".join(bone[j] for j in ([joints] if isinstance(joints, str) else joints))
+        missing = [item.role for item in panel.roles if not item.bones]
+        return f"{len(detected)} roles detected" + (f"; none for {', '.join(missing)}" if missing else "")
 
 
 def refresh_targets(pf: ModuleType, panel):
@@ -119,29 +127,25 @@ def refresh_targets(pf: ModuleType, panel):
     return db
 
 
-class POSEFIELD_OT_create_targets(bpy.types.Operator):
+class POSEFIELD_OT_create_targets(Reporting, bpy.types.Operator):
     """Create an Empty at each effector's current position (for effectors without a target)"""
 
     bl_idname = "posefield.create_targets"
     bl_label = "Create targets"
-    bl_options = {"REGISTER", "UNDO"}
 
-    def execute(self, context):
-        def create(pf: ModuleType) -> str:
-            obj = context.active_object
-            rig, character = rest_character(pf, context)
-            panel = obj.posefield
-            db = refresh_targets(pf, panel)
-            joints = pf.Solver(db, character=character, effectors=list(db.effectors)).effectors
-            made = []
-            for item, joint in zip(panel.targets, joints, strict=True):
-                if item.target is None:
-                    head = obj.matrix_world @ obj.pose.bones[rig.names[rig.joints.index(joint)]].head
-                    item.target = new_empty(context, f"{item.effector} target", head, max(obj.dimensions))
-                    made.append(item.target.name)
-            return f"created {', '.join(made)}" if made else "every effector has a target already"
-
-        return run(self, context, create)
+    def work(self, context, pf: ModuleType) -> str:
+        obj = context.active_object
+        rig, character = rest_character(pf, context)
+        panel = obj.posefield
+        db = refresh_targets(pf, panel)
+        joints = pf.Solver(db, character=character, effectors=list(db.effectors)).effectors
+        made = []
+        for item, joint in zip(panel.targets, joints, strict=True):
+            if item.target is None:
+                head = obj.matrix_world @ obj.pose.bones[rig.names[rig.joints.index(joint)]].head
+                item.target = new_empty(context, f"{item.effector} target", head, max(obj.dimensions))
+                made.append(item.target.name)
+        return f"created {', '.join(made)}" if made else "every effector has a target already"
 
 
 def new_empty(context, name: str, location, body_size: float):
@@ -154,50 +158,39 @@ def new_empty(context, name: str, location, body_size: float):
     return empty
 
 
-class POSEFIELD_OT_live(bpy.types.Operator):
+class POSEFIELD_OT_live(Reporting, bpy.types.Operator):
     """Start or stop live mode: moving a target moves the armature"""
 
     bl_idname = "posefield.live"
     bl_label = "Live"
-    # Undo after live mode brings back the pose (and rotation modes) from before it.
-    bl_options = {"REGISTER", "UNDO"}
 
-    def execute(self, context):
+    def work(self, context, pf: ModuleType) -> str:
+        from .session import Session
+
         if live.running():
             live.stop()
-            self.report({"INFO"}, "live mode off")
-            return {"FINISHED"}
-
-        def begin(pf: ModuleType) -> str:
-            from .session import Session
-
-            scene = context.scene
-            settings = armature_settings(context)
-            live.start(Session.start(pf, context.active_object, settings, scene.render.fps_base / scene.render.fps))
-            return f"live mode on: {', '.join(settings['targets'])}"
-
-        return run(self, context, begin)
+            return "live mode off"
+        scene = context.scene
+        settings = armature_settings(context)
+        live.start(Session.start(pf, context.active_object, settings, scene.render.fps_base / scene.render.fps))
+        return f"live mode on: {', '.join(settings['targets'])}"
 
 
-class POSEFIELD_OT_bake(bpy.types.Operator):
+class POSEFIELD_OT_bake(Reporting, bpy.types.Operator):
     """Follow the animated targets over the scene's frame range and key the pose into a new action"""
 
     bl_idname = "posefield.bake"
     bl_label = "Bake"
-    bl_options = {"REGISTER", "UNDO"}
 
     database: StringProperty(name="Pose database", subtype="FILE_PATH", description="Default: the panel's")
     targets: StringProperty(name="Targets", description="EFFECTOR=OBJECT, comma-separated (default: the panel's)")
     method: StringProperty(name="Method", description="apf, dls or nearest (default: the panel's)")
 
-    def execute(self, context):
-        def bake(pf: ModuleType) -> str:
-            from .bake import bake
+    def work(self, context, pf: ModuleType) -> str:
+        from .bake import bake
 
-            live.stop()  # one solver per armature at a time
-            return bake(pf, context, armature_settings(context, self.database, self.targets, self.method))
-
-        return run(self, context, bake)
+        live.stop()  # one solver per armature at a time
+        return bake(pf, context, armature_settings(context, self.database, self.targets, self.method))
 
 
 CLASSES = [POSEFIELD_OT_detect_roles, POSEFIELD_OT_create_targets, POSEFIELD_OT_live, POSEFIELD_OT_bake]

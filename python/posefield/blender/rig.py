@@ -35,18 +35,13 @@ class RigProblem(Exception):
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products of (..., 4) quaternions stored x, y, z, w (posefield's layout)."""
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ],
-        axis=-1,
-    )
+    """Hamilton products of (..., 4) quaternions stored x, y, z, w (posefield's layout).
+
+    Written here, not imported from posefield's own modules: the add-on may run against another
+    posefield installation than the one it came with, so it uses only posefield's public API."""
+    av, aw, bv, bw = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
+    vector = aw * bv + bw * av + np.cross(av, bv)
+    return np.concatenate([vector, aw * bw - np.sum(av * bv, axis=-1, keepdims=True)], axis=-1)
 
 
 def conjugate(q: np.ndarray) -> np.ndarray:
@@ -86,6 +81,35 @@ def bones_parents_first(armature) -> list:
     return ordered
 
 
+def uniform_scale(obj) -> float:
+    """The armature object's scale, which must be the same along every axis."""
+    if obj is None or obj.type != "ARMATURE":
+        what = "nothing is active" if obj is None else f"the active object '{obj.name}' is of type {obj.type}"
+        raise RigProblem(f"select an armature: {what}")
+    scales = np.linalg.norm(np.array(obj.matrix_world, dtype=np.float64)[:3, :3], axis=0)
+    if np.ptp(scales) > UNIFORM_SCALE * scales.max():
+        raise RigProblem(f"'{obj.name}' has a non-uniform scale {tuple(scales)}: apply it (Ctrl-A) first")
+    return float(scales.mean())
+
+
+def checked_bones(obj) -> list:
+    """The armature's bones, parents first, checked to make a posefield skeleton."""
+    bones = bones_parents_first(obj.data)
+    tops = [b.name for b in bones if b.parent is None]
+    if len(tops) != 1:
+        # A BVH skeleton has one root; a rig's control bones beside it are no joints of a body.
+        raise RigProblem(f"'{obj.name}' needs one top bone (the others' ancestor); it has {len(tops)}: {tops}")
+    for bone in bones:
+        if not bone.use_inherit_rotation or bone.inherit_scale != "FULL" or not bone.use_local_location:
+            raise RigProblem(
+                f"bone '{bone.name}' of '{obj.name}' does not inherit its parent's rotation and scale "
+                "with local location (Blender's defaults), which posefield's skeletons assume"
+            )
+    if len({joint_name(b.name) for b in bones}) != len(bones):
+        raise RigProblem(f"'{obj.name}' has bone names that differ only by spaces")
+    return bones
+
+
 @dataclass
 class Rig:
     """What the conversion needs of one armature object, read once at its rest pose."""
@@ -102,28 +126,11 @@ class Rig:
 
     @classmethod
     def of(cls, obj) -> Rig:
-        if obj is None or obj.type != "ARMATURE":
-            what = "nothing is active" if obj is None else f"the active object '{obj.name}' is of type {obj.type}"
-            raise RigProblem(f"select an armature: {what}")
+        """The rig of armature object `obj` (RigProblem if it cannot be a posefield skeleton)."""
+        scale = uniform_scale(obj)
+        bones = checked_bones(obj)
         world = np.array(obj.matrix_world, dtype=np.float64)
-        scales = np.linalg.norm(world[:3, :3], axis=0)
-        if np.ptp(scales) > UNIFORM_SCALE * scales.max():
-            raise RigProblem(f"'{obj.name}' has a non-uniform scale {tuple(scales)}: apply it (Ctrl-A) first")
-        bones = bones_parents_first(obj.data)
-        tops = [b.name for b in bones if b.parent is None]
-        if len(tops) != 1:
-            # A BVH skeleton has one root; a rig's control bones beside it are no joints of a body.
-            raise RigProblem(f"'{obj.name}' needs one top bone (the others' ancestor); it has {len(tops)}: {tops}")
-        for bone in bones:
-            if not bone.use_inherit_rotation or bone.inherit_scale != "FULL" or not bone.use_local_location:
-                raise RigProblem(
-                    f"bone '{bone.name}' of '{obj.name}' does not inherit its parent's rotation and scale "
-                    "with local location (Blender's defaults), which posefield's skeletons assume"
-                )
         index = {b.name: j for j, b in enumerate(bones)}
-        joints = [joint_name(b.name) for b in bones]
-        if len(set(joints)) != len(joints):
-            raise RigProblem(f"'{obj.name}' has bone names that differ only by spaces")
         heads = np.array([(world @ [*b.head_local, 1.0])[:3] for b in bones])
         tails = np.array([(world @ [*b.tail_local, 1.0])[:3] for b in bones]) - heads
         parents = [index[b.parent.name] if b.parent else -1 for b in bones]
@@ -132,12 +139,12 @@ class Rig:
         rest = np.array([xyzw(object_rotation @ b.matrix_local.to_quaternion()) for b in bones])
         return cls(
             names=[b.name for b in bones],
-            joints=joints,
+            joints=[joint_name(b.name) for b in bones],
             parents=parents,
             offsets=offsets,
             rest=rest,
             rest_matrices=rotation_matrices(rest),
-            scale=float(scales.mean()),
+            scale=scale,
             order=np.array([index[pb.name] for pb in obj.pose.bones]),
             tails=tails,
         )
