@@ -150,7 +150,7 @@ def test_empty_library_and_missing_effector_are_clear_errors(tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
     result = run_cli("build", str(empty), "-o", str(tmp_path / "x.pfdb"))
-    assert result.returncode != 0 and "no .bvh files found" in result.stderr
+    assert result.returncode != 0 and "no motion files (.bvh, .glb, .gltf) found" in result.stderr
     (empty / "tiny.bvh").write_text(TINY)
     result = run_cli("build", str(empty), "-o", str(tmp_path / "x.pfdb"))
     assert result.returncode != 0
