@@ -308,7 +308,7 @@ def rendered(png: bytes) -> tuple[float, int]:
 
 @pytest.mark.browser
 @needs_library
-def test_browser_shows_the_character_follows_the_target_and_downloads_bvh(browser, viewer, db, tmp_path):
+def test_browser_shows_the_character_follows_the_target_and_downloads_bvh_and_gltf(browser, viewer, db, tmp_path):
     page = browser.new_page(viewport={"width": 1200, "height": 800}, accept_downloads=True)
     try:
         page.goto(viewer.url)
@@ -355,12 +355,13 @@ def test_browser_shows_the_character_follows_the_target_and_downloads_bvh(browse
         wait_until(lambda: s.recorded_frames >= 30, timeout=15)
         page.get_by_role("button", name="Stop recording").click()
         wait_until(lambda: not s.recording, timeout=10)
-        with page.expect_download(timeout=30_000) as download:
-            page.get_by_role("button", name="Download BVH").click()
-        path = Path(tmp_path) / download.value.suggested_filename
-        download.value.save_as(path)
-        motion = posefield.load_motion(path)
-        assert motion.num_frames == s.recorded_frames and motion.skeleton.names == db.skeleton.names
+        for kind in ("BVH", "glTF"):
+            with page.expect_download(timeout=30_000) as download:
+                page.get_by_role("button", name=f"Download {kind}").click()
+            path = Path(tmp_path) / download.value.suggested_filename
+            download.value.save_as(path)
+            motion = posefield.load_motion(path)
+            assert motion.num_frames == s.recorded_frames and motion.skeleton.names == db.skeleton.names
         assert s.errors == 0 and s.rejected == 0
     finally:
         page.close()

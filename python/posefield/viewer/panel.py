@@ -28,7 +28,11 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("posefield.viewer")
 
-RECORDING_NAME = "posefield-recording.bvh"
+#: The recording's download, per format: file name and how the motion is written.
+DOWNLOADS = {
+    "BVH": ("posefield-recording.bvh", lambda motion: motion.to_bvh().encode()),
+    "glTF": ("posefield-recording.glb", lambda motion: motion.to_glb()),
+}
 STATUS_HZ = 8.0
 
 
@@ -114,9 +118,10 @@ class ClientView:
         with gui.add_folder("Recording"):
             self.record = gui.add_button("Record", color="red")
             self.recorded = gui.add_markdown("nothing recorded")
-            self.download = gui.add_button("Download BVH", disabled=True)
+            self.downloads = [gui.add_button(f"Download {kind}", disabled=True) for kind in DOWNLOADS]
         self.record.on_click(self.guarded(self._on_record))
-        self.download.on_click(self.guarded(self._on_download))
+        for kind, button in zip(DOWNLOADS, self.downloads, strict=True):
+            button.on_click(self.guarded(functools.partial(self._on_download, kind)))
         self.reset = gui.add_button("Reset")
         self.reset.on_click(self.guarded(self._on_reset))
         if self.shown.attribution:
@@ -188,12 +193,13 @@ class ClientView:
             s.start_recording()
         self.record.label = "Stop recording" if s.recording else "Record"
 
-    def _on_download(self, event: Any) -> None:
+    def _on_download(self, kind: str, event: Any) -> None:
         motion = self.session.recording_motion()
         if motion is None:
             self.client.add_notification("Nothing recorded", "Press Record first.", auto_close_seconds=4.0)
             return
-        self.client.send_file_download(RECORDING_NAME, motion.to_bvh().encode(), save_immediately=True)
+        name, write = DOWNLOADS[kind]
+        self.client.send_file_download(name, write(motion), save_immediately=True)
 
     def _on_reset(self, event: Any) -> None:
         self.session.reset()
@@ -241,8 +247,9 @@ class ClientView:
         )
         if self.recorded.content != text:
             self.recorded.content = text
-        if self.download.disabled != (s.recorded_frames == 0):
-            self.download.disabled = s.recorded_frames == 0
+        for button in self.downloads:
+            if button.disabled != (s.recorded_frames == 0):
+                button.disabled = s.recorded_frames == 0
         if not s.recording and self.record.label != "Record":
             self.record.label = "Record"
 
