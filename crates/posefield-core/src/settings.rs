@@ -31,7 +31,15 @@ pub trait Settings: Serialize + DeserializeOwned + Default {
     /// The defaults merged with `given` (a JSON object of field name to value): unknown names
     /// are rejected with the list of valid ones, then the result is validated.
     fn merged(given: &serde_json::Map<String, serde_json::Value>) -> Result<Self> {
-        let mut value = serde_json::to_value(Self::default()).map_err(invalid)?;
+        Self::merged_onto(&Self::default(), given)
+    }
+
+    /// `base` merged with `given`, as [`Settings::merged`] merges the defaults.
+    fn merged_onto(
+        base: &Self,
+        given: &serde_json::Map<String, serde_json::Value>,
+    ) -> Result<Self> {
+        let mut value = serde_json::to_value(base).map_err(invalid)?;
         for (key, v) in given {
             if !Self::FIELDS.iter().any(|f| f.name == key) {
                 return Err(Error::invalid(format!(

@@ -24,6 +24,7 @@
 
 mod apf;
 mod baselines;
+mod batch;
 mod construct;
 mod feet;
 pub mod ik;
@@ -38,6 +39,7 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
+pub use batch::{SolverBatch, MAX_CHARACTERS, MAX_THREADS, SHARED_SETTINGS};
 pub use ik::chain::Chain;
 pub use ik::{IkParams, IkReport};
 pub use root::{ground_of, RootInput};
