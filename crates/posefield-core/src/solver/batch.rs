@@ -25,12 +25,15 @@
 //! assert_eq!(crowd.residuals_cm().len(), 3);
 //! ```
 
+use std::cell::Cell;
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
-use super::{check_vector, checked_transform, RootInput, Solution, Solver, SolverSettings};
+use super::{
+    check_vector, checked_transform, RootInput, Scratch, Solution, Solver, SolverSettings,
+};
 use crate::character::Character;
 use crate::database::PoseDatabase;
 use crate::error::{list_choices, Error, Result};
@@ -101,10 +104,17 @@ impl SolverBatch {
                 })
                 .collect::<Result<Vec<Solver>>>()
         };
-        let solvers = match &pool {
+        let mut solvers = match &pool {
             Some(pool) => pool.install(build),
             None => build(),
         }?;
+        let (first, others) = solvers.split_at_mut(1);
+        others.iter_mut().for_each(|s| s.share_read_only(&first[0]));
+        // A character's scratch is lent to it by its thread for each step (see
+        // `step_on_lent_scratch`): between steps it holds none.
+        solvers
+            .iter_mut()
+            .for_each(|s| s.scratch = Scratch::default());
         Ok(SolverBatch {
             solutions: vec![Solution::default(); count],
             solvers,
@@ -165,8 +175,7 @@ impl SolverBatch {
             .with_min_len(MIN_CHUNK);
         let step = |(k, ((solver, solution), targets)): StepItem<'_>| -> Result<()> {
             let root = roots.map_or(RootInput::Keep, |r| RootInput::Given(r[k]));
-            *solution = solver
-                .step_many(targets, root)
+            *solution = step_on_lent_scratch(solver, targets, root)
                 .map_err(|err| Error::invalid(format!("character {k}: {err}")))?;
             Ok(())
         };
@@ -343,6 +352,45 @@ impl SolverBatch {
             Some(pool) => pool.install(work),
             None => work(),
         }
+    }
+}
+
+thread_local! {
+    /// Each thread's step scratch (candidates, their weights, forward kinematics, the IK's
+    /// matrices): what a step fills and reads within itself, grown to the worst step once per
+    /// thread instead of once per character. Retrieval alone can list every stored pose (a
+    /// target beyond the reach volume): kept per character, that is 16 bytes a stored pose each.
+    static SCRATCH: Cell<Scratch> = Cell::new(Scratch::default());
+}
+
+/// One step of `solver` on its thread's scratch, which goes back to the thread afterwards (so a
+/// character of a batch keeps no candidate weights: its [`Solver::weights`] is empty). A step
+/// reads no scratch it has not written, so a lent one steps as the solver's own would (the
+/// identity tests hold it to that).
+fn step_on_lent_scratch(
+    solver: &mut Solver,
+    targets: &[DVec3],
+    root: RootInput,
+) -> Result<Solution> {
+    let mut lent = SCRATCH.take();
+    lent.frames
+        .resize(solver.skeleton().len(), Transform::IDENTITY);
+    std::mem::swap(&mut solver.scratch, &mut lent);
+    let solution = solver.step_many(targets, root);
+    std::mem::swap(&mut solver.scratch, &mut lent);
+    SCRATCH.set(lent);
+    solution
+}
+
+impl Solver {
+    /// Points this solver's read-only per-character data at `other`'s, which is equal to it: the
+    /// same character, field and shared settings.
+    fn share_read_only(&mut self, other: &Solver) {
+        debug_assert!(self.neutral == other.neutral && self.ik_mask == other.ik_mask);
+        self.neutral = other.neutral.clone();
+        self.translations = other.translations.clone();
+        self.below_root = other.below_root.clone();
+        self.ik_mask = other.ik_mask.clone();
     }
 }
 

@@ -96,8 +96,8 @@ impl Solver {
         let stance = stance(skeleton, &neutral, standing, &ik.feet);
         Ok(Solver {
             rotations: neutral.clone(),
-            neutral,
-            translations,
+            neutral: neutral.into(),
+            translations: translations.into(),
             below_root: (1..n).collect(),
             anchor: default_anchor,
             root_in_anchor: default_root_in_anchor,
@@ -123,7 +123,7 @@ impl Solver {
                 .fold(f64::INFINITY, f64::min),
             ground_velocity: DVec3::ZERO,
             last_ground: None,
-            ik_mask: ik.ik_mask,
+            ik_mask: ik.ik_mask.into(),
             error_step: ik.error_step,
             arm_reach,
             effectors,

@@ -103,15 +103,16 @@ pub struct Solver {
     ground_velocity: DVec3,
     last_ground: Option<DVec3>,
     /// Joints the apf IK moves (their field pull is slower: the IK moves them too).
-    ik_mask: Vec<bool>,
+    ik_mask: Arc<[bool]>,
     /// How far one IK iteration moves an effector at most (a tenth of the longest reach).
     error_step: f64,
     /// Local rotations; the root and the joints above it stay at identity.
     rotations: Vec<DQuat>,
-    /// Local translations; zero for the root and above.
-    translations: Vec<DVec3>,
-    neutral: Vec<DQuat>,
-    below_root: Vec<usize>,
+    /// Local translations; zero for the root and above. This and the other `Arc`s: read only,
+    /// shared by the solvers of a batch.
+    translations: Arc<[DVec3]>,
+    neutral: Arc<[DQuat]>,
+    below_root: Arc<[usize]>,
     /// `world_from_anchor` and `anchor_from_root` (see [`root`]).
     anchor: Transform,
     root_in_anchor: Transform,
@@ -208,7 +209,8 @@ impl Solver {
         self.root_in_anchor = self.default_root_in_anchor;
         self.past_targets.clear();
         self.fresh = true;
-        self.rotations.clone_from(&self.neutral);
+        self.rotations.clear();
+        self.rotations.extend_from_slice(&self.neutral);
         self.feet.iter_mut().for_each(Foot::reset);
         self.ground_velocity = DVec3::ZERO;
         self.last_ground = None;
@@ -514,7 +516,7 @@ impl BodyView<'_> {
         let skeleton = s.skeleton();
         let root = skeleton.roles().root;
         frames[root] = s.root_in_anchor;
-        for &j in &s.below_root {
+        for &j in s.below_root.iter() {
             if let Some(p) = skeleton.parent(j) {
                 frames[j] = frames[p].mul(&Transform::new(s.rotations[j], s.translations[j]));
             }
