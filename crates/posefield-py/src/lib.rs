@@ -1,6 +1,7 @@
 //! Thin PyO3 bindings of posefield-core: extract arguments, release the GIL, call the core,
 //! convert the result. No logic lives here.
 
+mod batch;
 mod character;
 mod convert;
 mod database;
@@ -39,6 +40,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(character::retarget, m)?)?;
     m.add_class::<solver::PySolver>()?;
     m.add_class::<solver::StepReport>()?;
+    m.add_class::<batch::PySolverBatch>()?;
     m.add_function(wrap_pyfunction!(solver::track_clip, m)?)?;
     m.add_function(wrap_pyfunction!(solver::track_path, m)?)?;
     m.add_function(wrap_pyfunction!(settings::build_settings_info, m)?)?;

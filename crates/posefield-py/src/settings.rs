@@ -12,8 +12,15 @@ use crate::errors::{IntoPy, InvalidInputError};
 
 /// `T`'s defaults with `kwargs` (names as in the struct) merged in, validated.
 pub fn from_kwargs<T: Settings>(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<T> {
+    T::merged(&kwargs_json::<T>(kwargs)?).py_err()
+}
+
+/// Keyword arguments as a JSON object, for [`Settings::merged`] and its kin.
+pub fn kwargs_json<T: Settings>(
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<serde_json::Map<String, serde_json::Value>> {
     let Some(kwargs) = kwargs else {
-        return T::merged(&Default::default()).py_err();
+        return Ok(Default::default());
     };
     let text: String = kwargs
         .py()
@@ -26,9 +33,8 @@ pub fn from_kwargs<T: Settings>(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<
             ))
         })?
         .extract()?;
-    let given: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text)
-        .map_err(|e| InvalidInputError::new_err(format!("bad {} setting: {e}", T::KIND)))?;
-    T::merged(&given).py_err()
+    serde_json::from_str(&text)
+        .map_err(|e| InvalidInputError::new_err(format!("bad {} setting: {e}", T::KIND)))
 }
 
 /// `settings` as a dict.

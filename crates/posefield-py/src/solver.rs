@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use posefield_core::character::Character;
 use posefield_core::eval;
 use posefield_core::pose::Transform;
@@ -19,7 +19,7 @@ use crate::motion::{PyMotion, PyPose, PySkeleton};
 use crate::settings::{from_kwargs, to_dict};
 
 /// Settings from keyword arguments (names as in `SolverSettings`), unknown names rejected.
-fn settings(method: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<SolverSettings> {
+pub fn settings(method: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<SolverSettings> {
     let mut s: SolverSettings = from_kwargs(kwargs)?;
     s.method = Method::parse(method).py_err()?;
     Ok(s)
@@ -27,13 +27,18 @@ fn settings(method: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Solver
 
 /// Any array-like (list, tuple, numpy array of any shape) as flat f64 values.
 fn flat(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    Ok(shaped(value, what)?.0)
+}
+
+/// Any array-like as flat f64 values (row-major) and its shape.
+pub fn shaped(value: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let np = value.py().import("numpy")?;
     let array = np
         .call_method1("asarray", (value, "float64"))
-        .and_then(|a| a.call_method1("reshape", (-1,)))
         .map_err(|_| InvalidInputError::new_err(format!("{what} must be numbers")))?;
     let array: PyReadonlyArrayDyn<'_, f64> = array.extract()?;
-    Ok(array.as_array().iter().copied().collect())
+    let shape = array.shape().to_vec();
+    Ok((array.as_array().iter().copied().collect(), shape))
 }
 
 fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
@@ -60,12 +65,12 @@ fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
     }
 }
 
-fn seven(t: Transform) -> [f64; 7] {
+pub fn seven(t: Transform) -> [f64; 7] {
     let (p, q) = (t.translation, t.rotation);
     [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
 }
 
-fn transform7(c: &[f64]) -> Transform {
+pub fn transform7(c: &[f64]) -> Transform {
     Transform::new(
         DQuat::from_xyzw(c[3], c[4], c[5], c[6]),
         DVec3::new(c[0], c[1], c[2]),
