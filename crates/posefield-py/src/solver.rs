@@ -38,7 +38,11 @@ pub fn shaped(value: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, Vec<u
         .map_err(|_| InvalidInputError::new_err(format!("{what} must be numbers")))?;
     let array: PyReadonlyArrayDyn<'_, f64> = array.extract()?;
     let shape = array.shape().to_vec();
-    Ok((array.as_array().iter().copied().collect(), shape))
+    let values = match array.as_slice() {
+        Ok(contiguous) => contiguous.to_vec(),
+        Err(_) => array.as_array().iter().copied().collect(),
+    };
+    Ok((values, shape))
 }
 
 fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
