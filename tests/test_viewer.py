@@ -364,3 +364,64 @@ def test_browser_shows_the_character_follows_the_target_and_downloads_bvh(browse
         assert s.errors == 0 and s.rejected == 0
     finally:
         page.close()
+
+
+# ---- crowd mode -----------------------------------------------------------------------------
+
+
+@needs_library
+def test_crowd_mode_steps_every_character_and_sends_the_frames(db):
+    from posefield.viewer.wire import WireClient
+
+    with Viewer(db, port=0, crowd=12, threads=2) as viewer, WireClient(f"ws://127.0.0.1:{viewer.port}") as client:
+        crowd = viewer.crowd
+        assert crowd is not None and len(crowd.crowd) == 12 and crowd.crowd.batch.threads == 2
+        before, steps, received = crowd.positions(), crowd.steps, client.bytes
+        time.sleep(2.0)
+        moved = np.linalg.norm(crowd.positions() - before, axis=-1).max(axis=1) * db.skeleton.cm_per_unit
+        assert crowd.steps - steps >= 40 and crowd.errors == 0
+        assert np.all(moved > 1.0), moved  # every character reached after its own target
+        assert client.bytes - received > 12 * 20 * 24 * 40  # the bones of every drawn frame went out
+        assert viewer.sessions() == {}  # one crowd for everyone: no per-client solver
+        residuals = crowd.crowd.batch.residuals_cm
+        assert residuals.shape == (12, 1) and np.median(residuals) < 0.5
+
+
+@pytest.mark.browser
+@needs_library
+def test_browser_shows_a_crowd_moving(browser, db):
+    with Viewer(db, port=0, crowd=25) as viewer:
+        page = browser.new_page(viewport={"width": 1000, "height": 700})
+        try:
+            page.goto(viewer.url)
+            page.wait_for_selector("canvas", timeout=30_000)
+            deadline = time.monotonic() + 40
+            while True:  # software WebGL: the first frame takes seconds
+                time.sleep(2.0)
+                first = page.screenshot()
+                variance, colours = rendered(first)
+                if (variance > 50 and colours > 100) or time.monotonic() > deadline:
+                    break
+            assert variance > 50 and colours > 100, (variance, colours)
+            assert page.get_by_text("25 characters, each reaching for its own target").count() == 1
+            before = viewer.crowd.positions()
+            time.sleep(1.5)
+            second = page.screenshot()
+            moved = np.linalg.norm(viewer.crowd.positions() - before, axis=-1).max(axis=1) * db.skeleton.cm_per_unit
+            assert np.all(moved > 1.0), moved
+            assert changed_pixels(first, second, below=200) > 200  # and the browser drew them moving
+            if os.environ.get("POSEFIELD_CROWD_SCREENSHOT"):
+                page.screenshot(path=os.environ["POSEFIELD_CROWD_SCREENSHOT"])
+        finally:
+            page.close()
+
+
+def changed_pixels(a: bytes, b: bytes, below: int) -> int:
+    """How many pixels differ between two screenshots (by more than a little, in any channel),
+    counting only rows from `below` down: the scene, not the GUI panel and notices above it."""
+    import io
+
+    from PIL import Image
+
+    one, two = (np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)[below:] for png in (a, b))
+    return int(np.count_nonzero(np.abs(one - two).max(axis=-1) > 24))

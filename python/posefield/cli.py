@@ -295,8 +295,9 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     db = PoseDatabase.load(args.database)
     viewer = Viewer(
-        db, host=args.host, port=args.port, method=args.method, effector=args.effector, character=_character(args)
-    )
+        db, host=args.host, port=args.port, method=args.method, effector=args.effector, character=_character(args),
+        crowd=args.crowd, threads=args.threads,
+    )  # fmt: skip
     print(f"posefield viewer: {viewer.url}  (open it in a browser; Ctrl-C to stop)", flush=True)
     viewer.serve_forever()
     return 0
@@ -443,6 +444,10 @@ def _view(sub) -> None:
     _viewer_options(p)
     p.add_argument("--method", default="apf", choices=METHODS, help="initial method (default apf)")
     p.add_argument("--effector", help="initial effector joint or role (default: the database's first)")
+    p.add_argument(
+        "--crowd", type=int, metavar="N", help="N characters in a grid, each reaching for its own moving target"
+    )
+    p.add_argument("--threads", type=int, help="crowd: threads stepping it (default: one per core)")
     _character_option(p)
     _rig_options(p, "the character")
     p.set_defaults(run=cmd_view)

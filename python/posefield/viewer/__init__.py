@@ -19,8 +19,14 @@ Design:
   finite values out of range are clamped. Exceptions in callbacks and in the loop are logged and
   the server and the loop keep running.
 
+- **Crowd mode** (`Viewer(db, crowd=N)`, `posefield view DB --crowd N`): one `posefield.crowd.Crowd`
+  of N characters in a grid, each reaching for its own target on a Lissajous path, stepped by a
+  `SolverBatch` in one background loop (30 Hz) and drawn in the server's scene, which every client
+  shares: all bones as one line-segments node, hands and targets as two point clouds.
+
 Modules: `session` (solver state and validation, no viser), `scene` (the solid figure, ghosts,
-ground), `panel` (one client's GUI and wiring), `app` (the server).
+ground), `panel` (one client's GUI and wiring), `crowd` (crowd mode's loop and drawing), `app`
+(the server).
 """
 
 from posefield.viewer.app import Viewer

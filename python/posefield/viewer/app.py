@@ -14,7 +14,9 @@ from typing import Any
 import numpy as np
 
 from posefield._core import Motion, PoseDatabase, Solver
+from posefield.crowd import Crowd
 from posefield.reach import frame_axes
+from posefield.viewer.crowd import CrowdView
 from posefield.viewer.panel import ClientView, Shown
 from posefield.viewer.scene import Rig, add_ground
 from posefield.viewer.session import Session
@@ -24,7 +26,9 @@ log = logging.getLogger("posefield.viewer")
 
 class Viewer:
     """A browser viewer of `db`: each client that connects gets its own session (solver, target,
-    path, recording) and its own copy of the character; the ground is shared.
+    path, recording) and its own copy of the character; the ground is shared. With `crowd=N`,
+    N characters in a grid instead, each reaching for its own moving target, stepped together
+    by a `SolverBatch` (on `threads` threads) and shared by every client.
 
     >>> viewer = Viewer(PoseDatabase.load("poses.pfdb"), port=0)  # doctest: +SKIP
     >>> print(viewer.url)  # doctest: +SKIP
@@ -44,6 +48,8 @@ class Viewer:
         draw_hz: float = 60.0,
         attribution: str | None = None,
         label: str = "posefield",
+        crowd: int | None = None,
+        threads: int | None = None,
     ) -> None:
         import viser
 
@@ -68,7 +74,15 @@ class Viewer:
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
         with contextlib.redirect_stdout(io.StringIO()):  # viser's own banner: we print the URL ourselves
             self.server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
-        add_ground(self.server.scene, self.db.skeleton.up, self.rig.metres_per_unit)
+        #: Crowd mode: the one crowd every client sees (None: one session per client).
+        self.crowd: CrowdView | None = None
+        ground_m = 8.0
+        if crowd is not None:
+            self.crowd = CrowdView(self.server, Crowd(self.db, crowd, character=character, threads=threads), self.rig)
+            width_m = float(np.ptp(self.crowd.crowd.places, axis=0).max()) * self.rig.metres_per_unit
+            ground_m = max(ground_m, width_m + 2.0)
+            self.crowd.start()
+        add_ground(self.server.scene, self.db.skeleton.up, self.rig.metres_per_unit, ground_m)
         self._place_camera()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
@@ -135,6 +149,8 @@ class Viewer:
             views, self._views = list(self._views.values()), {}
         for view in views:
             view.close()
+        if self.crowd is not None:
+            self.crowd.stop()
         with contextlib.redirect_stdout(io.StringIO()):
             self.server.stop()
 
@@ -147,6 +163,8 @@ class Viewer:
     # ---- internals -------------------------------------------------------------------------
 
     def _connect(self, client: Any) -> None:
+        if self.crowd is not None:
+            return  # the crowd, its status and its controls are the server's, shared by every client
         try:
             view = ClientView(self.shown, client)
         except Exception:  # one client failing to set up must not stop the server
@@ -165,10 +183,17 @@ class Viewer:
             view.close()
 
     def _place_camera(self) -> None:
-        """Looking at the character from its front, on its right-hand side, from chest height."""
-        side, up, forward = frame_axes(Solver(self.db, character=self.shown.character))
-        hips = np.asarray(Solver(self.db, character=self.shown.character).root[:3]) * self.rig.metres_per_unit
-        look_at = hips + 0.2 * up
+        """Looking at the character from its front, on its right-hand side, from chest height (in
+        crowd mode: at the middle of the crowd, from in front and above, back as far as it is wide)."""
+        solver = Solver(self.db, character=self.shown.character)
+        side, up, forward = frame_axes(solver)
+        hips = np.asarray(solver.root[:3]) * self.rig.metres_per_unit
+        look_at, away = hips + 0.2 * up, 1.9 * forward - 0.8 * side + 0.3 * up
+        if self.crowd is not None:
+            places = self.crowd.crowd.places * self.rig.metres_per_unit
+            width = float(np.ptp(places @ side)) + 1.0
+            look_at = look_at + places.mean(axis=0)
+            away = (0.7 * width + 1.5) * forward - 0.25 * width * side + (0.4 * width + 0.5) * up
         cam = self.server.initial_camera
         cam.look_at = tuple(float(v) for v in look_at)
-        cam.position = tuple(float(v) for v in look_at + 1.9 * forward - 0.8 * side + 0.3 * up)
+        cam.position = tuple(float(v) for v in look_at + away)

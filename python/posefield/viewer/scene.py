@@ -232,10 +232,10 @@ class Figure:
         self._ghosts_on = bool(on)
 
 
-def add_ground(scene: Any, up: str, metres_per_unit: float) -> None:
-    """The up direction and a ground grid at height 0 (1 m sections, 10 cm cells)."""
+def add_ground(scene: Any, up: str, metres_per_unit: float, size_m: float = 8.0) -> None:
+    """The up direction and a ground grid at height 0, `size_m` across (1 m sections, 10 cm cells)."""
     scene.set_up_direction("+y" if up == "y" else "+z")
     scene.add_grid(
-        "/ground", width=8.0, height=8.0, plane="xz" if up == "y" else "xy", cell_size=0.1, section_size=1.0,
+        "/ground", width=size_m, height=size_m, plane="xz" if up == "y" else "xy", cell_size=0.1, section_size=1.0,
         plane_color=(235, 235, 235), plane_opacity=0.6, shadow_opacity=0.2,
     )  # fmt: skip

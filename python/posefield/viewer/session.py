@@ -367,25 +367,17 @@ class Session:
         return self._thread is not None and self._thread.is_alive()
 
     def _loop(self) -> None:
-        period = 1.0 / self.rate_hz
-        next_tick = time.perf_counter()
-        while not self._stop.is_set():
-            try:
-                frame = self.step()
-                if self.on_frame is not None and frame.step % self.draw_every == 0:
-                    self.on_frame(frame)
-            except Exception:  # the loop must survive anything one step does
-                self.errors += 1
-                if self.errors <= 5 or self.errors % 1000 == 0:
-                    log.exception(
-                        "%s: step %d failed (%d errors so far); continuing", self.name, self.steps, self.errors
-                    )
-            next_tick += period
-            delay = next_tick - time.perf_counter()
-            if delay > 0:
-                self._stop.wait(delay)
-            elif delay < -MAX_LAG_S:
-                next_tick = time.perf_counter()  # fell far behind (a stall): do not try to catch up
+        run_paced(self.rate_hz, self._stop, self._tick, self._failed)
+
+    def _tick(self) -> None:
+        frame = self.step()
+        if self.on_frame is not None and frame.step % self.draw_every == 0:
+            self.on_frame(frame)
+
+    def _failed(self) -> None:
+        self.errors += 1
+        if self.errors <= 5 or self.errors % 1000 == 0:
+            log.exception("%s: step %d failed (%d errors so far); continuing", self.name, self.steps, self.errors)
 
     # ---- internals ------------------------------------------------------------------------
 
@@ -424,6 +416,24 @@ class Session:
         else:
             a, b = math.sin(phase), math.sin(2 * phase) / 2
         return self._centre + half * (a * self._side + b * self._up)
+
+
+def run_paced(rate_hz: float, stop: threading.Event, tick: Callable[[], None], failed: Callable[[], None]) -> None:
+    """Calls `tick` `rate_hz` times a second, drift-free, until `stop` is set. An exception in
+    `tick` goes to `failed` (called inside the `except`, for logging) and the loop goes on."""
+    period = 1.0 / rate_hz
+    next_tick = time.perf_counter()
+    while not stop.is_set():
+        try:
+            tick()
+        except Exception:  # the loop must survive anything one step does
+            failed()
+        next_tick += period
+        delay = next_tick - time.perf_counter()
+        if delay > 0:
+            stop.wait(delay)
+        elif delay < -MAX_LAG_S:
+            next_tick = time.perf_counter()  # fell far behind (a stall): do not try to catch up
 
 
 def root_to_world(root: np.ndarray, points: np.ndarray) -> np.ndarray:
