@@ -36,9 +36,7 @@ ACCEL_SKIP = 10
 WORST = 3
 
 
-def sample_clips(
-    inputs: Sequence[str | Path], max_clips: int | None = None, seed: int = 0
-) -> list[tuple[str, str]]:
+def sample_clips(inputs: Sequence[str | Path], max_clips: int | None = None, seed: int = 0) -> list[tuple[str, str]]:
     """The clips under `inputs` (folders recursively), sorted, as (name, path): the name is the
     path, with `#k` after it for animation k of a glTF file of several; `max_clips` of them drawn
     with `seed` when given (the same draw for the same inputs, whatever the file system order)."""
