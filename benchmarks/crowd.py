@@ -29,10 +29,8 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import json
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -40,10 +38,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from splits import training_clips, validation_clips
+from splits import training_database, validation_clips, write_report
 
 import posefield
-from posefield.build import build_database
 
 TARGET_MS = {1000: 3.3, 10000: 33.0}
 TARGET_RATIO = 3.0
@@ -53,7 +50,7 @@ TARGET_STATE_MB = 50.0
 def main() -> None:
     args = parse_args()
     started = time.perf_counter()
-    db = posefield.PoseDatabase.load(args.database or build_default_database())
+    db = posefield.PoseDatabase.load(args.database or training_database())
     clips = [posefield.load_motion(p) for p in validation_clips()]
     report = {"database": str(args.database or "built from training_clips()"), "poses": len(db), "runs": []}
     report["machine"] = machine()
@@ -71,9 +68,7 @@ def main() -> None:
     report["acceptance"] = acceptance(report["runs"])
     report["total_s"] = time.perf_counter() - started
     print(f"\ntotal run {report['total_s']:.1f} s")
-    if args.json:
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
-        print(f"wrote {args.json}")
+    write_report(args.json, report)
 
 
 def parse_args() -> argparse.Namespace:
@@ -86,12 +81,6 @@ def parse_args() -> argparse.Namespace:
     ap.add_argument("--loop-characters", type=int, default=1000, help="characters of the Python loop at most")
     ap.add_argument("--json", type=Path, help="write every number here")
     return ap.parse_args()
-
-
-def build_default_database() -> Path:
-    out = Path(tempfile.mkdtemp()) / "train.pfdb"
-    build_database(training_clips(), out, progress=False)
-    return out
 
 
 def machine() -> dict:

@@ -1,44 +1,29 @@
 //! The batch solver: every character steps exactly as a lone `Solver` would (bit for bit, on any
 //! number of threads), bad input changes nothing, per-character settings and resets.
 
-use std::path::PathBuf;
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
-use posefield_core::io::library::{find_clips, read_clip};
-use posefield_core::offline::{BuildSettings, Builder};
+use posefield_core::offline::BuildSettings;
 use posefield_core::pose::{Space, Transform};
 use posefield_core::solver::{Method, RootInput, Solver, SolverBatch, SolverSettings};
 use posefield_core::PoseDatabase;
 
 /// Every `every`-th clip of the shared library with `effectors` (None without ../shared).
 fn library_db(every: usize, effectors: &[&str]) -> Option<Arc<PoseDatabase>> {
-    let library = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/motion/bandai-namco"
-    ));
-    if !library.exists() {
+    let Some(clips) = common::library_clips() else {
         eprintln!("../shared not found; skipped");
         return None;
-    }
-    let clips = find_clips(&[library]).unwrap();
-    let clips: Vec<_> = clips.iter().step_by(every).collect();
+    };
+    let clips: Vec<_> = clips.into_iter().step_by(every).collect();
     let settings = BuildSettings {
         effectors: effectors.iter().map(|e| e.to_string()).collect(),
         ..Default::default()
     };
-    let (first, _) = read_clip(clips[0], &Default::default()).unwrap();
-    let mut builder = Builder::new(settings, first.skeleton()).unwrap();
-    let batch = clips
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let (m, s) = read_clip(c, &Default::default()).unwrap();
-            (i as u32, m, s)
-        })
-        .collect();
-    builder.add_many(batch).unwrap();
-    Some(Arc::new(builder.finish().unwrap()))
+    Some(Arc::new(common::build(&clips, settings)))
 }
 
 /// Character `k`'s targets at frame `f`: its own Lissajous path around where its effectors

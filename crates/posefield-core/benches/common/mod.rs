@@ -1,8 +1,9 @@
-//! What the benches share: pose databases of the shared library.
+//! What the benches (and the tests that need the shared library) share: pose databases of the
+//! shared library.
 
 use std::path::PathBuf;
 
-use posefield_core::io::library::{find_clips, read_clip};
+use posefield_core::io::library::{find_clips, read_clip, ClipFile};
 use posefield_core::offline::{BuildSettings, Builder};
 use posefield_core::PoseDatabase;
 
@@ -14,18 +15,28 @@ pub fn training_database() -> PoseDatabase {
 
 /// A database of the shared library (all of it, or the training split) built with `settings`.
 pub fn database(whole_library: bool, settings: BuildSettings) -> PoseDatabase {
-    let library = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/motion/bandai-namco"
-    ));
     let held_out = |label: &str| {
         label.contains("dataset-2_") && (label.ends_with("_009.bvh") || label.ends_with("_010.bvh"))
     };
-    let clips: Vec<_> = find_clips(&[library])
+    let clips: Vec<ClipFile> = library_clips()
         .expect("../shared/motion/bandai-namco is needed for this benchmark")
         .into_iter()
         .filter(|c| whole_library || !held_out(&c.label))
         .collect();
+    build(&clips, settings)
+}
+
+/// Every clip of the shared library (None where ../shared/motion/bandai-namco is missing).
+pub fn library_clips() -> Option<Vec<ClipFile>> {
+    let library = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/motion/bandai-namco"
+    ));
+    library.exists().then(|| find_clips(&[library]).unwrap())
+}
+
+/// The database of `clips`, built with `settings`.
+pub fn build(clips: &[ClipFile], settings: BuildSettings) -> PoseDatabase {
     let (first, _) = read_clip(&clips[0], &Default::default()).unwrap();
     let mut builder = Builder::new(settings, first.skeleton()).unwrap();
     let batch = clips
