@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import SHARED, library_clips, needs_library
+from conftest import SHARED, library_clips, needs_library, run_cli
 from posefield.build import build_database
 from posefield.viewer import InvalidMessage, Session, Viewer, as_choice, as_number, as_position, as_vector3
 
@@ -385,6 +385,18 @@ def test_crowd_mode_steps_every_character_and_sends_the_frames(db):
         assert viewer.sessions() == {}  # one crowd for everyone: no per-client solver
         residuals = crowd.crowd.batch.residuals_cm
         assert residuals.shape == (12, 1) and np.median(residuals) < 0.5
+
+
+@needs_library
+def test_view_crowd_refuses_bad_numbers_in_one_line(db, tmp_path):
+    db.save(tmp_path / "poses.pfdb")
+    for args, message in [
+        (["--crowd", "0"], "count must be 1 to 1000000, got 0"),
+        (["--crowd", "4", "--threads", "0"], "threads must be 1 to 1024, got 0"),
+    ]:
+        result = run_cli("view", str(tmp_path / "poses.pfdb"), *args, "--port", "0", timeout=60)
+        assert result.returncode == 1 and result.stderr.strip().splitlines() == [f"posefield view: {message}"]
+        assert result.stdout == "", result.stdout  # refused before a server started
 
 
 @pytest.mark.browser

@@ -40,6 +40,8 @@ class Crowd:
         db: PoseDatabase,
         count: int,
         *,
+        method: str = "apf",
+        effector: str | None = None,
         character: Motion | None = None,
         threads: int | None = None,
         spacing_cm: float = 120.0,
@@ -47,8 +49,9 @@ class Crowd:
         period_s: float = 6.0,
         frame_time_s: float = 1.0 / 30.0,
     ) -> None:
-        self.batch = SolverBatch(db, count, character=character, threads=threads, frame_time_s=frame_time_s)
-        probe = Solver(db, character=character)
+        chosen = {} if effector is None else {"effector": effector}
+        self.batch = SolverBatch(db, count, method, character, threads, frame_time_s=frame_time_s, **chosen)
+        probe = Solver(db, character=character, **chosen)
         self.cm_per_unit = probe.character.cm_per_unit
         self.left, self.up, self.forward = frame_axes(probe)
         start = np.asarray(probe.root, dtype=float)

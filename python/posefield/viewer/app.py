@@ -54,8 +54,10 @@ class Viewer:
         import viser
 
         self.db = db if isinstance(db, PoseDatabase) else PoseDatabase.load(Path(db))
-        # Fail here, not per client, on bad settings.
+        # Fail here, not per client (nor with a server started), on bad settings.
         Session(self.db, method=method, effector=effector, character=character)
+        chosen = {"method": method, "effector": effector, "character": character, "threads": threads}
+        crowd_state = None if crowd is None else Crowd(self.db, crowd, **chosen)
         self.rig = Rig(self.db.skeleton if character is None else character.skeleton)
         self.shown = Shown(
             self.db,
@@ -75,14 +77,13 @@ class Viewer:
         with contextlib.redirect_stdout(io.StringIO()):  # viser's own banner: we print the URL ourselves
             self.server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
         #: Crowd mode: the one crowd every client sees (None: one session per client).
-        self.crowd: CrowdView | None = None
+        self.crowd = None if crowd_state is None else CrowdView(self.server, crowd_state, self.rig)
         ground_m = 8.0
-        if crowd is not None:
-            self.crowd = CrowdView(self.server, Crowd(self.db, crowd, character=character, threads=threads), self.rig)
-            width_m = float(np.ptp(self.crowd.crowd.places, axis=0).max()) * self.rig.metres_per_unit
-            ground_m = max(ground_m, width_m + 2.0)
-            self.crowd.start()
+        if crowd_state is not None:
+            ground_m += float(np.ptp(crowd_state.places, axis=0).max()) * self.rig.metres_per_unit
         add_ground(self.server.scene, self.db.skeleton.up, self.rig.metres_per_unit, ground_m)
+        if self.crowd is not None:
+            self.crowd.start()
         self._place_camera()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
