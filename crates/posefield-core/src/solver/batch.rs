@@ -104,10 +104,7 @@ impl SolverBatch {
                 })
                 .collect::<Result<Vec<Solver>>>()
         };
-        let mut solvers = match &pool {
-            Some(pool) => pool.install(build),
-            None => build(),
-        }?;
+        let mut solvers = on(pool.as_ref(), build)?;
         let (first, others) = solvers.split_at_mut(1);
         others.iter_mut().for_each(|s| s.share_read_only(&first[0]));
         // A character's scratch is lent to it by its thread for each step (see
@@ -179,10 +176,7 @@ impl SolverBatch {
                 .map_err(|err| Error::invalid(format!("character {k}: {err}")))?;
             Ok(())
         };
-        match &self.pool {
-            Some(pool) => pool.install(|| work.try_for_each(step)),
-            None => work.try_for_each(step),
-        }
+        on(self.pool.as_ref(), || work.try_for_each(step))
     }
 
     /// The checks [`Solver::step`] makes, for every character, before any of them moves.
@@ -300,7 +294,7 @@ impl SolverBatch {
             .zip(rotations.par_chunks_mut(joints))
             .zip(translations.par_chunks_mut(joints))
             .with_min_len(MIN_CHUNK);
-        self.run(|| {
+        on(self.pool.as_ref(), || {
             work.for_each(|((solver, r), t)| {
                 let pose = solver.pose();
                 r.copy_from_slice(&pose.rotations);
@@ -322,7 +316,7 @@ impl SolverBatch {
             .par_iter()
             .zip(out.par_chunks_mut(joints))
             .with_min_len(MIN_CHUNK);
-        self.run(|| {
+        on(self.pool.as_ref(), || {
             work.for_each(|(solver, out)| {
                 let pose = solver.pose();
                 transforms_into(skeleton, &pose.rotations, &pose.translations, space, out);
@@ -344,14 +338,6 @@ impl SolverBatch {
         Err(Error::invalid(format!(
             "{what}: room for {len} joints given, {expected} needed"
         )))
-    }
-
-    /// `work` on the batch's pool.
-    fn run(&self, work: impl FnOnce() + Send) {
-        match &self.pool {
-            Some(pool) => pool.install(work),
-            None => work(),
-        }
     }
 }
 
@@ -396,6 +382,14 @@ impl Solver {
 
 /// One character's part of a step: its index, solver, solution and targets.
 type StepItem<'a> = (usize, ((&'a mut Solver, &'a mut Solution), &'a [DVec3]));
+
+/// `work` on `pool` (rayon's global pool when `None`).
+fn on<R: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(pool) => pool.install(work),
+        None => work(),
+    }
+}
 
 /// A pool of `threads` threads.
 fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
