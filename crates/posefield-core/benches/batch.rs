@@ -1,5 +1,6 @@
 //! The batch step: 1,000 characters (`apf`, one effector, roots given) each tracking its own
-//! figure-8, on 1 and 2 threads, beside the same characters stepped one by one as lone solvers.
+//! figure-8, on 1 and 2 threads, beside the same characters stepped one by one as lone solvers
+//! (sharing one field, as a batch's characters do).
 //!
 //! cargo bench -p posefield-core --bench batch
 
@@ -68,8 +69,13 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The same characters as lone solvers, sharing one field as a batch's do.
+    let field = Arc::new(Solver::field_data(&db, &character, &settings).unwrap());
     let mut lone: Vec<Solver> = (0..CHARACTERS)
-        .map(|_| Solver::new(db.clone(), settings.clone()).unwrap())
+        .map(|_| {
+            let (db, character) = (db.clone(), character.clone());
+            Solver::with_field(db, character, field.clone(), settings.clone()).unwrap()
+        })
         .collect();
     let mut f = 0;
     c.bench_function("lone_steps_1000_apf", |b| {

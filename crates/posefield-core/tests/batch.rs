@@ -7,7 +7,8 @@ mod common;
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
-use posefield_core::offline::BuildSettings;
+use posefield_core::io::bvh;
+use posefield_core::offline::{BuildSettings, Builder, SourceClip};
 use posefield_core::pose::{Space, Transform};
 use posefield_core::solver::{Method, RootInput, Solver, SolverBatch, SolverSettings};
 use posefield_core::PoseDatabase;
@@ -271,4 +272,37 @@ fn outputs_are_each_characters_pose() {
         .transforms_into(Space::World, &mut model[1..])
         .unwrap_err();
     assert!(err.to_string().contains("needed"));
+}
+
+#[test]
+fn a_thread_scratch_left_by_another_rig_steps_the_same() {
+    let Some(db) = library_db(48, &["right_hand"]) else {
+        return;
+    };
+    // The global pool's threads first step characters of another rig (fewer joints, other units),
+    // so the scratch they lend the library's characters holds that rig's leftovers.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/data/mixamo_inches.bvh"
+    );
+    let motion = bvh::read(path, &Default::default()).unwrap();
+    let settings = BuildSettings::default();
+    let mut builder = Builder::new(settings, motion.skeleton()).unwrap();
+    let source = SourceClip::of("m.bvh", "cd".repeat(32), &motion);
+    builder.add(0, &motion, source).unwrap();
+    let other = Arc::new(builder.finish().unwrap());
+    let mut crowd = SolverBatch::new(
+        other.clone(),
+        Arc::new(other.character().clone()),
+        SolverSettings::default(),
+        64,
+        None,
+    )
+    .unwrap();
+    let start = crowd.roots()[0].point(DVec3::new(-10.0, 20.0, 15.0));
+    for f in 0..5 {
+        let targets = vec![start + DVec3::new(f as f64, 0.0, 0.0); 64];
+        crowd.step(&targets, None).unwrap();
+    }
+    assert_same_as_lone_solvers(&db, SolverSettings::default(), 64, None, true);
 }
