@@ -1,6 +1,7 @@
 //! Thin PyO3 bindings of posefield-core: extract arguments, release the GIL, call the core,
 //! convert the result. No logic lives here.
 
+mod batch;
 mod character;
 mod convert;
 mod database;
@@ -43,6 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<eval::PyPoseReference>()?;
     m.add_function(wrap_pyfunction!(eval::track_clip, m)?)?;
     m.add_function(wrap_pyfunction!(eval::track_path, m)?)?;
+    m.add_class::<batch::PySolverBatch>()?;
     m.add_function(wrap_pyfunction!(settings::build_settings_info, m)?)?;
     m.add_function(wrap_pyfunction!(settings::solver_settings_info, m)?)?;
     // The names the core defines, once: Python's choices and messages are derived from them.

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
-use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use posefield_core::pose::Transform;
 use posefield_core::solver::{Method, RootInput, Solver, SolverSettings};
 use posefield_core::Motion;
@@ -27,13 +27,22 @@ pub(crate) fn settings(
 
 /// Any array-like (list, tuple, numpy array of any shape) as flat f64 values.
 pub(crate) fn flat(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    Ok(shaped(value, what)?.0)
+}
+
+/// Any array-like as flat f64 values (row-major) and its shape.
+pub(crate) fn shaped(value: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let np = value.py().import("numpy")?;
     let array = np
         .call_method1("asarray", (value, "float64"))
-        .and_then(|a| a.call_method1("reshape", (-1,)))
         .map_err(|_| InvalidInputError::new_err(format!("{what} must be numbers")))?;
     let array: PyReadonlyArrayDyn<'_, f64> = array.extract()?;
-    Ok(array.as_array().iter().copied().collect())
+    let shape = array.shape().to_vec();
+    let values = match array.as_slice() {
+        Ok(contiguous) => contiguous.to_vec(),
+        Err(_) => array.as_array().iter().copied().collect(),
+    };
+    Ok((values, shape))
 }
 
 fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
@@ -60,7 +69,7 @@ fn root_from(root: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Transform>> {
     }
 }
 
-fn seven(t: Transform) -> [f64; 7] {
+pub fn seven(t: Transform) -> [f64; 7] {
     let (p, q) = (t.translation, t.rotation);
     [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
 }
