@@ -133,6 +133,7 @@ def changed(name: str) -> dict:
         "spine_ik_weight": 0.5,
         "floor_cm": 3.0,
         "frame_time_s": 0.01,
+        "limit_margin_deg": 10.0,
     }
     return {name: values[name]}
 

@@ -68,7 +68,7 @@ def test_builds_are_byte_identical_whatever_the_order(subset, subset_db, tmp_pat
 def test_database_contents(subset, subset_db):
     db = posefield.PoseDatabase.load(subset_db)
     header = db.header
-    assert header["format_version"] == 2
+    assert header["format_version"] == posefield._core.FORMAT_VERSION
     assert header["settings"]["cell_size_cm"] == 10 and header["settings"]["poses_per_cell"] == 32
     assert len(header["sources"]) == len(subset)
     assert all(len(s["blake3"]) == 64 for s in header["sources"])
@@ -109,7 +109,8 @@ def test_cli_summary_json_info_and_plot(subset, tmp_path):
     assert plot.stat().st_size > 10_000
     info = run_cli("info", str(out))
     assert info.returncode == 0, info.stderr
-    assert "pose database, format 2" in info.stdout and "effectors right_hand" in info.stdout
+    assert f"pose database, format {posefield._core.FORMAT_VERSION}," in info.stdout
+    assert "effectors right_hand" in info.stdout
 
 
 @needs_library
@@ -174,11 +175,12 @@ def test_left_hand_and_several_effectors(tmp_path):
 @needs_library
 def test_broken_database_files_fail_clearly(subset_db, tmp_path):
     data = subset_db.read_bytes()
+    version = b'format_version\\":%d' % posefield._core.FORMAT_VERSION
     cases = {
         "truncated.pfdb": (data[: len(data) // 2], "truncated"),
         "flipped.pfdb": (data[:-50] + bytes([data[-50] ^ 1]) + data[-49:], "checksum"),
-        "newer.pfdb": (data.replace(b'format_version\\":2', b'format_version\\":7', 1), "newer posefield"),
-        "older.pfdb": (data.replace(b'format_version\\":2', b'format_version\\":1', 1), "older posefield"),
+        "newer.pfdb": (data.replace(version, b'format_version\\":9', 1), "newer posefield"),
+        "older.pfdb": (data.replace(version, b'format_version\\":1', 1), "older posefield"),
         "garbage.pfdb": (b"\x00garbage" * 10, "not a pose database"),
     }
     for name, (content, expected) in cases.items():

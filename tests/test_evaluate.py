@@ -59,6 +59,7 @@ def test_summary_definitions_on_hand_made_tracks():
         "accel_deg": np.array([0.0, 0.0, 5.0]),
         "reference_accel_deg": np.array([0.0, 0.0, 4.0]),
         "step_us": np.array([1.0, 2.0, 3.0]),
+        "limit_excess_deg": np.array([0.0, 0.01, 3.0]),
     }
     other = {**track, "pops": np.array([False, False, True]), "reference_pops": np.array([False, False, False])}
     s = summarize([track, other])
@@ -67,6 +68,7 @@ def test_summary_definitions_on_hand_made_tracks():
     assert s["pops_per_1000"] == 500.0  # 2 of the 4 frames that have a previous one
     assert s["pops_excess_per_1000"] == 250.0  # the first pop is the truth's own
     assert s["step_us"]["median"] == 2.0
+    assert s["limit_violations_per_1000"] == pytest.approx(1000 / 3)  # 0.01° is rounding, 3° is not
 
 
 @needs_library

@@ -12,6 +12,8 @@ __version__: str
 METHODS: list[str]
 SPACES: list[str]
 ROLES: list[str]
+LIMIT_VIOLATION_DEG: float
+FORMAT_VERSION: int
 
 _Path = str | PathLike[str]
 _F64 = npt.NDArray[np.float64]

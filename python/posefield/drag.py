@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from posefield._core import InvalidInputError, Motion, PoseDatabase, PoseReference, Solver, retarget, track_path
-from posefield.evaluate import accel_stats, read_clips, stats
+from posefield.evaluate import accel_stats, read_clips, stats, violations_per_1000
 from posefield.reach import rotation_matrix
 
 FRAMES = 300
@@ -181,6 +181,7 @@ def _method_figures(tracks: list[dict[str, np.ndarray]], mask: np.ndarray) -> di
         "effector_error_cm": stats(errors[mask]),
         "effector_error_out_of_reach_cm": stats(errors[~mask]),
         "accel_deg": accel_stats(tracks),
+        "limit_violations_per_1000": violations_per_1000(tracks),
         "rot_speed_p99_deg": float(np.percentile(speed, 99)),
         "pops_per_1000": float(1000 * pops.mean()),
         "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},

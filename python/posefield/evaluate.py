@@ -32,6 +32,8 @@ BATCH = 16
 #: Frames at each clip's start left out of the acceleration figures (the solver leaves the
 #: neutral pose there).
 ACCEL_SKIP = 10
+# A joint farther than this outside its learned limits (degrees) violates them: rounding aside.
+LIMIT_VIOLATION_DEG = _core.LIMIT_VIOLATION_DEG
 #: Clips the printed report names as the worst of each method.
 WORST = 3
 
@@ -70,6 +72,13 @@ def accel_stats(tracks: list[dict[str, np.ndarray]], key: str = "accel_deg") -> 
     return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
 
 
+def violations_per_1000(tracks: list[dict[str, np.ndarray]], key: str = "limit_excess_deg") -> float:
+    """Frames per 1,000 with a body joint outside the learned joint limits (by more than
+    `LIMIT_VIOLATION_DEG`)."""
+    excess = np.concatenate([t[key] for t in tracks]) if tracks else np.zeros(0)
+    return float(1000 * (excess > LIMIT_VIOLATION_DEG).sum() / max(len(excess), 1))
+
+
 def summarize(tracks: list[dict[str, np.ndarray]], effectors: Sequence[str] = ()) -> dict[str, Any]:
     """The protocol's metrics of one method, pooled over the clips' per-frame arrays. With
     several effectors, every effector's error of every frame is pooled, and each effector's own
@@ -91,6 +100,7 @@ def summarize(tracks: list[dict[str, np.ndarray]], effectors: Sequence[str] = ()
         "pops_per_1000": float(1000 * pops.sum() / moving),
         "pops_excess_per_1000": float(1000 * (pops & ~reference_pops).sum() / moving),
         "accel_deg": accel_stats(tracks),
+        "limit_violations_per_1000": violations_per_1000(tracks),
         "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
     }
     if len(effectors) > 1:
@@ -122,6 +132,7 @@ def reference_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
         "rot_speed_p99_deg": float(np.percentile(speed, 99)) if len(speed) else 0.0,
         "pops_per_1000": float(1000 * pops.sum() / max(len(pops), 1)),
         "accel_deg": accel_stats(tracks, "reference_accel_deg"),
+        "limit_violations_per_1000": violations_per_1000(tracks, "reference_limit_excess_deg"),
     }
 
 

@@ -78,9 +78,12 @@ def main() -> None:
         ),
     }
     database = tiny_database()
-    header_version = b'format_version\\":2'
+    from posefield._core import FORMAT_VERSION
+
+    header_version = b'format_version\\":%d' % FORMAT_VERSION
     cases["flipped_byte.pfdb"] = (flip(database, len(database) - 40), "checksum mismatch", None)
-    cases["newer_version.pfdb"] = (database.replace(header_version, b'format_version\\":3', 1), "newer posefield", None)
+    newer = b'format_version\\":%d' % (FORMAT_VERSION + 1)
+    cases["newer_version.pfdb"] = (database.replace(header_version, newer, 1), "newer posefield", None)
     cases["older_version.pfdb"] = (database.replace(header_version, b'format_version\\":1', 1), "older posefield", None)
     cases["truncated.pfdb"] = (database[: len(database) // 2], "truncated", None)
     cases.update(broken_gltf())

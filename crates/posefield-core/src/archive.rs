@@ -17,6 +17,7 @@ use crate::character::SLOTS;
 use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
 use crate::format::{Header, FORMAT_VERSION};
+use crate::limits::{SeenRanges, SLOT_BYTES};
 use crate::settings::Settings;
 
 /// The metadata key holding posefield's envelope.
@@ -96,6 +97,12 @@ fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
             Dtype::U32,
             vec![c + 1],
             a.cell_starts.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        ),
+        t(
+            "seen_ranges",
+            Dtype::U8,
+            vec![j, SLOT_BYTES],
+            a.seen.as_bytes().to_vec(),
         ),
     ]
 }
@@ -202,8 +209,9 @@ pub fn from_bytes(bytes: &[u8], label: &str) -> Result<PoseDatabase> {
     }
     if envelope.format_version < supported {
         return Err(err(format!(
-            "written by an older posefield (format {}, one rig's rotations); this version reads \
-             format {supported} (any rig): build the database again with `posefield build`",
+            "written by an older posefield (format {}); this version reads format {supported} \
+             (any rig, with the joint limits the library shows): build the database again with \
+             `posefield build`",
             envelope.format_version
         )));
     }
@@ -312,6 +320,9 @@ fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArr
     let (origins, p_o) = get("origins", Dtype::U32, &[2])?;
     let (keys, _) = get("cell_keys", Dtype::I32, &[3])?;
     let (starts, _) = get("cell_starts", Dtype::U32, &[])?;
+    let (seen, _) = get("seen_ranges", Dtype::U8, &[SLOT_BYTES])?;
+    let seen =
+        SeenRanges::from_bytes(seen).ok_or("tensor 'seen_ranges' is not one row per body slot")?;
     if [p_e, p_v, p_h, p_t, p_o].iter().any(|&n| n != p) {
         return Err("tensors disagree on the number of poses".into());
     }
@@ -330,5 +341,6 @@ fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArr
             .map(|c| [0, 4, 8].map(|o| i32::from_le_bytes([c[o], c[o + 1], c[o + 2], c[o + 3]])))
             .collect(),
         cell_starts: u32s(&starts),
+        seen,
     })
 }

@@ -23,6 +23,7 @@ use glam::{DQuat, DVec3};
 use crate::character::{Character, Slot, SLOTS};
 use crate::format::{CellKey, Header};
 use crate::grid::CellGrid;
+use crate::limits::SeenRanges;
 use crate::pose::{world_from_joints, Pose, Transform};
 use crate::skeleton::Skeleton;
 
@@ -50,6 +51,9 @@ pub struct PoseArrays {
     pub cell_keys: Vec<CellKey>,
     /// Start of each cell's poses, plus the total at the end (`cells + 1` entries).
     pub cell_starts: Vec<u32>,
+    /// Each slot's rotations relative to its parent slot that the stored poses show: what the
+    /// solver's joint limits are learned from.
+    pub seen: SeenRanges,
 }
 
 /// A read-only pose database.

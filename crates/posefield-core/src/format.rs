@@ -8,10 +8,12 @@ use crate::error::{Error, Result};
 use crate::settings::{check_positive, define_settings, Settings};
 use crate::skeleton::Skeleton;
 
-/// Database file format version written by this build. Version 2 stores poses in a
-/// rig-independent form (canonical orientations, positions in the character frame normalised to
-/// one body size); version 1 files stored one rig's local rotations and must be rebuilt.
-pub const FORMAT_VERSION: u32 = 2;
+/// Database file format version written by this build. Version 3 adds the ranges of every
+/// slot's rotation the stored poses show (the joint limits, `seen_ranges`); version 2 stored
+/// poses in a rig-independent form (canonical orientations, positions in the character frame
+/// normalised to one body size); version 1 files stored one rig's local rotations. Older files
+/// must be rebuilt.
+pub const FORMAT_VERSION: u32 = 3;
 
 /// A grid cell: effector position (character frame, cm at the database's body size) divided by
 /// the cell size, floored.

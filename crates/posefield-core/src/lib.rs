@@ -38,6 +38,7 @@ pub mod format;
 pub mod grid;
 pub mod hierarchy;
 pub mod io;
+pub mod limits;
 pub mod math;
 pub mod motion;
 pub mod offline;

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use glam::DVec3;
 use posefield_core::io::library::{find_clips, read_clip};
-use posefield_core::offline::{BuildSettings, Builder};
+use posefield_core::offline::{BuildSettings, Builder, FORMAT_VERSION};
 use posefield_core::settings::Settings;
 use posefield_core::{archive, Candidate, Error, PoseDatabase};
 use proptest::prelude::*;
@@ -138,9 +138,10 @@ fn file_round_trip_and_failure_modes() {
     flipped[last] ^= 0x40;
     is_db_error(archive::from_bytes(&flipped, "x.pfdb"), "checksum");
     let text = String::from_utf8_lossy(&bytes[8..200]).into_owned();
-    assert!(text.contains(r#"\"format_version\":2"#), "{text}");
+    let version = format!(r#"\"format_version\":{FORMAT_VERSION}"#);
+    assert!(text.contains(&version), "{text}");
     let version_at =
-        |b: &[u8]| find(b, br#"\"format_version\":2"#).unwrap() + br#"\"format_version\":"#.len();
+        |b: &[u8]| find(b, version.as_bytes()).unwrap() + br#"\"format_version\":"#.len();
     let mut bumped = bytes.clone();
     let at = version_at(&bumped);
     bumped[at] = b'9';

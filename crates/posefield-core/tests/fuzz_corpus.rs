@@ -54,3 +54,45 @@ fn database_load_corpus() {
 fn gltf_parse_corpus() {
     replay("gltf_parse", harness::gltf_parse);
 }
+
+/// The named seeds of the `database_load` target (`fuzz/corpus/database_load/*.pfdb`): small
+/// databases of tests/data, written again whenever the file format changes:
+/// `cargo test -p posefield-core --test fuzz_corpus write_database_seeds -- --ignored`.
+#[test]
+#[ignore]
+fn write_database_seeds() {
+    use posefield_core::io::bvh;
+    use posefield_core::offline::{BuildSettings, Builder, SourceClip};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let seeds: [(&str, &str, BuildSettings); 5] = [
+        ("arm_yup_cm", "default", BuildSettings::default()),
+        (
+            "arm_yup_cm",
+            "no-history-cell5",
+            BuildSettings {
+                history_s: Vec::new(),
+                cell_size_cm: 5.0,
+                ..BuildSettings::default()
+            },
+        ),
+        ("arm_zup_m", "default", BuildSettings::default()),
+        ("cc_base", "default", BuildSettings::default()),
+        (
+            "mixamo_inches",
+            "two-effectors",
+            BuildSettings {
+                effectors: vec!["right_hand".into(), "left_hand".into()],
+                ..BuildSettings::default()
+            },
+        ),
+    ];
+    for (clip, name, settings) in seeds {
+        let path = root.join(format!("tests/data/{clip}.bvh"));
+        let motion = bvh::read(&path, &Default::default()).unwrap();
+        let mut builder = Builder::new(settings, motion.skeleton()).unwrap();
+        let source = SourceClip::of(format!("{clip}.bvh"), "00".repeat(32), &motion);
+        builder.add(0, &motion, source).unwrap();
+        let out = root.join(format!("fuzz/corpus/database_load/{clip}-{name}.pfdb"));
+        posefield_core::archive::save(&builder.finish().unwrap(), &out).unwrap();
+    }
+}

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 
 use posefield_core::io::{bvh, gltf};
-use posefield_core::offline::{BuildSettings, Builder, SourceClip};
+use posefield_core::offline::{BuildSettings, Builder, SourceClip, FORMAT_VERSION};
 use posefield_core::{archive, Motion, PoseDatabase};
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde_json::Value;
@@ -190,7 +190,7 @@ fn header_format_version_unlike_the_files() {
     let file = edited(|h, _| h["format_version"] = 8.into());
     assert_eq!(
         load_error(&file),
-        "case.pfdb: corrupted header (format 8 inside a file of format 2)"
+        format!("case.pfdb: corrupted header (format 8 inside a file of format {FORMAT_VERSION})")
     );
 }
 

@@ -249,6 +249,7 @@ fn a_million_random_steps_stay_valid() {
         .unwrap();
         let home = solver.root().translation;
         let mut target = home;
+        let mut checked_limits = 0;
         for i in 0..per_method {
             // Wander, jump now and then, go far out of reach or through the body.
             let r = lcg(&mut rng);
@@ -275,11 +276,19 @@ fn a_million_random_steps_stay_valid() {
                     ok,
                     "{method:?} step {i}: a rotation is not a unit quaternion"
                 );
+                // Within the learned joint limits, however far or wild the target.
+                let excess = solver.limit_excess_deg();
+                assert!(
+                    excess <= posefield_core::limits::VIOLATION_DEG,
+                    "{method:?} step {i}: a joint {excess}° outside its limits"
+                );
+                checked_limits += 1;
             }
         }
         assert!(solver
             .root_space_rotations()
             .iter()
             .all(|q| q.is_finite() && (q.length() - 1.0).abs() < 1e-9));
+        assert!(checked_limits > 0 || per_method == 0);
     }
 }

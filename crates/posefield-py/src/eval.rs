@@ -85,6 +85,11 @@ fn clip_track_dict(
     )?;
     d.set_item("reference_pops", bools(track.reference_pops))?;
     d.set_item("reference_accel_deg", f64s(track.reference_accel_deg))?;
+    d.set_item("limit_excess_deg", f64s(track.limit_excess_deg))?;
+    d.set_item(
+        "reference_limit_excess_deg",
+        f64s(track.reference_limit_excess_deg),
+    )?;
     d.set_item("step_us", f64s(track.step_us))?;
     d.set_item("root_error_cm", f64s(track.root_error_cm))?;
     d.set_item("root_flips", bools(track.root_flips))?;
@@ -227,6 +232,10 @@ pub fn track_path<'py>(
     d.set_item("rot_speed_deg", PyArray1::from_vec(py, track.rot_speed_deg))?;
     d.set_item("pops", PyArray1::from_vec(py, track.pops))?;
     d.set_item("accel_deg", PyArray1::from_vec(py, track.accel_deg))?;
+    d.set_item(
+        "limit_excess_deg",
+        PyArray1::from_vec(py, track.limit_excess_deg),
+    )?;
     d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
     if keep_rotations {
         let j = solver.skeleton().len();

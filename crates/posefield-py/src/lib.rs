@@ -63,6 +63,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         .map(|r| r.name())
         .collect();
     m.add("ROLES", roles)?;
+    m.add("LIMIT_VIOLATION_DEG", posefield_core::limits::VIOLATION_DEG)?;
+    m.add("FORMAT_VERSION", posefield_core::offline::FORMAT_VERSION)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -121,6 +121,13 @@ impl Character {
         self.frame
     }
 
+    /// `slot`'s rest orientation in the character frame (the frame its canonical orientation
+    /// is measured from: the character frame itself for the torso, `y` along the bone for a
+    /// limb).
+    pub fn rest_orientation(&self, slot: Slot) -> DQuat {
+        self.rest[slot.index()]
+    }
+
     /// The joint playing `slot`, if the rig has one.
     pub fn slot(&self, slot: Slot) -> Option<usize> {
         self.slots[slot.index()]

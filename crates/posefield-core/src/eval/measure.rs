@@ -110,6 +110,22 @@ pub(super) fn measure(
             track.foot_skate_cm.push(skate.unwrap_or(f64::NAN));
         }
     }
+    limits(track, solver, motion);
+}
+
+/// How far each frame's solved body and the clip's own pose lie outside the learned limits.
+fn limits(track: &mut ClipTrack, solver: &Solver, motion: &Motion) {
+    let (body, character) = (solver.skeleton(), solver.character());
+    let limits = &solver.field().limits;
+    let mut model = Vec::new();
+    for f in 0..motion.num_frames() {
+        let rotations = &track.rotations[f * body.len()..(f + 1) * body.len()];
+        let ours = limits.excess(body, rotations, &mut model);
+        let canonical = character.canonical(motion.frame_rotations(f));
+        let theirs = limits.excess_of_canonical(&canonical);
+        track.limit_excess_deg.push(ours.to_degrees());
+        track.reference_limit_excess_deg.push(theirs.to_degrees());
+    }
 }
 
 /// Effector errors and MPJPE of frame `truth` (world transforms of the clip's joints).

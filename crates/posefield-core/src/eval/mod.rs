@@ -78,6 +78,11 @@ pub struct ClipTrack {
     pub rotations: Vec<DQuat>,
     /// The solved roots (world).
     pub roots: Vec<Transform>,
+    /// How far the solved body's worst joint lies outside the learned limits, degrees (0
+    /// inside).
+    pub limit_excess_deg: Vec<f64>,
+    /// The same of the clip's own poses.
+    pub reference_limit_excess_deg: Vec<f64>,
 }
 
 /// The clip's floor along its up axis, rig units: its feet's low point (a low percentile,

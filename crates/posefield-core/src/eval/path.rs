@@ -29,6 +29,8 @@ pub struct PathTrack {
     pub rotations: Vec<DQuat>,
     /// The solved roots (world).
     pub roots: Vec<Transform>,
+    /// How far the solved body's worst joint lies outside the learned limits, degrees.
+    pub limit_excess_deg: Vec<f64>,
 }
 
 /// Follows `targets` (`frames × effectors`, world) with the root at `roots[f]` each frame (one
@@ -69,6 +71,7 @@ pub fn track_path(
             .rotations
             .extend_from_slice(solver.root_space_rotations());
         track.roots.push(solver.root());
+        track.limit_excess_deg.push(solver.limit_excess_deg());
         let at = |g: usize| &track.rotations[g * b..(g + 1) * b];
         let change = if f == 0 {
             0.0

@@ -17,6 +17,7 @@ use glam::{DQuat, DVec3};
 use crate::character::{canonical_from_world, Character, Slot};
 use crate::database::PoseDatabase;
 use crate::grid::CellGrid;
+use crate::limits::BodyLimits;
 use crate::math;
 use crate::pose::{world_from_joints, Transform};
 use index::EffectorIndex;
@@ -57,6 +58,8 @@ pub struct FieldData {
     pub grid: CellGrid,
     /// Stored poses by their effectors' positions, for several effectors at once.
     pub index: EffectorIndex,
+    /// The joint limits the library shows, on this character.
+    pub limits: BodyLimits,
 }
 
 impl FieldData {
@@ -68,6 +71,7 @@ impl FieldData {
         character: &Character,
         shape_slots: &[Slot],
         effectors: &[usize],
+        limit_margin: f64,
     ) -> FieldData {
         let body = character.body();
         let joints = body.skeleton().len();
@@ -126,6 +130,7 @@ impl FieldData {
                 .collect(),
             tilt_reference,
             root_heights,
+            limits: BodyLimits::new(character, &db.arrays().seen, limit_margin),
         }
     }
 

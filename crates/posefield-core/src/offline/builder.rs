@@ -10,6 +10,7 @@ use super::kmeans::representatives;
 use super::plan::{feature_slots, BuildPlan, ClipRig};
 use super::reservoir::CellReservoir;
 use super::sample::{clip_samples, splitmix64, Detail, PoseSample, SampleSpec};
+use crate::character::SLOTS;
 use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
 use crate::format::{BuildSettings, CellKey, Header, RigSummary, SourceClip, FORMAT_VERSION};
@@ -449,6 +450,10 @@ pub fn assemble(
     }
     if features.is_empty() {
         return Err(no_frames());
+    }
+    for pose in arrays.rotations.chunks_exact(SLOTS) {
+        let canonical: [DQuat; SLOTS] = std::array::from_fn(|s| pose[s]);
+        arrays.seen.observe(&canonical);
     }
     let header = Header {
         format_version: FORMAT_VERSION,

@@ -6,7 +6,7 @@ use glam::{DQuat, DVec3};
 
 use super::ik::tasks::RootFreedom;
 use super::ik::{IkParams, IkReport};
-use super::limits::SpeedBudget;
+use super::speed::SpeedBudget;
 use super::{Solution, Solver, RADIUS_GROWTH};
 use crate::field::attraction::{blend_into, blended_root, pull, smooth, toward};
 use crate::field::importance::{arm_singularity, importance, ImportanceParams};
@@ -186,15 +186,28 @@ impl Solver {
     /// the iterations run under the hard limit only: meeting the target matters more.
     fn reach(&mut self, budget: &SpeedBudget, reach: Reach) -> IkReport {
         let max_iterations = self.settings.max_iterations;
-        self.fill_travel(budget, reach, false);
-        let report = self.solve_reach(reach, max_iterations);
+        let report = self.solve_limited(budget, reach, false, max_iterations);
         let cm = self.skeleton().cm_per_unit();
         if report.residual <= self.settings.catch_up_cm / cm {
             return report;
         }
-        self.fill_travel(budget, reach, true);
         let rest = max_iterations.saturating_sub(report.iterations).max(1);
-        report.then(self.solve_reach(reach, rest))
+        report.then(self.solve_limited(budget, reach, true, rest))
+    }
+
+    /// One IK solve within the joint limits, each round's travel from where the body is then
+    /// (under the soft speed limits, or the `hard` one).
+    fn solve_limited(
+        &mut self,
+        budget: &SpeedBudget,
+        reach: Reach,
+        hard: bool,
+        iterations: usize,
+    ) -> IkReport {
+        self.solve_within_limits(iterations, |s, n| {
+            s.fill_travel(budget, reach, hard);
+            s.solve_reach(reach, n)
+        })
     }
 
     /// The travel left to each IK joint this step into `scratch.travel`: under the soft limits

@@ -3,6 +3,7 @@
 //! the rest of the body at the neutral pose).
 
 use super::ik::tasks::RootFreedom;
+use super::ik::IkParams;
 use super::{Solution, Solver};
 
 impl Solver {
@@ -28,8 +29,15 @@ impl Solver {
             let mut params = self.ik_params();
             params.max_error_step = arm.error_step();
             let target = self.scratch.local_targets[0];
-            let report = arm.solve(&base, &mut self.rotations, target, &params, &[], |_| 1.0);
             self.single = Some(single);
+            let report = self.solve_within_limits(params.max_iterations, |s, n| {
+                let arm = &s.single.as_ref().expect("put back above").arm;
+                let params = IkParams {
+                    max_iterations: n,
+                    ..params
+                };
+                arm.solve(&base, &mut s.rotations, target, &params, &[], |_| 1.0)
+            });
             return Solution {
                 iterations: report.iterations,
                 ..Default::default()
@@ -41,7 +49,13 @@ impl Solver {
         let joints = std::mem::take(&mut self.dls_joints);
         let unlimited = vec![f64::INFINITY; joints.joints.len()];
         let freedom = RootFreedom::default();
-        let report = self.solve_tasks(&tasks, &targets, &joints, &unlimited, freedom, &params);
+        let report = self.solve_within_limits(params.max_iterations, |s, n| {
+            let params = IkParams {
+                max_iterations: n,
+                ..params
+            };
+            s.solve_tasks(&tasks, &targets, &joints, &unlimited, freedom, &params)
+        });
         self.dls_joints = joints;
         Solution {
             iterations: report.iterations,

@@ -53,7 +53,7 @@ const MIN_CHUNK: usize = 16;
 /// The settings every character of a batch shares: they decide the shared field data
 /// (`effector`, `effectors`, `full_body`) or what a character's solver is built with and keeps
 /// (its chains' weights, its default root on the floor, the lags of its target history).
-pub const SHARED_SETTINGS: [&str; 8] = [
+pub const SHARED_SETTINGS: [&str; 9] = [
     "effector",
     "effectors",
     "effector_weights",
@@ -62,6 +62,7 @@ pub const SHARED_SETTINGS: [&str; 8] = [
     "spine_ik_weight",
     "floor_cm",
     "frame_time_s",
+    "limit_margin_deg",
 ];
 
 /// Many characters on one database, each its own solver, stepped together on a thread pool.

@@ -57,7 +57,14 @@ impl Solver {
         } else {
             Slot::upper_body().collect()
         };
-        Ok(FieldData::new(db, character, &shape, &effectors.slots))
+        let margin = settings.limit_margin_deg.to_radians();
+        Ok(FieldData::new(
+            db,
+            character,
+            &shape,
+            &effectors.slots,
+            margin,
+        ))
     }
 
     /// A solver sharing derived field data with others on the same database, character and

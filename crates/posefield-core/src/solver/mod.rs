@@ -29,10 +29,11 @@ mod construct;
 mod feet;
 pub mod ik;
 mod legs;
-mod limits;
 mod root;
 mod settings;
 mod setup;
+mod speed;
+mod within_limits;
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -148,6 +149,8 @@ struct Scratch {
     tasks: TaskScratch,
     /// The candidates' blend per joint.
     blend: Vec<DQuat>,
+    /// The body joints' root-space rotations (the limits' scratch).
+    model: Vec<DQuat>,
 }
 
 impl Solver {
@@ -257,6 +260,8 @@ impl Solver {
             Method::Dls => self.step_dls(),
             Method::Apf => self.step_apf(solve_root),
         };
+        // Whatever the method did last (the legs' placement, a stored pose), within the limits.
+        self.enforce_limits();
         self.fresh = false;
         self.measure(targets, &mut solution);
         Ok(solution)

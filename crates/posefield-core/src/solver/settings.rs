@@ -105,6 +105,10 @@ define_settings! {
         max_joint_speed_deg_s: f64 = 600.0, "deg/s",
             "apf: the hard limit, even when catching up: no joint the IK moves turns faster (the evaluation protocol's pop speed).";
         frame_time_s: f64 = 1.0 / 30.0, "s", "Seconds between steps (the clip's frame time in evaluations).";
+        limits: bool = true, "",
+            "Every method keeps each body joint's rotation (relative to its parent's) within the range the library shows (learned at build time); false turns the limits off, for comparison.";
+        limit_margin_deg: f64 = 5.0, "deg",
+            "The learned limits are widened by this much beyond what the library shows (its swing cells and twist bins are 5 degrees wide).";
     }
 }
 
@@ -163,6 +167,7 @@ impl Settings for SolverSettings {
             &[
                 ("history_widen", self.history_widen),
                 ("field_smoothing_s", self.field_smoothing_s),
+                ("limit_margin_deg", self.limit_margin_deg),
             ],
             "0 or more",
             |v| v >= 0.0,

@@ -1,0 +1,54 @@
+//! The learned joint limits in a step ([`crate::limits`]): after the IK, the body is projected
+//! into its limits; where that moved an effector off its target, the IK goes on from there under
+//! the limits, and the step's last projection leaves every joint within them whatever the
+//! targets ask.
+
+use super::ik::IkReport;
+use super::Solver;
+
+impl Solver {
+    /// Moves every body joint into its learned limits (when the limits are on); true when one
+    /// moved.
+    pub(super) fn enforce_limits(&mut self) -> bool {
+        if !self.settings.limits {
+            return false;
+        }
+        let skeleton = self.character.body().skeleton();
+        let model = &mut self.scratch.model;
+        // A free foot's hip and knee are placed by its leg's IK on the footing: the contact wins
+        // over the limits there (projecting them would slide the planted foot).
+        let feet = &self.feet;
+        let free = |j: usize| j != 0 && !feet.iter().any(|f| f.chain.joints.contains(&j));
+        self.field
+            .limits
+            .project(skeleton, &mut self.rotations, model, free)
+    }
+
+    /// `solve` (`iterations` at most), then the limits: where the IK's result lies outside
+    /// them, it is projected onto them and the IK goes on one iteration at a time, each projected
+    /// again (a projected descent that slides along the limits), `iterations` more at most.
+    pub(super) fn solve_within_limits(
+        &mut self,
+        iterations: usize,
+        mut solve: impl FnMut(&mut Solver, usize) -> IkReport,
+    ) -> IkReport {
+        let mut report = solve(self, iterations);
+        let mut left = iterations;
+        while left > 0 && self.enforce_limits() {
+            report = report.then(solve(self, 1));
+            left -= 1;
+        }
+        report
+    }
+
+    /// How far (degrees) the worst body joint lies outside its learned limits now (0 inside),
+    /// whether the limits are on or not.
+    pub fn limit_excess_deg(&mut self) -> f64 {
+        let skeleton = self.character.body().skeleton();
+        let model = &mut self.scratch.model;
+        self.field
+            .limits
+            .excess(skeleton, &self.rotations, model)
+            .to_degrees()
+    }
+}
