@@ -40,7 +40,8 @@ def setup(tmp_path_factory) -> dict:
         pytest.skip("../shared/motion/bandai-namco not found")
     folder = tmp_path_factory.mktemp("addon")
     database = folder / "poses.pfdb"
-    posefield.build_database(training_clips()[::100], database, progress=False)
+    # Enough clips that the joint limits they teach leave the arm its range (8 clips do not).
+    posefield.build_database(training_clips()[::20], database, progress=False)
     archive = folder / "posefield_blender.zip"
     written = run_cli("blender-addon", "-o", str(archive))
     assert written.returncode == 0, written.stderr

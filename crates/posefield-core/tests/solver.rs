@@ -111,10 +111,13 @@ fn jacobian_matches_finite_differences() {
 fn tracks_reachable_targets_to_tolerance() {
     let db = arm_db();
     for method in [Method::Apf, Method::Dls] {
+        // The arm clip shows little of an arm's range: the limits it teaches would (rightly)
+        // keep the hand from some of these targets. This test is about the IK's accuracy.
         let mut solver = Solver::new(
             db.clone(),
             SolverSettings {
                 method,
+                limits: false,
                 ..Default::default()
             },
         )

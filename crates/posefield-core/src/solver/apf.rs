@@ -56,6 +56,8 @@ impl Solver {
         let mut report = self.reach(&budget, reach);
         if solve_root && !self.feet.is_empty() {
             report = self.carry_body(&budget, report);
+        } else {
+            self.enforce_limits();
         }
         Solution {
             iterations: report.iterations,
@@ -385,7 +387,32 @@ impl Solver {
             self.stack_tasks();
             self.place_legs(&footings, budget.hard);
         }
+        // The limits last, then the floor: where the projection took a joint below it (a hand far
+        // out at the floor), the body stands that much higher.
+        if self.enforce_limits() {
+            let lift = self.depth_below_floor();
+            if lift > 0.0 {
+                let up = self.skeleton().up().vector();
+                self.root_in_anchor.translation += up * lift;
+                self.place_legs(&footings, budget.hard);
+            }
+        }
         report
+    }
+
+    /// How far the lowest IK joint or effector lies below the floor (0 when none does).
+    fn depth_below_floor(&mut self) -> f64 {
+        self.forward_anchor_space(0);
+        let up = self.skeleton().up().vector();
+        let floor = FLOOR_MARGIN_CM / self.skeleton().cm_per_unit();
+        let frames = &self.scratch.frames;
+        self.apf_joints
+            .task
+            .joints
+            .iter()
+            .chain(&self.effectors.joints)
+            .map(|&j| floor - frames[j].translation.dot(up))
+            .fold(0.0, f64::max)
     }
 
     /// Where an IK joint (an elbow reaching low, far) went below the floor: a task per such joint

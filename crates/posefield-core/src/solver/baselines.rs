@@ -16,6 +16,8 @@ impl Solver {
         for &j in &self.field.moved {
             self.rotations[j] = stored[j].normalize();
         }
+        // Stored poses are inside the limits they taught, to rounding.
+        self.enforce_limits();
         Solution {
             candidates: 1,
             ..Default::default()

@@ -260,8 +260,6 @@ impl Solver {
             Method::Dls => self.step_dls(),
             Method::Apf => self.step_apf(solve_root),
         };
-        // Whatever the method did last (the legs' placement, a stored pose), within the limits.
-        self.enforce_limits();
         self.fresh = false;
         self.measure(targets, &mut solution);
         Ok(solution)

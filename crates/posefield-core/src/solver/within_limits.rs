@@ -15,10 +15,15 @@ impl Solver {
         }
         let skeleton = self.character.body().skeleton();
         let model = &mut self.scratch.model;
-        // A free foot's hip and knee are placed by its leg's IK on the footing: the contact wins
-        // over the limits there (projecting them would slide the planted foot).
+        // A free foot's leg is placed by its own IK on the footing, the sole on the floor: the
+        // contact and the floor win over the limits there (projecting the hip or knee would slide
+        // the planted foot, the ankle or toe tip it into the floor).
         let feet = &self.feet;
-        let free = |j: usize| j != 0 && !feet.iter().any(|f| f.chain.joints.contains(&j));
+        let leg = |j: usize| {
+            feet.iter()
+                .any(|f| f.chain.joints.contains(&j) || f.chain.effector == j || f.toe == Some(j))
+        };
+        let free = |j: usize| j != 0 && !leg(j);
         self.field
             .limits
             .project(skeleton, &mut self.rotations, model, free)
