@@ -215,7 +215,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
             max_clips=args.max_clips,
             seed=args.seed,
             effectors=effectors,
-            full_body=args.full_body,
+            full_body=args.full_body or args.free_root,
+            free_root=args.free_root,
             drag=args.drag,
             reference=args.reference,
             drag_roots=args.drag_roots,
@@ -400,6 +401,11 @@ def _eval(sub) -> None:
         "--full-body",
         action="store_true",
         help="give only the root's floor point and heading: height, tilt, legs solved",
+    )
+    p.add_argument(
+        "--free-root",
+        action="store_true",
+        help="full body, giving nothing of the root after the first frame: heading and floor point solved too",
     )
     p.add_argument("--drag", type=int, metavar="N", help="also N seeded random dragged-target paths (300 frames)")
     p.add_argument(

@@ -35,6 +35,8 @@ KNOT_STEP_CM = 35.0
 #: How far beyond the reach volume the "slightly beyond" stretches go.
 BEYOND_CM = (8.0, 18.0)
 IN_REACH_CM = 5.0
+#: Circling drags (a free root): how far a stretch of the path leaves the body, along the floor.
+STEP_OUT_CM = (20.0, 45.0)
 
 
 def _catmull_rom(knots: np.ndarray, frames: int) -> np.ndarray:
@@ -98,10 +100,20 @@ def root_paths(character, motions: Sequence[Motion], n: int, rng: np.random.Gene
 
 
 def drag_paths(
-    db: PoseDatabase, effectors: Sequence[str], n: int, seed: int, roots: Sequence[Motion] = ()
+    db: PoseDatabase,
+    effectors: Sequence[str],
+    n: int,
+    seed: int,
+    roots: Sequence[Motion] = (),
+    circling: bool = False,
 ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
     """`n` world-space paths (frames, effectors, 3), their in-reach masks (frames,), and the roots
-    they are seen from (frames, 7): the solver's standing root, or stretches of `roots`' clips."""
+    they are seen from (frames, 7): the solver's standing root, or stretches of `roots`' clips.
+    `circling` (a free root): the paths also turn about the character and leave its reach by up
+    to a step (`circle_about`); a frame is in reach where a body turned and moved with them would
+    reach it."""
+    if circling:
+        return _circling_paths(db, effectors, n, seed)
     solver = Solver(db, effectors=list(effectors))
     standing = np.asarray(solver.root, dtype=float)[None]
     volume = to_root_space(standing, np.asarray(solver.reach_volume).transpose(1, 0, 2)).transpose(1, 0, 2)
@@ -114,6 +126,52 @@ def drag_paths(
         masks.append(_gap_to(volume, local) * cm <= IN_REACH_CM)
         paths.append(to_world(root, local))
     return paths, masks, moving
+
+
+def circle_about(
+    local: np.ndarray, up: np.ndarray, rng: np.random.Generator, cm_per_unit: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Root-space targets (frames, effectors, 3) carried about the root: turned about `up` by a
+    smooth angle that goes once around (either way) and wanders, and, over a stretch of about a
+    tenth of the frames, shifted along the floor by up to a step. Returns the carried targets
+    and each frame's shift (cm)."""
+    frames = len(local)
+    knots = max(frames // KNOT_FRAMES, 4) + 1
+    way = rng.choice([-1.0, 1.0])
+    angles = way * np.linspace(0.0, 2 * np.pi, knots) + rng.normal(0, 0.15, knots)
+    angles[0] = 0.0
+    shifts = np.zeros((knots, 3))
+    k = rng.integers(2, knots - 3)
+    out = local[min(k * KNOT_FRAMES, frames - 1)].mean(axis=0)
+    out = out - up * (out @ up)
+    out = out / max(np.linalg.norm(out), 1e-9)
+    shifts[k : k + 2] = out * rng.uniform(*STEP_OUT_CM) / cm_per_unit
+    angle = _catmull_rom(angles, frames)
+    shift = _catmull_rom(shifts, frames)
+    c, s, u = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None], up[None, None]
+    along = local @ up
+    flat = local - along[..., None] * u + shift[:, None]
+    turned = flat * c + np.cross(u, flat) * s + along[..., None] * u
+    return turned, np.linalg.norm(shift, axis=1) * cm_per_unit
+
+
+def _circling_paths(
+    db: PoseDatabase, effectors: Sequence[str], n: int, seed: int
+) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+    solver = Solver(db, effectors=list(effectors))
+    standing = np.asarray(solver.root, dtype=float)[None]
+    volume = to_root_space(standing, np.asarray(solver.reach_volume).transpose(1, 0, 2)).transpose(1, 0, 2)
+    cm = db.skeleton.cm_per_unit
+    up_world = np.eye(3)[{"y": 1, "z": 2}[db.skeleton.up]]
+    up = to_root_space(standing, standing[:, None, :3] + up_world)[0, 0]
+    rng = np.random.default_rng(seed)
+    paths, masks = [], []
+    for _ in range(n):
+        local = random_path(volume, rng, cm)
+        carried, shift_cm = circle_about(local, up, rng, cm)
+        masks.append((_gap_to(volume, local) * cm <= IN_REACH_CM) & (shift_cm < 1.0))
+        paths.append(to_world(np.repeat(standing, len(local), axis=0), carried))
+    return paths, masks, [standing[0]] * n
 
 
 def _gap_to(volume: np.ndarray, path: np.ndarray) -> np.ndarray:
@@ -143,15 +201,20 @@ def evaluate_drag(
     settings: dict[str, dict[str, Any]] | None = None,
     reference: PoseReference | None = None,
     roots: Sequence[Motion] = (),
+    full_body: bool = False,
+    free_root: bool = False,
 ) -> dict[str, Any]:
     """The drag report: per method, effector error in reach and out of reach (cm), pops per
     1,000 frames, rotation speed p99 (degrees per frame), acceleration, solve time and, with a
-    `reference`, naturalness (cm) beside the reference's own floor."""
-    paths, masks, moving = drag_paths(db, effectors, n, seed, roots)
+    `reference`, naturalness (cm) beside the reference's own floor. `full_body` solves the root
+    but for its ground point and heading; `free_root` those too, on paths circling the character
+    (root flips and planted feet's slide added)."""
+    paths, masks, moving = drag_paths(db, effectors, n, seed, roots, circling=free_root)
     mask = np.concatenate(masks)
     methods_out = {}
+    body = {"full_body": full_body or free_root, "free_root": free_root}
     for method in methods:
-        kwargs = {"effectors": list(effectors), "frame_time_s": 1.0 / FPS, **(settings or {}).get(method, {})}
+        kwargs = {"effectors": list(effectors), "frame_time_s": 1.0 / FPS, **body, **(settings or {}).get(method, {})}
         tracks = [
             track_path(db, path, root, method, reference=reference, **kwargs)
             for path, root in zip(paths, moving, strict=True)
@@ -162,7 +225,8 @@ def evaluate_drag(
         "frames": len(mask),
         "fps": FPS,
         "seed": seed,
-        "roots": "clips" if roots else "standing",
+        "roots": "free" if free_root else "clips" if roots else "standing",
+        "full_body": full_body or free_root,
         "out_of_reach_fraction": float(1 - mask.mean()),
         "in_reach_cm": IN_REACH_CM,
         "methods": methods_out,
@@ -185,6 +249,12 @@ def _method_figures(tracks: list[dict[str, np.ndarray]], mask: np.ndarray) -> di
         "pops_per_1000": float(1000 * pops.mean()),
         "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
     }
+    skate = np.concatenate([t["foot_skate_cm"].reshape(-1) for t in tracks])
+    if skate.size:
+        planted = skate[~np.isnan(skate)]
+        figures["foot_skate_cm"] = float(planted.mean()) if planted.size else 0.0
+        figures["foot_skate_max_cm"] = float(planted.max()) if planted.size else 0.0
+        figures["root_flips"] = int(sum(int(t["root_flips"].sum()) for t in tracks))
     if "naturalness_cm" in tracks[0]:
         figures["naturalness_cm"] = float(np.concatenate([t["naturalness_cm"] for t in tracks]).mean())
     return figures

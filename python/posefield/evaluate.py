@@ -104,11 +104,13 @@ def full_body_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
     skate = np.concatenate([t["foot_skate_cm"].reshape(-1) for t in tracks])
     skate = skate[~np.isnan(skate)]
     root = np.concatenate([t["root_error_cm"] for t in tracks])
+    heading = np.concatenate([t["heading_error_deg"] for t in tracks])
     below = np.concatenate([t["below_floor_cm"] for t in tracks])
     return {
         "foot_skate_cm": float(skate.mean()) if len(skate) else 0.0,
         "root_error_cm": float(root.mean()),
         "root_error_max_cm": float(root.max()),
+        "heading_error_deg": stats(heading),
         "root_flips": int(sum(int(t["root_flips"].sum()) for t in tracks)),
         "below_floor_max_cm": float(below.max()),
     }
@@ -164,20 +166,22 @@ def evaluate(
     seed: int = 0,
     effectors: Sequence[str] | None = None,
     full_body: bool = False,
+    free_root: bool = False,
     settings: dict[str, dict[str, Any]] | None = None,
     progress: Callable[[int, int], None] | None = None,
     **overrides: Any,
 ) -> dict[str, Any]:
     """Runs the protocol; returns the JSON-ready report. `effectors` (role names, or joint names
     of the database's default character; the database's first by default) are tracked together;
-    `full_body` gives the solver only the root's point on the floor and heading. `settings` maps a
+    `full_body` gives the solver only the root's point on the floor and heading (`free_root`: on the
+    first frame only, the rest solved). `settings` maps a
     method to solver settings (keyword arguments of `posefield.Solver`); `overrides` (units, up,
     mapping) say how to read the clips' rigs."""
     check_methods(methods)
     db = PoseDatabase.load(Path(database))
     paths = sample_clips(clips, max_clips, seed)
     names = solver_effectors(db, effectors)
-    common = {"effectors": names, "full_body": full_body}
+    common = {"effectors": names, "full_body": full_body or free_root, "free_root": free_root}
     per_method: dict[str, list[dict[str, np.ndarray]]] = {m: [] for m in methods}
     detail = []
     hashes = []
@@ -194,12 +198,14 @@ def evaluate(
         if progress is not None:
             progress(min(at + BATCH, len(paths)), len(paths))
     sources = database_sources(db, [name for name, _ in paths], hashes)
-    return _report(database, db, [name for name, _ in paths], names, full_body, per_method, detail, seed, sources)
+    modes = (full_body or free_root, free_root)
+    return _report(database, db, [name for name, _ in paths], names, modes, per_method, detail, seed, sources)
 
 
-def _report(database, db, paths, names, full_body, per_method, detail, seed, sources) -> dict[str, Any]:
+def _report(database, db, paths, names, modes, per_method, detail, seed, sources) -> dict[str, Any]:
     methods = list(per_method)
     summaries = {m: summarize(per_method[m], names) for m in methods}
+    full_body, free_root = modes
     if full_body:
         for m in methods:
             summaries[m].update(full_body_summary(per_method[m]))
@@ -210,6 +216,7 @@ def _report(database, db, paths, names, full_body, per_method, detail, seed, sou
         "frames": sum(d["frames"] for d in detail),
         "effectors": names,
         "full_body": full_body,
+        "free_root": free_root,
         "methods": summaries,
         "reference": reference_summary(per_method[methods[0]]),
         "clip_files": [str(p) for p in paths],
@@ -250,8 +257,9 @@ def run_eval(
         overrides = {k: options.get(k) for k in ("units", "up", "mapping")}
         poses = reference_of(db, reference, overrides)
         roots = read_clips(drag_roots, overrides) if drag_roots else []
+        body = {"full_body": options.get("full_body", False), "free_root": options.get("free_root", False)}
         report["drag"] = evaluate_drag(
-            db, methods, report["effectors"], drag, seed, options.get("settings"), reference=poses, roots=roots
+            db, methods, report["effectors"], drag, seed, options.get("settings"), reference=poses, roots=roots, **body
         )
         report["drag"]["reference_clips"] = [str(p) for p in reference] if reference else "library"
     return report

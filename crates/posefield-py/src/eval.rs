@@ -87,6 +87,7 @@ fn clip_track_dict(
     d.set_item("reference_accel_deg", f64s(track.reference_accel_deg))?;
     d.set_item("step_us", f64s(track.step_us))?;
     d.set_item("root_error_cm", f64s(track.root_error_cm))?;
+    d.set_item("heading_error_deg", f64s(track.heading_error_deg))?;
     d.set_item("root_flips", bools(track.root_flips))?;
     d.set_item("below_floor_cm", f64s(track.below_floor_cm))?;
     let e = track.effector_error_cm.len() / frames.max(1);
@@ -228,6 +229,12 @@ pub fn track_path<'py>(
     d.set_item("pops", PyArray1::from_vec(py, track.pops))?;
     d.set_item("accel_deg", PyArray1::from_vec(py, track.accel_deg))?;
     d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
+    d.set_item("root_flips", PyArray1::from_vec(py, track.root_flips))?;
+    let feet = track.foot_skate_cm.len() / frames.max(1);
+    d.set_item(
+        "foot_skate_cm",
+        PyArray1::from_vec(py, track.foot_skate_cm).reshape(vec![frames, feet])?,
+    )?;
     if keep_rotations {
         let j = solver.skeleton().len();
         d.set_item("rotations", quats(py, &track.rotations, &[frames, j, 4])?)?;

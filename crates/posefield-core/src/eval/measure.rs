@@ -89,6 +89,13 @@ pub(super) fn measure(
         track
             .root_error_cm
             .push((ours_root.translation - truth[root].translation).length() * cm);
+        let (ours_heading, true_heading) = (
+            solver.character().heading(ours_root.rotation),
+            solver.character().heading(truth[root].rotation),
+        );
+        track
+            .heading_error_deg
+            .push(angle_between(ours_heading, true_heading).to_degrees());
         let below = solved
             .iter()
             .map(|t| (floor - ours_root.point(t.translation).dot(up)) * cm)

@@ -66,6 +66,8 @@ pub struct ClipTrack {
     pub step_us: Vec<f64>,
     /// Distance between the solved and the true root, cm (0 when the root is given).
     pub root_error_cm: Vec<f64>,
+    /// Angle between the solved and the true root's heading, degrees (0 when it is given).
+    pub heading_error_deg: Vec<f64>,
     /// Frames where the solved root turned more than [`ROOT_FLIP_DEG`] and the true one did not.
     pub root_flips: Vec<bool>,
     /// Per frame and foot (left, right): how far our foot slid along the floor since the
@@ -105,7 +107,7 @@ pub fn clip_floor(motion: &Motion) -> f64 {
 
 /// Runs the protocol on `motion` (a clip of the solver's character) for the solver's
 /// effectors. In full-body mode the root's point on the floor (at the solver's `floor_cm`) and
-/// its heading are given; otherwise the whole root.
+/// its heading are given (with `free_root`, on the first frame only); otherwise the whole root.
 pub fn track_clip(solver: &mut Solver, motion: &Motion, label: &str) -> Result<ClipTrack> {
     let character = solver.character().clone();
     if !motion.skeleton().same_rig(character.skeleton()) {
@@ -119,6 +121,8 @@ pub fn track_clip(solver: &mut Solver, motion: &Motion, label: &str) -> Result<C
     let skeleton = motion.skeleton();
     let effectors = solver.effector_joints();
     let full_body = solver.settings().full_body;
+    // A free root is placed where the clip starts (as a user places a character), then solved.
+    let free_root = full_body && solver.settings().free_root;
     let (root, joints) = (skeleton.roles().root, skeleton.len());
     let up = skeleton.up().vector();
     let floor = solver.settings().floor_cm / skeleton.cm_per_unit();
@@ -131,7 +135,9 @@ pub fn track_clip(solver: &mut Solver, motion: &Motion, label: &str) -> Result<C
         for (t, &e) in targets.iter_mut().zip(&effectors) {
             *t = frame[e].translation;
         }
-        let input = if full_body {
+        let input = if free_root && f > 0 {
+            RootInput::Keep
+        } else if full_body {
             let p = frame[root].translation;
             let on_floor = p - up * (p.dot(up) - floor);
             RootInput::Ground(Transform::new(

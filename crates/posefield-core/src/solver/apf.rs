@@ -41,6 +41,9 @@ impl Solver {
         let radius = self.kernel_radius(targets.len());
         self.retrieve(&targets, radius);
         self.weigh(radius);
+        if self.free_anchor {
+            self.follow_anchor();
+        }
         self.attract(&budget, solve_root);
         let reach = match self.single {
             Some(_) => Reach::Single,

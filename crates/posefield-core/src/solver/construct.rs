@@ -124,6 +124,8 @@ impl Solver {
                 .fold(f64::INFINITY, f64::min),
             ground_velocity: DVec3::ZERO,
             last_ground: None,
+            free_anchor: false,
+            turn_sign: 0.0,
             ik_mask: ik.ik_mask.into(),
             error_step: ik.error_step,
             arm_reach,

@@ -103,6 +103,13 @@ impl Foot {
         self.step = None;
     }
 
+    /// Where the foot is planted (its ankle, world), while it is not stepping.
+    pub fn planted_at(&self) -> Option<DVec3> {
+        self.planted
+            .filter(|_| self.step.is_none())
+            .map(|p| p.position)
+    }
+
     /// True while the foot is on its way to a new foothold.
     pub fn stepping(&self) -> bool {
         self.step.is_some()

@@ -59,6 +59,23 @@ pub fn knee_position(hip: DVec3, ankle: DVec3, upper: f64, lower: f64, toward: D
 }
 
 impl Solver {
+    /// Each free foot now (full-body mode): its ankle's world position, and whether it is planted
+    /// (not stepping).
+    pub fn feet_now(&mut self) -> Vec<(DVec3, bool)> {
+        let world_from_root = self.root();
+        let saved = (self.anchor, self.root_in_anchor);
+        (self.anchor, self.root_in_anchor) = (Transform::IDENTITY, world_from_root);
+        self.forward_anchor_space(0);
+        (self.anchor, self.root_in_anchor) = saved;
+        self.feet
+            .iter()
+            .map(|f| {
+                let at = self.scratch.frames[f.chain.effector].translation;
+                (at, f.planted_at().is_some())
+            })
+            .collect()
+    }
+
     /// The free feet's footings this step (anchor space): each foot's controller advanced, steps
     /// started where the body has moved away.
     pub(super) fn footings(&mut self) -> Vec<Footing> {

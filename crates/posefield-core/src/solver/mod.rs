@@ -27,6 +27,7 @@ mod baselines;
 mod batch;
 mod construct;
 mod feet;
+mod free_root;
 pub mod ik;
 mod legs;
 mod limits;
@@ -102,6 +103,10 @@ pub struct Solver {
     /// lands ahead of a walking body.
     ground_velocity: DVec3,
     last_ground: Option<DVec3>,
+    /// Free root: this step solves the anchor (heading and ground point) too.
+    free_anchor: bool,
+    /// Free root: which way the heading last turned (-1, 0, 1), for the half-turn hysteresis.
+    turn_sign: f64,
     /// Joints the apf IK moves (their field pull is slower: the IK moves them too).
     ik_mask: Arc<[bool]>,
     /// How far one IK iteration moves an effector at most (a tenth of the longest reach).
@@ -218,6 +223,7 @@ impl Solver {
         self.feet.iter_mut().for_each(Foot::reset);
         self.ground_velocity = DVec3::ZERO;
         self.last_ground = None;
+        self.turn_sign = 0.0;
         if let Some(pose) = pose {
             let full = self.character.body().full_joints();
             for &j in &self.field.moved {
@@ -247,6 +253,9 @@ impl Solver {
         }
         let solve_root = self.settle_root(root)?;
         self.remember(targets);
+        if self.free_anchor {
+            self.carry_anchor();
+        }
         let anchor_from_world = self.anchor.inverse();
         self.scratch.local_targets.clear();
         self.scratch
@@ -264,6 +273,8 @@ impl Solver {
 
     /// Applies the step's root input; true when the root is to be solved this step.
     fn settle_root(&mut self, root: RootInput) -> Result<bool> {
+        self.free_anchor =
+            matches!(root, RootInput::Keep) && self.settings.free_root && self.settings.full_body;
         match root {
             RootInput::Keep => Ok(self.settings.full_body),
             RootInput::Given(world_from_root) => {

@@ -60,7 +60,9 @@ define_settings! {
         effector_weights: Vec<f64> = Vec::new(), "",
             "Weight of each of effectors (how much meeting its target matters relative to the others); default 1 each.";
         full_body: bool = false, "",
-            "Full-body mode: the root is solved (height and tilt, and heading unless given), pulled by the candidates, and feet that are not effectors stay planted until a step is needed.";
+            "Full-body mode: the root is solved (height and tilt; heading and floor position too with free_root), pulled by the candidates, and feet that are not effectors stay planted until a step is needed.";
+        free_root: bool = false, "",
+            "Full body: a step given no root solves the root's heading and its point on the floor too (toward where the candidates put them, at a body's turning and walking speed), instead of keeping them.";
         root_height_weight: f64 = 0.1, "", "Full body: weight of the root's height in the IK (lets a low reach crouch).";
         root_tilt_weight: f64 = 0.05, "", "Full body: weight of the root's tilt in the IK (lets a far reach lean).";
         root_time_constant_s: f64 = 0.5, "s",
@@ -168,6 +170,9 @@ impl Settings for SolverSettings {
             |v| v >= 0.0,
         )?;
         self.check_effector_weights()?;
+        if self.free_root && !self.full_body {
+            return Err(Error::invalid("setting free_root needs full_body"));
+        }
         if self.max_iterations == 0 || self.max_iterations > 10_000 || self.top_k == 0 {
             return Err(Error::invalid(
                 "settings max_iterations (1..10000) and top_k (>= 1) are out of range",
