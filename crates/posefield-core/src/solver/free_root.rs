@@ -44,6 +44,19 @@ const AMBIGUOUS_DEG: f64 = 35.0;
 const CARRY_FROM: f64 = 0.8;
 /// See [`CARRY_FROM`].
 const CARRY_FULL: f64 = 0.9;
+/// A head moving along the floor faster than this (cm/s) starts to turn the body toward its
+/// way (a walk heads where it goes), fully at `WALK_HEADS_FULL_CM_S`.
+const WALK_HEADS_CM_S: f64 = 30.0;
+/// See [`WALK_HEADS_CM_S`].
+const WALK_HEADS_FULL_CM_S: f64 = 60.0;
+/// Only a way within this of the body's forward turns it (a side step or a step back does
+/// not), degrees.
+const WALK_HEADS_WITHIN_DEG: f64 = 70.0;
+/// Time constant of that turn, seconds.
+const WALK_TURN_S: f64 = 0.2;
+/// The head's velocity along the floor is measured over this long (at most the target history
+/// the solver keeps), seconds.
+const VELOCITY_WINDOW_S: f64 = 0.3;
 /// A turn slower than this (degrees per step) does not change the remembered direction.
 const TURN_MEMORY_DEG: f64 = 0.05;
 
@@ -163,6 +176,39 @@ impl Solver {
             moved *= most / moved.length();
         }
         self.anchor.translation += moved;
+        let back =
+            ((VELOCITY_WINDOW_S / self.settings.frame_time_s).round() as usize).clamp(1, n - 1);
+        let oldest = at(&self.past_targets[n - 1 - back]);
+        let seconds = back as f64 * self.settings.frame_time_s;
+        self.head_where_walking((now - oldest) / seconds, gate);
+    }
+
+    /// Turns the anchor toward `velocity` (world, along the floor) where the body walks that way:
+    /// fast enough, upright (`gate`), about forward.
+    fn head_where_walking(&mut self, velocity: DVec3, gate: f64) {
+        let up = self.skeleton().up().vector();
+        let cm = self.skeleton().cm_per_unit();
+        let flat = velocity - up * velocity.dot(up);
+        let speed = flat.length() * cm;
+        let weight = gate
+            * ((speed - WALK_HEADS_CM_S) / (WALK_HEADS_FULL_CM_S - WALK_HEADS_CM_S))
+                .clamp(0.0, 1.0);
+        if weight <= 0.0 {
+            return;
+        }
+        let body = self.root_in_anchor.rotation * (self.character.frame().conjugate() * DVec3::Z);
+        let forward = self.anchor.rotation * (body - up * body.dot(up));
+        if forward.length() < 1e-9 {
+            return;
+        }
+        let angle = forward.cross(flat).dot(up).atan2(forward.dot(flat));
+        if angle.abs() > WALK_HEADS_WITHIN_DEG.to_radians() {
+            return;
+        }
+        let dt = self.settings.frame_time_s;
+        let turn = angle * weight * (1.0 - (-dt / WALK_TURN_S).exp());
+        self.anchor.rotation =
+            (DQuat::from_axis_angle(up, turn) * self.anchor.rotation).normalize();
     }
 
     /// Where the weighted candidates put the heading frame (see the module's doc), from the
