@@ -41,6 +41,11 @@ def _method_rows(report: dict[str, Any]) -> list[str]:
                 f"(max {m['root_error_max_cm']:.2f}), root flips {m['root_flips']}, lowest joint "
                 f"{m['below_floor_max_cm']:.2f} cm below the floor"
             )
+        if report.get("free_root") and "heading_error_deg" in m:
+            h = m["heading_error_deg"]
+            rows.append(
+                f"{'':8} heading error {h['median']:.2f} median, {h['p95']:.2f} p95, {h['max']:.2f} max (degrees)"
+            )
     r = report["reference"]
     blank = " " * 44
     rows.append(
@@ -81,6 +86,11 @@ def _drag_rows(drag: dict[str, Any]) -> list[str]:
             f"{m['pops_per_1000']:6.2f} {a['median']:5.2f}/{a['p99']:5.1f} {m['step_us']['median']:7.2f}µs"
             + (f" {m['naturalness_cm']:8.3f}" if natural else "")
         )
+        if "root_flips" in m:
+            rows.append(
+                f"{'':8} planted feet slide {m['foot_skate_cm']:.4f} cm a frame (max {m['foot_skate_max_cm']:.4f}), "
+                f"root flips {m['root_flips']}"
+            )
     if natural:
         r = drag["reference"]
         rows.append(f"{'real':8} {'':62} {r['floor_cm']:8.3f}  ({r['poses']:,} reference poses against each other)")
