@@ -299,7 +299,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     db = PoseDatabase.load(args.database)
     viewer = Viewer(
         db, host=args.host, port=args.port, method=args.method, effector=args.effector, character=_character(args),
-        crowd=args.crowd, threads=args.threads,
+        crowd=args.crowd, threads=args.threads, full_body=args.full_body,
     )  # fmt: skip
     print(f"posefield viewer: {viewer.url}  (open it in a browser; Ctrl-C to stop)", flush=True)
     viewer.serve_forever()
@@ -485,6 +485,11 @@ def _view(sub) -> None:
         "--crowd", type=int, metavar="N", help="N characters in a grid, each reaching for its own moving target"
     )
     p.add_argument("--threads", type=int, help="crowd: threads stepping it (default: one per core)")
+    p.add_argument(
+        "--full-body",
+        action="store_true",
+        help="the whole body follows the target: root heading and place solved (a free root), feet stepping",
+    )
     _character_option(p)
     _rig_options(p, "the character")
     p.set_defaults(run=cmd_view)

@@ -17,7 +17,7 @@ use crate::convert::quats;
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::PyMotion;
-use crate::solver::{flat, settings, transform7};
+use crate::solver::{flat, settings, seven, transform7};
 
 /// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`). The clip's
 /// own rig is the character (the database retargeted onto it), its feet's low point the floor.
@@ -238,6 +238,11 @@ pub fn track_path<'py>(
     if keep_rotations {
         let j = solver.skeleton().len();
         d.set_item("rotations", quats(py, &track.rotations, &[frames, j, 4])?)?;
+        let roots: Vec<f64> = track.roots.iter().flat_map(|&t| seven(t)).collect();
+        d.set_item(
+            "roots",
+            PyArray1::from_vec(py, roots).reshape(vec![frames, 7])?,
+        )?;
     }
     Ok(d)
 }

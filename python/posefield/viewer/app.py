@@ -28,7 +28,9 @@ class Viewer:
     """A browser viewer of `db`: each client that connects gets its own session (solver, target,
     path, recording) and its own copy of the character; the ground is shared. With `crowd=N`,
     N characters in a grid instead, each reaching for its own moving target, stepped together
-    by a `SolverBatch` (on `threads` threads) and shared by every client.
+    by a `SolverBatch` (on `threads` threads) and shared by every client. `full_body`: the
+    whole body follows the target (full-body mode with a free root: dragged around or away, the
+    character turns and steps).
 
     >>> viewer = Viewer(PoseDatabase.load("poses.pfdb"), port=0)  # doctest: +SKIP
     >>> print(viewer.url)  # doctest: +SKIP
@@ -50,12 +52,13 @@ class Viewer:
         label: str = "posefield",
         crowd: int | None = None,
         threads: int | None = None,
+        full_body: bool = False,
     ) -> None:
         import viser
 
         self.db = db if isinstance(db, PoseDatabase) else PoseDatabase.load(Path(db))
         # Fail here, not per client (nor with a server started), on bad settings.
-        Session(self.db, method=method, effector=effector, character=character)
+        Session(self.db, method=method, effector=effector, character=character, full_body=full_body)
         chosen = {"method": method, "effector": effector, "character": character, "threads": threads}
         crowd_state = None if crowd is None else Crowd(self.db, crowd, **chosen)
         self.rig = Rig(self.db.skeleton if character is None else character.skeleton)
@@ -68,6 +71,7 @@ class Viewer:
             rate_hz=rate_hz,
             draw_hz=draw_hz,
             attribution=attribution,
+            full_body=full_body,
         )
         self._views: dict[int, ClientView] = {}
         self._lock = threading.Lock()

@@ -49,6 +49,8 @@ class Shown:
     rate_hz: float = 120.0
     draw_hz: float = 60.0
     attribution: str | None = None
+    #: Full body with a free root (the body turns and steps after the target).
+    full_body: bool = False
 
 
 class ClientView:
@@ -63,6 +65,7 @@ class ClientView:
             method=shown.method,
             effector=shown.effector,
             character=shown.character,
+            full_body=shown.full_body,
             rate_hz=shown.rate_hz,
             draw_hz=shown.draw_hz,
             on_frame=self._on_frame,

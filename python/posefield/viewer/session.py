@@ -126,8 +126,11 @@ class Session:
         draw_hz: float = 60.0,
         on_frame: Callable[[Frame], None] | None = None,
         name: str = "session",
+        full_body: bool = False,
     ) -> None:
         self.db = db
+        #: Full body with a free root: the whole body follows the target, turning and stepping.
+        self.full_body = full_body
         self.character = character
         self.name = name
         skeleton = db.skeleton if character is None else character.skeleton
@@ -396,6 +399,7 @@ class Session:
             character=self.character,
             effector=self._effector,
             frame_time_s=1.0 / self.rate_hz,
+            **({"full_body": True, "free_root": True} if self.full_body else {}),
         )
 
     def _swap_solver(self) -> None:

@@ -126,6 +126,10 @@ impl Solver {
             last_ground: None,
             free_anchor: false,
             turn_sign: 0.0,
+            reach_centre: match settings.full_body && settings.free_root {
+                true => super::free_root::reach_centre(&field),
+                false => Vec::new(),
+            },
             ik_mask: ik.ik_mask.into(),
             error_step: ik.error_step,
             arm_reach,

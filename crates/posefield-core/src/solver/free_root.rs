@@ -23,11 +23,17 @@ use glam::{DQuat, DVec3};
 
 use super::root::root_in_ground;
 use super::Solver;
+use crate::field::FieldData;
 use crate::math;
 use crate::pose::Transform;
 
 /// Weight of the root's own ground point in the heading fit, relative to all the effectors'.
 const ROOT_PRIOR: f64 = 0.25;
+/// Weight, in the heading fit, of the effectors' mean stored places (the middle of their reach)
+/// meeting the targets, relative to the candidates': a body turns to face what it reaches for,
+/// rather than reaching behind itself. Divided by the effectors' number squared: several
+/// effectors fix the heading better on their own.
+const FACE_WEIGHT: f64 = 0.15;
 /// Time constant of the heading's pull toward the fit, seconds.
 const HEADING_TIME_S: f64 = 0.12;
 /// Time constant of the ground point's pull toward the fit, seconds.
@@ -139,6 +145,15 @@ pub fn with_hysteresis(turn: f64, last: f64) -> f64 {
     }
 }
 
+/// Each effector's mean position over the stored poses (root space).
+pub fn reach_centre(field: &FieldData) -> Vec<DVec3> {
+    let m = field.effectors.len().max(1);
+    let poses = (field.positions.len() / m).max(1) as f64;
+    (0..field.effectors.len())
+        .map(|e| field.positions.iter().skip(e).step_by(m).sum::<DVec3>() / poses)
+        .collect()
+}
+
 impl Solver {
     /// Carries the anchor along the floor with the head's motion since the last step (the
     /// targets' centroid's without a head effector), as far as the head stays about its standing
@@ -235,7 +250,14 @@ impl Solver {
                 sums.add(flat(stored), flat(target), we);
             }
         }
-        let yaw = sums.rotation(ROOT_PRIOR * sums.weight)?;
+        let mut facing = sums;
+        let standing = self.standing_root();
+        for (e, centre) in self.reach_centre.iter().enumerate() {
+            let we = FACE_WEIGHT / (m * m) as f64 * sums.weight * self.effectors.weights[e] / share;
+            let target = self.scratch.local_targets[e];
+            facing.add(flat(standing.point(*centre)), flat(target), we);
+        }
+        let yaw = facing.rotation(ROOT_PRIOR * sums.weight)?;
         let [sx, sy] = sums.shift(yaw)?;
         Some(AnchorFit {
             yaw,

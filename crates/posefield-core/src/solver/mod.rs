@@ -107,6 +107,9 @@ pub struct Solver {
     free_anchor: bool,
     /// Free root: which way the heading last turned (-1, 0, 1), for the half-turn hysteresis.
     turn_sign: f64,
+    /// Free root: each effector's mean position over the stored poses (root space): where a body
+    /// faces its targets from.
+    reach_centre: Vec<DVec3>,
     /// Joints the apf IK moves (their field pull is slower: the IK moves them too).
     ik_mask: Arc<[bool]>,
     /// How far one IK iteration moves an effector at most (a tenth of the longest reach).
