@@ -104,7 +104,7 @@ impl FloorSums {
     /// fix no rotation.
     pub fn rotation(&self, prior: f64) -> Option<f64> {
         let total = self.weight + prior;
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             return None;
         }
         let (p, a) = (self.from, self.to);
@@ -116,7 +116,7 @@ impl FloorSums {
 
     /// The shift taking the `from` centroid, turned by `yaw`, onto the `to` centroid (2-D).
     pub fn shift(&self, yaw: f64) -> Option<[f64; 2]> {
-        if !(self.weight > 0.0) {
+        if self.weight.is_nan() || self.weight <= 0.0 {
             return None;
         }
         let (p, a) = (
