@@ -17,7 +17,7 @@ use crate::convert::quats;
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::PyMotion;
-use crate::solver::{flat, settings, transform7};
+use crate::solver::{flat, settings, seven, transform7};
 
 /// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`). The clip's
 /// own rig is the character (the database retargeted onto it), its feet's low point the floor.
@@ -92,6 +92,7 @@ fn clip_track_dict(
     )?;
     d.set_item("step_us", f64s(track.step_us))?;
     d.set_item("root_error_cm", f64s(track.root_error_cm))?;
+    d.set_item("heading_error_deg", f64s(track.heading_error_deg))?;
     d.set_item("root_flips", bools(track.root_flips))?;
     d.set_item("below_floor_cm", f64s(track.below_floor_cm))?;
     let e = track.effector_error_cm.len() / frames.max(1);
@@ -237,9 +238,20 @@ pub fn track_path<'py>(
         PyArray1::from_vec(py, track.limit_excess_deg),
     )?;
     d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
+    d.set_item("root_flips", PyArray1::from_vec(py, track.root_flips))?;
+    let feet = track.foot_skate_cm.len() / frames.max(1);
+    d.set_item(
+        "foot_skate_cm",
+        PyArray1::from_vec(py, track.foot_skate_cm).reshape(vec![frames, feet])?,
+    )?;
     if keep_rotations {
         let j = solver.skeleton().len();
         d.set_item("rotations", quats(py, &track.rotations, &[frames, j, 4])?)?;
+        let roots: Vec<f64> = track.roots.iter().flat_map(|&t| seven(t)).collect();
+        d.set_item(
+            "roots",
+            PyArray1::from_vec(py, roots).reshape(vec![frames, 7])?,
+        )?;
     }
     Ok(d)
 }

@@ -131,6 +131,12 @@ impl Solver {
                 .fold(f64::INFINITY, f64::min),
             ground_velocity: DVec3::ZERO,
             last_ground: None,
+            free_anchor: false,
+            turn_sign: 0.0,
+            reach_centre: match settings.full_body && settings.free_root {
+                true => super::free_root::reach_centre(&field),
+                false => Vec::new(),
+            },
             ik_mask: ik.ik_mask.into(),
             error_step: ik.error_step,
             arm_reach,
