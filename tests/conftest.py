@@ -15,6 +15,7 @@ REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data"
 SHARED = REPO.parent / "shared"
 LIBRARY = SHARED / "motion" / "bandai-namco"
+CMU = SHARED / "motion" / "cmu-cc"
 
 
 def library_clips() -> list[Path]:
@@ -33,8 +34,10 @@ def training_clips() -> list[Path]:
 
 
 # CI sets POSEFIELD_REQUIRE_SHARED=1: there a missing library fails the run instead of skipping.
-if os.environ.get("POSEFIELD_REQUIRE_SHARED") == "1" and not LIBRARY.exists():
-    raise RuntimeError(f"POSEFIELD_REQUIRE_SHARED=1 but {LIBRARY} does not exist")
+if os.environ.get("POSEFIELD_REQUIRE_SHARED") == "1":
+    for _library in (LIBRARY, CMU):
+        if not _library.exists():
+            raise RuntimeError(f"POSEFIELD_REQUIRE_SHARED=1 but {_library} does not exist")
 
 needs_library = pytest.mark.skipif(not LIBRARY.exists(), reason="../shared/motion/bandai-namco not found")
 

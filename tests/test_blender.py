@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import DATA, LIBRARY, blender_or_skip, library_clips, training_clips
+from conftest import CMU, DATA, LIBRARY, blender_or_skip, library_clips, run_cli, training_clips
 from posefield.build import build_database
 from posefield.reach import reach, shape_path
 
@@ -42,7 +42,19 @@ def _round_trip(clip: Path, out: Path) -> None:
     np.testing.assert_allclose(back.world_positions(), original.world_positions(), rtol=0, atol=TOLERANCE)
 
 
-# name -> (needs the shared library, writer of the file)
+def _retarget_onto_cmu(out: Path) -> None:
+    """A Bandai-Namco clip retargeted by `posefield retarget` onto the CMU library's Character
+    Creator rig (100 joints, twist and share bones, fingers)."""
+    clip = next(p for p in library_clips() if "wave-right-hand" in p.name)
+    character = CMU / "005_02.bvh"
+    result = run_cli("retarget", str(clip), "--character", str(character), "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    written = posefield.load_motion(out)
+    assert written.skeleton.names == posefield.load_motion(character).skeleton.names
+    assert written.num_frames == posefield.load_motion(clip).num_frames
+
+
+# name -> (needs the shared libraries, writer of the file)
 CASES = {
     # A database of every 100th training clip (8 clips, both datasets): Bandai-Namco rig, cm, Y up,
     # position channels on every joint.
@@ -51,6 +63,8 @@ CASES = {
     "reach-mixamo": (False, lambda out: _reach([DATA / "mixamo_inches.bvh"], out)),
     # A real clip (the library's first, a bow: 128 frames), written back unchanged.
     "clip-library": (True, lambda out: _round_trip(library_clips()[0], out)),
+    # A Bandai-Namco clip on the Character Creator rig (cm, Y up, ZYX rotation order, 100 joints).
+    "retarget-cmu": (True, _retarget_onto_cmu),
     # Z up, metres, XYZ rotation order.
     "clip-zup-metres": (False, lambda out: _round_trip(DATA / "arm_zup_m.bvh", out)),
 }
@@ -63,7 +77,7 @@ def imported(tmp_path_factory) -> dict[str, tuple[Path, dict]]:
     folder = tmp_path_factory.mktemp("blender")
     files: dict[str, Path] = {}
     for name, (needs_library, write) in CASES.items():
-        if needs_library and not LIBRARY.exists():
+        if needs_library and not (LIBRARY.exists() and CMU.exists()):
             continue
         files[name] = folder / f"{name}.bvh"
         write(files[name])
@@ -92,7 +106,7 @@ def _bvhio_positions(path: Path, names: list[str]) -> np.ndarray:
 @pytest.mark.parametrize("name", list(CASES))
 def test_blender_puts_every_joint_where_posefield_does(name, imported):
     if name not in imported:
-        pytest.skip("../shared/motion/bandai-namco not found")
+        pytest.skip("../shared/motion (bandai-namco, cmu-cc) not found")
     path, blender = imported[name]
     motion = posefield.load_motion(path)
     ours = motion.world_positions()

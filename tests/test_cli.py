@@ -12,11 +12,9 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import DATA, REPO, SHARED, library_clips, needs_library, run_cli, training_clips
+from conftest import CMU, DATA, REPO, library_clips, needs_library, run_cli, training_clips
 from posefield.build import build_database
 from posefield.cli import build_parser
-
-CMU = SHARED / "motion" / "cmu-cc"
 
 
 def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:

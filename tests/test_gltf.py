@@ -19,11 +19,10 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import DATA, LIBRARY, REPO, SHARED, blender_or_skip, glb_pack, glb_parts, library_clips, run_cli
+from conftest import CMU, DATA, LIBRARY, REPO, blender_or_skip, glb_pack, glb_parts, library_clips, run_cli
 
 VALIDATOR = REPO / "tools" / "gltf-validator"
 BLENDER_SCRIPT = Path(__file__).with_name("blender_gltf_import.py")
-CMU = SHARED / "motion" / "cmu-cc"
 #: Largest allowed distance between Blender's joints and posefield's, in centimetres.
 BLENDER_TOLERANCE_CM = 0.01
 #: Every .glb the tests of this file write; validated at the end.

@@ -10,12 +10,10 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import SHARED, needs_library, run_cli, training_clips, validation_clips
+from conftest import CMU, needs_library, run_cli, training_clips, validation_clips
 from posefield.build import build_database
 from posefield.drag import drag_paths, to_root_space
 from posefield.evaluate import run_eval
-
-CMU = SHARED / "motion" / "cmu-cc"
 
 
 @pytest.fixture(scope="module")
