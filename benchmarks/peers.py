@@ -119,20 +119,39 @@ def main() -> None:
         report[set_name]["same_iterations_as_pinocchio"] = same_iterations(rows)
     notes = print_notes(kinematics, time.perf_counter() - started)
     report["notes"] = notes
-    if args.json:
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
-        print(f"wrote {args.json}")
+    write_report(args.json, report)
 
 
-def parse_args() -> argparse.Namespace:
+def write_report(path: Path | None, report: dict) -> None:
+    """The report as JSON at `path` (nothing when None)."""
+    if path:
+        path.write_text(json.dumps(report, indent=2) + "\n")
+        print(f"wrote {path}")
+
+
+def show_notes(notes: list[str]) -> list[str]:
+    """Prints `notes` after the tables; returns them for the report."""
+    print()
+    for note in notes:
+        print(f"note: {note}")
+    return notes
+
+
+def argument_parser(repeat_help: str) -> argparse.ArgumentParser:
+    """The options both peer benchmarks take: the database, laps, target sets, seed, report."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--database", type=Path, help="a pose database (default: build one from training_clips())")
-    ap.add_argument("--repeat", type=int, default=10, help="timed laps of each target set, posefield and pinocchio")
-    ap.add_argument("--ikpy-solves", type=int, default=None, help="ikpy solves per set (default: all targets)")
+    ap.add_argument("--repeat", type=int, default=10, help=repeat_help)
     ap.add_argument("--path-points", type=int, default=300)
     ap.add_argument("--cold-targets", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="write every number here")
+    return ap
+
+
+def parse_args() -> argparse.Namespace:
+    ap = argument_parser("timed laps of each target set, posefield and pinocchio")
+    ap.add_argument("--ikpy-solves", type=int, default=None, help="ikpy solves per set (default: all targets)")
     return ap.parse_args()
 
 
@@ -370,10 +389,7 @@ def print_notes(kinematics: dict, elapsed_s: float) -> list[str]:
         f"{internal['effector_position_vs_pose_fk_cm']:.1e} cm; both are far below the 0.005 cm tolerance",
         f"total run {elapsed_s:.1f} s",
     ]
-    print()
-    for note in notes:
-        print(f"note: {note}")
-    return notes
+    return show_notes(notes)
 
 
 if __name__ == "__main__":

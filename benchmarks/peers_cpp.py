@@ -53,9 +53,12 @@ from peers import (
     MAX_ITERATIONS,
     REACHED_CM,
     TOLERANCE_CM,
+    argument_parser,
     build_default_database,
     figure_eight,
     random_targets,
+    show_notes,
+    write_report,
 )
 from peers_chain import (
     Arm,
@@ -128,21 +131,14 @@ def main() -> None:
         report[set_name]["agreement"] = agreement
     fresh_us = fresh_solver_overhead_us(db, root, solvers["dls"])
     report["notes"] = print_notes(first, fresh_us, time.perf_counter() - started, load)
-    if args.json:
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
-        print(f"wrote {args.json}")
+    write_report(args.json, report)
 
 
 def parse_args() -> argparse.Namespace:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--database", type=Path, help="a pose database (default: build one from training_clips())")
-    ap.add_argument("--repeat", type=int, default=10, help="timed laps of each target set, in all")
+    ap = argument_parser("timed laps of each target set, in all")
+    ap.description = __doc__.splitlines()[0]
     ap.add_argument("--rounds", type=int, default=5, help="turns of C++ then posefield the laps are split into")
-    ap.add_argument("--path-points", type=int, default=300)
-    ap.add_argument("--cold-targets", type=int, default=200)
-    ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--build-dir", type=Path, default=SOURCE / "build", help="cmake's build tree")
-    ap.add_argument("--json", type=Path, help="write every number here")
     args = ap.parse_args()
     if args.rounds < 1 or args.repeat % args.rounds:
         ap.error(f"--repeat ({args.repeat}) must be a positive multiple of --rounds ({args.rounds})")
@@ -437,10 +433,7 @@ def print_notes(cpp: dict, fresh_us: float, elapsed_s: float, load_start: float)
         f"{os.getloadavg()[0]:.2f} at the end ({os.cpu_count()} CPUs): other work beyond the benchmark's own "
         "process skews every figure",
     ]
-    print()
-    for note in notes:
-        print(f"note: {note}")
-    return notes
+    return show_notes(notes)
 
 
 if __name__ == "__main__":

@@ -29,16 +29,9 @@ from splits import training_clips
 import posefield
 from posefield.build import build_database
 from posefield.viewer import Viewer
+from posefield.viewer.wire import CHROMIUM_FLAGS
 
 TARGET_STEPS_PER_S = 60.0
-CHROMIUM_FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--no-first-run",
-    "--disable-sync",
-]
 WIRE_CLIENTS = """
 import json, sys, time
 from posefield.viewer.wire import WireClient

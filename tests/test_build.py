@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -34,6 +35,14 @@ Frame Time: 0.033333
 """
 
 
+def copied(clips: list[Path], folder: Path) -> Path:
+    """`folder`, made, holding a copy of each of `clips`."""
+    folder.mkdir()
+    for p in clips:
+        shutil.copy(p, folder / p.name)
+    return folder
+
+
 @pytest.fixture(scope="module")
 def subset():
     """Every 12th training clip: about 60 clips of both datasets."""
@@ -54,9 +63,7 @@ def test_builds_are_byte_identical_whatever_the_order(subset, subset_db, tmp_pat
     assert again.read_bytes() == subset_db.read_bytes()
     # Copies of the clips under other names and another folder: the same poses and hashes.
     other = tmp_path / "elsewhere"
-    other.mkdir()
-    for p in subset:
-        shutil.copy(p, other / p.name)
+    copied(subset, other)
     moved = tmp_path / "moved.pfdb"
     build_database([other], moved, progress=False)
     a, b = posefield.PoseDatabase.load(subset_db), posefield.PoseDatabase.load(moved)
@@ -114,10 +121,7 @@ def test_cli_summary_json_info_and_plot(subset, tmp_path):
 
 @needs_library
 def test_clips_of_several_rigs_build_into_one_database(tmp_path):
-    library = tmp_path / "mixed"
-    library.mkdir()
-    for p in library_clips()[:3]:
-        shutil.copy(p, library / p.name)
+    library = copied(library_clips()[:3], tmp_path / "mixed")
     shutil.copy(DATA / "mixamo_inches.bvh", library / "other_rig.bvh")
     result = run_cli("build", str(library), "-o", str(tmp_path / "x.pfdb"), "--json")
     assert result.returncode == 0, result.stderr
@@ -131,10 +135,7 @@ def test_clips_of_several_rigs_build_into_one_database(tmp_path):
 
 @needs_library
 def test_unreadable_clip_is_an_error_or_skipped(tmp_path):
-    library = tmp_path / "lib"
-    library.mkdir()
-    for p in library_clips()[:2]:
-        shutil.copy(p, library / p.name)
+    library = copied(library_clips()[:2], tmp_path / "lib")
     text = library_clips()[2].read_text()
     (library / "broken.bvh").write_text(text[: len(text) // 2])
     result = run_cli("build", str(library), "-o", str(tmp_path / "x.pfdb"))

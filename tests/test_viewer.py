@@ -19,16 +19,9 @@ import posefield
 from conftest import SHARED, library_clips, needs_library, run_cli
 from posefield.build import build_database
 from posefield.viewer import InvalidMessage, Session, Viewer, as_choice, as_number, as_position, as_vector3
+from posefield.viewer.wire import CHROMIUM_FLAGS
 
 REQUIRE_BROWSER = os.environ.get("POSEFIELD_REQUIRE_BROWSER") == "1"
-CHROMIUM_FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--no-first-run",
-    "--disable-sync",
-]
 #: Values a browser (or anything speaking its protocol) might send instead of a number.
 NOT_NUMBERS = [float("nan"), float("inf"), -float("inf"), "1.0", None, True, [1.0], {"x": 1}, b"1", object()]
 #: ... instead of a point.

@@ -19,6 +19,17 @@ import viser
 from viser import _messages
 from websockets.sync.client import connect
 
+#: What Debian's chromium needs to run headless here, driven by Playwright (tests and benchmarks
+#: of the viewer in a real browser; see ../shared/docs/real-clients.md).
+CHROMIUM_FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+    "--disable-sync",
+]
+
 
 class WireClient:
     """One websocket client; counts the messages and bytes it received."""
