@@ -12,8 +12,6 @@ import posefield
 from conftest import library_clips, needs_library, validation_clips
 from posefield.build import build_database
 
-pytestmark = needs_library
-
 
 @pytest.fixture(scope="module")
 def db(tmp_path_factory) -> posefield.PoseDatabase:
@@ -47,6 +45,7 @@ def lone_solvers(db, count, **kwargs) -> list[posefield.Solver]:
     return [posefield.Solver(db, **kwargs) for _ in range(count)]
 
 
+@needs_library
 @pytest.mark.parametrize(
     ("kwargs", "effectors", "with_roots"),
     [
@@ -77,6 +76,7 @@ def test_a_batch_steps_each_character_as_a_lone_solver(db, clips, kwargs, effect
     assert len({batch.rotations[k].tobytes() for k in range(count)}) == count
 
 
+@needs_library
 def test_threads_do_not_change_a_step(db, clips):
     targets, roots = paths(clips, 40, db, 1)
     batches = [posefield.SolverBatch(db, 40, threads=t) for t in (1, 2, 3)] + [posefield.SolverBatch(db, 40)]
@@ -88,6 +88,7 @@ def test_threads_do_not_change_a_step(db, clips):
         assert np.array_equal(b.rotations, batches[0].rotations)
 
 
+@needs_library
 def test_reset_one_or_all(db, clips):
     targets, _ = paths(clips, 4, db, 1)
     batch = posefield.SolverBatch(db, 4)
@@ -101,6 +102,7 @@ def test_reset_one_or_all(db, clips):
     assert np.array_equal(batch.rotations, neutral)
 
 
+@needs_library
 def test_settings_per_character(db, clips):
     batch = posefield.SolverBatch(db, 3, effectors=["right_hand"], radius_cm=10.0)
     batch.set_settings(1, method="dls", max_iterations=5)
@@ -137,6 +139,7 @@ def changed(name: str) -> dict:
     return {name: values[name]}
 
 
+@needs_library
 def test_bad_input_names_the_expected_shape_and_moves_nobody(db):
     batch = posefield.SolverBatch(db, 3, effectors=["right_hand", "left_hand"])
     before = batch.rotations.copy()
@@ -172,6 +175,7 @@ def test_bad_input_names_the_expected_shape_and_moves_nobody(db):
         batch.positions("nowhere")
 
 
+@needs_library
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
     count=st.integers(1, 12),
