@@ -144,19 +144,7 @@ fn parse_number(tok: &[u8]) -> std::result::Result<f64, String> {
 
 /// Parses a whole BVH file.
 pub(crate) fn parse(data: &[u8], file: &str) -> Result<RawBvh> {
-    let mut cur = Cursor {
-        data,
-        pos: 0,
-        line: 1,
-        file,
-    };
-    if data.iter().all(u8::is_ascii_whitespace) {
-        return Err(cur.error("the file is empty; expected 'HIERARCHY'"));
-    }
-    if data.starts_with(&[0xEF, 0xBB, 0xBF]) {
-        cur.pos = 3;
-    }
-    cur.expect("HIERARCHY")?;
+    let mut cur = Cursor::at_hierarchy(data, file)?;
     let hierarchy = parse_hierarchy(&mut cur)?;
     let (frames, frame_time, frames_line) = parse_motion_header(&mut cur)?;
     let channels: usize = hierarchy.channels.iter().map(Vec::len).sum();
@@ -173,27 +161,40 @@ pub(crate) fn parse(data: &[u8], file: &str) -> Result<RawBvh> {
 
 /// Parses only the HIERARCHY section (up to and including the `MOTION` keyword).
 pub(crate) fn parse_header(data: &[u8], file: &str) -> Result<Hierarchy> {
-    let mut cur = Cursor {
-        data,
-        pos: 0,
-        line: 1,
-        file,
-    };
-    if data.iter().all(u8::is_ascii_whitespace) {
-        return Err(cur.error("the file is empty; expected 'HIERARCHY'"));
+    parse_hierarchy(&mut Cursor::at_hierarchy(data, file)?)
+}
+
+impl<'a> Cursor<'a> {
+    /// A cursor past the `HIERARCHY` keyword of `data` (and a UTF-8 byte order mark before it).
+    fn at_hierarchy(data: &'a [u8], file: &'a str) -> Result<Cursor<'a>> {
+        let mut cur = Cursor {
+            data,
+            pos: 0,
+            line: 1,
+            file,
+        };
+        if data.iter().all(u8::is_ascii_whitespace) {
+            return Err(cur.error("the file is empty; expected 'HIERARCHY'"));
+        }
+        if data.starts_with(&[0xEF, 0xBB, 0xBF]) {
+            cur.pos = 3;
+        }
+        cur.expect("HIERARCHY")?;
+        Ok(cur)
     }
-    if data.starts_with(&[0xEF, 0xBB, 0xBF]) {
-        cur.pos = 3;
-    }
-    cur.expect("HIERARCHY")?;
-    parse_hierarchy(&mut cur)
+}
+
+/// The HIERARCHY section read so far: the joints, the ones still open, and what each has had.
+#[derive(Default)]
+struct HierarchyReader {
+    h: Hierarchy,
+    stack: Vec<usize>,
+    has_offset: Vec<bool>,
+    has_channels: Vec<bool>,
 }
 
 fn parse_hierarchy(cur: &mut Cursor) -> Result<Hierarchy> {
-    let mut h = Hierarchy::default();
-    let mut stack: Vec<usize> = Vec::new();
-    let mut has_offset: Vec<bool> = Vec::new();
-    let mut has_channels: Vec<bool> = Vec::new();
+    let mut r = HierarchyReader::default();
     loop {
         let line = {
             cur.skip_space();
@@ -203,98 +204,27 @@ fn parse_hierarchy(cur: &mut Cursor) -> Result<Hierarchy> {
             cur.error("file ends inside the HIERARCHY section; expected 'MOTION'")
         })?;
         match tok.to_ascii_uppercase().as_slice() {
-            b"ROOT" | b"JOINT" => {
-                let is_root = tok.eq_ignore_ascii_case(b"ROOT");
-                if is_root != stack.is_empty() {
-                    let msg = if is_root {
-                        "ROOT inside another joint; expected 'JOINT'"
-                    } else {
-                        "JOINT outside any ROOT; expected 'ROOT'"
-                    };
-                    return Err(cur.error_at(line, msg));
-                }
-                let mut name = cur.rest_of_line();
-                let brace_on_line = name.ends_with(b"{");
-                if brace_on_line {
-                    name = trim(&name[..name.len() - 1]);
-                }
-                if name.is_empty() {
-                    return Err(cur.error_at(line, "joint without a name"));
-                }
-                // Written back as `ROOT a{` (brace on the next line), `a{` would read as `a`.
-                if name.ends_with(b"{") {
-                    return Err(
-                        cur.error_at(line, format!("joint name '{}' ends with '{{'", show(name)))
-                    );
-                }
-                let name = String::from_utf8_lossy(name).into_owned();
-                if h.names.contains(&name) {
-                    return Err(cur.error_at(line, format!("duplicate joint name '{name}'")));
-                }
-                if !brace_on_line {
-                    cur.expect("{")?;
-                }
-                h.names.push(name);
-                h.parents.push(stack.last().copied());
-                h.offsets.push(DVec3::ZERO);
-                h.channels.push(Vec::new());
-                h.end_sites.push(None);
-                has_offset.push(false);
-                has_channels.push(false);
-                stack.push(h.names.len() - 1);
-            }
+            b"ROOT" | b"JOINT" => r.open_joint(cur, line, tok.eq_ignore_ascii_case(b"ROOT"))?,
             b"OFFSET" => {
-                let &j = stack
-                    .last()
-                    .ok_or_else(|| cur.error_at(line, "OFFSET outside any joint"))?;
-                h.offsets[j] = cur.vector("OFFSET values")?;
-                has_offset[j] = true;
+                let j = r.current(cur, line, "OFFSET")?;
+                r.h.offsets[j] = cur.vector("OFFSET values")?;
+                r.has_offset[j] = true;
             }
             b"CHANNELS" => {
-                let &j = stack
-                    .last()
-                    .ok_or_else(|| cur.error_at(line, "CHANNELS outside any joint"))?;
-                h.channels[j] = parse_channels(cur, line)?;
-                has_channels[j] = true;
+                let j = r.current(cur, line, "CHANNELS")?;
+                r.h.channels[j] = parse_channels(cur, line)?;
+                r.has_channels[j] = true;
             }
             b"END" => {
-                let &j = stack
-                    .last()
-                    .ok_or_else(|| cur.error_at(line, "End Site outside any joint"))?;
+                let j = r.current(cur, line, "End Site")?;
                 cur.expect("Site")?;
                 cur.expect("{")?;
                 cur.expect("OFFSET")?;
-                h.end_sites[j] = Some(cur.vector("End Site OFFSET values")?);
+                r.h.end_sites[j] = Some(cur.vector("End Site OFFSET values")?);
                 cur.expect("}")?;
             }
-            b"}" => {
-                let j = stack
-                    .pop()
-                    .ok_or_else(|| cur.error_at(line, "'}' without a matching '{'"))?;
-                if !has_offset[j] {
-                    return Err(cur.error_at(line, format!("joint '{}' has no OFFSET", h.names[j])));
-                }
-                if !has_channels[j] {
-                    return Err(
-                        cur.error_at(line, format!("joint '{}' has no CHANNELS", h.names[j]))
-                    );
-                }
-            }
-            b"MOTION" => {
-                if let Some(&j) = stack.last() {
-                    return Err(cur.error_at(
-                        line,
-                        format!(
-                            "MOTION while joint '{}' is still open; expected '}}'",
-                            h.names[j]
-                        ),
-                    ));
-                }
-                if h.names.is_empty() {
-                    return Err(cur.error_at(line, "the hierarchy has no joints; expected 'ROOT'"));
-                }
-                return Ok(h);
-            }
+            b"}" => r.close_joint(cur, line)?,
+            b"MOTION" => return r.finish(cur, line),
             _ => {
                 return Err(cur.error_at(
                     line,
@@ -305,6 +235,90 @@ fn parse_hierarchy(cur: &mut Cursor) -> Result<Hierarchy> {
                 ))
             }
         }
+    }
+}
+
+impl HierarchyReader {
+    /// The innermost open joint, for a `what` line.
+    fn current(&self, cur: &Cursor, line: usize, what: &str) -> Result<usize> {
+        self.stack
+            .last()
+            .copied()
+            .ok_or_else(|| cur.error_at(line, format!("{what} outside any joint")))
+    }
+
+    /// A `ROOT name {` or `JOINT name {` line, past its keyword.
+    fn open_joint(&mut self, cur: &mut Cursor, line: usize, is_root: bool) -> Result<()> {
+        if is_root != self.stack.is_empty() {
+            let msg = if is_root {
+                "ROOT inside another joint; expected 'JOINT'"
+            } else {
+                "JOINT outside any ROOT; expected 'ROOT'"
+            };
+            return Err(cur.error_at(line, msg));
+        }
+        let mut name = cur.rest_of_line();
+        let brace_on_line = name.ends_with(b"{");
+        if brace_on_line {
+            name = trim(&name[..name.len() - 1]);
+        }
+        if name.is_empty() {
+            return Err(cur.error_at(line, "joint without a name"));
+        }
+        // Written back as `ROOT a{` (brace on the next line), `a{` would read as `a`.
+        if name.ends_with(b"{") {
+            return Err(cur.error_at(line, format!("joint name '{}' ends with '{{'", show(name))));
+        }
+        let name = String::from_utf8_lossy(name).into_owned();
+        if self.h.names.contains(&name) {
+            return Err(cur.error_at(line, format!("duplicate joint name '{name}'")));
+        }
+        if !brace_on_line {
+            cur.expect("{")?;
+        }
+        let h = &mut self.h;
+        h.names.push(name);
+        h.parents.push(self.stack.last().copied());
+        h.offsets.push(DVec3::ZERO);
+        h.channels.push(Vec::new());
+        h.end_sites.push(None);
+        self.has_offset.push(false);
+        self.has_channels.push(false);
+        self.stack.push(h.names.len() - 1);
+        Ok(())
+    }
+
+    /// A joint's closing `}`.
+    fn close_joint(&mut self, cur: &Cursor, line: usize) -> Result<()> {
+        let j = self
+            .stack
+            .pop()
+            .ok_or_else(|| cur.error_at(line, "'}' without a matching '{'"))?;
+        let names = &self.h.names;
+        if !self.has_offset[j] {
+            return Err(cur.error_at(line, format!("joint '{}' has no OFFSET", names[j])));
+        }
+        if !self.has_channels[j] {
+            return Err(cur.error_at(line, format!("joint '{}' has no CHANNELS", names[j])));
+        }
+        Ok(())
+    }
+
+    /// The `MOTION` keyword: every joint must be closed.
+    fn finish(self, cur: &Cursor, line: usize) -> Result<Hierarchy> {
+        if let Some(&j) = self.stack.last() {
+            return Err(cur.error_at(
+                line,
+                format!(
+                    "MOTION while joint '{}' is still open; expected '}}'",
+                    self.h.names[j]
+                ),
+            ));
+        }
+        if self.h.names.is_empty() {
+            return Err(cur.error_at(line, "the hierarchy has no joints; expected 'ROOT'"));
+        }
+        Ok(self.h)
     }
 }
 
