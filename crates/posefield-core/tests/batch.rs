@@ -15,10 +15,7 @@ use posefield_core::PoseDatabase;
 
 /// Every `every`-th clip of the shared library with `effectors` (None without ../shared).
 fn library_db(every: usize, effectors: &[&str]) -> Option<Arc<PoseDatabase>> {
-    let Some(clips) = common::library_clips() else {
-        eprintln!("../shared not found; skipped");
-        return None;
-    };
+    let clips = common::library_clips()?;
     let clips: Vec<_> = clips.into_iter().step_by(every).collect();
     let settings = BuildSettings {
         effectors: effectors.iter().map(|e| e.to_string()).collect(),

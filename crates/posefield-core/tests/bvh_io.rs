@@ -1,5 +1,8 @@
 //! BVH reading and writing: round trips, and one clear error per kind of bad input.
 
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use glam::{DQuat, DVec3};
 use posefield_core::io::bvh;
 use posefield_core::math::angle_between;
@@ -10,16 +13,8 @@ fn data(name: &str) -> String {
     format!("{}/../../tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
-fn shared_clip(name: &str) -> Option<String> {
-    let path = format!(
-        "{}/../../../shared/motion/bandai-namco/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let exists = std::path::Path::new(&path).exists();
-    if !exists && std::env::var("POSEFIELD_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!("POSEFIELD_REQUIRE_SHARED=1 but {path} does not exist");
-    }
-    exists.then_some(path)
+fn shared_clip(name: &str) -> Option<std::path::PathBuf> {
+    common::shared_motion(&format!("bandai-namco/{name}"))
 }
 
 /// Write then read gives the same motion: offsets and translations exactly, rotations to 1e-4°.
@@ -62,7 +57,6 @@ fn synthetic_files_round_trip() {
 #[test]
 fn real_clip_round_trips() {
     let Some(path) = shared_clip("dataset-1/dataset-1_dance-short_normal_001.bvh") else {
-        eprintln!("../shared not found; skipped");
         return;
     };
     let m = bvh::read(path, &Default::default()).unwrap();
@@ -207,9 +201,8 @@ fn huge_declared_counts_do_not_allocate_up_front() {
     assert!(message.contains("file ends after 2 frames"), "{message}");
 }
 
-#[test]
-fn deep_hierarchies_do_not_overflow() {
-    let depth = 250;
+/// A BVH text of one frame of a chain of `depth` joints, each 1 unit above its parent.
+fn chain_of_joints(depth: usize) -> String {
     let mut text = String::from(
         "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n",
     );
@@ -223,6 +216,13 @@ fn deep_hierarchies_do_not_overflow() {
         "MOTION\nFrames: 1\nFrame Time: 0.1\n{}\n",
         vec!["0"; 3 * depth].join(" ")
     ));
+    text
+}
+
+#[test]
+fn deep_hierarchies_do_not_overflow() {
+    let depth = 250;
+    let text = chain_of_joints(depth);
     let m = bvh::parse(text.as_bytes(), "deep.bvh", &Default::default()).unwrap();
     let p = m.positions(posefield_core::Space::World);
     assert!((p[depth - 1] - DVec3::new(0.0, (depth - 1) as f64, 0.0)).length() < 1e-9);
@@ -232,19 +232,7 @@ fn deep_hierarchies_do_not_overflow() {
 #[test]
 fn a_thousand_deep_hierarchy_is_refused_clearly() {
     let depth = 1000;
-    let mut text = String::from(
-        "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n",
-    );
-    for i in 1..depth {
-        text.push_str(&format!(
-            "JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
-        ));
-    }
-    text.push_str(&"}\n".repeat(depth));
-    text.push_str(&format!(
-        "MOTION\nFrames: 1\nFrame Time: 0.1\n{}\n",
-        vec!["0"; 3 * depth].join(" ")
-    ));
+    let text = chain_of_joints(depth);
     let err = bvh::parse(text.as_bytes(), "deep.bvh", &Default::default())
         .unwrap_err()
         .to_string();

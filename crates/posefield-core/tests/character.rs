@@ -1,6 +1,9 @@
 //! The character frame, canonical orientations and retargeting: round trips, bone directions
 //! carried across rigs, random rigs.
 
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use glam::{DQuat, DVec3};
 use posefield_core::character::{Character, Slot};
 use posefield_core::hierarchy::{Channel, Hierarchy};
@@ -17,15 +20,7 @@ fn data(name: &str) -> Motion {
 }
 
 fn shared(path: &str) -> Option<Motion> {
-    let full = format!(
-        "{}/../../../shared/motion/{path}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let exists = std::path::Path::new(&full).exists();
-    if !exists && std::env::var("POSEFIELD_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!("POSEFIELD_REQUIRE_SHARED=1 but {full} does not exist");
-    }
-    exists.then(|| bvh::read(&full, &Default::default()).unwrap())
+    common::shared_motion(path).map(|full| bvh::read(full, &Default::default()).unwrap())
 }
 
 /// Root-space positions of every joint of `character`'s rig for local rotations `local`.

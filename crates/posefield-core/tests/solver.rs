@@ -15,6 +15,15 @@ fn data(name: &str) -> String {
     format!("{}/../../tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A solver of `method` on `db`, default settings otherwise.
+fn solver_of(db: &Arc<PoseDatabase>, method: Method) -> Solver {
+    let settings = SolverSettings {
+        method,
+        ..Default::default()
+    };
+    Solver::new(db.clone(), settings).unwrap()
+}
+
 /// A database from BVH text: its frames plus copies with the right arm swung about, so that a
 /// few cells around the hand hold poses.
 fn db_from(text: &str) -> Arc<PoseDatabase> {
@@ -111,14 +120,7 @@ fn jacobian_matches_finite_differences() {
 fn tracks_reachable_targets_to_tolerance() {
     let db = arm_db();
     for method in [Method::Apf, Method::Dls] {
-        let mut solver = Solver::new(
-            db.clone(),
-            SolverSettings {
-                method,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let mut solver = solver_of(&db, method);
         let start = solver.effector_position();
         for f in 0..120 {
             let t = f as f64 / 30.0;
@@ -239,14 +241,7 @@ fn a_million_random_steps_stay_valid() {
     let mut rng = 12345u64;
     let per_method = steps / 3;
     for method in [Method::Apf, Method::Dls, Method::Nearest] {
-        let mut solver = Solver::new(
-            db.clone(),
-            SolverSettings {
-                method,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let mut solver = solver_of(&db, method);
         let home = solver.root().translation;
         let mut target = home;
         for i in 0..per_method {

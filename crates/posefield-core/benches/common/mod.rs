@@ -1,5 +1,7 @@
-//! What the benches (and the tests that need the shared library) share: pose databases of the
-//! shared library.
+//! What the benches (and the tests that need the shared library) share: paths into `../shared`
+//! and pose databases of the shared library.
+
+#![allow(dead_code)]
 
 use std::path::PathBuf;
 
@@ -8,7 +10,6 @@ use posefield_core::offline::{BuildSettings, Builder};
 use posefield_core::PoseDatabase;
 
 /// The training split (everything but dataset-2 clip ids 009 and 010), default settings.
-#[allow(dead_code)]
 pub fn training_database() -> PoseDatabase {
     database(false, BuildSettings::default())
 }
@@ -26,13 +27,30 @@ pub fn database(whole_library: bool, settings: BuildSettings) -> PoseDatabase {
     build(&clips, settings)
 }
 
+/// `../shared/motion/PATH` where it exists. Where it does not, None (the test or bench skips),
+/// except under `POSEFIELD_REQUIRE_SHARED=1` (CI), where a missing library fails the run.
+pub fn shared_motion(path: &str) -> Option<PathBuf> {
+    let full = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/motion"
+    ))
+    .join(path);
+    if full.exists() {
+        return Some(full);
+    }
+    if std::env::var("POSEFIELD_REQUIRE_SHARED").as_deref() == Ok("1") {
+        panic!(
+            "POSEFIELD_REQUIRE_SHARED=1 but {} does not exist",
+            full.display()
+        );
+    }
+    eprintln!("{} not found; skipped", full.display());
+    None
+}
+
 /// Every clip of the shared library (None where ../shared/motion/bandai-namco is missing).
 pub fn library_clips() -> Option<Vec<ClipFile>> {
-    let library = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/motion/bandai-namco"
-    ));
-    library.exists().then(|| find_clips(&[library]).unwrap())
+    shared_motion("bandai-namco").map(|library| find_clips(&[library]).unwrap())
 }
 
 /// The database of `clips`, built with `settings`.
