@@ -754,36 +754,41 @@ mod tests {
 
     #[test]
     fn conventions_map_to_the_same_roles() {
-        let forearm = (
-            Some(Kind::Limb(LimbPart::Forearm)),
-            Some(Side::Right),
-            false,
-        );
-        for name in [
-            "LowerArm_R",
-            "RightForeArm",
-            "mixamorig:RightForeArm",
-            "lowerarm_r",
-            "CC_Base_R_Forearm",
-            "Bip01 R Forearm",
-            "forearm.R",
-        ] {
-            assert_eq!(kind_of(name), forearm, "{name}");
-        }
-        let upper = (
-            Some(Kind::Limb(LimbPart::UpperArm)),
-            Some(Side::Left),
-            false,
-        );
-        for name in [
-            "UpperArm_L",
-            "LeftArm",
-            "mixamorig:LeftArm",
-            "upperarm_l",
-            "CC_Base_L_Upperarm",
-            "lhumerus",
-        ] {
-            assert_eq!(kind_of(name), upper, "{name}");
+        let cases = [
+            (
+                LimbPart::Forearm,
+                Side::Right,
+                &[
+                    "LowerArm_R",
+                    "RightForeArm",
+                    "mixamorig:RightForeArm",
+                    "lowerarm_r",
+                    "CC_Base_R_Forearm",
+                    "Bip01 R Forearm",
+                    "forearm.R",
+                ][..],
+            ),
+            (
+                LimbPart::UpperArm,
+                Side::Left,
+                &[
+                    "UpperArm_L",
+                    "LeftArm",
+                    "mixamorig:LeftArm",
+                    "upperarm_l",
+                    "CC_Base_L_Upperarm",
+                    "lhumerus",
+                ][..],
+            ),
+        ];
+        for (part, side, names) in cases {
+            for name in names {
+                assert_eq!(
+                    kind_of(name),
+                    (Some(Kind::Limb(part)), Some(side), false),
+                    "{name}"
+                );
+            }
         }
         assert_eq!(kind_of("LeftUpLeg").0, Some(Kind::Limb(LimbPart::Thigh)));
         assert_eq!(kind_of("RightLeg").0, Some(Kind::Limb(LimbPart::Shin)));

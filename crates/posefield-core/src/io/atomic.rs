@@ -115,10 +115,16 @@ pub fn temp_path(path: &Path) -> PathBuf {
 
 #[cfg(test)]
 mod tests {
+    /// An empty folder of this process's own under the temporary folder.
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("posefield-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
     #[test]
     fn replaces_whole_file() {
-        let dir = std::env::temp_dir().join(format!("posefield-atomic-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("atomic");
         let path = dir.join("a.txt");
         super::write(&path, b"first").unwrap();
         super::write(&path, b"second").unwrap();
@@ -130,8 +136,7 @@ mod tests {
 
     #[test]
     fn stale_temporary_files_of_dead_processes_are_removed() {
-        let dir = std::env::temp_dir().join(format!("posefield-stale-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("stale");
         let path = dir.join("db.pfdb");
         let dead = dir.join(".db.pfdb.4000000000.tmp");
         let mine = dir.join(format!(".db.pfdb.{}.tmp.keep", std::process::id()));
@@ -147,8 +152,7 @@ mod tests {
 
     #[test]
     fn a_failed_fill_leaves_the_old_file_and_no_temporary() {
-        let dir = std::env::temp_dir().join(format!("posefield-via-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("via");
         let path = dir.join("db.pfdb");
         super::write(&path, b"old").unwrap();
         let failed = super::write_via(&path, |tmp| {
