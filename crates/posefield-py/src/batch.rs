@@ -104,9 +104,7 @@ impl PySolverBatch {
     /// The character every solver animates.
     #[getter]
     fn character(&self) -> PySkeleton {
-        PySkeleton {
-            inner: self.inner.character().skeleton().clone(),
-        }
+        PySkeleton::of(self.inner.character().skeleton())
     }
 
     /// The effector joints' names (of the character's rig), in target order.

@@ -82,3 +82,12 @@ pub fn to_vecs(
         lead,
     ))
 }
+
+/// Rows of integers as an int64 array of shape (rows, N).
+pub fn int_rows<'py, T: Copy + Into<i64>, const N: usize>(
+    py: Python<'py>,
+    rows: &[[T; N]],
+) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
+    let flat: Vec<i64> = rows.iter().flatten().map(|&k| k.into()).collect();
+    PyArray1::from_vec(py, flat).reshape(vec![rows.len(), N])
+}

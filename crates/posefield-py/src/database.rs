@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use numpy::{PyArray1, PyArrayDyn};
 use posefield_core as core;
 use posefield_core::io::library;
 use posefield_core::offline::{BuildSettings, Builder};
@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use crate::convert::vecs;
+use crate::convert::{int_rows, vecs};
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{overrides, PyMotion, PyPose, PySkeleton};
 use crate::settings::from_kwargs;
@@ -60,9 +60,7 @@ impl PyPoseDatabase {
     /// The rig.
     #[getter]
     fn skeleton(&self) -> PySkeleton {
-        PySkeleton {
-            inner: self.inner.skeleton().clone(),
-        }
+        PySkeleton::of(self.inner.skeleton())
     }
 
     fn __len__(&self) -> usize {
@@ -180,15 +178,7 @@ impl PyPoseDatabase {
     /// by the cell size, floored.
     #[getter]
     fn cell_keys<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
-        let flat: Vec<i64> = self
-            .inner
-            .arrays()
-            .cell_keys
-            .iter()
-            .flatten()
-            .map(|&k| k as i64)
-            .collect();
-        PyArray1::from_vec(py, flat).reshape(vec![self.inner.num_cells(), 3])
+        int_rows(py, &self.inner.arrays().cell_keys)
     }
 
     /// Poses per cell, shape (cells,).
@@ -201,15 +191,7 @@ impl PyPoseDatabase {
     /// Source (clip index into header["sources"], frame) of each pose, shape (poses, 2).
     #[getter]
     fn origins<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
-        let flat: Vec<i64> = self
-            .inner
-            .arrays()
-            .origins
-            .iter()
-            .flatten()
-            .map(|&k| k as i64)
-            .collect();
-        PyArray1::from_vec(py, flat).reshape(vec![self.inner.len(), 2])
+        int_rows(py, &self.inner.arrays().origins)
     }
 
     /// Every stored pose whose first effector lies within `radius_cm` of `target_cm` (character

@@ -48,6 +48,15 @@ pub struct PySkeleton {
     pub inner: core::Skeleton,
 }
 
+impl PySkeleton {
+    /// The Python object of (a copy of) `skeleton`.
+    pub fn of(skeleton: &core::Skeleton) -> PySkeleton {
+        PySkeleton {
+            inner: skeleton.clone(),
+        }
+    }
+}
+
 #[pymethods]
 impl PySkeleton {
     /// Joint names, in index order (parents before children).
@@ -194,9 +203,7 @@ impl PyPose {
     /// The skeleton this pose belongs to.
     #[getter]
     fn skeleton(&self) -> PySkeleton {
-        PySkeleton {
-            inner: (*self.skeleton).clone(),
-        }
+        PySkeleton::of(&self.skeleton)
     }
 
     /// Joint positions in `space` ("world", "model" or "local"), shape (joints, 3).
@@ -254,9 +261,7 @@ impl PyMotion {
     /// The skeleton.
     #[getter]
     fn skeleton(&self) -> PySkeleton {
-        PySkeleton {
-            inner: self.inner.skeleton().clone(),
-        }
+        PySkeleton::of(self.inner.skeleton())
     }
 
     /// Seconds per frame.

@@ -195,9 +195,7 @@ impl PySolver {
     /// The character the solver animates.
     #[getter]
     fn character(&self) -> PySkeleton {
-        PySkeleton {
-            inner: self.inner.character().skeleton().clone(),
-        }
+        PySkeleton::of(self.inner.character().skeleton())
     }
 
     /// The settings as a dict.
