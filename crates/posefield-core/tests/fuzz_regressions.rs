@@ -149,6 +149,12 @@ fn load_error(bytes: &[u8]) -> String {
         .to_string()
 }
 
+/// `bytes` are refused with a message that starts with `start`.
+fn assert_refused(bytes: &[u8], start: &str) {
+    let e = load_error(bytes);
+    assert!(e.starts_with(start), "{e}");
+}
+
 fn set_cell_keys(tensors: &mut Tensors, keys: &[[i32; 3]]) {
     tensors.get_mut("cell_keys").unwrap().2 = keys
         .iter()
@@ -167,11 +173,7 @@ fn edited_seed_loads() {
 #[test]
 fn cell_keys_spanning_the_whole_i32_range() {
     let file = edited(|_, t| set_cell_keys(t, &[[i32::MIN, 0, 0], [0, 0, 0], [i32::MAX, 0, 0]]));
-    let e = load_error(&file);
-    assert!(
-        e.starts_with("case.pfdb: the cell grid spans 4294967296 cells"),
-        "{e}"
-    );
+    assert_refused(&file, "case.pfdb: the cell grid spans 4294967296 cells");
 }
 
 /// Would have allocated a 4 GB lookup grid for a 5 KB file.
@@ -235,10 +237,9 @@ fn header_with_an_invalid_rig() {
 #[test]
 fn header_with_invalid_settings() {
     let file = edited(|h, _| h["settings"]["cell_size_cm"] = 0.0.into());
-    let e = load_error(&file);
-    assert!(
-        e.starts_with("case.pfdb: invalid build settings in the header (cell size must be"),
-        "{e}"
+    assert_refused(
+        &file,
+        "case.pfdb: invalid build settings in the header (cell size must be",
     );
 }
 
@@ -253,11 +254,7 @@ fn a_billion_poses_declared_allocate_nothing_up_front() {
     let mut file = (big.len() as u64).to_le_bytes().to_vec();
     file.extend_from_slice(big.as_bytes());
     file.extend_from_slice(&bytes[8 + n..]);
-    let e = load_error(&file);
-    assert!(
-        e.starts_with("case.pfdb: not a pose database, or truncated"),
-        "{e}"
-    );
+    assert_refused(&file, "case.pfdb: not a pose database, or truncated");
 }
 
 /// A motion stores every joint at every frame, and a joint without channels costs no text, so a
