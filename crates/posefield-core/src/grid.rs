@@ -30,6 +30,9 @@ pub struct CellGrid {
     points: Vec<DVec3>,
     /// The index of each point in the caller's numbering.
     ids: Vec<u32>,
+    /// Each cell's points' bounding box (lowest, highest corner): a query skips a cell whose box
+    /// lies beyond its radius without reading the points.
+    bounds: Vec<(DVec3, DVec3)>,
 }
 
 /// The cell of `p` for cells of edge `cell`.
@@ -98,6 +101,16 @@ impl CellGrid {
             slots[((k.z * dims.y + k.y) * dims.x + k.x) as usize] = c as u32;
         }
         (self.min, self.dims, self.slots) = (min, dims, slots);
+        self.bounds = self
+            .starts
+            .windows(2)
+            .map(|w| {
+                let points = &self.points[w[0] as usize..w[1] as usize];
+                let lo = points.iter().fold(DVec3::INFINITY, |a, &p| a.min(p));
+                let hi = points.iter().fold(DVec3::NEG_INFINITY, |a, &p| a.max(p));
+                (lo, hi)
+            })
+            .collect();
     }
 
     /// Cell edge.
@@ -113,6 +126,12 @@ impl CellGrid {
         }
         let r2 = radius * radius;
         self.cells_near(target, radius, |c| {
+            // The box's nearest point is no farther in any coordinate than a point inside it, so
+            // (floating point being monotonic) a box beyond the radius holds no point within it.
+            let (lo, hi) = self.bounds[c];
+            if (target - target.max(lo).min(hi)).length_squared() > r2 {
+                return;
+            }
             let (start, end) = (self.starts[c] as usize, self.starts[c + 1] as usize);
             for (p, id) in self.points[start..end].iter().zip(&self.ids[start..end]) {
                 let d2 = p.distance_squared(target);
@@ -148,7 +167,9 @@ impl CellGrid {
 
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
-        4 * (self.slots.len() + self.starts.len() + self.ids.len()) + 24 * self.points.len()
+        4 * (self.slots.len() + self.starts.len() + self.ids.len())
+            + 24 * self.points.len()
+            + 48 * self.bounds.len()
     }
 
     /// Calls `visit(cell index)` for each occupied cell overlapping the ball.
