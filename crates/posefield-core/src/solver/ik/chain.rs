@@ -145,6 +145,9 @@ impl Chain {
                 let local = parent_rotation.conjugate() * omega;
                 rotations[j] = (math::exp(local) * rotations[j]).normalize();
                 let allowed = travel.get(k).copied().unwrap_or(f64::INFINITY);
+                if allowed == f64::INFINITY {
+                    continue;
+                }
                 let travelled = math::angle_between(start[k], rotations[j]);
                 if travelled > allowed {
                     rotations[j] = start[k]
