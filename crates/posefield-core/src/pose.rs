@@ -184,6 +184,37 @@ pub fn world_from_joints(
     }
 }
 
+/// Most joints on the path from a root to a joint that [`transform_below`] follows.
+pub const MAX_PATH: usize = 64;
+
+/// Joint `j`'s transform when joint `root`'s is `root_transform`: the local transforms composed
+/// down the path from `root` to `j` only, the same products in the same order as forward
+/// kinematics of the whole skeleton (so the same bits), without the joints off the path. `None`
+/// when `j` is not `root` or below it, or lies more than [`MAX_PATH`] joints below it.
+#[inline]
+pub fn transform_below(
+    parents: &[Option<usize>],
+    rotations: &[DQuat],
+    translations: &[DVec3],
+    root: usize,
+    root_transform: Transform,
+    j: usize,
+) -> Option<Transform> {
+    let mut path = [0usize; MAX_PATH];
+    let mut depth = 0;
+    let mut k = j;
+    while k != root {
+        *path.get_mut(depth)? = k;
+        depth += 1;
+        k = (*parents.get(k)?)?;
+    }
+    let mut out = root_transform;
+    for &k in path[..depth].iter().rev() {
+        out = out.mul(&Transform::new(*rotations.get(k)?, *translations.get(k)?));
+    }
+    Some(out)
+}
+
 /// Joint transforms in `space` written to `out` (one per joint).
 pub fn transforms_into(
     skeleton: &Skeleton,

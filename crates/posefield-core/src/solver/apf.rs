@@ -253,7 +253,7 @@ impl Solver {
         let Some(single) = self.single.take() else {
             return IkReport::default();
         };
-        let base = self.forward_anchor_space(single.reach.base);
+        let base = self.anchor_space_transform(single.reach.base);
         params.clamp_to_reach = true;
         params.max_error_step = single.reach.error_step();
         let cm = self.skeleton().cm_per_unit();

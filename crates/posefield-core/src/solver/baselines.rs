@@ -24,7 +24,7 @@ impl Solver {
     pub(super) fn step_dls(&mut self) -> Solution {
         if let Some(single) = self.single.take() {
             let arm = &single.arm;
-            let base = self.forward_anchor_space(arm.base);
+            let base = self.anchor_space_transform(arm.base);
             let mut params = self.ik_params();
             params.max_error_step = arm.error_step();
             let target = self.scratch.local_targets[0];

@@ -315,10 +315,14 @@ impl Solver {
                 .collect();
         }
         let keep = self.lags.iter().copied().max().unwrap_or(0) + 1;
-        self.past_targets.push_back(targets.to_vec());
-        while self.past_targets.len() > keep {
-            self.past_targets.pop_front();
+        // The oldest entry's buffer holds the newest targets: no allocation once the history is full.
+        let mut newest = Vec::new();
+        while self.past_targets.len() >= keep {
+            newest = self.past_targets.pop_front().unwrap_or_default();
         }
+        newest.clear();
+        newest.extend_from_slice(targets);
+        self.past_targets.push_back(newest);
         let root_from_world = self.world_from_root().inverse();
         let newest = self.past_targets.len() - 1;
         self.scratch.history.clear();
@@ -403,6 +407,34 @@ impl Solver {
         t
     }
 
+    /// Joint `j`'s anchor-space transform, by forward kinematics along its path from the root only
+    /// (the same bits as [`Solver::forward_anchor_space`]'s; `scratch.frames` left as it is).
+    fn anchor_space_transform(&mut self, j: usize) -> Transform {
+        self.transform_from_root(self.root_in_anchor, j)
+    }
+
+    /// Joint `j`'s transform when the root's is `root` (forward kinematics along its path only).
+    fn transform_from_root(&mut self, root: Transform, j: usize) -> Transform {
+        let s = self.skeleton();
+        let root_joint = s.roles().root;
+        let rotations = &self.rotations;
+        crate::pose::transform_below(
+            s.parents(),
+            rotations,
+            &self.translations,
+            root_joint,
+            root,
+            j,
+        )
+        .unwrap_or_else(|| {
+            let saved = (self.anchor, self.root_in_anchor);
+            self.root_in_anchor = root;
+            let t = self.forward_anchor_space(j);
+            (self.anchor, self.root_in_anchor) = saved;
+            t
+        })
+    }
+
     /// Root-space transforms (the root at identity) into `scratch.frames`.
     fn forward_root_space(&mut self) {
         let root = self.root_in_anchor;
@@ -414,21 +446,14 @@ impl Solver {
     /// Residuals of every effector, and the summary.
     fn measure(&mut self, targets: &[DVec3], solution: &mut Solution) {
         let world_from_root = self.world_from_root();
-        self.root_forward_world(world_from_root);
         let cm = self.skeleton().cm_per_unit();
-        for (k, (&e, t)) in self.effectors.joints.iter().zip(targets).enumerate() {
-            self.residuals_cm[k] = (self.scratch.frames[e].translation - *t).length() * cm;
+        for (k, t) in targets.iter().enumerate() {
+            let e = self.effectors.joints[k];
+            let at = self.transform_from_root(world_from_root, e).translation;
+            self.residuals_cm[k] = (at - *t).length() * cm;
         }
         solution.residual_cm = self.residuals_cm.iter().copied().fold(0.0, f64::max);
         solution.reached = solution.residual_cm <= 0.5;
-    }
-
-    fn root_forward_world(&mut self, world_from_root: Transform) {
-        let saved = (self.anchor, self.root_in_anchor);
-        self.anchor = Transform::IDENTITY;
-        self.root_in_anchor = world_from_root;
-        self.forward_anchor_space(0);
-        (self.anchor, self.root_in_anchor) = saved;
     }
 
     /// Every effector's distance to its target after the last step, cm.
@@ -444,11 +469,11 @@ impl Solver {
     /// Every effector's world position now.
     pub fn effector_positions(&mut self) -> Vec<DVec3> {
         let world_from_root = self.world_from_root();
-        self.root_forward_world(world_from_root);
-        self.effectors
-            .joints
-            .iter()
-            .map(|&e| self.scratch.frames[e].translation)
+        (0..self.effectors.joints.len())
+            .map(|k| {
+                let e = self.effectors.joints[k];
+                self.transform_from_root(world_from_root, e).translation
+            })
             .collect()
     }
 
