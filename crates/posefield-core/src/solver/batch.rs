@@ -377,6 +377,7 @@ impl Solver {
         self.translations = other.translations.clone();
         self.below_root = other.below_root.clone();
         self.ik_mask = other.ik_mask.clone();
+        self.single = other.single.clone();
     }
 }
 

@@ -112,7 +112,7 @@ impl Solver {
                 frames: vec![Transform::IDENTITY; n],
                 ..Default::default()
             },
-            single: ik.single,
+            single: ik.single.map(Arc::new),
             apf_joints: ik.apf_joints,
             dls_joints: ik.dls_joints,
             feet: ik.feet,

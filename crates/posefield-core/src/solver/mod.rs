@@ -88,8 +88,9 @@ pub struct Solver {
     field: Arc<FieldData>,
     settings: SolverSettings,
     effectors: Effectors,
-    /// One effector, root not solved: the fast path (arm chain, and the spine-extended one).
-    single: Option<SingleChain>,
+    /// One effector, root not solved: the fast path (arm chain, and the spine-extended one);
+    /// read only, shared by the solvers of a batch.
+    single: Option<Arc<SingleChain>>,
     /// Several effectors or full body: the IK joints of the apf and dls solves.
     apf_joints: ApfJoints,
     dls_joints: TaskJoints,
@@ -123,7 +124,9 @@ pub struct Solver {
     fresh: bool,
     /// The field's targets, low-passed (the first stage of the attraction's two).
     smoothed: Vec<DQuat>,
-    past_targets: VecDeque<Vec<DVec3>>,
+    /// The recent targets, oldest first, one entry per effector per step (flat: no allocation
+    /// per entry).
+    past_targets: VecDeque<DVec3>,
     lags: Vec<usize>,
     residuals_cm: Vec<f64>,
     scratch: Scratch,
@@ -315,20 +318,20 @@ impl Solver {
                 .collect();
         }
         let keep = self.lags.iter().copied().max().unwrap_or(0) + 1;
-        // The oldest entry's buffer holds the newest targets: no allocation once the history is full.
-        let mut newest = Vec::new();
-        while self.past_targets.len() >= keep {
-            newest = self.past_targets.pop_front().unwrap_or_default();
+        let n = targets.len().max(1);
+        if self.past_targets.is_empty() {
+            self.past_targets.reserve_exact(keep * n);
         }
-        newest.clear();
-        newest.extend_from_slice(targets);
-        self.past_targets.push_back(newest);
+        while self.past_targets.len() >= keep * n {
+            self.past_targets.drain(..n);
+        }
+        self.past_targets.extend(targets);
         let root_from_world = self.world_from_root().inverse();
-        let newest = self.past_targets.len() - 1;
+        let newest = (self.past_targets.len() / n).saturating_sub(1);
         self.scratch.history.clear();
         for e in 0..targets.len() {
             for &lag in &self.lags {
-                let past = self.past_targets[newest.saturating_sub(lag)][e];
+                let past = self.past_targets[newest.saturating_sub(lag) * n + e];
                 self.scratch.history.push(root_from_world.point(past));
             }
         }
