@@ -226,9 +226,9 @@ def print_kinematics(count: int, worst: dict, internal: dict) -> None:
 def figure_eight(db: posefield.PoseDatabase, solver: posefield.Solver, points: int) -> np.ndarray:
     """A figure-8, 25 cm tall and 12.5 cm wide, in the frontal plane (up and the shoulder-to-shoulder
     direction) around the middle of the database's reach volume."""
-    root = np.array(solver.root)
-    world_from_root = Rotation.from_quat(root[3:])
-    middle = root[:3] + world_from_root.apply(db.effector_positions[:, 0].mean(axis=0))
+    # The reach volume in the world (the root where it stands): the database's own effector
+    # positions are in the character frame, whose axes are not the root joint's.
+    middle = np.asarray(solver.reach_volume)[:, 0].mean(axis=0)
     up = np.zeros(3)
     up["xyz".index(db.skeleton.up[-1])] = -1.0 if db.skeleton.up.startswith("-") else 1.0
     lateral = shoulder_line(solver)
