@@ -326,9 +326,13 @@ impl Solver {
             self.past_targets.drain(..n);
         }
         self.past_targets.extend(targets);
+        self.scratch.history.clear();
+        if !matches!(self.settings.method, Method::Apf) {
+            // Only apf's importance reads the paths (the targets themselves are kept for all).
+            return;
+        }
         let root_from_world = self.world_from_root().inverse();
         let newest = (self.past_targets.len() / n).saturating_sub(1);
-        self.scratch.history.clear();
         for e in 0..targets.len() {
             for &lag in &self.lags {
                 let past = self.past_targets[newest.saturating_sub(lag) * n + e];
