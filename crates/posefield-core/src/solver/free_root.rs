@@ -161,18 +161,21 @@ impl Solver {
     /// alone cannot tell a step from a reach (any root where some stored pose meets the targets
     /// fits them). Before retrieval, so the candidates are sought from the carried root.
     pub(super) fn carry_anchor(&mut self) {
-        let n = self.past_targets.len();
+        // The recent targets, frame-major (`frames × effectors`), oldest first.
+        let m = self.effectors.joints.len().max(1);
+        let n = self.past_targets.len() / m;
         if n < 2 {
             return;
         }
         let up = self.skeleton().up().vector();
         let head = self.skeleton().roles().head;
         let k = head.and_then(|h| self.effectors.joints.iter().position(|&j| j == h));
-        let at = |targets: &[DVec3]| match k {
-            Some(k) => targets[k],
-            None => targets.iter().sum::<DVec3>() / targets.len().max(1) as f64,
+        let past = &self.past_targets;
+        let at = |f: usize| match k {
+            Some(k) => past[f * m + k],
+            None => (0..m).map(|e| past[f * m + e]).sum::<DVec3>() / m as f64,
         };
-        let (before, now) = (at(&self.past_targets[n - 2]), at(&self.past_targets[n - 1]));
+        let (before, now) = (at(n - 2), at(n - 1));
         let gate = match k {
             Some(k) => {
                 let m = self.effectors.joints.len();
@@ -193,7 +196,7 @@ impl Solver {
         self.anchor.translation += moved;
         let back =
             ((VELOCITY_WINDOW_S / self.settings.frame_time_s).round() as usize).clamp(1, n - 1);
-        let oldest = at(&self.past_targets[n - 1 - back]);
+        let oldest = at(n - 1 - back);
         let seconds = back as f64 * self.settings.frame_time_s;
         self.head_where_walking((now - oldest) / seconds, gate);
     }
