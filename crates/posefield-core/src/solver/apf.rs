@@ -390,15 +390,14 @@ impl Solver {
             self.stack_tasks();
             self.place_legs(&footings, budget.hard);
         }
-        // The limits last, then the floor: where the projection took a joint below it (a hand far
+        // The limits last, then the floor: where a projection took a joint below it (a hand far
         // out at the floor), the body stands that much higher.
-        if self.enforce_limits() {
-            let lift = self.depth_below_floor();
-            if lift > 0.0 {
-                let up = self.skeleton().up().vector();
-                self.root_in_anchor.translation += up * lift;
-                self.place_legs(&footings, budget.hard);
-            }
+        self.enforce_limits();
+        let lift = self.depth_below_floor();
+        if lift > 0.0 {
+            let up = self.skeleton().up().vector();
+            self.root_in_anchor.translation += up * lift;
+            self.place_legs(&footings, budget.hard);
         }
         report
     }

@@ -38,11 +38,13 @@ impl Solver {
         mut solve: impl FnMut(&mut Solver, usize) -> IkReport,
     ) -> IkReport {
         let mut report = solve(self, iterations);
-        let mut left = iterations;
-        while left > 0 && self.enforce_limits() {
+        for _ in 0..iterations {
+            if !self.enforce_limits() {
+                return report;
+            }
             report = report.then(solve(self, 1));
-            left -= 1;
         }
+        self.enforce_limits();
         report
     }
 
