@@ -55,15 +55,9 @@ def test_free_root_without_full_body_is_an_error(db_path):
         posefield.Solver(db, effectors=EFFECTORS, free_root=True)
 
 
-@needs_library
-@pytest.mark.parametrize("way", [1.0, -1.0])
-def test_targets_carried_behind_turn_the_body_smoothly(db_path, way):
-    db = posefield.PoseDatabase.load(db_path)
-    solver = posefield.Solver(db, effectors=EFFECTORS, full_body=True, free_root=True, frame_time_s=1 / FPS)
-    # A half turn over 2 s, then held: the targets end up behind where the body faced.
-    turn = way * 180.0 * np.clip(np.arange(120) / 60.0, 0, 1)
-    targets, root = _carried(db, solver, turn, np.zeros((120, 3)))
-    track = track_path(
+def _free_track(db, targets, root) -> dict:
+    """The targets followed with a free root in full-body mode, rotations kept."""
+    return track_path(
         db,
         targets,
         root,
@@ -74,6 +68,17 @@ def test_targets_carried_behind_turn_the_body_smoothly(db_path, way):
         free_root=True,
         frame_time_s=1 / FPS,
     )
+
+
+@needs_library
+@pytest.mark.parametrize("way", [1.0, -1.0])
+def test_targets_carried_behind_turn_the_body_smoothly(db_path, way):
+    db = posefield.PoseDatabase.load(db_path)
+    solver = posefield.Solver(db, effectors=EFFECTORS, full_body=True, free_root=True, frame_time_s=1 / FPS)
+    # A half turn over 2 s, then held: the targets end up behind where the body faced.
+    turn = way * 180.0 * np.clip(np.arange(120) / 60.0, 0, 1)
+    targets, root = _carried(db, solver, turn, np.zeros((120, 3)))
+    track = _free_track(db, targets, root)
     headings = _headings(np.asarray(track["roots"]), db.skeleton.up)
     turned = headings - headings[0]
     assert abs(turned[-1] - turn[-1]) <= 15.0, turned[-1]
@@ -93,17 +98,7 @@ def test_targets_carried_away_make_the_body_step_after_them(db_path):
     # 80 cm along the floor over 2 s, then held for 1.5 s: beyond the arms' reach, a few steps.
     shift = side[None] * (80.0 * np.clip(np.arange(105) / 60.0, 0, 1))[:, None]
     targets, root = _carried(db, solver, np.zeros(105), shift)
-    track = track_path(
-        db,
-        targets,
-        root,
-        "apf",
-        keep_rotations=True,
-        effectors=EFFECTORS,
-        full_body=True,
-        free_root=True,
-        frame_time_s=1 / FPS,
-    )
+    track = _free_track(db, targets, root)
     roots = np.asarray(track["roots"])
     moved_cm = (roots[-1, :3] - roots[0, :3]) @ side * cm
     assert moved_cm >= 60.0, moved_cm
