@@ -57,10 +57,9 @@ impl Solver {
             }
         };
         let mut report = self.reach(&budget, reach);
+        // The reach ended within the joint limits (see `solve_limited`).
         if solve_root && !self.feet.is_empty() {
             report = self.carry_body(&budget, report);
-        } else {
-            self.enforce_limits();
         }
         Solution {
             iterations: report.iterations,
@@ -390,10 +389,10 @@ impl Solver {
             self.stack_tasks();
             self.place_legs(&footings, budget.hard);
         }
-        // The limits last, then the floor: where a projection took a joint below it (a hand far
-        // out at the floor), the body stands that much higher.
-        self.enforce_limits();
-        let lift = self.depth_below_floor();
+        // Every solve ended within the limits (the legs placed since are exempt); where that
+        // last projection took a joint below the floor (a hand far out at it), the body stands
+        // that much higher.
+        let lift = self.below_floor().iter().map(|b| b.1).fold(0.0, f64::max);
         if lift > 0.0 {
             let up = self.skeleton().up().vector();
             self.root_in_anchor.translation += up * lift;
@@ -402,8 +401,8 @@ impl Solver {
         report
     }
 
-    /// How far the lowest IK joint or effector lies below the floor (0 when none does).
-    fn depth_below_floor(&mut self) -> f64 {
+    /// The IK joints and effectors below the floor now, with how far below (rig units).
+    fn below_floor(&mut self) -> Vec<(usize, f64)> {
         self.forward_anchor_space(0);
         let up = self.skeleton().up().vector();
         let floor = FLOOR_MARGIN_CM / self.skeleton().cm_per_unit();
@@ -413,31 +412,20 @@ impl Solver {
             .joints
             .iter()
             .chain(&self.effectors.joints)
-            .map(|&j| floor - frames[j].translation.dot(up))
-            .fold(0.0, f64::max)
+            .map(|&j| (j, floor - frames[j].translation.dot(up)))
+            .filter(|&(_, depth)| depth > 0.0)
+            .collect()
     }
 
     /// Where an IK joint (an elbow reaching low, far) went below the floor: a task per such joint
     /// holding it on the floor joins the step's tasks (an active set), for one more solve. True
     /// when there are any.
     fn push_above_floor(&mut self) -> bool {
-        self.forward_anchor_space(0);
-        let up = self.skeleton().up().vector();
-        let floor = FLOOR_MARGIN_CM / self.skeleton().cm_per_unit();
-        let frames = &self.scratch.frames;
-        let below: Vec<(usize, f64)> = self
-            .apf_joints
-            .task
-            .joints
-            .iter()
-            .copied()
-            .chain(self.effectors.joints.iter().copied())
-            .filter(|&j| frames[j].translation.dot(up) < floor)
-            .map(|j| (j, floor - frames[j].translation.dot(up)))
-            .collect();
+        let below = self.below_floor();
         if below.is_empty() {
             return false;
         }
+        let up = self.skeleton().up().vector();
         let (tasks, targets) = &mut self.scratch.stack;
         // Each joint's target is where it is, raised by as much as it is below the floor (an
         // effector's own target raised likewise): the solve lifts it clear.

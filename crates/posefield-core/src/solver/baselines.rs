@@ -31,15 +31,14 @@ impl Solver {
             let mut params = self.ik_params();
             params.max_error_step = arm.error_step();
             let target = self.scratch.local_targets[0];
-            self.single = Some(single);
             let report = self.solve_within_limits(params.max_iterations, |s, n| {
-                let arm = &s.single.as_ref().expect("put back above").arm;
                 let params = IkParams {
                     max_iterations: n,
                     ..params
                 };
                 arm.solve(&base, &mut s.rotations, target, &params, &[], |_| 1.0)
             });
+            self.single = Some(single);
             return Solution {
                 iterations: report.iterations,
                 ..Default::default()
