@@ -101,3 +101,19 @@ def test_clips_of_another_rig_are_measured_on_their_own_rig(training_db, tmp_pat
     assert "no_hands.bvh" in result.stderr and "right_hand" in result.stderr
     result = run_cli("eval", str(training_db), str(DATA), "--methods", "apf,ik")
     assert result.returncode != 0 and "methods ['ik'] unknown" in result.stderr
+
+
+@needs_library
+def test_no_limits_compares_the_methods_without_the_learned_joint_limits(training_db, tmp_path):
+    # Classical IK on the arm alone bends the elbow past anything in the library; with the
+    # limits (the default) no method leaves them.
+    clips = [str(p) for p in validation_clips()[:3]]
+    figures = {}
+    for flag in ([], ["--no-limits"]):
+        out = tmp_path / f"eval{len(flag)}.json"
+        result = run_cli("eval", str(training_db), *clips, "--methods", "apf,dls", "--json", str(out), *flag)
+        assert result.returncode == 0, result.stderr
+        methods = json.loads(out.read_text())["methods"]
+        figures[bool(flag)] = {m: methods[m]["limit_violations_per_1000"] for m in methods}
+    assert figures[False] == {"apf": 0.0, "dls": 0.0}
+    assert figures[True]["dls"] > 0.0

@@ -217,6 +217,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
             effectors=effectors,
             full_body=args.full_body or args.free_root,
             free_root=args.free_root,
+            settings={m: {"limits": False} for m in methods} if args.no_limits else None,
             drag=args.drag,
             reference=args.reference,
             drag_roots=args.drag_roots,
@@ -406,6 +407,11 @@ def _eval(sub) -> None:
         "--free-root",
         action="store_true",
         help="full body, giving nothing of the root after the first frame: heading and floor point solved too",
+    )
+    p.add_argument(
+        "--no-limits",
+        action="store_true",
+        help="every method without the joint limits learned from the library (for comparison)",
     )
     p.add_argument("--drag", type=int, metavar="N", help="also N seeded random dragged-target paths (300 frames)")
     p.add_argument(
