@@ -218,6 +218,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
             full_body=args.full_body or args.free_root,
             free_root=args.free_root,
             settings={m: {"limits": False} for m in methods} if args.no_limits else None,
+            orientation=args.orientation,
+            look_at=args.look_at,
             drag=args.drag,
             reference=args.reference,
             drag_roots=args.drag_roots,
@@ -412,6 +414,16 @@ def _eval(sub) -> None:
         "--no-limits",
         action="store_true",
         help="every method without the joint limits learned from the library (for comparison)",
+    )
+    p.add_argument(
+        "--orientation",
+        action="store_true",
+        help="the targets carry the clip's own effector orientations too (adds orientation_error_deg)",
+    )
+    p.add_argument(
+        "--look-at",
+        action="store_true",
+        help="the head also looks at a point 1 m along the clip's own head's gaze (adds look_at_error_deg)",
     )
     p.add_argument("--drag", type=int, metavar="N", help="also N seeded random dragged-target paths (300 frames)")
     p.add_argument(

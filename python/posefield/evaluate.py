@@ -56,6 +56,10 @@ def _clip_name(label: str, path: str) -> str:
     return f"{path}#{k}" if hash_mark and k.isdigit() and not path.endswith(f"#{k}") else path
 
 
+#: The per-frame figures a run adds when it asks for orientations or a look-at.
+ASKED = ("orientation_error_deg", "look_at_error_deg")
+
+
 def stats(values: np.ndarray) -> dict[str, float]:
     """Median, 95th percentile and maximum (zeros for no values)."""
     if len(values) == 0:
@@ -103,6 +107,9 @@ def summarize(tracks: list[dict[str, np.ndarray]], effectors: Sequence[str] = ()
         "limit_violations_per_1000": violations_per_1000(tracks),
         "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
     }
+    for key in ASKED:
+        if key in tracks[0]:
+            out[key] = stats(cat(key))
     if len(effectors) > 1:
         out["effector_error_by_effector_cm"] = {name: stats(errors[:, k]) for k, name in enumerate(effectors)}
     return out
@@ -179,13 +186,16 @@ def evaluate(
     full_body: bool = False,
     free_root: bool = False,
     settings: dict[str, dict[str, Any]] | None = None,
+    orientation: bool = False,
+    look_at: bool = False,
     progress: Callable[[int, int], None] | None = None,
     **overrides: Any,
 ) -> dict[str, Any]:
     """Runs the protocol; returns the JSON-ready report. `effectors` (role names, or joint names
     of the database's default character; the database's first by default) are tracked together;
     `full_body` gives the solver only the root's point on the floor and heading (`free_root`: on the
-    first frame only, the rest solved). `settings` maps a
+    first frame only, the rest solved); `orientation` makes the targets carry the clips' effector
+    orientations, `look_at` the head look 1 m along the clip's own gaze. `settings` maps a
     method to solver settings (keyword arguments of `posefield.Solver`); `overrides` (units, up,
     mapping) say how to read the clips' rigs."""
     check_methods(methods)
@@ -202,22 +212,22 @@ def evaluate(
             tracked = {}
             for method in methods:
                 kwargs = {**common, **(settings or {}).get(method, {})}
-                tracked[method] = track_clip(db, motion, method, label=name, **kwargs)
+                asks = {"orientation": orientation, "look_at": look_at}
+                tracked[method] = track_clip(db, motion, method, label=name, **asks, **kwargs)
                 per_method[method].append(tracked[method])
             detail.append(clip_detail(name, motion.num_frames, tracked))
             hashes.append(blake3)
         if progress is not None:
             progress(min(at + BATCH, len(paths)), len(paths))
     sources = database_sources(db, [name for name, _ in paths], hashes)
-    modes = (full_body or free_root, free_root)
+    modes = {"full_body": full_body or free_root, "free_root": free_root, "orientation": orientation, "look_at": look_at}
     return _report(database, db, [name for name, _ in paths], names, modes, per_method, detail, seed, sources)
 
 
 def _report(database, db, paths, names, modes, per_method, detail, seed, sources) -> dict[str, Any]:
     methods = list(per_method)
     summaries = {m: summarize(per_method[m], names) for m in methods}
-    full_body, free_root = modes
-    if full_body:
+    if modes["full_body"]:
         for m in methods:
             summaries[m].update(full_body_summary(per_method[m]))
     return {
@@ -226,8 +236,7 @@ def _report(database, db, paths, names, modes, per_method, detail, seed, sources
         "clips": len(paths),
         "frames": sum(d["frames"] for d in detail),
         "effectors": names,
-        "full_body": full_body,
-        "free_root": free_root,
+        **modes,
         "methods": summaries,
         "reference": reference_summary(per_method[methods[0]]),
         "clip_files": [str(p) for p in paths],

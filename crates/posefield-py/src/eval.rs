@@ -22,7 +22,8 @@ use crate::solver::{flat, settings, seven, transform7};
 /// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`). The clip's
 /// own rig is the character (the database retargeted onto it), its feet's low point the floor.
 #[pyfunction]
-#[pyo3(signature = (db, motion, method = "apf", label = "clip", keep_rotations = false, **kwargs))]
+#[pyo3(signature = (db, motion, method = "apf", label = "clip", keep_rotations = false, orientation = false, look_at = false, **kwargs))]
+#[allow(clippy::too_many_arguments)]
 pub fn track_clip<'py>(
     py: Python<'py>,
     db: &PyPoseDatabase,
@@ -30,8 +31,14 @@ pub fn track_clip<'py>(
     method: &str,
     label: &str,
     keep_rotations: bool,
+    orientation: bool,
+    look_at: bool,
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let asks = eval::Asks {
+        orientation,
+        look_at,
+    };
     let mut s = settings(method, kwargs)?;
     let m = &motion.inner;
     s.frame_time_s = m.frame_time();
@@ -45,7 +52,7 @@ pub fn track_clip<'py>(
                 _ => character.with_base_pose(&m.pose(0))?,
             };
             let mut solver = Solver::with_character(db, Arc::new(character), s)?;
-            eval::track_clip(&mut solver, m, label).map(|t| (t, solver.skeleton().len()))
+            eval::track_clip(&mut solver, m, label, asks).map(|t| (t, solver.skeleton().len()))
         })
         .map_err(|e| prefixed(label, e))?;
     clip_track_dict(py, track.0, track.1, keep_rotations)
@@ -91,6 +98,12 @@ fn clip_track_dict(
         f64s(track.reference_limit_excess_deg),
     )?;
     d.set_item("step_us", f64s(track.step_us))?;
+    if !track.orientation_error_deg.is_empty() {
+        d.set_item("orientation_error_deg", f64s(track.orientation_error_deg))?;
+    }
+    if !track.look_at_error_deg.is_empty() {
+        d.set_item("look_at_error_deg", f64s(track.look_at_error_deg))?;
+    }
     d.set_item("root_error_cm", f64s(track.root_error_cm))?;
     d.set_item("heading_error_deg", f64s(track.heading_error_deg))?;
     d.set_item("root_flips", bools(track.root_flips))?;

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3};
 use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use posefield_core::pose::Transform;
-use posefield_core::solver::{Method, RootInput, Solver, SolverSettings};
+use posefield_core::solver::{Aims, Method, RootInput, Solver, SolverSettings};
 use posefield_core::Motion;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -116,6 +116,70 @@ impl PySolver {
     }
 }
 
+/// One orientation from 4 numbers (x, y, z, w) or a 3x3 rotation matrix (row-major).
+fn orientation_from(values: &[f64], what: &str) -> PyResult<DQuat> {
+    match values.len() {
+        4 => Ok(DQuat::from_xyzw(values[0], values[1], values[2], values[3])),
+        9 => {
+            let rows = glam::DMat3::from_cols_slice(values).transpose();
+            let gram = rows.transpose() * rows;
+            let off = (gram - glam::DMat3::IDENTITY).to_cols_array();
+            if !values.iter().all(|v| v.is_finite())
+                || off.iter().any(|v| v.abs() > 1e-3)
+                || rows.determinant() <= 0.0
+            {
+                return Err(InvalidInputError::new_err(format!(
+                    "{what} must be a rotation matrix (orthonormal, determinant 1)"
+                )));
+            }
+            Ok(DQuat::from_mat3(&rows))
+        }
+        n => Err(InvalidInputError::new_err(format!(
+            "{what} must be a quaternion (x, y, z, w) or a 3x3 matrix, got {n} numbers"
+        ))),
+    }
+}
+
+/// The step's orientation goals: for one effector a quaternion or matrix; for several a
+/// sequence with one per effector (None where it has none). Each weighs `weight`.
+fn orientations_from(
+    value: Option<&Bound<'_, PyAny>>,
+    effectors: usize,
+    weight: f64,
+) -> PyResult<Vec<Option<(DQuat, f64)>>> {
+    let Some(value) = value.filter(|v| !v.is_none()) else {
+        return Ok(Vec::new());
+    };
+    if effectors == 1 {
+        let q = orientation_from(&flat(value, "orientation")?, "orientation")?;
+        return Ok(vec![Some((q, weight))]);
+    }
+    let items: Vec<Bound<'_, PyAny>> = value
+        .try_iter()
+        .map_err(|_| InvalidInputError::new_err("orientation must be one entry per effector"))?
+        .collect::<PyResult<_>>()?;
+    if items.len() != effectors {
+        return Err(InvalidInputError::new_err(format!(
+            "orientation must have one entry per effector ({effectors}), got {}",
+            items.len()
+        )));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(k, item)| {
+            if item.is_none() {
+                return Ok(None);
+            }
+            let what = format!("orientation {k}");
+            Ok(Some((
+                orientation_from(&flat(item, &what)?, &what)?,
+                weight,
+            )))
+        })
+        .collect()
+}
+
 /// What one step did.
 #[pyclass(name = "StepReport", module = "posefield._core", frozen, get_all)]
 #[derive(Clone, Copy)]
@@ -128,6 +192,11 @@ pub struct StepReport {
     reached: bool,
     /// Candidates that attracted the pose this step.
     candidates: usize,
+    /// Largest angle between an effector and its orientation goal after the step, degrees (0
+    /// without goals).
+    orientation_error_deg: f64,
+    /// Angle between the gaze and the look-at point after the step, degrees (0 without one).
+    look_at_error_deg: f64,
 }
 
 impl From<posefield_core::solver::Solution> for StepReport {
@@ -137,6 +206,8 @@ impl From<posefield_core::solver::Solution> for StepReport {
             residual_cm: s.residual_cm,
             reached: s.reached,
             candidates: s.candidates,
+            orientation_error_deg: s.orientation_error_deg,
+            look_at_error_deg: s.look_at_error_deg,
         }
     }
 }
@@ -145,11 +216,14 @@ impl From<posefield_core::solver::Solution> for StepReport {
 impl StepReport {
     fn __repr__(&self) -> String {
         format!(
-            "StepReport(iterations={}, residual_cm={:.4}, reached={}, candidates={})",
+            "StepReport(iterations={}, residual_cm={:.4}, reached={}, candidates={}, \
+             orientation_error_deg={:.4}, look_at_error_deg={:.4})",
             self.iterations,
             self.residual_cm,
             if self.reached { "True" } else { "False" },
-            self.candidates
+            self.candidates,
+            self.orientation_error_deg,
+            self.look_at_error_deg
         )
     }
 }
@@ -212,19 +286,33 @@ impl PySolver {
     }
 
     /// One time step toward `target` (world, rig units): 3 numbers for one effector, or an
-    /// (effectors, 3) array for several. `root`: the root's world transform as
+    /// (effectors, 3) array for several. `orientation`: the effector's world rotation as a
+    /// quaternion (x, y, z, w) or a 3x3 matrix (for several effectors one per effector, None
+    /// where it has none), met with `orientation_weight` (1: as much as the position).
+    /// `look_at`: a world point the head faces. `root`: the root's world transform as
     /// (x, y, z, qx, qy, qz, qw) or a 4x4 matrix; by default the root stays (in full-body mode:
     /// it is solved). `ground` (full body): the root's point on the floor and its heading, as
     /// (x, y, z, qx, qy, qz, qw); height and tilt are then solved. Returns the pose.
-    #[pyo3(signature = (target, root = None, ground = None))]
+    #[pyo3(signature = (target, orientation = None, look_at = None, root = None, ground = None, orientation_weight = 1.0))]
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         py: Python<'_>,
         target: &Bound<'_, PyAny>,
+        orientation: Option<&Bound<'_, PyAny>>,
+        look_at: Option<&Bound<'_, PyAny>>,
         root: Option<&Bound<'_, PyAny>>,
         ground: Option<&Bound<'_, PyAny>>,
+        orientation_weight: f64,
     ) -> PyResult<PyPose> {
         let targets = self.targets_from(target)?;
+        let aims = Aims {
+            orientations: orientations_from(orientation, targets.len(), orientation_weight)?,
+            look_at: match look_at.filter(|p| !p.is_none()) {
+                Some(p) => Some(target_from(p)?),
+                None => None,
+            },
+        };
         let input = match (root_from(root)?, root_from(ground)?) {
             (Some(_), Some(_)) => {
                 return Err(InvalidInputError::new_err("give root or ground, not both"))
@@ -234,7 +322,7 @@ impl PySolver {
             (None, None) => RootInput::Keep,
         };
         let solution = py
-            .detach(|| self.inner.step_many(&targets, input))
+            .detach(|| self.inner.step_aimed(&targets, &aims, input))
             .py_err()?;
         self.last = Some(solution);
         Ok(PyPose {

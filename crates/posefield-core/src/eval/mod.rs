@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::motion::Motion;
 use crate::pose::{Space, Transform};
 use crate::roles::{LimbPart, Side};
-use crate::solver::{RootInput, Solver};
+use crate::solver::{Aims, RootInput, Solver};
 
 pub use natural::{PoseReference, UpperBody, FLOOR_GROUPS};
 pub use path::{track_path, PathTrack};
@@ -85,7 +85,25 @@ pub struct ClipTrack {
     pub limit_excess_deg: Vec<f64>,
     /// The same of the clip's own poses.
     pub reference_limit_excess_deg: Vec<f64>,
+    /// With [`Asks::orientation`]: the largest angle between an effector and the clip's own
+    /// orientation of it, degrees, per frame.
+    pub orientation_error_deg: Vec<f64>,
+    /// With [`Asks::look_at`]: the angle between the gaze and the direction to the look-at
+    /// point, degrees, per frame.
+    pub look_at_error_deg: Vec<f64>,
 }
+
+/// What the protocol asks of the solver beyond the effectors' positions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Asks {
+    /// The targets carry the clip's own effector orientations.
+    pub orientation: bool,
+    /// The head looks at a point 1 m along the clip's own head's forward axis.
+    pub look_at: bool,
+}
+
+/// How far along the true gaze the protocol's look-at point lies, cm.
+pub const LOOK_AT_DISTANCE_CM: f64 = 100.0;
 
 /// The clip's floor along its up axis, rig units: its feet's low point (a low percentile,
 /// robust to glitches); 0 for a rig without feet.
@@ -111,9 +129,15 @@ pub fn clip_floor(motion: &Motion) -> f64 {
 }
 
 /// Runs the protocol on `motion` (a clip of the solver's character) for the solver's
-/// effectors. In full-body mode the root's point on the floor (at the solver's `floor_cm`) and
-/// its heading are given (with `free_root`, on the first frame only); otherwise the whole root.
-pub fn track_clip(solver: &mut Solver, motion: &Motion, label: &str) -> Result<ClipTrack> {
+/// effectors, asking `asks` too. In full-body mode the root's point on the floor (at the
+/// solver's `floor_cm`) and its heading are given (with `free_root`, on the first frame only);
+/// otherwise the whole root.
+pub fn track_clip(
+    solver: &mut Solver,
+    motion: &Motion,
+    label: &str,
+    asks: Asks,
+) -> Result<ClipTrack> {
     let character = solver.character().clone();
     if !motion.skeleton().same_rig(character.skeleton()) {
         return Err(Error::Mismatch(format!(
@@ -135,11 +159,21 @@ pub fn track_clip(solver: &mut Solver, motion: &Motion, label: &str) -> Result<C
     solver.reset(None)?;
     let mut track = ClipTrack::default();
     let mut targets = vec![DVec3::ZERO; effectors.len()];
+    let gaze = asked_gaze(solver, asks)?;
+    let mut aims = Aims::default();
     for f in 0..motion.num_frames() {
         let frame = &world[f * joints..(f + 1) * joints];
         for (t, &e) in targets.iter_mut().zip(&effectors) {
             *t = frame[e].translation;
         }
+        aim_at(
+            &mut aims,
+            asks,
+            frame,
+            &effectors,
+            gaze,
+            skeleton.cm_per_unit(),
+        );
         let input = if free_root && f > 0 {
             RootInput::Keep
         } else if full_body {
@@ -153,8 +187,16 @@ pub fn track_clip(solver: &mut Solver, motion: &Motion, label: &str) -> Result<C
             RootInput::Given(frame[root])
         };
         let start = Instant::now();
-        solver.step_many(&targets, input)?;
+        let solution = solver.step_aimed(&targets, &aims, input)?;
         track.step_us.push(start.elapsed().as_secs_f64() * 1e6);
+        if asks.orientation {
+            track
+                .orientation_error_deg
+                .push(solution.orientation_error_deg);
+        }
+        if asks.look_at {
+            track.look_at_error_deg.push(solution.look_at_error_deg);
+        }
         track
             .rotations
             .extend_from_slice(solver.root_space_rotations());
@@ -162,4 +204,34 @@ pub fn track_clip(solver: &mut Solver, motion: &Motion, label: &str) -> Result<C
     }
     measure::measure(&mut track, solver, motion, &world, floor);
     Ok(track)
+}
+
+/// The rig's look-at joint and its forward axis, when the protocol asks for a look-at.
+fn asked_gaze(solver: &Solver, asks: Asks) -> Result<Option<(usize, DVec3)>> {
+    if !asks.look_at {
+        return Ok(None);
+    }
+    let gaze = solver.gaze().ok_or_else(crate::solver::no_gaze)?;
+    let full = solver.character().body().full_joints();
+    Ok(Some((full[gaze.joint], gaze.axis)))
+}
+
+/// The frame's aims: the clip's own effector orientations, a point along its own gaze.
+fn aim_at(
+    aims: &mut Aims,
+    asks: Asks,
+    frame: &[Transform],
+    effectors: &[usize],
+    gaze: Option<(usize, DVec3)>,
+    cm_per_unit: f64,
+) {
+    if asks.orientation {
+        aims.orientations.clear();
+        aims.orientations
+            .extend(effectors.iter().map(|&e| Some((frame[e].rotation, 1.0))));
+    }
+    aims.look_at = gaze.map(|(joint, axis)| {
+        let head = frame[joint];
+        head.translation + head.rotation * axis * (LOOK_AT_DISTANCE_CM / cm_per_unit)
+    });
 }

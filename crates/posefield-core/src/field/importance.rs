@@ -1,7 +1,7 @@
 //! Candidate importance: near the target, near the current pose, and (near arm singularities)
 //! near the target above all.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use super::FieldData;
 use crate::database::Candidate;
@@ -24,6 +24,9 @@ pub struct ImportanceParams {
     /// path unlike every stored one (a drag, not a person's motion) sorts candidates only as
     /// far as their paths tell them apart (0: the scale is fixed).
     pub history_widen: f64,
+    /// Orientation closeness scale, radians: a candidate whose effector is turned this far from
+    /// an orientation goal weighs `e^-1/2` of one that matches it.
+    pub orientation_sigma: f64,
     /// At most this many candidates keep a weight (a soft cut: the weight of the first one left
     /// out is subtracted from all, so the cut never jumps).
     pub top_k: usize,
@@ -38,13 +41,19 @@ pub struct Weighted {
     pub weight: f64,
 }
 
-/// Normalised importance of `candidates` given the current pose's shape-joint positions.
-/// `out` is cleared first; it stays empty only when `candidates` is.
+/// The effector orientations a step asks for (root space, per attracting effector; None where
+/// it asks none), each with its weight.
+pub type OrientationGoals<'a> = &'a [Option<(DQuat, f64)>];
+
+/// Normalised importance of `candidates` given the current pose's shape-joint positions (and
+/// the targets' recent path and orientations, when given). `out` is cleared first; it stays
+/// empty only when `candidates` is.
 pub fn importance(
     candidates: &[Candidate],
     field: &FieldData,
     current_shape: &[DVec3],
     history: Option<&[DVec3]>,
+    orientations: OrientationGoals,
     params: &ImportanceParams,
     out: &mut Vec<Weighted>,
 ) {
@@ -94,6 +103,10 @@ pub fn importance(
         if let Some(path) = history {
             log_w -= history_scale * history_d2(c.pose, path);
         }
+        if !orientations.is_empty() {
+            log_w -= orientation_penalty(field.orientations_of(c.pose as usize), orientations)
+                / (2.0 * params.orientation_sigma * params.orientation_sigma);
+        }
         best = best.max(log_w);
         out.push(Weighted {
             pose: c.pose,
@@ -110,6 +123,16 @@ pub fn importance(
     } else {
         out.clear();
     }
+}
+
+/// The weighted squared angles between a stored pose's effector rotations and the goals
+/// (`4 (1 - (p·q)²)`: the squared angle to second order, without a trigonometric call).
+fn orientation_penalty(stored: &[DQuat], goals: OrientationGoals) -> f64 {
+    stored
+        .iter()
+        .zip(goals)
+        .filter_map(|(p, goal)| goal.map(|(q, w)| w * 4.0 * (1.0 - p.dot(q).powi(2)).max(0.0)))
+        .sum()
 }
 
 /// Keeps the `k` largest weights, minus the (k+1)-th largest: continuous in the weights.

@@ -43,6 +43,10 @@ pub struct FieldData {
     pub effectors: Vec<usize>,
     /// Those effectors' positions in every stored pose, `poses × effectors`.
     pub positions: Vec<DVec3>,
+    /// Those effectors' rotations in every stored pose (root space), `poses × effectors`:
+    /// derived from the stored poses when the field is made, so every effector of the database
+    /// has one.
+    pub orientations: Vec<DQuat>,
     /// Those effectors' recent paths in every stored pose (root space,
     /// `poses × effectors × lags`).
     pub history: Vec<DVec3>,
@@ -81,8 +85,8 @@ impl FieldData {
             .map(|&e| body.slot(db.effectors()[e]).unwrap_or(0))
             .collect();
         let stored = retargeted(db, character);
-        let model = body_positions(character, &stored);
-        let at = |p: usize, j: usize| model[p * joints + j];
+        let model = body_frames(character, &stored);
+        let at = |p: usize, j: usize| model[p * joints + j].translation;
         let reference = stored[db.neutral() * joints..(db.neutral() + 1) * joints].to_vec();
         let chart = stored
             .chunks(joints)
@@ -92,6 +96,7 @@ impl FieldData {
         let mut history =
             Vec::with_capacity(db.len() * effectors.len() * db.header().settings.history_s.len());
         let mut positions = Vec::with_capacity(db.len() * effectors.len());
+        let mut orientations = Vec::with_capacity(db.len() * effectors.len());
         let mut shape = Vec::with_capacity(db.len() * shape_joints.len());
         for p in 0..db.len() {
             for (&e, &j) in effectors.iter().zip(&effector_joints) {
@@ -101,6 +106,7 @@ impl FieldData {
                         .map(|&h| to_body * h * scale),
                 );
                 positions.push(at(p, j));
+                orientations.push(model[p * joints + j].rotation);
             }
             shape.extend(shape_joints.iter().map(|&j| at(p, j)));
         }
@@ -122,6 +128,7 @@ impl FieldData {
             grid: CellGrid::of_points(&first, db.cell_size_cm() * scale),
             index: EffectorIndex::new(&positions, effectors.len()),
             positions,
+            orientations,
             history,
             lags_s: db.header().settings.history_s.clone(),
             tilt_chart: tilts
@@ -162,6 +169,13 @@ impl FieldData {
         &self.shape[p * s..(p + 1) * s]
     }
 
+    /// The attracting effectors' root-space rotations in stored pose `p`.
+    #[inline]
+    pub fn orientations_of(&self, p: usize) -> &[DQuat] {
+        let e = self.effectors.len();
+        &self.orientations[p * e..(p + 1) * e]
+    }
+
     /// The attracting effectors' positions in stored pose `p`.
     #[inline]
     pub fn positions_of(&self, p: usize) -> &[DVec3] {
@@ -180,14 +194,14 @@ fn retargeted(db: &PoseDatabase, character: &Character) -> Vec<DQuat> {
     out
 }
 
-/// Every body joint's position in the root's space for body rotations `stored`.
-fn body_positions(character: &Character, stored: &[DQuat]) -> Vec<DVec3> {
+/// Every body joint's transform in the root's space for body rotations `stored`.
+fn body_frames(character: &Character, stored: &[DQuat]) -> Vec<Transform> {
     let s = character.body().skeleton();
     let mut frames = vec![Transform::IDENTITY; s.len()];
     let mut out = Vec::with_capacity(stored.len());
     for pose in stored.chunks(s.len()) {
         world_from_joints(s.parents(), pose, s.offsets(), &mut frames);
-        out.extend(frames.iter().map(|t| t.translation));
+        out.extend_from_slice(&frames);
     }
     out
 }

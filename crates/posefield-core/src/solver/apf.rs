@@ -4,6 +4,7 @@
 
 use glam::{DQuat, DVec3};
 
+use super::ik::chain::ChainGoal;
 use super::ik::tasks::RootFreedom;
 use super::ik::{IkParams, IkReport};
 use super::speed::SpeedBudget;
@@ -45,6 +46,9 @@ impl Solver {
             self.follow_anchor();
         }
         self.attract(&budget, solve_root);
+        if let Some(point) = self.scratch.look {
+            self.look_with_chest(point, &budget);
+        }
         let reach = match self.single {
             Some(_) => Reach::Single,
             None => {
@@ -119,13 +123,16 @@ impl Solver {
             history_sigma: self.settings.history_sigma_cm / cm,
             history_widen: self.settings.history_widen,
             singularity,
+            orientation_sigma: self.settings.orientation_sigma_deg.to_radians(),
             top_k: self.settings.top_k,
         };
+        let goals = self.root_space_goals();
         importance(
             &self.scratch.candidates,
             &self.field,
             &self.scratch.shape,
             Some(self.scratch.history.as_slice()),
+            &goals,
             &params,
             &mut self.scratch.weights,
         );
@@ -246,9 +253,15 @@ impl Solver {
             &self.rotations,
             &mut self.scratch.travel,
         );
+        if reach == Reach::Single && self.goal(0).is_some() {
+            // The hand's own joint turns for its orientation, under the hard limit.
+            let e = self.effectors.joints[0];
+            let turned = crate::math::angle_between(self.scratch.previous[e], self.rotations[e]);
+            self.scratch.travel.push((budget.hard - turned).max(0.0));
+        }
     }
 
-    fn head_is_effector(&self) -> bool {
+    pub(super) fn head_is_effector(&self) -> bool {
         let head = self.skeleton().roles().head;
         head.is_some_and(|h| self.effectors.joints.contains(&h))
     }
@@ -276,11 +289,14 @@ impl Solver {
         let cm = self.skeleton().cm_per_unit();
         let (far, blend) = (self.settings.ik_gain_far, self.settings.ik_blend_cm / cm);
         let gain = |error: f64| 1.0 - (1.0 - far) * (error / blend).min(1.0);
-        let target = self.scratch.local_targets[0];
+        let goal = ChainGoal {
+            position: self.scratch.local_targets[0],
+            orientation: self.goal(0),
+        };
         let travel = &self.scratch.travel;
         let report = single
             .reach
-            .solve(&base, &mut self.rotations, target, &params, travel, gain);
+            .solve(&base, &mut self.rotations, goal, &params, travel, gain);
         self.single = Some(single);
         report
     }
@@ -304,13 +320,21 @@ impl Solver {
                 heading: false,
             },
         };
-        let joints = std::mem::take(&mut self.apf_joints.task);
-        let travel = std::mem::take(&mut self.scratch.travel);
         let tasks = std::mem::take(&mut self.scratch.stack.0);
         let targets = std::mem::take(&mut self.scratch.stack.1);
-        let report = self.solve_tasks(&tasks, &targets, &joints, &travel, freedom, &params);
-        self.apf_joints.task = joints;
-        self.scratch.travel = travel;
+        let report = if tasks.iter().any(|t| t.orientation.is_some()) {
+            let hard = SpeedBudget::new(&self.settings, self.fresh).hard;
+            let (joints, travel) =
+                self.with_turning_effectors(&self.apf_joints.task, &self.scratch.travel, hard);
+            self.solve_tasks(&tasks, &targets, &joints, &travel, freedom, &params)
+        } else {
+            let joints = std::mem::take(&mut self.apf_joints.task);
+            let travel = std::mem::take(&mut self.scratch.travel);
+            let report = self.solve_tasks(&tasks, &targets, &joints, &travel, freedom, &params);
+            self.apf_joints.task = joints;
+            self.scratch.travel = travel;
+            report
+        };
         self.scratch.stack = (tasks, targets);
         if root != RootMode::Fixed {
             self.limit_root_speed();
@@ -434,10 +458,7 @@ impl Solver {
                 targets[at] += up * depth;
             } else {
                 let p = self.scratch.frames[j].translation;
-                tasks.push(crate::solver::ik::tasks::Task {
-                    effector: j,
-                    weight: 1.0,
-                });
+                tasks.push(crate::solver::ik::tasks::Task::at(j, 1.0));
                 targets.push(p + up * (2.0 * depth));
             }
         }

@@ -2,6 +2,7 @@
 //! nearest the targets, no IK) and `dls` (classical damped least squares on the effector chains,
 //! the rest of the body at the neutral pose).
 
+use super::ik::chain::ChainGoal;
 use super::ik::tasks::RootFreedom;
 use super::ik::IkParams;
 use super::{Solution, Solver};
@@ -30,13 +31,16 @@ impl Solver {
             let base = self.anchor_space_transform(arm.base);
             let mut params = self.ik_params();
             params.max_error_step = arm.error_step();
-            let target = self.scratch.local_targets[0];
+            let goal = ChainGoal {
+                position: self.scratch.local_targets[0],
+                orientation: self.goal(0),
+            };
             let report = self.solve_within_limits(params.max_iterations, |s, n| {
                 let params = IkParams {
                     max_iterations: n,
                     ..params
                 };
-                arm.solve(&base, &mut s.rotations, target, &params, &[], |_| 1.0)
+                arm.solve(&base, &mut s.rotations, goal, &params, &[], |_| 1.0)
             });
             self.single = Some(single);
             return Solution {
@@ -47,8 +51,9 @@ impl Solver {
         let tasks = self.effector_tasks();
         let targets = self.scratch.local_targets.clone();
         let params = self.ik_params();
-        let joints = std::mem::take(&mut self.dls_joints);
-        let unlimited = vec![f64::INFINITY; joints.joints.len()];
+        let unlimited = vec![f64::INFINITY; self.dls_joints.joints.len()];
+        let (joints, unlimited) =
+            self.with_turning_effectors(&self.dls_joints, &unlimited, f64::INFINITY);
         let freedom = RootFreedom::default();
         let report = self.solve_within_limits(params.max_iterations, |s, n| {
             let params = IkParams {
@@ -57,7 +62,6 @@ impl Solver {
             };
             s.solve_tasks(&tasks, &targets, &joints, &unlimited, freedom, &params)
         });
-        self.dls_joints = joints;
         Solution {
             iterations: report.iterations,
             ..Default::default()

@@ -10,6 +10,7 @@ use glam::{DQuat, DVec3};
 use super::feet::{Foot, Footing};
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
+use super::look_at::Gaze;
 use super::setup::{self, ApfJoints, ArmReach, Effectors, SingleChain};
 use super::{root, Scratch, Solver, SolverSettings};
 use crate::character::{Character, Slot};
@@ -140,6 +141,7 @@ impl Solver {
             ik_mask: ik.ik_mask.into(),
             error_step: ik.error_step,
             arm_reach,
+            gaze: Gaze::of(&character, &settings)?.map(Arc::new),
             effectors,
             field,
             settings,

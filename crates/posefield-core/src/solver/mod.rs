@@ -22,6 +22,7 @@
 //! joint (and, in full-body mode, the root's height and tilt) toward their blend; then DLS makes
 //! the effectors meet their targets, the spine helping a little and planted feet holding.
 
+mod aims;
 mod apf;
 mod baselines;
 mod batch;
@@ -30,6 +31,7 @@ mod feet;
 mod free_root;
 pub mod ik;
 mod legs;
+mod look_at;
 mod root;
 mod settings;
 mod setup;
@@ -41,9 +43,11 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
+pub use aims::Aims;
 pub use batch::{SolverBatch, MAX_CHARACTERS, MAX_THREADS, SHARED_SETTINGS};
 pub use ik::chain::Chain;
-pub use ik::{IkParams, IkReport};
+pub use ik::{IkParams, IkReport, OrientationGoal};
+pub use look_at::{no_gaze, Gaze};
 pub use root::{ground_of, RootInput};
 pub use settings::{Method, SolverSettings};
 
@@ -81,6 +85,12 @@ pub struct Solution {
     pub reached: bool,
     /// Candidates that attracted the pose this step.
     pub candidates: usize,
+    /// Largest angle between an effector's rotation and its orientation goal after the step,
+    /// degrees (0 without goals).
+    pub orientation_error_deg: f64,
+    /// Angle between the look-at joint's forward axis and the direction to the look-at point
+    /// after the step, degrees (0 without one).
+    pub look_at_error_deg: f64,
 }
 
 /// Keeps the character's pose between steps and moves it toward targets.
@@ -130,6 +140,8 @@ pub struct Solver {
     default_root_in_anchor: Transform,
     /// Per effector, its arm's base and reach (hands only), for the singularity measure.
     arm_reach: Vec<Option<ArmReach>>,
+    /// The look-at joint and what turns it (None when the body has no head).
+    gaze: Option<Arc<Gaze>>,
     fresh: bool,
     /// The field's targets, low-passed (the first stage of the attraction's two).
     smoothed: Vec<DQuat>,
@@ -149,6 +161,10 @@ struct Scratch {
     shape: Vec<DVec3>,
     history: Vec<DVec3>,
     local_targets: Vec<DVec3>,
+    /// The step's orientation goals per effector, anchor space (empty for none).
+    goals: Vec<Option<OrientationGoal>>,
+    /// The step's look-at point, anchor space.
+    look: Option<DVec3>,
     /// The rotations at the start of the step.
     previous: Vec<DQuat>,
     /// The root in the anchor at the start of the step.
@@ -188,6 +204,11 @@ impl Solver {
     /// The shared field data.
     pub fn field(&self) -> &Arc<FieldData> {
         &self.field
+    }
+
+    /// The look-at joint and its forward axis (None when the body has no head).
+    pub fn gaze(&self) -> Option<&Gaze> {
+        self.gaze.as_deref()
     }
 
     /// The effector joints (of the body), in target order.
@@ -250,6 +271,17 @@ impl Solver {
 
     /// One time step toward one target per effector (world space, rig units).
     pub fn step_many(&mut self, targets: &[DVec3], root: RootInput) -> Result<Solution> {
+        self.step_aimed(targets, &Aims::default(), root)
+    }
+
+    /// One time step toward one target per effector (world space, rig units), meeting the
+    /// `aims` too: effector orientations, a point to look at.
+    pub fn step_aimed(
+        &mut self,
+        targets: &[DVec3],
+        aims: &Aims,
+        root: RootInput,
+    ) -> Result<Solution> {
         if targets.len() != self.effectors.joints.len() {
             return Err(Error::invalid(format!(
                 "{} targets given for {} effectors",
@@ -259,6 +291,10 @@ impl Solver {
         }
         for t in targets {
             check_vector(*t, "target")?;
+        }
+        aims.check(targets.len())?;
+        if let Some(point) = aims.look_at {
+            self.look_at_error_deg(point)?;
         }
         let solve_root = self.settle_root(root)?;
         self.remember(targets);
@@ -270,13 +306,28 @@ impl Solver {
         self.scratch
             .local_targets
             .extend(targets.iter().map(|&t| anchor_from_world.point(t)));
+        self.settle_goals(aims);
+        self.scratch.look = aims.look_at.map(|p| anchor_from_world.point(p));
+        self.scratch.previous.clone_from(&self.rotations);
+        if let (Some(point), Method::Dls) = (self.scratch.look, self.settings.method) {
+            let budget = speed::SpeedBudget::new(&self.settings, self.fresh);
+            self.look_with_chest(point, &budget);
+        }
         let mut solution = match self.settings.method {
             Method::Nearest => self.step_nearest(),
             Method::Dls => self.step_dls(),
             Method::Apf => self.step_apf(solve_root),
         };
+        if let Some(point) = self.scratch.look {
+            let budget = speed::SpeedBudget::new(&self.settings, self.fresh);
+            self.look_with_neck(point, &budget);
+        }
         self.fresh = false;
         self.measure(targets, &mut solution);
+        solution.orientation_error_deg = self.orientation_error_deg();
+        if let Some(point) = aims.look_at {
+            solution.look_at_error_deg = self.look_at_error_deg(point)?;
+        }
         Ok(solution)
     }
 
@@ -387,7 +438,11 @@ impl Solver {
             .joints
             .iter()
             .zip(&self.effectors.weights)
-            .map(|(&effector, &weight)| Task { effector, weight })
+            .enumerate()
+            .map(|(k, (&effector, &weight))| Task {
+                orientation: self.goal(k),
+                ..Task::at(effector, weight)
+            })
             .collect()
     }
 

@@ -107,6 +107,14 @@ define_settings! {
         max_joint_speed_deg_s: f64 = 600.0, "deg/s",
             "apf: the hard limit, even when catching up: no joint the IK moves turns faster (the evaluation protocol's pop speed).";
         frame_time_s: f64 = 1.0 / 30.0, "s", "Seconds between steps (the clip's frame time in evaluations).";
+        orientation_sigma_deg: f64 = 20.0, "deg",
+            "Orientation closeness scale of the importance: a candidate whose effector is turned this far from a step's orientation goal weighs e^-1/2 of one that matches it.";
+        look_at_joint: Option<String> = None, "",
+            "The joint (or role) whose forward axis a step's look-at point turns; default the head.";
+        look_at_axis: Vec<f64> = Vec::new(), "",
+            "The look-at joint's forward axis in its own frame (x, y, z); default the character's forward direction in that joint's frame in the rest pose.";
+        look_at_cone_deg: f64 = 70.0, "deg",
+            "Look-at: within this angle of the body's gaze the neck and head turn; beyond it the chest helps, up to its limits.";
         limits: bool = true, "",
             "Every method keeps each body joint's rotation (relative to its parent's) within the range the library shows (learned at build time); false turns the limits off, for comparison.";
         limit_margin_deg: f64 = 5.0, "deg",
@@ -123,6 +131,8 @@ impl Settings for SolverSettings {
             ("tolerance_cm", self.tolerance_cm),
             ("damping_cm", self.damping_cm),
             ("max_ik_step_deg", self.max_ik_step_deg),
+            ("orientation_sigma_deg", self.orientation_sigma_deg),
+            ("look_at_cone_deg", self.look_at_cone_deg),
             ("radius_cm", self.radius_cm),
             ("pose_sigma_cm", self.pose_sigma_cm),
             ("history_sigma_cm", self.history_sigma_cm),

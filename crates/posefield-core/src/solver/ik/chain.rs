@@ -8,7 +8,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use super::{IkParams, IkReport};
+use super::{IkParams, IkReport, OrientationGoal, ORIENTATION_TOLERANCE};
 use crate::math;
 use crate::pose::Transform;
 use crate::skeleton::Skeleton;
@@ -75,86 +75,171 @@ impl Chain {
     }
 
     /// Runs DLS iterations moving `rotations` (the whole pose's local rotations) until the
-    /// effector is within tolerance of `target` (root space) or the budget is spent.
-    /// `travel[k]` bounds how far chain joint `k` may turn over the whole solve (radians;
-    /// `f64::INFINITY` for no limit, missing entries unlimited); `gain(error)` scales each step
-    /// (1 is plain DLS).
+    /// effector is within tolerance of `goal` (root space: a position, or a position and an
+    /// orientation) or the budget is spent. `travel[k]` bounds how far chain joint `k` may turn
+    /// over the whole solve (radians; `f64::INFINITY` for no limit, missing entries unlimited;
+    /// entry `joints.len()` is the effector's own, which turns only for an orientation);
+    /// `gain(error)` scales each step (1 is plain DLS).
     pub fn solve(
         &self,
         base: &Transform,
         rotations: &mut [DQuat],
-        target: DVec3,
+        goal: impl Into<ChainGoal>,
         params: &IkParams,
         travel: &[f64],
         gain: impl Fn(f64) -> f64,
     ) -> IkReport {
+        let goal = goal.into();
         let n = self.joints.len();
+        let moving = n + usize::from(goal.orientation.is_some());
         let mut frames = [Transform::IDENTITY; MAX_CHAIN];
-        let lambda2 = params.damping * params.damping;
         let mut report = IkReport::default();
-        let mut start = [DQuat::IDENTITY; MAX_CHAIN];
-        for (k, &j) in self.joints.iter().enumerate() {
-            start[k] = rotations[j];
+        let mut start = [DQuat::IDENTITY; MAX_CHAIN + 1];
+        for (k, q) in start.iter_mut().enumerate().take(moving) {
+            *q = rotations[self.moving_joint(k)];
         }
         let target = if params.clamp_to_reach {
-            self.within_reach(base, target)
+            self.within_reach(base, goal.position)
         } else {
-            target
+            goal.position
         };
         loop {
             let effector = self.forward(base, rotations, &mut frames[..n]);
             let error = target - effector;
+            let hand = frames[n - 1].rotation * rotations[self.effector];
+            let turn = goal.orientation.map(|o| (o.error(hand), o.weight));
             report.residual = error.length();
-            if report.residual <= params.tolerance || report.iterations >= params.max_iterations {
+            report.angle = turn.map_or(0.0, |(t, _)| t.length());
+            let met = report.residual <= params.tolerance && report.angle <= ORIENTATION_TOLERANCE;
+            if met || report.iterations >= params.max_iterations {
                 return report;
             }
             report.iterations += 1;
-            let mut a = DMat3::from_diagonal(DVec3::splat(lambda2));
-            let mut r = [DVec3::ZERO; MAX_CHAIN];
-            for k in 0..n {
-                r[k] = effector - frames[k].translation;
-                let rk = r[k];
-                let w = self.weights[k];
-                a +=
-                    DMat3::from_diagonal(DVec3::splat(w * rk.length_squared())) - outer(rk, rk * w);
-            }
             // A far target (out of reach, or a jump) is approached a bounded distance at a time.
-            let step = error * gain(report.residual).clamp(0.0, 1.0);
-            let limit = params.max_error_step;
-            let step = if step.length() > limit {
-                step * (limit / step.length())
-            } else {
-                step
-            };
-            let y = a.inverse() * step;
-            if !y.is_finite() {
+            let g = gain(report.residual).clamp(0.0, 1.0);
+            let step = clamp_length(error * g, params.max_error_step);
+            let turn = turn.map(|(t, w)| (params.clamp_turn(t * g), w));
+            let Some(omegas) = self.iteration(&frames[..n], effector, step, turn, params) else {
                 return report;
+            };
+            self.apply(
+                base,
+                &frames,
+                rotations,
+                &omegas[..moving],
+                &start,
+                travel,
+                params,
+            );
+        }
+    }
+
+    /// Chain joint `k` from the base outward; `k == joints.len()` is the effector itself.
+    fn moving_joint(&self, k: usize) -> usize {
+        self.joints.get(k).copied().unwrap_or(self.effector)
+    }
+
+    /// One DLS iteration's root-space angular velocities (the chain's joints, then the
+    /// effector's), for a position `step` and optionally an orientation `turn` with its weight.
+    /// With orientation rows `s I` for every joint (`s` the weighted orientation lever), the
+    /// normal matrix is `[[A, B], [Bᵀ, c I]]` with `B = -s [Σ w r]×`: its solve is the 3×3 Schur
+    /// complement `(A - B Bᵀ / c) y_p = e_p - B e_o / c`, then `y_o = (e_o - Bᵀ y_p) / c`, and
+    /// joint `k` turns by `w_k (r_k × y_p + s y_o)`.
+    fn iteration(
+        &self,
+        frames: &[Transform],
+        effector: DVec3,
+        step: DVec3,
+        turn: Option<(DVec3, f64)>,
+        params: &IkParams,
+    ) -> Option<[DVec3; MAX_CHAIN + 1]> {
+        let n = self.joints.len();
+        let lambda2 = params.damping * params.damping;
+        let mut a = DMat3::from_diagonal(DVec3::splat(lambda2));
+        let mut r = [DVec3::ZERO; MAX_CHAIN];
+        let mut lever_sum = DVec3::ZERO;
+        for k in 0..n {
+            r[k] = effector - frames[k].translation;
+            let (rk, w) = (r[k], self.weights[k]);
+            a += DMat3::from_diagonal(DVec3::splat(w * rk.length_squared())) - outer(rk, rk * w);
+            lever_sum += rk * w;
+        }
+        let mut omegas = [DVec3::ZERO; MAX_CHAIN + 1];
+        let (y, y_o, s) = match turn {
+            None => (a.inverse() * step, DVec3::ZERO, 0.0),
+            Some((turn, weight)) => {
+                let s = params.orientation_lever() * weight.sqrt();
+                // The effector's own joint has weight 1 and no lever.
+                let c = lambda2 + s * s * (self.weights.iter().sum::<f64>() + 1.0);
+                let b = cross_matrix(lever_sum) * -s;
+                let e_o = turn * s;
+                let schur = a - b * b.transpose() * (1.0 / c);
+                let y = schur.inverse() * (step - b * e_o * (1.0 / c));
+                (y, (e_o - b.transpose() * y) * (1.0 / c), s)
             }
-            for k in 0..n {
-                let mut omega = r[k].cross(y) * self.weights[k];
-                let angle = omega.length();
-                if angle > params.max_step {
-                    omega *= params.max_step / angle;
-                }
-                let parent_rotation = if k == 0 {
-                    base.rotation
-                } else {
-                    frames[k - 1].rotation
-                };
-                let j = self.joints[k];
-                let local = parent_rotation.conjugate() * omega;
-                rotations[j] = (math::exp(local) * rotations[j]).normalize();
-                let allowed = travel.get(k).copied().unwrap_or(f64::INFINITY);
-                if allowed == f64::INFINITY {
-                    continue;
-                }
-                let travelled = math::angle_between(start[k], rotations[j]);
-                if travelled > allowed {
-                    rotations[j] = start[k]
-                        .slerp(rotations[j], allowed / travelled)
-                        .normalize();
-                }
+        };
+        if !(y.is_finite() && y_o.is_finite()) {
+            return None;
+        }
+        for k in 0..n {
+            omegas[k] = (r[k].cross(y) + y_o * s) * self.weights[k];
+        }
+        omegas[n] = y_o * s;
+        Some(omegas)
+    }
+
+    /// Turns each moving joint by its angular velocity (clamped to `max_step`), within its
+    /// travel over the whole solve.
+    #[allow(clippy::too_many_arguments)]
+    fn apply(
+        &self,
+        base: &Transform,
+        frames: &[Transform],
+        rotations: &mut [DQuat],
+        omegas: &[DVec3],
+        start: &[DQuat],
+        travel: &[f64],
+        params: &IkParams,
+    ) {
+        for (k, &omega) in omegas.iter().enumerate() {
+            let omega = clamp_length(omega, params.max_step);
+            let parent_rotation = if k == 0 {
+                base.rotation
+            } else {
+                frames[k - 1].rotation
+            };
+            let j = self.moving_joint(k);
+            let local = parent_rotation.conjugate() * omega;
+            rotations[j] = (math::exp(local) * rotations[j]).normalize();
+            let allowed = travel.get(k).copied().unwrap_or(f64::INFINITY);
+            if allowed == f64::INFINITY {
+                continue;
             }
+            let travelled = math::angle_between(start[k], rotations[j]);
+            if travelled > allowed {
+                rotations[j] = start[k]
+                    .slerp(rotations[j], allowed / travelled)
+                    .normalize();
+            }
+        }
+    }
+}
+
+/// What a chain solve aims at (root space): the effector's position, and optionally its
+/// orientation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChainGoal {
+    /// Where the effector should be.
+    pub position: DVec3,
+    /// How it should be turned, if that matters.
+    pub orientation: Option<OrientationGoal>,
+}
+
+impl From<DVec3> for ChainGoal {
+    fn from(position: DVec3) -> ChainGoal {
+        ChainGoal {
+            position,
+            orientation: None,
         }
     }
 }
@@ -197,6 +282,21 @@ impl Chain {
 
 fn outer(a: DVec3, b: DVec3) -> DMat3 {
     DMat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
+/// `[v]×`, the matrix of `u ↦ v × u`.
+pub fn cross_matrix(v: DVec3) -> DMat3 {
+    DMat3::from_cols(v.cross(DVec3::X), v.cross(DVec3::Y), v.cross(DVec3::Z))
+}
+
+/// `v` shortened to `limit` when longer.
+fn clamp_length(v: DVec3, limit: f64) -> DVec3 {
+    let length = v.length();
+    if length > limit {
+        v * (limit / length)
+    } else {
+        v
+    }
 }
 
 #[cfg(test)]

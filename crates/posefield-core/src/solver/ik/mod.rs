@@ -5,6 +5,31 @@
 pub mod chain;
 pub mod tasks;
 
+use glam::{DQuat, DVec3};
+
+use crate::math;
+
+/// An effector's orientation to meet (in the solve's space), and how much it matters relative
+/// to the effector's position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrientationGoal {
+    /// The effector joint's rotation to reach.
+    pub rotation: DQuat,
+    /// Weight of the orientation rows against the position's (1: a turn of `max_step` counts as
+    /// much as a move of `max_error_step`).
+    pub weight: f64,
+}
+
+/// An orientation goal is met when the effector is within this of it, radians (0.05°).
+pub const ORIENTATION_TOLERANCE: f64 = 0.05 * std::f64::consts::PI / 180.0;
+
+impl OrientationGoal {
+    /// The rotation vector taking `current` (the effector's rotation) onto the goal.
+    pub fn error(&self, current: DQuat) -> DVec3 {
+        math::log(self.rotation * current.conjugate())
+    }
+}
+
 /// How a DLS solve runs (lengths in rig units, angles in radians).
 #[derive(Clone, Copy, Debug)]
 pub struct IkParams {
@@ -24,6 +49,24 @@ pub struct IkParams {
     pub clamp_to_reach: bool,
 }
 
+impl IkParams {
+    /// The length a radian of an orientation row is worth: a turn of `max_step` weighs as much
+    /// as a move of `max_error_step`, whatever the rig's units.
+    pub fn orientation_lever(&self) -> f64 {
+        self.max_error_step / self.max_step.max(1e-9)
+    }
+
+    /// `error` (a rotation vector) shortened to the largest turn of one iteration.
+    pub fn clamp_turn(&self, error: DVec3) -> DVec3 {
+        let angle = error.length();
+        if angle > self.max_step {
+            error * (self.max_step / angle)
+        } else {
+            error
+        }
+    }
+}
+
 /// What a solve did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct IkReport {
@@ -31,6 +74,8 @@ pub struct IkReport {
     pub iterations: usize,
     /// Largest effector-to-target distance at the end (rig units).
     pub residual: f64,
+    /// Largest effector-to-goal orientation error at the end, radians (0 without goals).
+    pub angle: f64,
 }
 
 impl IkReport {
@@ -39,6 +84,7 @@ impl IkReport {
         IkReport {
             iterations: self.iterations + more.iterations,
             residual: more.residual,
+            angle: more.angle,
         }
     }
 }

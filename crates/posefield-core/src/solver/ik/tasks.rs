@@ -1,16 +1,22 @@
 //! Damped least squares for several effectors at once, optionally moving the root.
 //!
-//! Every task is an effector position; every IK joint a ball joint (a root-space angular velocity
+//! Every task is an effector position, optionally with its orientation; every IK joint a ball joint (a root-space angular velocity
 //! `ω` moves an effector below it by `ω × r`). The stacked Jacobian is never formed: with
 //! `r_tk` from joint `k` to effector `t`, block `(t, s)` of `J W Jᵀ` is
 //! `Σ_k w_k ((r_tk · r_sk) I − r_sk r_tkᵀ)`, the solve is one `3m × 3m` Cholesky for `m`
 //! effectors, and joint `k` turns by `ω_k = w_k Σ_t r_tk × y_t`. In full-body mode the root
 //! is a joint too (a ball joint for tilt, optionally turning about the up axis, and a slide along
 //! up for height), so a hand reaching low makes the hips come down while planted feet hold.
+//!
+//! An orientation goal adds three rows `s I` (every joint above the effector, and the effector
+//! itself, turns it by its own angular velocity; `s` the weighted orientation lever): its blocks
+//! with a position row are `-s [r]×` and `s [r]×`, with another orientation row `s s' I`, and the
+//! joints' updates gain `s y_o`.
 
-use glam::{DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
-use super::{IkParams, IkReport};
+use super::chain::cross_matrix;
+use super::{IkParams, IkReport, OrientationGoal, ORIENTATION_TOLERANCE};
 use crate::math;
 use crate::pose::Transform;
 use crate::skeleton::Skeleton;
@@ -22,6 +28,20 @@ pub struct Task {
     pub effector: usize,
     /// Importance of meeting this target relative to the others.
     pub weight: f64,
+    /// The effector's orientation to meet too, if any (the effector joint must then be one of
+    /// the solve's joints to turn the effector on its own).
+    pub orientation: Option<OrientationGoal>,
+}
+
+impl Task {
+    /// A position task.
+    pub fn at(effector: usize, weight: f64) -> Task {
+        Task {
+            effector,
+            weight,
+            orientation: None,
+        }
+    }
 }
 
 /// Which root motions the IK may use (full-body mode).
@@ -106,19 +126,24 @@ pub fn solve(
         up,
         params,
         affects: affects(body.skeleton, tasks, joints),
+        turns: turns(tasks),
+        lever: params.orientation_lever(),
     };
-    scratch.prepare(body, joints, 3 * tasks.len());
+    let n = 3 * (tasks.len() + solve.turns.len());
+    scratch.prepare(body, joints, n);
     let mut report = IkReport::default();
     loop {
         body.forward(&mut scratch.frames);
         report.residual = solve.errors(&scratch.frames, &mut scratch.e);
-        if report.residual <= params.tolerance || report.iterations >= params.max_iterations {
+        report.angle = solve.turn_errors(&scratch.frames, &mut scratch.e);
+        let met = report.residual <= params.tolerance && report.angle <= ORIENTATION_TOLERANCE;
+        if met || report.iterations >= params.max_iterations {
             return report;
         }
         report.iterations += 1;
         solve.normal_matrix(&scratch.frames, body.skeleton.roles().root, &mut scratch.a);
         let mut y = scratch.e.clone();
-        if !cholesky_solve(&mut scratch.a, 3 * tasks.len(), &mut y) {
+        if !cholesky_solve(&mut scratch.a, n, &mut y) {
             return report;
         }
         solve.update(body, &scratch.frames, &scratch.start, &y);
@@ -136,6 +161,15 @@ fn affects(skeleton: &Skeleton, tasks: &[Task], joints: &TaskJoints) -> Vec<Vec<
                 .map(|&j| skeleton.is_ancestor(j, t.effector))
                 .collect()
         })
+        .collect()
+}
+
+/// The tasks with an orientation goal: (task, goal).
+fn turns(tasks: &[Task]) -> Vec<(usize, OrientationGoal)> {
+    tasks
+        .iter()
+        .enumerate()
+        .filter_map(|(t, task)| task.orientation.map(|o| (t, o)))
         .collect()
 }
 
@@ -160,6 +194,10 @@ struct Stacked<'a> {
     up: DVec3,
     params: &'a IkParams,
     affects: Vec<Vec<bool>>,
+    /// The orientation goals (task, goal): their rows follow the positions', in this order.
+    turns: Vec<(usize, OrientationGoal)>,
+    /// The orientation lever (see [`IkParams::orientation_lever`]).
+    lever: f64,
 }
 
 impl Stacked<'_> {
@@ -182,14 +220,34 @@ impl Stacked<'_> {
         residual
     }
 
+    /// Each orientation goal's error, clamped to the largest turn and weighted, into its rows of
+    /// `e`; returns the largest unclamped error (radians).
+    fn turn_errors(&self, frames: &[Transform], e: &mut [f64]) -> f64 {
+        let first = 3 * self.tasks.len();
+        let mut largest: f64 = 0.0;
+        for (i, (t, goal)) in self.turns.iter().enumerate() {
+            let error = goal.error(frames[self.tasks[*t].effector].rotation);
+            largest = largest.max(error.length());
+            let row = self.params.clamp_turn(error) * self.turn_scale(i);
+            e[first + 3 * i..first + 3 * i + 3].copy_from_slice(&row.to_array());
+        }
+        largest
+    }
+
+    /// The orientation rows' scale of goal `i`: the lever, weighted by the task's and the goal's
+    /// weights.
+    fn turn_scale(&self, i: usize) -> f64 {
+        let (t, goal) = &self.turns[i];
+        self.lever * (self.tasks[*t].weight * goal.weight).sqrt()
+    }
+
     fn lever(&self, frames: &[Transform], t: usize, origin: DVec3) -> DVec3 {
         frames[self.tasks[t].effector].translation - origin
     }
 
     /// `J W Jᵀ + λ² I` into `a`, task-weighted: rows of task t scaled by sqrt(weight_t).
     fn normal_matrix(&self, frames: &[Transform], root: usize, a: &mut [f64]) {
-        let m = self.tasks.len();
-        let n3 = 3 * m;
+        let n3 = 3 * (self.tasks.len() + self.turns.len());
         a.fill(0.0);
         let lambda2 = self.params.damping * self.params.damping;
         for i in 0..n3 {
@@ -228,7 +286,7 @@ impl Stacked<'_> {
         affects_t: &dyn Fn(usize) -> bool,
         a: &mut [f64],
     ) {
-        let n3 = 3 * self.tasks.len();
+        let n3 = 3 * (self.tasks.len() + self.turns.len());
         // Weighted levers of the tasks the joint moves (None for the others).
         let r: Vec<Option<DVec3>> = (0..self.tasks.len())
             .map(|t| {
@@ -242,17 +300,54 @@ impl Stacked<'_> {
                 }
             }
         }
+        if !self.turns.is_empty() {
+            self.add_turn_blocks(&r, weight, affects_t, a);
+        }
+    }
+
+    /// The orientation rows' blocks of a ball joint whose weighted levers are `r` (None for the
+    /// tasks it does not move): with every position row and with every orientation row.
+    fn add_turn_blocks(
+        &self,
+        r: &[Option<DVec3>],
+        weight: f64,
+        affects_t: &dyn Fn(usize) -> bool,
+        a: &mut [f64],
+    ) {
+        let m = self.tasks.len();
+        let n3 = 3 * (m + self.turns.len());
+        for (i, &(t, _)) in self.turns.iter().enumerate() {
+            if !affects_t(t) {
+                continue;
+            }
+            let s = self.turn_scale(i);
+            for (u, ru) in r.iter().enumerate() {
+                if let Some(ru) = ru {
+                    // Rows of position u against orientation i: -s [r_u]×, and its transpose.
+                    let block = cross_matrix(*ru) * (-s * weight);
+                    put_block(a, n3, u, m + i, block);
+                    put_block(a, n3, m + i, u, block.transpose());
+                }
+            }
+            for (k, &(v, _)) in self.turns.iter().enumerate() {
+                if affects_t(v) {
+                    let block = DMat3::from_diagonal(DVec3::splat(weight * s * self.turn_scale(k)));
+                    put_block(a, n3, m + i, m + k, block);
+                }
+            }
+        }
     }
 
     /// A slide along up moves every effector by up: block (t, s) += w up upᵀ.
     fn add_slide(&self, a: &mut [f64]) {
         let (m, up) = (self.tasks.len(), self.up);
+        let n3 = 3 * (m + self.turns.len());
         for t in 0..m {
             for s in 0..m {
                 let wt = (self.tasks[t].weight * self.tasks[s].weight).sqrt() * self.freedom.height;
                 for r in 0..3 {
                     for c in 0..3 {
-                        a[(3 * t + r) * 3 * m + 3 * s + c] += wt * up[r] * up[c];
+                        a[(3 * t + r) * n3 + 3 * s + c] += wt * up[r] * up[c];
                     }
                 }
             }
@@ -269,6 +364,8 @@ impl Stacked<'_> {
     }
 
     /// The angular velocity of a ball joint at `origin` for the solved task forces `ys`.
+    /// (`ys`: the position rows' forces, then the orientation rows', each scaled by its rows'
+    /// weights.)
     fn omega_at(
         &self,
         frames: &[Transform],
@@ -276,17 +373,29 @@ impl Stacked<'_> {
         origin: DVec3,
         affects_t: &dyn Fn(usize) -> bool,
     ) -> DVec3 {
-        (0..self.tasks.len())
+        let m = self.tasks.len();
+        let moves = (0..m)
             .filter(|&t| affects_t(t))
             .map(|t| self.lever(frames, t, origin).cross(ys[t]))
-            .sum::<DVec3>()
+            .sum::<DVec3>();
+        let turns = self
+            .turns
+            .iter()
+            .enumerate()
+            .filter(|(_, &(t, _))| affects_t(t))
+            .map(|(i, _)| ys[m + i])
+            .sum::<DVec3>();
+        moves + turns
     }
 
     /// Moves the root and the joints by the solution `y` (all from this iteration's frames, so
     /// the order does not matter), each joint within its travel limit.
     fn update(&self, body: &mut Body, frames: &[Transform], start: &[DQuat], y: &[f64]) {
-        let ys: Vec<DVec3> = (0..self.tasks.len())
-            .map(|t| DVec3::new(y[3 * t], y[3 * t + 1], y[3 * t + 2]) * self.tasks[t].weight.sqrt())
+        let m = self.tasks.len();
+        let row = |i: usize| DVec3::new(y[3 * i], y[3 * i + 1], y[3 * i + 2]);
+        let ys: Vec<DVec3> = (0..m)
+            .map(|t| row(t) * self.tasks[t].weight.sqrt())
+            .chain((0..self.turns.len()).map(|i| row(m + i) * self.turn_scale(i)))
             .collect();
         let new_root = self.moved_root(body, frames, &ys);
         for (k, &j) in self.joints.joints.iter().enumerate() {
@@ -322,7 +431,11 @@ impl Stacked<'_> {
             new_root.rotation = (math::exp(self.clamp(omega)) * new_root.rotation).normalize();
         }
         if freedom.height > 0.0 {
-            let slide: f64 = ys.iter().map(|y| y.dot(up)).sum::<f64>() * freedom.height;
+            let slide: f64 = ys[..self.tasks.len()]
+                .iter()
+                .map(|y| y.dot(up))
+                .sum::<f64>()
+                * freedom.height;
             let limit = self.params.max_error_step;
             new_root.translation += up * slide.clamp(-limit, limit);
         }
@@ -339,6 +452,16 @@ fn add_block(a: &mut [f64], n3: usize, t: usize, s: usize, w: f64, rt: DVec3, rs
         for c in 0..3 {
             let identity = if r == c { dot } else { 0.0 };
             a[(3 * t + r) * n3 + 3 * s + c] += w * (identity - rs[r] * rt[c]);
+        }
+    }
+}
+
+/// `a[t, s] += block`, the 3×3 block of row groups t and s.
+fn put_block(a: &mut [f64], n3: usize, t: usize, s: usize, block: DMat3) {
+    for c in 0..3 {
+        let col = block.col(c);
+        for r in 0..3 {
+            a[(3 * t + r) * n3 + 3 * s + c] += col[r];
         }
     }
 }

@@ -1,0 +1,210 @@
+//! Look-at: a joint's forward axis (by default the head's) turns to face a point. Within the
+//! cone the neck and head turn; beyond it the chest turns by the excess first (before the
+//! effectors' IK, which then keeps the hands on their targets), each within its learned limits,
+//! so the gaze saturates where the limits stop it, continuously in the point.
+//!
+//! The forward axis is found from the rig: the character's forward direction carried into the
+//! look-at joint's frame in the rest pose (every local rotation at identity). The
+//! `look_at_axis` setting overrides it.
+
+use glam::{DQuat, DVec3};
+
+use super::settings::SolverSettings;
+use super::speed::SpeedBudget;
+use super::Solver;
+use crate::character::{Character, Slot};
+use crate::error::{Error, Result};
+use crate::pose::{world_from_joints, Transform};
+
+/// Rounds of turning the neck and head (each projected into the limits).
+const LOOK_ITERATIONS: usize = 4;
+
+/// The gaze is on the point when within this, radians (0.01°).
+const LOOK_TOLERANCE: f64 = 0.01 * std::f64::consts::PI / 180.0;
+
+/// Share of the head in the turn of the neck and head (the neck joints share the rest).
+const HEAD_SHARE: f64 = 0.5;
+
+/// A look-at point nearer the joint than this (cm) has no direction.
+const NEAREST_LOOK_CM: f64 = 1.0;
+
+/// The look-at joint, its forward axis and the joints that turn it.
+#[derive(Clone, Debug)]
+pub struct Gaze {
+    /// The joint whose axis faces the point.
+    pub joint: usize,
+    /// Its forward axis, in its own frame (unit).
+    pub axis: DVec3,
+    /// The joints that turn it within the cone, from the lowest (a neck joint) to the joint
+    /// itself, each with its share of what is left to turn.
+    turners: Vec<(usize, f64)>,
+    /// The chest, which turns beyond the cone.
+    chest: Option<usize>,
+}
+
+impl Gaze {
+    /// The gaze of `character`'s body under `settings` (None when the body has no such joint).
+    pub fn of(character: &Character, settings: &SolverSettings) -> Result<Option<Gaze>> {
+        let body = character.body();
+        let slot = match &settings.look_at_joint {
+            Some(name) => character.effector_slot(name)?,
+            None => Slot::Head,
+        };
+        let Some(joint) = body.slot(slot) else {
+            return Ok(None);
+        };
+        let skeleton = body.skeleton();
+        let axis = match settings.look_at_axis.as_slice() {
+            [] => rest_forward(character, joint),
+            [x, y, z] => DVec3::new(*x, *y, *z).normalize(),
+            other => {
+                return Err(Error::invalid(format!(
+                    "look_at_axis must have 3 components, got {}",
+                    other.len()
+                )))
+            }
+        };
+        let chest = body.slot(Slot::Chest).filter(|&c| c != joint);
+        let path = chest
+            .and_then(|c| skeleton.chain(c, joint))
+            .map_or_else(|| vec![joint], |p| p[1..].to_vec());
+        let neck = path.len().saturating_sub(1).max(1) as f64;
+        let shares = path.iter().enumerate().map(|(i, &j)| {
+            let own = if j == joint {
+                HEAD_SHARE
+            } else {
+                (1.0 - HEAD_SHARE) / neck
+            };
+            let left: f64 = path[i..]
+                .iter()
+                .map(|&k| {
+                    if k == joint {
+                        HEAD_SHARE
+                    } else {
+                        (1.0 - HEAD_SHARE) / neck
+                    }
+                })
+                .sum();
+            (j, own / left)
+        });
+        Ok(Some(Gaze {
+            joint,
+            axis,
+            turners: shares.collect(),
+            chest,
+        }))
+    }
+}
+
+/// The character's forward direction in `joint`'s frame in the body's rest pose.
+fn rest_forward(character: &Character, joint: usize) -> DVec3 {
+    let skeleton = character.body().skeleton();
+    let rest = vec![DQuat::IDENTITY; skeleton.len()];
+    let mut frames = vec![Transform::IDENTITY; skeleton.len()];
+    world_from_joints(skeleton.parents(), &rest, skeleton.offsets(), &mut frames);
+    let root_from_joint = frames[0].inverse().mul(&frames[joint]).rotation;
+    let forward = character.frame().conjugate() * DVec3::Z;
+    (root_from_joint.conjugate() * forward).normalize()
+}
+
+impl Solver {
+    /// Beyond the cone, the chest turns toward the look-at point (anchor space) by the excess
+    /// angle, within its limits and this step's travel.
+    pub(super) fn look_with_chest(&mut self, point: DVec3, budget: &SpeedBudget) {
+        let Some(gaze) = self.gaze.clone() else {
+            return;
+        };
+        let Some(chest) = gaze.chest.filter(|_| !self.head_is_effector()) else {
+            return;
+        };
+        let cone = self.settings.look_at_cone_deg.to_radians();
+        let (turn, angle) = self.gaze_turn(&gaze, point);
+        if angle <= cone {
+            return;
+        }
+        self.turn_joint(chest, DQuat::IDENTITY.slerp(turn, (angle - cone) / angle));
+        self.within_travel(&[chest], budget.soft);
+        self.enforce_limits();
+    }
+
+    /// The neck and head turn the gaze onto the look-at point (anchor space), within their
+    /// limits and this step's travel (the head alone when it is an effector: the neck would move
+    /// it off its target).
+    pub(super) fn look_with_neck(&mut self, point: DVec3, budget: &SpeedBudget) {
+        let Some(gaze) = self.gaze.clone() else {
+            return;
+        };
+        let turners: Vec<(usize, f64)> = if self.head_is_effector() {
+            vec![(gaze.joint, 1.0)]
+        } else {
+            gaze.turners.clone()
+        };
+        let joints: Vec<usize> = turners.iter().map(|t| t.0).collect();
+        for _ in 0..LOOK_ITERATIONS {
+            if self.gaze_turn(&gaze, point).1 <= LOOK_TOLERANCE {
+                return;
+            }
+            for &(j, share) in &turners {
+                let (turn, _) = self.gaze_turn(&gaze, point);
+                self.turn_joint(j, DQuat::IDENTITY.slerp(turn, share));
+            }
+            self.within_travel(&joints, budget.soft);
+            self.enforce_limits();
+        }
+    }
+
+    /// The rotation (anchor space) taking the gaze onto `point`, and its angle.
+    fn gaze_turn(&mut self, gaze: &Gaze, point: DVec3) -> (DQuat, f64) {
+        let at = self.anchor_space_transform(gaze.joint);
+        let forward = at.rotation * gaze.axis;
+        let Some(to) = (point - at.translation).try_normalize() else {
+            return (DQuat::IDENTITY, 0.0);
+        };
+        let turn = DQuat::from_rotation_arc(forward, to);
+        (turn, forward.angle_between(to))
+    }
+
+    /// Turns joint `j` by `turn` (anchor space) in place.
+    fn turn_joint(&mut self, j: usize, turn: DQuat) {
+        let world = self.anchor_space_transform(j).rotation;
+        let parent = world * self.rotations[j].conjugate();
+        self.rotations[j] = (parent.conjugate() * turn * world).normalize();
+    }
+
+    /// Every one of `joints` within `limit` of where it started the step.
+    fn within_travel(&mut self, joints: &[usize], limit: f64) {
+        if self.fresh {
+            return;
+        }
+        for &j in joints {
+            let (from, to) = (self.scratch.previous[j], self.rotations[j]);
+            let turned = crate::math::angle_between(from, to);
+            if turned > limit {
+                self.rotations[j] = from.slerp(to, limit / turned).normalize();
+            }
+        }
+    }
+
+    /// The angle between the gaze and the direction to `point` (world space) now, degrees; an
+    /// error when the solver has no look-at joint or the point is at it.
+    pub(super) fn look_at_error_deg(&mut self, point: DVec3) -> Result<f64> {
+        let gaze = self.gaze.clone().ok_or_else(no_gaze)?;
+        let at = self.transform_from_root(self.world_from_root(), gaze.joint);
+        let cm = self.skeleton().cm_per_unit();
+        if (point - at.translation).length() * cm < NEAREST_LOOK_CM {
+            return Err(Error::invalid(format!(
+                "the look-at point {point} is at the look-at joint (within {NEAREST_LOOK_CM} \
+                 cm): it has no direction"
+            )));
+        }
+        let forward = at.rotation * gaze.axis;
+        Ok(forward.angle_between(point - at.translation).to_degrees())
+    }
+}
+
+/// The error of a look-at point on a character without the look-at joint.
+pub fn no_gaze() -> Error {
+    Error::invalid(
+        "this character has no look-at joint (no head; name one with the look_at_joint setting)",
+    )
+}
