@@ -431,3 +431,34 @@ def changed_pixels(a: bytes, b: bytes, below: int) -> int:
 
     one, two = (np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)[below:] for png in (a, b))
     return int(np.count_nonzero(np.abs(one - two).max(axis=-1) > 24))
+
+
+@needs_library
+def test_the_gizmo_turns_the_hand_and_the_head_looks_at_the_second_one(db):
+    from test_orientation import angle_deg, rotation_about, times
+
+    s = Session(db, effector="right_hand")
+    s.step()
+    w, x, y, z = s.effector_rotation_wxyz()
+    gx, gy, gz, gw = times(rotation_about([0, 0, 1], 30), [x, y, z, w])
+    assert s.set_orientation([gw, gx, gy, gz]) is not None and s.orienting
+    eye = s.gaze_point()
+    assert eye is not None
+    s.set_look_at(eye + np.array([30, 20, 0]) / s.cm_per_unit)
+    for _ in range(90):
+        frame = s.step()
+    w, x, y, z = s.effector_rotation_wxyz()
+    assert angle_deg([x, y, z, w], [gx, gy, gz, gw]) < 0.5
+    assert frame.orientation_error_deg < 0.5 and frame.look_at_error_deg < 1.0, frame
+    for bad in ([np.nan, 0, 0, 1], [0, 0, 0, 0], "1,0,0,0", [1, 0, 0], [True, 0, 0, 0]):
+        with pytest.raises(InvalidMessage):
+            s.set_orientation(bad)
+    for bad in NOT_POINTS:
+        if bad is None:
+            continue
+        with pytest.raises(InvalidMessage):
+            s.set_look_at(bad)
+    s.set_orientation(None)
+    s.set_look_at(None)
+    assert not s.orienting and s.look_at is None
+    assert s.step().orientation_error_deg == 0.0

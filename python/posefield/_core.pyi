@@ -220,6 +220,10 @@ class StepReport:
     def reached(self) -> bool: ...
     @property
     def candidates(self) -> int: ...
+    @property
+    def orientation_error_deg(self) -> float: ...
+    @property
+    def look_at_error_deg(self) -> float: ...
 
 @final
 class Solver:
@@ -244,11 +248,18 @@ class Solver:
     def step(
         self,
         target: npt.ArrayLike,
+        orientation: npt.ArrayLike | Sequence[npt.ArrayLike | None] | None = None,
+        look_at: npt.ArrayLike | None = None,
         root: npt.ArrayLike | None = None,
         ground: npt.ArrayLike | None = None,
+        orientation_weight: float = 1.0,
     ) -> Pose: ...
     def follow(
-        self, targets: npt.ArrayLike, roots: npt.ArrayLike | None = None, frame_time: float | None = None
+        self,
+        targets: npt.ArrayLike,
+        roots: npt.ArrayLike | None = None,
+        frame_time: float | None = None,
+        look_at: npt.ArrayLike | None = None,
     ) -> Motion: ...
     @property
     def pose(self) -> Pose: ...
@@ -262,6 +273,10 @@ class Solver:
     def residuals_cm(self) -> list[float]: ...
     @property
     def effector_positions(self) -> list[list[float]]: ...
+    @property
+    def effector_rotations(self) -> list[list[float]]: ...
+    @property
+    def gaze(self) -> tuple[str, list[float]] | None: ...
     @property
     def root(self) -> list[float]: ...
     @property
@@ -336,6 +351,8 @@ def track_clip(
     method: str = "apf",
     label: str = "clip",
     keep_rotations: bool = False,
+    orientation: bool = False,
+    look_at: bool = False,
     **settings: Any,
 ) -> dict[str, npt.NDArray[Any]]: ...
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import json
+import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -273,12 +274,15 @@ def cmd_reach(args: argparse.Namespace) -> int:
         method=args.method,
         effector=args.effector,
         character=_character(args),
+        look_at=args.look_at,
     )
     r = summary["residual_cm"]
+    gaze = summary.get("look_at_error_deg")
+    looking = f"; the gaze within {gaze['median']:.2f}° of the point (median), {gaze['max']:.2f}° (max)" if gaze else ""
     print(
         f"{args.output}: {plural(summary['frames'], 'frame')} at {summary['fps']:g} fps, {summary['effector']} "
         f"within {r['median']:.3f} cm (median), {r['max']:.3f} cm (max); "
-        f"{plural(summary['out_of_reach_frames'], 'frame')} out of reach"
+        f"{plural(summary['out_of_reach_frames'], 'frame')} out of reach{looking}"
     )
     return 0
 
@@ -384,6 +388,16 @@ def _build(sub) -> None:
     p.set_defaults(run=cmd_build)
 
 
+#: `posefield eval`'s on/off switches: what the run gives the solver, and asks of it.
+EVAL_SWITCHES = (
+    ("--full-body", "give only the root's floor point and heading: height, tilt, legs solved"),
+    ("--free-root", "full body, giving nothing of the root after the first frame: heading and floor point solved too"),
+    ("--no-limits", "every method without the joint limits learned from the library (for comparison)"),
+    ("--orientation", "the targets carry the clip's own effector orientations too (adds orientation_error_deg)"),
+    ("--look-at", "the head also looks at a point 1 m along the clip's own head's gaze (adds look_at_error_deg)"),
+)
+
+
 def _eval(sub) -> None:
     p = sub.add_parser("eval", help="the evaluation protocol on held-out clips (of any rig)")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
@@ -400,31 +414,8 @@ def _eval(sub) -> None:
         metavar="LIST",
         help="several effectors at once, comma-separated (e.g. right_hand,left_hand,head)",
     )
-    p.add_argument(
-        "--full-body",
-        action="store_true",
-        help="give only the root's floor point and heading: height, tilt, legs solved",
-    )
-    p.add_argument(
-        "--free-root",
-        action="store_true",
-        help="full body, giving nothing of the root after the first frame: heading and floor point solved too",
-    )
-    p.add_argument(
-        "--no-limits",
-        action="store_true",
-        help="every method without the joint limits learned from the library (for comparison)",
-    )
-    p.add_argument(
-        "--orientation",
-        action="store_true",
-        help="the targets carry the clip's own effector orientations too (adds orientation_error_deg)",
-    )
-    p.add_argument(
-        "--look-at",
-        action="store_true",
-        help="the head also looks at a point 1 m along the clip's own head's gaze (adds look_at_error_deg)",
-    )
+    for flag, text in EVAL_SWITCHES:
+        p.add_argument(flag, action="store_true", help=text)
     p.add_argument("--drag", type=int, metavar="N", help="also N seeded random dragged-target paths (300 frames)")
     p.add_argument(
         "--reference",
@@ -447,6 +438,18 @@ def _eval(sub) -> None:
     p.set_defaults(run=cmd_eval)
 
 
+def _point(text: str) -> tuple[float, float, float]:
+    """`X,Y,Z` as three numbers (argparse's type for a point)."""
+    parts = text.replace(" ", "").split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected three numbers X,Y,Z, got '{text}'")
+    return values  # type: ignore[return-value]
+
+
 def _reach(sub) -> None:
     p = sub.add_parser("reach", help="animate a character following a target path (BVH or glTF out)")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
@@ -463,6 +466,12 @@ def _reach(sub) -> None:
         "(x its left, y up, z forward)",
     )
     p.add_argument("--centre", type=float, nargs=3, metavar=("X", "Y", "Z"), help="shape centre (world)")
+    p.add_argument(
+        "--look-at",
+        type=_point,
+        metavar="X,Y,Z",
+        help="a point the head faces throughout (in --path-units and --path-space)",
+    )
     p.add_argument("--size-cm", type=float, default=25.0, help="shape size (default 25)")
     p.add_argument("--seconds", type=float, default=4.0, help="duration of one pass (default 4)")
     p.add_argument("--cycles", type=float, default=1.0, help="passes over the shape (default 1)")

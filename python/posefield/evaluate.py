@@ -220,7 +220,12 @@ def evaluate(
         if progress is not None:
             progress(min(at + BATCH, len(paths)), len(paths))
     sources = database_sources(db, [name for name, _ in paths], hashes)
-    modes = {"full_body": full_body or free_root, "free_root": free_root, "orientation": orientation, "look_at": look_at}
+    modes = {
+        "full_body": full_body or free_root,
+        "free_root": free_root,
+        "orientation": orientation,
+        "look_at": look_at,
+    }
     return _report(database, db, [name for name, _ in paths], names, modes, per_method, detail, seed, sources)
 
 

@@ -123,21 +123,40 @@ def read_path(path: str | Path, units: str = "cm", cm_per_unit: float = 1.0) -> 
     return np.asarray(rows) * (CM_PER[units] / cm_per_unit)
 
 
-def reach(solver: Solver, targets: np.ndarray, *, fps: float = 30.0) -> tuple[Motion, dict[str, Any]]:
-    """`solver`'s character following `targets` (world, rig units) at `fps`; returns the motion
-    and a summary (frames, residual statistics in cm, frames out of reach)."""
+def reach(
+    solver: Solver, targets: np.ndarray, *, fps: float = 30.0, look_at: np.ndarray | None = None
+) -> tuple[Motion, dict[str, Any]]:
+    """`solver`'s character following `targets` (world, rig units) at `fps`, the head looking at
+    `look_at` (a world point) if given; returns the motion and a summary (frames, residual
+    statistics in cm, frames out of reach, and the gaze's angle to the point in degrees)."""
     targets = np.asarray(targets, dtype=float)
-    motion = solver.follow(targets, frame_time=1.0 / fps)
+    motion = solver.follow(targets, frame_time=1.0 / fps, look_at=look_at)
     effector = solver.character.joint(solver.effector)
     reached = motion.world_positions()[:, effector]
     residual = np.linalg.norm(reached - targets, axis=1) * solver.character.cm_per_unit
-    return motion, {
+    summary = {
         "frames": motion.num_frames,
         "fps": fps,
         "effector": solver.effector,
         "residual_cm": {"median": float(np.median(residual)), "max": float(residual.max())},
         "out_of_reach_frames": int((residual > 0.5).sum()),
     }
+    if look_at is not None:
+        gaze = gaze_error_deg(solver, motion, np.asarray(look_at, dtype=float))
+        summary["look_at_error_deg"] = {"median": float(np.median(gaze)), "max": float(gaze.max())}
+    return motion, summary
+
+
+def gaze_error_deg(solver: Solver, motion: Motion, point: np.ndarray) -> np.ndarray:
+    """Per frame, the angle between the look-at joint's forward axis and the direction to
+    `point` (world), degrees."""
+    joint, axis = solver.gaze
+    j = solver.character.joint(joint)
+    at = motion.world_positions()[:, j]
+    forward = np.array([rotation_matrix(q) @ axis for q in motion.world_rotations()[:, j]])
+    to = point - at
+    cos = np.sum(forward * to, axis=1) / np.linalg.norm(to, axis=1)
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
 def reach_command(database: Path, output: Path, **options: Any) -> dict[str, Any]:
@@ -157,6 +176,11 @@ def reach_command(database: Path, output: Path, **options: Any) -> dict[str, Any
             centre = to_world(np.asarray(centre, dtype=float) * CM_PER[options["path_units"]] / cm)
         shape = {k: options[k] for k in ("size_cm", "seconds", "fps", "cycles")}
         targets = shape_path(solver, options["shape"], centre=centre, **shape)
-    motion, summary = reach(solver, targets, fps=fps)
+    look_at = options.get("look_at")
+    if look_at is not None:
+        look_at = to_world(np.asarray(look_at, dtype=float) * CM_PER[options["path_units"]] / cm)
+    if look_at is not None and solver.gaze is None:
+        raise InvalidInputError("--look-at: this character has no head to look with")
+    motion, summary = reach(solver, targets, fps=fps, look_at=look_at)
     motion.save(output)
     return summary

@@ -16,7 +16,8 @@ DRAG_COLUMNS = (
     "in p95/in max: effector error where the target lies within the reach the library shows (cm); "
     "out med: median error where it lies beyond it (how close the body gets); rot p99: 99th percentile "
     "of the largest joint rotation per frame (deg); pops: frames turning a joint faster than 600 deg/s, "
-    "per 1,000; accel: median and 99th percentile of the largest upper-body angular acceleration "
+    "per 1,000; limits: frames with a body joint outside the learned joint limits, per 1,000; accel: "
+    "median and 99th percentile of the largest upper-body angular acceleration "
     "(deg/frame^2); natural: mean distance of the upper body's joints (root space) to the nearest real "
     "reference pose (cm), the reference's own floor on the 'real' row"
 )
@@ -35,6 +36,7 @@ def _method_rows(report: dict[str, Any]) -> list[str]:
             f"{m['pops_excess_per_1000']:7.2f} {a['median']:5.2f}/{a['p99']:5.1f} "
             f"{m['step_us']['median']:7.2f}µs {m['step_us']['p99']:7.2f}µs"
         )
+        rows.append(f"{'':8} " + _aims_text(m))
         if "foot_skate_cm" in m:
             rows.append(
                 f"{'':8} foot skate {m['foot_skate_cm']:.3f} cm, root error {m['root_error_cm']:.2f} cm "
@@ -53,6 +55,16 @@ def _method_rows(report: dict[str, Any]) -> list[str]:
         f"{r['accel_deg']['median']:5.2f}/{r['accel_deg']['p99']:5.1f}"
     )
     return rows
+
+
+def _aims_text(m: dict[str, Any]) -> str:
+    """The limits' figure, and the orientation and gaze errors of a run that asked for them."""
+    parts = [f"outside the joint limits {m['limit_violations_per_1000']:.2f} per 1,000 frames"]
+    for key, what in (("orientation_error_deg", "orientation error"), ("look_at_error_deg", "gaze error")):
+        if key in m:
+            v = m[key]
+            parts.append(f"{what} {v['median']:.3f} median, {v['p95']:.3f} p95, {v['max']:.2f} max (deg)")
+    return "; ".join(parts)
 
 
 def _worst_rows(report: dict[str, Any]) -> list[str]:
@@ -77,14 +89,14 @@ def _drag_rows(drag: dict[str, Any]) -> list[str]:
         f"dragged targets: {drag['paths']} paths, {drag['frames']:,} frames, "
         f"{100 * drag['out_of_reach_fraction']:.1f}% beyond the reach volume, root {drag.get('roots', 'standing')}",
         f"{'method':8} {'in p95':>8} {'in max':>8} {'out med':>8} {'rot p99':>8} {'pops':>6} {'accel':>11} "
-        f"{'step med':>9}" + (f" {'natural':>8}" if natural else ""),
+        f"{'step med':>9} {'limits':>7}" + (f" {'natural':>8}" if natural else ""),
     ]
     for name, m in drag["methods"].items():
         i, o, a = m["effector_error_cm"], m["effector_error_out_of_reach_cm"], m["accel_deg"]
         rows.append(
             f"{name:8} {i['p95']:8.4f} {i['max']:8.3f} {o['median']:8.3f} {m['rot_speed_p99_deg']:8.2f} "
-            f"{m['pops_per_1000']:6.2f} {a['median']:5.2f}/{a['p99']:5.1f} {m['step_us']['median']:7.2f}µs"
-            + (f" {m['naturalness_cm']:8.3f}" if natural else "")
+            f"{m['pops_per_1000']:6.2f} {a['median']:5.2f}/{a['p99']:5.1f} {m['step_us']['median']:7.2f}µs "
+            f"{m['limit_violations_per_1000']:7.2f}" + (f" {m['naturalness_cm']:8.3f}" if natural else "")
         )
         if "root_flips" in m:
             rows.append(
@@ -93,7 +105,7 @@ def _drag_rows(drag: dict[str, Any]) -> list[str]:
             )
     if natural:
         r = drag["reference"]
-        rows.append(f"{'real':8} {'':62} {r['floor_cm']:8.3f}  ({r['poses']:,} reference poses against each other)")
+        rows.append(f"{'real':8} {'':70} {r['floor_cm']:8.3f}  ({r['poses']:,} reference poses against each other)")
     rows.append(f"({DRAG_COLUMNS})")
     return rows
 

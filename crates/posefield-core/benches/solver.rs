@@ -1,5 +1,7 @@
 //! Solver steps: `dls` on the 9-DOF right arm (clavicle, upper arm, forearm: three ball joints)
-//! and `apf`, tracking a figure-8 warm-started from the previous step; and a cold DLS solve.
+//! and `apf`, tracking a figure-8 warm-started from the previous step; the same with an
+//! orientation goal turning along the path (the hand's own joint joins: 12 DOF, a 6-D task) and
+//! with a look-at point; and a cold DLS solve. The learned limits are on throughout.
 //!
 //! cargo bench -p posefield-core --bench solver
 
@@ -9,8 +11,8 @@ use std::sync::Arc;
 
 use common::training_database;
 use criterion::{criterion_group, criterion_main, Criterion};
-use glam::DVec3;
-use posefield_core::solver::{Method, Solver, SolverSettings};
+use glam::{DQuat, DVec3};
+use posefield_core::solver::{Aims, Method, RootInput, Solver, SolverSettings};
 
 /// A figure-8 of 25 cm in the frontal plane around the middle of the reach volume (world).
 fn figure8(solver: &mut Solver, frames: usize) -> Vec<DVec3> {
@@ -40,6 +42,7 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    aimed(c, &db);
     let settings = SolverSettings {
         method: Method::Dls,
         ..Default::default()
@@ -54,6 +57,48 @@ fn bench(c: &mut Criterion) {
             solver.step(path[n], None).unwrap()
         })
     });
+}
+
+/// The figure-8 with the hand's orientation turning ±17° about two axes along it (from its
+/// neutral orientation), and with the head looking at a point moving in front of the body.
+fn aimed(c: &mut Criterion, db: &Arc<posefield_core::PoseDatabase>) {
+    for method in [Method::Dls, Method::Apf] {
+        let settings = SolverSettings {
+            method,
+            ..Default::default()
+        };
+        let mut solver = Solver::new(db.clone(), settings).unwrap();
+        let path = figure8(&mut solver, 300);
+        let hand = solver.effector_rotations()[0];
+        let goals: Vec<Aims> = (0..path.len())
+            .map(|f| {
+                let t = std::f64::consts::TAU * f as f64 / path.len() as f64;
+                let turn = DQuat::from_scaled_axis(DVec3::new(0.3 * t.sin(), 0.3 * t.cos(), 0.0));
+                Aims {
+                    orientations: vec![Some((turn * hand, 1.0))],
+                    look_at: None,
+                }
+            })
+            .collect();
+        let looks: Vec<Aims> = path
+            .iter()
+            .map(|p| Aims {
+                orientations: Vec::new(),
+                look_at: Some(*p + DVec3::new(0.0, 40.0, 60.0)),
+            })
+            .collect();
+        for (name, aims) in [("oriented", &goals), ("look_at", &looks)] {
+            let mut n = 0;
+            c.bench_function(&format!("step_{}_{name}_9dof_arm", method.name()), |b| {
+                b.iter(|| {
+                    n = (n + 1) % path.len();
+                    solver
+                        .step_aimed(&path[n..n + 1], &aims[n], RootInput::Keep)
+                        .unwrap()
+                })
+            });
+        }
+    }
 }
 
 criterion_group!(benches, bench);

@@ -8,7 +8,7 @@ use posefield_core::io::bvh;
 use posefield_core::math;
 use posefield_core::offline::{BuildSettings, Builder, SourceClip};
 use posefield_core::pose::{world_from_joints, Transform};
-use posefield_core::solver::{Method, Solver, SolverSettings};
+use posefield_core::solver::{Aims, Method, RootInput, Solver, SolverSettings};
 use posefield_core::{Error, PoseDatabase};
 
 fn data(name: &str) -> String {
@@ -255,7 +255,18 @@ fn a_million_random_steps_stay_valid() {
         let home = solver.root().translation;
         let mut target = home;
         let mut checked_limits = 0;
+        let mut aims = Aims::default();
         for i in 0..per_method {
+            // Every other thousand steps the hand is also asked for a random orientation,
+            // changing now and then.
+            let oriented = (i / 1000) % 2 == 1;
+            if !oriented {
+                aims.orientations.clear();
+            } else if aims.orientations.is_empty() || lcg(&mut rng) < 0.02 {
+                let axis = jitter(&mut rng).try_normalize().unwrap_or(DVec3::X);
+                let goal = DQuat::from_axis_angle(axis, lcg(&mut rng) * 6.0);
+                aims.orientations = vec![Some((goal, 1.0))];
+            }
             // Wander, jump now and then, go far out of reach or through the body.
             let r = lcg(&mut rng);
             target = match r {
@@ -270,8 +281,13 @@ fn a_million_random_steps_stay_valid() {
                     home + jitter(&mut rng) * 100.0,
                 )
             });
-            let solution = solver.step(target, root).unwrap();
+            let input = root.map_or(RootInput::Keep, RootInput::Given);
+            let solution = solver.step_aimed(&[target], &aims, input).unwrap();
             assert!(solution.residual_cm.is_finite(), "{method:?} step {i}");
+            assert!(
+                solution.orientation_error_deg.is_finite(),
+                "{method:?} step {i}"
+            );
             if i % 997 == 0 {
                 let ok = solver
                     .root_space_rotations()
@@ -296,4 +312,46 @@ fn a_million_random_steps_stay_valid() {
             .all(|q| q.is_finite() && (q.length() - 1.0).abs() < 1e-9));
         assert!(checked_limits > 0 || per_method == 0);
     }
+}
+
+#[test]
+fn bad_orientations_are_errors_and_leave_the_pose_valid() {
+    let db = arm_db();
+    let mut solver = solver_of(&db, Method::Apf);
+    let target = solver.effector_position();
+    let bad = [
+        (DQuat::from_xyzw(0.0, 0.0, 0.0, 2.0), "unit quaternion"),
+        (DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 1.0), "unit quaternion"),
+    ];
+    for (q, says) in bad {
+        let aims = Aims {
+            orientations: vec![Some((q, 1.0))],
+            look_at: None,
+        };
+        let e = solver
+            .step_aimed(&[target], &aims, RootInput::Keep)
+            .unwrap_err();
+        assert!(e.to_string().contains(says), "{e}");
+    }
+    let two = Aims {
+        orientations: vec![None, None],
+        look_at: None,
+    };
+    let e = solver
+        .step_aimed(&[target], &two, RootInput::Keep)
+        .unwrap_err();
+    assert!(e.to_string().contains("2 orientations given for 1"), "{e}");
+    // The arm has no head: a look-at point is an error, not a silent no-op.
+    let look = Aims {
+        orientations: Vec::new(),
+        look_at: Some(target + DVec3::Z * 100.0),
+    };
+    let e = solver
+        .step_aimed(&[target], &look, RootInput::Keep)
+        .unwrap_err();
+    assert!(e.to_string().contains("no look-at joint"), "{e}");
+    assert!(solver
+        .root_space_rotations()
+        .iter()
+        .all(|q| q.is_finite() && (q.length() - 1.0).abs() < 1e-9));
 }

@@ -180,6 +180,23 @@ fn orientations_from(
         .collect()
 }
 
+/// Look-at points for `frames` frames: none, one for all (3 numbers), or one per frame.
+fn look_points(value: Option<&Bound<'_, PyAny>>, frames: usize) -> PyResult<Vec<DVec3>> {
+    let Some(value) = value.filter(|v| !v.is_none()) else {
+        return Ok(Vec::new());
+    };
+    let v = flat(value, "look_at")?;
+    if v.len() != 3 && v.len() != 3 * frames {
+        return Err(InvalidInputError::new_err(format!(
+            "look_at must be a point (3 numbers) or one per frame ({frames}, 3), got {} numbers",
+            v.len()
+        )));
+    }
+    Ok(v.chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect())
+}
+
 /// What one step did.
 #[pyclass(name = "StepReport", module = "posefield._core", frozen, get_all)]
 #[derive(Clone, Copy)]
@@ -332,15 +349,17 @@ impl PySolver {
     }
 
     /// Steps through `targets` — (frames, 3) for one effector, (frames, effectors, 3) for
-    /// several — with `roots` (frames, 7) if given; returns a motion at `frame_time` (default the
-    /// settings' frame time).
-    #[pyo3(signature = (targets, roots = None, frame_time = None))]
+    /// several — with `roots` (frames, 7) if given, the head looking at `look_at` (a world point,
+    /// or one per frame) if given; returns a motion at `frame_time` (default the settings' frame
+    /// time).
+    #[pyo3(signature = (targets, roots = None, frame_time = None, look_at = None))]
     fn follow(
         &mut self,
         py: Python<'_>,
         targets: &Bound<'_, PyAny>,
         roots: Option<&Bound<'_, PyAny>>,
         frame_time: Option<f64>,
+        look_at: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyMotion> {
         let e = self.inner.effectors().len();
         let values = flat(targets, "targets")?;
@@ -366,15 +385,18 @@ impl PySolver {
             }
             None => None,
         };
+        let looks = look_points(look_at, frames)?;
         let frame_time = frame_time.unwrap_or(self.inner.settings().frame_time_s);
         let inner = &mut self.inner;
         let motion = py.detach(|| -> posefield_core::Result<Motion> {
             let mut poses = Vec::with_capacity(frames);
+            let mut aims = Aims::default();
             for f in 0..frames {
                 let input = roots
                     .as_ref()
                     .map_or(RootInput::Keep, |r| RootInput::Given(r[f]));
-                inner.step_many(&targets[f * e..(f + 1) * e], input)?;
+                aims.look_at = looks.get(f).or(looks.first()).copied();
+                inner.step_aimed(&targets[f * e..(f + 1) * e], &aims, input)?;
                 poses.push(inner.pose());
             }
             Motion::from_poses(inner.character().skeleton().clone(), frame_time, &poses)
@@ -409,6 +431,26 @@ impl PySolver {
             .iter()
             .map(|p| p.to_array())
             .collect()
+    }
+
+    /// Every effector's world rotation now, (effectors, 4) quaternions (x, y, z, w).
+    #[getter]
+    fn effector_rotations(&mut self) -> Vec<[f64; 4]> {
+        self.inner
+            .effector_rotations()
+            .iter()
+            .map(|q| q.to_array())
+            .collect()
+    }
+
+    /// The look-at joint's name (of the character's rig) and its forward axis in the joint's
+    /// own frame; None when the character has no head.
+    #[getter]
+    fn gaze(&self) -> Option<(String, [f64; 3])> {
+        let gaze = self.inner.gaze()?;
+        let joint = self.inner.character().body().full_joints()[gaze.joint];
+        let name = self.inner.character().skeleton().name(joint).to_string();
+        Some((name, gaze.axis.to_array()))
     }
 
     /// The current pose.

@@ -82,11 +82,21 @@ class ClientView:
         self.gizmo = client.scene.add_transform_controls(
             "/posefield/target",
             scale=0.22,
-            disable_rotations=True,
             depth_test=False,
             position=tuple(self.session.target_centre() * self.m),
         )
         self.gizmo.on_update(self.guarded(self._on_gizmo))
+        gaze = self.session.gaze_point()
+        # The look-at point's gizmo: hidden until "Look at" is on.
+        self.look_gizmo = client.scene.add_transform_controls(
+            "/posefield/look_at",
+            scale=0.15,
+            disable_rotations=True,
+            depth_test=False,
+            visible=False,
+            position=tuple((gaze if gaze is not None else self.session.target_centre()) * self.m),
+        )
+        self.look_gizmo.on_update(self.guarded(self._on_look_gizmo))
         self._build_gui(client.gui)
         self.session.start()
 
@@ -102,6 +112,10 @@ class ClientView:
         self.effector.on_update(self.guarded(lambda e: s.set_effector(self.effector.value)))
         self.ghosts = gui.add_checkbox("Show candidate poses", initial_value=True)
         self.ghosts.on_update(self.guarded(lambda e: self.figure.show_ghosts(self.ghosts.value is True)))
+        self.orient = gui.add_checkbox("Hand turns with the gizmo", initial_value=False)
+        self.orient.on_update(self.guarded(self._on_orient))
+        self.looking = gui.add_checkbox("Look at the small gizmo", initial_value=False, disabled=s.gaze_point() is None)
+        self.looking.on_update(self.guarded(self._on_looking))
         with gui.add_folder("Target (cm: x its left, y up, z forward, from the hips)"):
             centre = s.in_character_cm(s.target_centre())
             self.target_boxes = [
@@ -161,6 +175,9 @@ class ClientView:
             self.period.value = float(np.clip(s.path_period_s, self.period.min, self.period.max))
             self.size.value = float(np.clip(s.path_size_cm, self.size.min, self.size.max))
             self._show_target(s.target_centre(), gizmo=True)
+            self.orient.value = s.orienting
+            self.looking.value = s.look_at is not None
+            self.look_gizmo.visible = s.look_at is not None
         except Exception:
             log.exception("client %s: could not restore the GUI", self.client.client_id)
         finally:
@@ -180,9 +197,36 @@ class ClientView:
 
     def _on_gizmo(self, event: Any) -> None:
         raw = self.gizmo.position
+        if self.session.orienting:
+            self.session.set_orientation(self.gizmo.wxyz)
         point = self.session.set_target(raw, unit="m")
         clamped = not np.allclose(point * self.m, np.asarray(raw, dtype=float), atol=1e-6)
         self._show_target(point, gizmo=clamped)
+
+    def _on_orient(self, event: Any) -> None:
+        """On: the gizmo takes the hand's rotation, and the hand turns with it from there."""
+        if self.orient.value is True:
+            self._local.syncing, was = True, getattr(self._local, "syncing", False)
+            try:
+                self.gizmo.wxyz = tuple(float(v) for v in self.session.effector_rotation_wxyz())
+            finally:
+                self._local.syncing = was
+            self.session.set_orientation(self.gizmo.wxyz)
+        else:
+            self.session.set_orientation(None)
+
+    def _on_looking(self, event: Any) -> None:
+        on = self.looking.value is True
+        self.look_gizmo.visible = on
+        self.session.set_look_at(self.look_gizmo.position if on else None, unit="m")
+
+    def _on_look_gizmo(self, event: Any) -> None:
+        if self.session.look_at is None:
+            return
+        raw = self.look_gizmo.position
+        point = self.session.set_look_at(raw, unit="m")
+        if point is not None and not np.allclose(point * self.m, np.asarray(raw, dtype=float), atol=1e-6):
+            self.look_gizmo.position = tuple(float(v) for v in point * self.m)
 
     def _on_target_box(self, axis: int, event: Any) -> None:
         point = self.session.set_target_axis(axis, self.target_boxes[axis].value)
@@ -240,7 +284,15 @@ class ClientView:
         order = np.argsort(-np.asarray(weights))[:4]
         candidates = ", ".join(f"#{indices[i]} ({weights[i]:.2f})" for i in order) or "none"
         solver = f"Solver: {rate:.0f} steps/s, {self.session.method}"
-        self.status.content = f"{reach}  \nCandidate poses (importance): {candidates}  \n{solver}"
+        aims = "".join(
+            f"  \n**{what}** within {angle:.2f}°"
+            for what, angle, on in (
+                ("Hand orientation", frame.orientation_error_deg, self.session.orienting),
+                ("Gaze", frame.look_at_error_deg, self.session.look_at is not None),
+            )
+            if on
+        )
+        self.status.content = f"{reach}{aims}  \nCandidate poses (importance): {candidates}  \n{solver}"
         s = self.session
         seconds = s.recorded_frames * s.record_frame_time
         text = (

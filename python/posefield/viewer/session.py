@@ -72,6 +72,22 @@ def as_vector3(value: Any) -> np.ndarray:
     return v
 
 
+def as_quaternion_wxyz(value: Any) -> np.ndarray:
+    """A rotation from four finite numbers (w, x, y, z: viser's order), normalised, as
+    (x, y, z, w) (posefield's); a zero or non-finite one raises InvalidMessage."""
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray):
+        raise InvalidMessage(f"expected four numbers, got {type(value).__name__} {value!r:.40}")
+    items = list(value.tolist() if isinstance(value, np.ndarray) else value)
+    if len(items) != 4 or not all(_is_number(v) for v in items):
+        raise InvalidMessage(f"expected four numbers (w, x, y, z), got {value!r:.60}")
+    q = np.array(items, dtype=float)
+    norm = float(np.linalg.norm(q)) if np.all(np.isfinite(q)) else 0.0
+    if not norm > 1e-6:
+        raise InvalidMessage(f"expected a finite non-zero quaternion, got {q.tolist()}")
+    w, x, y, z = q / norm
+    return np.array([x, y, z, w])
+
+
 def as_position(value: Any, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, bool]:
     """A point clamped to the box [lo, hi], and whether it had to be clamped."""
     v = as_vector3(value)
@@ -106,6 +122,10 @@ class Frame:
     effector: str
     residual_cm: float
     reached: bool
+    #: The hand's angle to its orientation goal and the gaze's to the look-at point, degrees
+    #: (0 without them).
+    orientation_error_deg: float
+    look_at_error_deg: float
     candidates: tuple[np.ndarray, np.ndarray]
     #: The candidates' poses where the character stands, (candidates, joints, 3), world.
     ghosts: np.ndarray
@@ -157,6 +177,10 @@ class Session:
         self._period_s = 4.0
         self._size_cm = 30.0
         self._phase = 0.0
+        #: The hand's orientation goal (x, y, z, w) and the look-at point (world, rig units);
+        #: None: the field chooses.
+        self._orientation: np.ndarray | None = None
+        self._look_at: np.ndarray | None = None
         self._recording = False
         self._rotations: list[np.ndarray] = []
         self._translations: list[np.ndarray] = []
@@ -191,6 +215,43 @@ class Session:
             point = self.in_character_cm(self._centre)
             point[axis] = v
         return self.set_target(self.from_character_cm(point), unit="rig")
+
+    def set_orientation(self, value: Any) -> np.ndarray | None:
+        """The hand's orientation goal from the rotation gizmo, a quaternion (w, x, y, z) in the
+        world; None leaves the orientation to the field. Returns the goal (x, y, z, w)."""
+        q = None if value is None else as_quaternion_wxyz(value)
+        with self._lock:
+            self._orientation = q
+        return q
+
+    def set_look_at(self, value: Any, unit: str = "rig") -> np.ndarray | None:
+        """The point the head faces (world; `unit` rig, cm or m), clamped to the box around the
+        character; None: no look-at. Returns the accepted point in rig units."""
+        point = None
+        if value is not None:
+            scale = {"rig": 1.0, "cm": 1.0 / self.cm_per_unit, "m": 100.0 / self.cm_per_unit}[unit]
+            point, _ = as_position(np.clip(as_vector3(value), -1e12, 1e12) * scale, *self.box)
+        with self._lock:
+            self._look_at = point
+        return point
+
+    def effector_rotation_wxyz(self) -> np.ndarray:
+        """The effector's world rotation now, (w, x, y, z) as viser's gizmo takes it."""
+        with self._lock:
+            x, y, z, w = self._solver.effector_rotations[0]
+        return np.array([w, x, y, z])
+
+    def gaze_point(self) -> np.ndarray | None:
+        """A point 1 m along the head's gaze now (world, rig units); None without a head."""
+        with self._lock:
+            gaze = self._solver.gaze
+            if gaze is None:
+                return None
+            joint, axis = gaze
+            j = self._solver.character.joint(joint)
+            pose = self._solver.pose
+            at, q = pose.positions("world")[j], pose.orientations("world")[j]
+        return at + rotation_matrix(q) @ np.asarray(axis) * (100.0 / self.cm_per_unit)
 
     def in_character_cm(self, world: np.ndarray) -> np.ndarray:
         """A world point (rig units) in the character's frame as it stood at the start, cm."""
@@ -241,6 +302,7 @@ class Session:
         """Back to the start: default pose, target at the middle of the reach volume, no path."""
         with self._lock:
             self._solver.reset()
+            self._orientation = self._look_at = None
             self._path = "off"
             self._centre = self._default_centre()
             self._target = self._centre.copy()
@@ -292,6 +354,16 @@ class Session:
         return self.effectors[self._effector]
 
     @property
+    def orienting(self) -> bool:
+        """The hand follows the gizmo's rotation."""
+        return self._orientation is not None
+
+    @property
+    def look_at(self) -> np.ndarray | None:
+        """The look-at point (world, rig units), if any."""
+        return None if self._look_at is None else self._look_at.copy()
+
+    @property
     def path(self) -> str:
         return self._path
 
@@ -330,7 +402,7 @@ class Session:
             if self._path != "off":
                 self._phase = (self._phase + 2 * math.pi * dt / self._period_s) % (2 * math.pi)
                 self._target = np.clip(self._path_point(self._phase), *self.box)
-            pose = self._solver.step(self._target)
+            pose = self._solver.step(self._target, orientation=self._orientation, look_at=self._look_at)
             report = self._solver.last_step
             assert report is not None  # a step was just made
             self.steps += 1
@@ -347,6 +419,8 @@ class Session:
                 effector=self.effector_joint,
                 residual_cm=report.residual_cm,
                 reached=report.reached,
+                orientation_error_deg=report.orientation_error_deg,
+                look_at_error_deg=report.look_at_error_deg,
                 candidates=self._solver.candidates,
                 ghosts=np.asarray(self._solver.candidate_positions),
                 step=self.steps,

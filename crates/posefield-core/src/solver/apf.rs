@@ -144,10 +144,16 @@ impl Solver {
         if !self.scratch.weights.is_empty() {
             self.field_targets(budget);
             let mask = &self.ik_mask;
+            // An effector given an orientation keeps its own joint's rotation: the goal, not
+            // the candidates, says how it turns.
+            let aimed: Vec<usize> = (0..self.effectors.joints.len())
+                .filter(|&k| self.goal(k).is_some())
+                .map(|k| self.effectors.joints[k])
+                .collect();
             let targets = &self.smoothed;
             let (rotations, field) = (&mut self.rotations, &self.field);
             pull(rotations, targets, field, budget.rate, budget.field, |j| {
-                !mask[j]
+                !mask[j] && !aimed.contains(&j)
             });
             pull(
                 rotations,

@@ -91,6 +91,7 @@ impl Solver {
         let mut translations = skeleton.offsets().to_vec();
         translations[0] = DVec3::ZERO;
         let neutral = field.stored_of(db.neutral()).to_vec();
+        let gaze = Gaze::of(&character, &neutral, &settings)?.map(Arc::new);
         let arm_reach = effectors
             .joints
             .iter()
@@ -141,7 +142,7 @@ impl Solver {
             ik_mask: ik.ik_mask.into(),
             error_step: ik.error_step,
             arm_reach,
-            gaze: Gaze::of(&character, &settings)?.map(Arc::new),
+            gaze,
             effectors,
             field,
             settings,

@@ -3,9 +3,12 @@
 //! effectors' IK, which then keeps the hands on their targets), each within its learned limits,
 //! so the gaze saturates where the limits stop it, continuously in the point.
 //!
-//! The forward axis is found from the rig: the character's forward direction carried into the
-//! look-at joint's frame in the rest pose (every local rotation at identity). The
-//! `look_at_axis` setting overrides it.
+//! The forward axis is found from the rig and the library: the character's forward direction
+//! (square to the line of its thighs, in its rest pose) carried into the look-at joint's frame in
+//! the database's neutral pose (a standing pose of the library, which looks ahead). Not the rest
+//! pose: a rig's rest fixes where its joints are, not how their frames turn (a spine joint may
+//! carry a quarter turn about its bone that the head's frame inherits). The `look_at_axis`
+//! setting overrides it.
 
 use glam::{DQuat, DVec3};
 
@@ -43,8 +46,13 @@ pub struct Gaze {
 }
 
 impl Gaze {
-    /// The gaze of `character`'s body under `settings` (None when the body has no such joint).
-    pub fn of(character: &Character, settings: &SolverSettings) -> Result<Option<Gaze>> {
+    /// The gaze of `character`'s body under `settings` (None when the body has no such joint);
+    /// `neutral` the body's neutral pose (local rotations).
+    pub fn of(
+        character: &Character,
+        neutral: &[DQuat],
+        settings: &SolverSettings,
+    ) -> Result<Option<Gaze>> {
         let body = character.body();
         let slot = match &settings.look_at_joint {
             Some(name) => character.effector_slot(name)?,
@@ -55,7 +63,7 @@ impl Gaze {
         };
         let skeleton = body.skeleton();
         let axis = match settings.look_at_axis.as_slice() {
-            [] => rest_forward(character, joint),
+            [] => forward_axis(character, neutral, joint),
             [x, y, z] => DVec3::new(*x, *y, *z).normalize(),
             other => {
                 return Err(Error::invalid(format!(
@@ -96,12 +104,11 @@ impl Gaze {
     }
 }
 
-/// The character's forward direction in `joint`'s frame in the body's rest pose.
-fn rest_forward(character: &Character, joint: usize) -> DVec3 {
+/// The character's forward direction in `joint`'s frame in the body pose `neutral`.
+fn forward_axis(character: &Character, neutral: &[DQuat], joint: usize) -> DVec3 {
     let skeleton = character.body().skeleton();
-    let rest = vec![DQuat::IDENTITY; skeleton.len()];
     let mut frames = vec![Transform::IDENTITY; skeleton.len()];
-    world_from_joints(skeleton.parents(), &rest, skeleton.offsets(), &mut frames);
+    world_from_joints(skeleton.parents(), neutral, skeleton.offsets(), &mut frames);
     let root_from_joint = frames[0].inverse().mul(&frames[joint]).rotation;
     let forward = character.frame().conjugate() * DVec3::Z;
     (root_from_joint.conjugate() * forward).normalize()

@@ -547,12 +547,21 @@ impl Solver {
 
     /// Every effector's world position now.
     pub fn effector_positions(&mut self) -> Vec<DVec3> {
+        self.effector_transforms()
+            .iter()
+            .map(|t| t.translation)
+            .collect()
+    }
+
+    /// Every effector's world rotation now (what an orientation goal asks of it).
+    pub fn effector_rotations(&mut self) -> Vec<DQuat> {
+        self.effector_transforms().iter().map(|t| t.rotation).collect()
+    }
+
+    fn effector_transforms(&mut self) -> Vec<Transform> {
         let world_from_root = self.world_from_root();
         (0..self.effectors.joints.len())
-            .map(|k| {
-                let e = self.effectors.joints[k];
-                self.transform_from_root(world_from_root, e).translation
-            })
+            .map(|k| self.transform_from_root(world_from_root, self.effectors.joints[k]))
             .collect()
     }
 

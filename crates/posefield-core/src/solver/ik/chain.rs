@@ -369,4 +369,45 @@ mod tests {
         assert!(report.residual < best + 1.0, "{report:?} vs {best}");
         assert!(rot.iter().all(|q| q.is_finite()));
     }
+
+    #[test]
+    fn meets_a_position_and_an_orientation_together() {
+        let (s, mut rot, chain) = arm();
+        let params = IkParams {
+            damping: 1.0,
+            tolerance: 1e-4,
+            max_iterations: 200,
+            max_step: 0.5,
+            max_error_step: chain.error_step(),
+            clamp_to_reach: false,
+        };
+        let b = base(&s, &rot, &chain);
+        // Goals a pose of the chain reaches: the hand's position and rotation in another pose.
+        let mut other = rot.clone();
+        for (k, &j) in chain.joints.iter().chain([&chain.effector]).enumerate() {
+            let axis = DVec3::new(1.0, 0.5 * k as f64, -0.3).normalize();
+            other[j] = DQuat::from_axis_angle(axis, 0.4 + 0.1 * k as f64) * other[j];
+        }
+        let mut f = [Transform::IDENTITY; MAX_CHAIN];
+        let position = chain.forward(&b, &other, &mut f);
+        let rotation = f[chain.joints.len() - 1].rotation * other[chain.effector];
+        let goal = ChainGoal {
+            position,
+            orientation: Some(OrientationGoal {
+                rotation,
+                weight: 1.0,
+            }),
+        };
+        let report = chain.solve(&b, &mut rot, goal, &params, &[], |_| 1.0);
+        assert!(report.residual < 1e-4 && report.angle < 1e-3, "{report:?}");
+        let at = chain.forward(&b, &rot, &mut f);
+        let hand = f[chain.joints.len() - 1].rotation * rot[chain.effector];
+        assert!((at - position).length() < 1e-4);
+        assert!(math::angle_between(hand, rotation) < 1e-3);
+        // Without the orientation the hand's own joint does not move.
+        let mut plain = rot.clone();
+        let before = plain[chain.effector];
+        chain.solve(&b, &mut plain, position + DVec3::Y, &params, &[], |_| 1.0);
+        assert_eq!(plain[chain.effector], before);
+    }
 }

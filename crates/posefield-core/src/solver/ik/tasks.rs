@@ -522,4 +522,74 @@ mod tests {
         let mut singular = vec![1.0, 1.0, 1.0, 1.0];
         assert!(!cholesky_solve(&mut singular, 2, &mut [1.0, 2.0]));
     }
+
+    #[test]
+    fn a_stacked_orientation_task_is_met_with_its_position() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../tests/data/arm_yup_cm.bvh"
+        );
+        let motion = crate::io::bvh::read(path, &Default::default()).unwrap();
+        let skeleton = motion.skeleton().clone();
+        let n = skeleton.len();
+        let joint = |name: &str| skeleton.joint(name).unwrap();
+        let hand = joint("RightHand");
+        let chain = skeleton.chain(joint("RightShoulder"), hand).unwrap();
+        // The goals of another pose of the arm: reachable, position and rotation together.
+        let mut rotations = vec![DQuat::IDENTITY; n];
+        let translations = skeleton.offsets().to_vec();
+        let mut root = Transform::IDENTITY;
+        let below: Vec<usize> = (0..n).filter(|&j| j != 0).collect();
+        let mut other = rotations.clone();
+        for (k, &j) in chain.iter().enumerate() {
+            let axis = DVec3::new(0.3, 1.0, 0.5 * k as f64).normalize();
+            other[j] = DQuat::from_axis_angle(axis, 0.3 + 0.1 * k as f64);
+        }
+        let mut frames = vec![Transform::IDENTITY; n];
+        crate::pose::world_from_joints(skeleton.parents(), &other, &translations, &mut frames);
+        let (target, want) = (frames[hand].translation, frames[hand].rotation);
+        let task = Task {
+            orientation: Some(OrientationGoal {
+                rotation: want,
+                weight: 1.0,
+            }),
+            ..Task::at(hand, 1.0)
+        };
+        let joints = TaskJoints {
+            joints: chain.clone(),
+            weights: vec![1.0; chain.len()],
+        };
+        let params = IkParams {
+            damping: 1.0,
+            tolerance: 1e-4,
+            max_iterations: 200,
+            max_step: 0.3,
+            max_error_step: 5.0,
+            clamp_to_reach: false,
+        };
+        let mut body = Body {
+            skeleton: &skeleton,
+            below_root: &below,
+            rotations: &mut rotations,
+            translations: &translations,
+            root: &mut root,
+        };
+        let travel = vec![f64::INFINITY; chain.len()];
+        let mut scratch = TaskScratch::default();
+        let report = solve(
+            &mut body,
+            &[task],
+            &[target],
+            &joints,
+            &travel,
+            RootFreedom::default(),
+            DVec3::Y,
+            &params,
+            &mut scratch,
+        );
+        assert!(report.residual < 1e-4 && report.angle < 1e-3, "{report:?}");
+        body.forward(&mut frames);
+        assert!((frames[hand].translation - target).length() < 1e-4);
+        assert!(math::angle_between(frames[hand].rotation, want) < 1e-3);
+    }
 }
