@@ -25,14 +25,19 @@ fn figure8(solver: &mut Solver, frames: usize) -> Vec<DVec3> {
         .collect()
 }
 
+/// A solver of `method` with the default settings (the learned limits on).
+fn solver_of(db: &Arc<posefield_core::PoseDatabase>, method: Method) -> Solver {
+    let settings = SolverSettings {
+        method,
+        ..Default::default()
+    };
+    Solver::new(db.clone(), settings).unwrap()
+}
+
 fn bench(c: &mut Criterion) {
     let db = Arc::new(training_database());
     for method in [Method::Dls, Method::Apf] {
-        let settings = SolverSettings {
-            method,
-            ..Default::default()
-        };
-        let mut solver = Solver::new(db.clone(), settings).unwrap();
+        let mut solver = solver_of(&db, method);
         let path = figure8(&mut solver, 300);
         let mut n = 0;
         c.bench_function(&format!("step_{}_tracked_9dof_arm", method.name()), |b| {
@@ -43,11 +48,7 @@ fn bench(c: &mut Criterion) {
         });
     }
     aimed(c, &db);
-    let settings = SolverSettings {
-        method: Method::Dls,
-        ..Default::default()
-    };
-    let mut solver = Solver::new(db.clone(), settings).unwrap();
+    let mut solver = solver_of(&db, Method::Dls);
     let path = figure8(&mut solver, 37);
     let mut n = 0;
     c.bench_function("step_dls_cold_9dof_arm", |b| {
@@ -63,11 +64,7 @@ fn bench(c: &mut Criterion) {
 /// neutral orientation), and with the head looking at a point moving in front of the body.
 fn aimed(c: &mut Criterion, db: &Arc<posefield_core::PoseDatabase>) {
     for method in [Method::Dls, Method::Apf] {
-        let settings = SolverSettings {
-            method,
-            ..Default::default()
-        };
-        let mut solver = Solver::new(db.clone(), settings).unwrap();
+        let mut solver = solver_of(db, method);
         let path = figure8(&mut solver, 300);
         let hand = solver.effector_rotations()[0];
         let goals: Vec<Aims> = (0..path.len())

@@ -341,15 +341,28 @@ fn bad_orientations_are_errors_and_leave_the_pose_valid() {
         .step_aimed(&[target], &two, RootInput::Keep)
         .unwrap_err();
     assert!(e.to_string().contains("2 orientations given for 1"), "{e}");
-    // The arm has no head: a look-at point is an error, not a silent no-op.
+    // A look-at point at the head has no direction: an error, not a NaN.
+    let head = solver.gaze().unwrap().joint;
+    let full = solver.character().body().full_joints()[head];
+    let rig = solver.character().skeleton().clone();
+    let eye = solver
+        .pose()
+        .positions(&rig, posefield_core::pose::Space::World)[full];
     let look = Aims {
         orientations: Vec::new(),
-        look_at: Some(target + DVec3::Z * 100.0),
+        look_at: Some(eye),
     };
     let e = solver
         .step_aimed(&[target], &look, RootInput::Keep)
         .unwrap_err();
-    assert!(e.to_string().contains("no look-at joint"), "{e}");
+    assert!(e.to_string().contains("no direction"), "{e}");
+    // The look_at_joint setting picks another joint (a role name).
+    let no_head = SolverSettings {
+        look_at_joint: Some("left_toe".into()),
+        ..Default::default()
+    };
+    let toe = Solver::new(db.clone(), no_head).unwrap();
+    assert_ne!(toe.gaze().unwrap().joint, head);
     assert!(solver
         .root_space_rotations()
         .iter()

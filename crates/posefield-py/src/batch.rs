@@ -256,10 +256,7 @@ impl PySolverBatch {
                 shape_text(&shape)
             )));
         }
-        Ok(values
-            .chunks_exact(3)
-            .map(|c| DVec3::new(c[0], c[1], c[2]))
-            .collect())
+        Ok(crate::convert::points(&values))
     }
 
     /// Roots of shape (count, 7).

@@ -74,13 +74,15 @@ pub fn to_vecs(
     what: &str,
 ) -> PyResult<(Vec<DVec3>, Vec<usize>)> {
     let (values, lead) = rows(array, 3, what)?;
-    Ok((
-        values
-            .chunks_exact(3)
-            .map(|c| DVec3::new(c[0], c[1], c[2]))
-            .collect(),
-        lead,
-    ))
+    Ok((points(&values), lead))
+}
+
+/// Points from flat x, y, z triples (a trailing partial triple ignored).
+pub fn points(values: &[f64]) -> Vec<DVec3> {
+    values
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect()
 }
 
 /// Rows of integers as an int64 array of shape (rows, N).

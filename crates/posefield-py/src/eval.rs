@@ -3,7 +3,6 @@
 
 use std::sync::Arc;
 
-use glam::DVec3;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use posefield_core::character::Character;
 use posefield_core::eval;
@@ -213,10 +212,7 @@ pub fn track_path<'py>(
             "targets must have shape (frames, {e}, 3) and be finite"
         )));
     }
-    let targets: Vec<DVec3> = values
-        .chunks_exact(3)
-        .map(|c| DVec3::new(c[0], c[1], c[2]))
-        .collect();
+    let targets = crate::convert::points(&values);
     let roots = flat(roots, "roots")?;
     if roots.is_empty() || roots.len() % 7 != 0 {
         return Err(InvalidInputError::new_err(

@@ -10,6 +10,7 @@ use posefield_core::Motion;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::convert::points;
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{PyMotion, PyPose, PySkeleton};
@@ -110,9 +111,7 @@ impl PySolver {
                 v.len()
             )));
         }
-        Ok(v.chunks_exact(3)
-            .map(|c| DVec3::new(c[0], c[1], c[2]))
-            .collect())
+        Ok(points(&v))
     }
 }
 
@@ -192,9 +191,7 @@ fn look_points(value: Option<&Bound<'_, PyAny>>, frames: usize) -> PyResult<Vec<
             v.len()
         )));
     }
-    Ok(v.chunks_exact(3)
-        .map(|c| DVec3::new(c[0], c[1], c[2]))
-        .collect())
+    Ok(points(&v))
 }
 
 /// What one step did.
@@ -368,10 +365,7 @@ impl PySolver {
                 "targets must have shape (frames, {e}, 3) for {e} effector(s) and be finite"
             )));
         }
-        let targets: Vec<DVec3> = values
-            .chunks_exact(3)
-            .map(|c| DVec3::new(c[0], c[1], c[2]))
-            .collect();
+        let targets = points(&values);
         let frames = targets.len() / e;
         let roots: Option<Vec<Transform>> = match roots.filter(|r| !r.is_none()) {
             Some(r) => {

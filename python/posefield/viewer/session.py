@@ -59,29 +59,29 @@ def as_number(value: Any, lo: float, hi: float) -> float:
     return min(max(v, lo), hi)
 
 
-def as_vector3(value: Any) -> np.ndarray:
-    """Three finite real numbers (any sequence or array); anything else raises InvalidMessage."""
+def _numbers(value: Any, n: int, what: str) -> np.ndarray:
+    """`n` finite real numbers (any sequence or array); anything else raises InvalidMessage."""
     if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray):
-        raise InvalidMessage(f"expected three numbers, got {type(value).__name__} {value!r:.40}")
+        raise InvalidMessage(f"expected {what}, got {type(value).__name__} {value!r:.40}")
     items = list(value.tolist() if isinstance(value, np.ndarray) else value)
-    if len(items) != 3 or not all(_is_number(v) for v in items):
-        raise InvalidMessage(f"expected three numbers, got {value!r:.60}")
+    if len(items) != n or not all(_is_number(v) for v in items):
+        raise InvalidMessage(f"expected {what}, got {value!r:.60}")
     v = np.array(items, dtype=float)
     if not np.all(np.isfinite(v)):
         raise InvalidMessage(f"expected finite numbers, got {v.tolist()}")
     return v
 
 
+def as_vector3(value: Any) -> np.ndarray:
+    """Three finite real numbers (any sequence or array); anything else raises InvalidMessage."""
+    return _numbers(value, 3, "three numbers")
+
+
 def as_quaternion_wxyz(value: Any) -> np.ndarray:
     """A rotation from four finite numbers (w, x, y, z: viser's order), normalised, as
     (x, y, z, w) (posefield's); a zero or non-finite one raises InvalidMessage."""
-    if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray):
-        raise InvalidMessage(f"expected four numbers, got {type(value).__name__} {value!r:.40}")
-    items = list(value.tolist() if isinstance(value, np.ndarray) else value)
-    if len(items) != 4 or not all(_is_number(v) for v in items):
-        raise InvalidMessage(f"expected four numbers (w, x, y, z), got {value!r:.60}")
-    q = np.array(items, dtype=float)
-    norm = float(np.linalg.norm(q)) if np.all(np.isfinite(q)) else 0.0
+    q = _numbers(value, 4, "four numbers (w, x, y, z)")
+    norm = float(np.linalg.norm(q))
     if not norm > 1e-6:
         raise InvalidMessage(f"expected a finite non-zero quaternion, got {q.tolist()}")
     w, x, y, z = q / norm

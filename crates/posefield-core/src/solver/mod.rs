@@ -555,7 +555,10 @@ impl Solver {
 
     /// Every effector's world rotation now (what an orientation goal asks of it).
     pub fn effector_rotations(&mut self) -> Vec<DQuat> {
-        self.effector_transforms().iter().map(|t| t.rotation).collect()
+        self.effector_transforms()
+            .iter()
+            .map(|t| t.rotation)
+            .collect()
     }
 
     fn effector_transforms(&mut self) -> Vec<Transform> {

@@ -317,6 +317,17 @@ mod tests {
         (s, m.frame_rotations(0).to_vec(), chain)
     }
 
+    fn params(chain: &Chain, max_iterations: usize) -> IkParams {
+        IkParams {
+            damping: 1.0,
+            tolerance: 1e-4,
+            max_iterations,
+            max_step: 0.5,
+            max_error_step: chain.error_step(),
+            clamp_to_reach: false,
+        }
+    }
+
     fn base(s: &Skeleton, rotations: &[DQuat], chain: &Chain) -> Transform {
         let mut t = vec![Transform::IDENTITY; s.len()];
         crate::pose::world_from_joints(s.parents(), rotations, s.offsets(), &mut t);
@@ -326,14 +337,7 @@ mod tests {
     #[test]
     fn reaches_reachable_targets() {
         let (s, mut rot, chain) = arm();
-        let params = IkParams {
-            damping: 1.0,
-            tolerance: 1e-4,
-            max_iterations: 100,
-            max_step: 0.5,
-            max_error_step: chain.error_step(),
-            clamp_to_reach: false,
-        };
+        let params = params(&chain, 100);
         let b = base(&s, &rot, &chain);
         assert_eq!(chain.joints.len(), 3);
         assert!((chain.reach - 70.0).abs() < 1e-9);
@@ -353,14 +357,7 @@ mod tests {
     #[test]
     fn unreachable_targets_stretch_toward_them_without_nan() {
         let (s, mut rot, chain) = arm();
-        let params = IkParams {
-            damping: 1.0,
-            tolerance: 1e-4,
-            max_iterations: 50,
-            max_step: 0.5,
-            max_error_step: chain.error_step(),
-            clamp_to_reach: false,
-        };
+        let params = params(&chain, 50);
         let b = base(&s, &rot, &chain);
         let far = DVec3::new(-500.0, 45.0, 0.0);
         let report = chain.solve(&b, &mut rot, far, &params, &[], |_| 1.0);
@@ -373,14 +370,7 @@ mod tests {
     #[test]
     fn meets_a_position_and_an_orientation_together() {
         let (s, mut rot, chain) = arm();
-        let params = IkParams {
-            damping: 1.0,
-            tolerance: 1e-4,
-            max_iterations: 200,
-            max_step: 0.5,
-            max_error_step: chain.error_step(),
-            clamp_to_reach: false,
-        };
+        let params = params(&chain, 200);
         let b = base(&s, &rot, &chain);
         // Goals a pose of the chain reaches: the hand's position and rotation in another pose.
         let mut other = rot.clone();
