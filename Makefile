@@ -21,6 +21,7 @@ fmt:
 lint:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc -p posefield-core --no-deps -q
 	$(PY) -m ruff check python tests benchmarks examples
 	$(PY) -m ruff format --check python tests benchmarks examples
 	$(PY) -m mypy.stubtest posefield._core --allowlist python/posefield/stubtest-allowlist.txt

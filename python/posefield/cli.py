@@ -69,6 +69,8 @@ def _overrides(args: argparse.Namespace) -> dict:
 
 
 def _character_option(p: argparse.ArgumentParser) -> None:
+    """--character and the rig options that say how to read it."""
+    _rig_options(p, "the character")
     p.add_argument(
         "--character",
         type=Path,
@@ -256,26 +258,28 @@ def cmd_settings(args: argparse.Namespace) -> int:
     return 0
 
 
+#: `posefield reach`'s options that `reach_command` takes as they are parsed.
+REACH_OPTIONS = (
+    "path",
+    "path_units",
+    "path_space",
+    "shape",
+    "centre",
+    "size_cm",
+    "seconds",
+    "fps",
+    "cycles",
+    "method",
+    "effector",
+    "look_at",
+)
+
+
 def cmd_reach(args: argparse.Namespace) -> int:
     from posefield.reach import reach_command
 
-    summary = reach_command(
-        args.database,
-        args.output,
-        path=args.path,
-        path_units=args.path_units,
-        path_space=args.path_space,
-        shape=args.shape,
-        centre=args.centre,
-        size_cm=args.size_cm,
-        seconds=args.seconds,
-        fps=args.fps,
-        cycles=args.cycles,
-        method=args.method,
-        effector=args.effector,
-        character=_character(args),
-        look_at=args.look_at,
-    )
+    options = {name: getattr(args, name) for name in REACH_OPTIONS}
+    summary = reach_command(args.database, args.output, character=_character(args), **options)
     r = summary["residual_cm"]
     gaze = summary.get("look_at_error_deg")
     looking = f"; the gaze within {gaze['median']:.2f}° of the point (median), {gaze['max']:.2f}° (max)" if gaze else ""
@@ -479,7 +483,6 @@ def _reach(sub) -> None:
     p.add_argument("--method", default="apf", choices=METHODS, help="the method (default apf)")
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
     _character_option(p)
-    _rig_options(p, "the character")
     p.set_defaults(run=cmd_reach)
 
 
@@ -518,7 +521,6 @@ def _view(sub) -> None:
         help="the whole body follows the target: root heading and place solved (a free root), feet stepping",
     )
     _character_option(p)
-    _rig_options(p, "the character")
     p.set_defaults(run=cmd_view)
 
 

@@ -217,8 +217,6 @@ pub fn character_frame(hierarchy: &Hierarchy, roles: &Roles) -> Result<DQuat> {
 pub struct PostureSample<'a> {
     /// Per frame, world positions of every joint.
     pub frames: &'a [Vec<DVec3>],
-    /// Per frame, world positions of end sites (by joint), where present and not degenerate.
-    pub end_sites: &'a [Vec<Option<DVec3>>],
 }
 
 /// The up axis: the axis along which the head sits above the root (or feet) most consistently.

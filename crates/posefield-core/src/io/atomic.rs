@@ -25,7 +25,7 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// Like [`write`], but `fill` writes the temporary file itself, given its path: for writers that
+/// Like [`write()`], but `fill` writes the temporary file itself, given its path: for writers that
 /// stream to a path rather than hand over one buffer.
 pub fn write_via(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     remove_stale(path);

@@ -18,7 +18,7 @@
 //! ```
 //!
 //! One step of `apf`: retrieve the candidates near the targets (the grid's cells for one
-//! effector, a k-d tree over all of them for several); weigh them ([`importance`]); pull every
+//! effector, a k-d tree over all of them for several); weigh them ([`Weighted`]); pull every
 //! joint (and, in full-body mode, the root's height and tilt) toward their blend; then DLS makes
 //! the effectors meet their targets, the spine helping a little and planted feet holding.
 
@@ -48,14 +48,15 @@ pub use batch::{SolverBatch, MAX_CHARACTERS, MAX_THREADS, SHARED_SETTINGS};
 pub use ik::chain::Chain;
 pub use ik::{IkParams, IkReport, OrientationGoal};
 pub use look_at::{no_gaze, Gaze};
+
+pub use crate::field::importance::Weighted;
+pub use crate::field::FieldData;
 pub use root::{ground_of, RootInput};
 pub use settings::{Method, SolverSettings};
 
 use crate::character::Character;
 use crate::database::{Candidate, PoseDatabase};
 use crate::error::{Error, Result};
-use crate::field::importance::Weighted;
-use crate::field::FieldData;
 use crate::pose::{Pose, Transform};
 use crate::skeleton::Skeleton;
 use feet::Foot;
@@ -464,8 +465,7 @@ impl Solver {
             translations: &self.translations,
             root: &mut self.root_in_anchor,
         };
-        tasks::solve(
-            &mut body,
+        let problem = tasks::Problem {
             tasks,
             targets,
             joints,
@@ -473,8 +473,8 @@ impl Solver {
             freedom,
             up,
             params,
-            &mut self.scratch.tasks,
-        )
+        };
+        tasks::solve(&mut body, problem, &mut self.scratch.tasks)
     }
 
     /// Anchor-space transforms of the root and below into `scratch.frames`; returns joint `j`'s.

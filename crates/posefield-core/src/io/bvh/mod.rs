@@ -34,10 +34,7 @@ pub fn parse(bytes: &[u8], file: &str, overrides: &RigOverrides) -> Result<Motio
     let (rotations, translations) = pose_arrays(&raw.hierarchy, &raw.values, raw.frames);
     let joints = raw.hierarchy.len();
     let sample = posture_sample(&raw.hierarchy, &rotations, &translations, raw.frames);
-    let posture = PostureSample {
-        frames: &sample.0,
-        end_sites: &sample.1,
-    };
+    let posture = PostureSample { frames: &sample };
     debug_assert_eq!(rotations.len(), raw.frames * joints);
     let skeleton = crate::io::rig_skeleton(raw.hierarchy, file, overrides, |hierarchy, roles| {
         let up = overrides.up.unwrap_or_else(|| detect_up(roles, &posture));
@@ -154,7 +151,7 @@ fn posture_sample(
     rotations: &[DQuat],
     translations: &[DVec3],
     frames: usize,
-) -> (Vec<Vec<DVec3>>, Vec<Vec<Option<DVec3>>>) {
+) -> Vec<Vec<DVec3>> {
     let joints = h.len();
     let rest_rot = vec![DQuat::IDENTITY; joints];
     let picks: Vec<usize> = if frames == 0 {
@@ -173,17 +170,9 @@ fn posture_sample(
     };
     let mut world = vec![Transform::IDENTITY; joints];
     let mut positions = Vec::new();
-    let mut ends = Vec::new();
     let mut sample = |rot: &[DQuat], trans: &[DVec3]| {
         world_from_joints(&h.parents, rot, trans, &mut world);
         positions.push(world.iter().map(|t| t.translation).collect());
-        ends.push(
-            h.end_sites
-                .iter()
-                .zip(&world)
-                .map(|(e, t)| e.filter(|o| o.length() > 0.0).map(|o| t.point(o)))
-                .collect(),
-        );
     };
     if picks.is_empty() {
         sample(&rest_rot, &h.offsets);
@@ -192,13 +181,13 @@ fn posture_sample(
         let r = f * joints;
         sample(&rotations[r..r + joints], &translations[r..r + joints]);
     }
-    (positions, ends)
+    positions
 }
 
 /// The rig description `posefield info` prints, computed from a motion.
 pub fn height_cm(motion: &Motion) -> Option<f64> {
     let h = motion.skeleton().hierarchy();
-    let (positions, ends) = posture_sample(
+    let positions = posture_sample(
         h,
         motion.rotations(),
         motion.translations(),
@@ -206,7 +195,6 @@ pub fn height_cm(motion: &Motion) -> Option<f64> {
     );
     let sample = PostureSample {
         frames: &positions,
-        end_sites: &ends,
     };
     let skeleton = motion.skeleton();
     detect_height(h, skeleton.roles(), skeleton.up(), &sample).map(|h| h * skeleton.cm_per_unit())

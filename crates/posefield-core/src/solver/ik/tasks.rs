@@ -101,36 +101,39 @@ pub struct TaskScratch {
     start: Vec<DQuat>,
 }
 
-/// Solves `tasks` (targets in the solve's space) by moving `joints` and the root's `freedom`;
-/// `travel[k]` bounds how far joint `k` of `joints` may turn over the whole solve (radians).
-/// Each iteration: the effectors' errors, the normal matrix `J W Jᵀ + λ² I`, one Cholesky solve,
-/// the joints' and the root's updates.
-#[allow(clippy::too_many_arguments)]
-pub fn solve(
-    body: &mut Body,
-    tasks: &[Task],
-    targets: &[DVec3],
-    joints: &TaskJoints,
-    travel: &[f64],
-    freedom: RootFreedom,
-    up: DVec3,
-    params: &IkParams,
-    scratch: &mut TaskScratch,
-) -> IkReport {
+/// What a stacked solve is asked: the tasks and their targets (the solve's space), the joints
+/// that move and how far each may turn over the whole solve (radians), the root's freedom, the
+/// up axis and the DLS parameters.
+#[derive(Clone, Copy)]
+pub struct Problem<'a> {
+    /// The effectors to move (with their orientation goals, if any).
+    pub tasks: &'a [Task],
+    /// One target per task.
+    pub targets: &'a [DVec3],
+    /// The joints the IK may rotate.
+    pub joints: &'a TaskJoints,
+    /// `travel[k]` bounds how far joint `k` of `joints` may turn.
+    pub travel: &'a [f64],
+    /// Which root motions the IK may use.
+    pub freedom: RootFreedom,
+    /// The up axis (the root's slide, the heading's axis).
+    pub up: DVec3,
+    /// How the DLS runs.
+    pub params: &'a IkParams,
+}
+
+/// Solves `problem` on `body`. Each iteration: the effectors' errors, the normal matrix
+/// `J W Jᵀ + λ² I`, one Cholesky solve, the joints' and the root's updates.
+pub fn solve(body: &mut Body, problem: Problem, scratch: &mut TaskScratch) -> IkReport {
     let solve = Stacked {
-        tasks,
-        targets,
-        joints,
-        travel,
-        freedom,
-        up,
-        params,
-        affects: affects(body.skeleton, tasks, joints),
-        turns: turns(tasks),
-        lever: params.orientation_lever(),
+        p: problem,
+        affects: affects(body.skeleton, problem.tasks, problem.joints),
+        turns: turns(problem.tasks),
+        lever: problem.params.orientation_lever(),
     };
-    let n = 3 * (tasks.len() + solve.turns.len());
-    scratch.prepare(body, joints, n);
+    let params = problem.params;
+    let n = 3 * (problem.tasks.len() + solve.turns.len());
+    scratch.prepare(body, problem.joints, n);
     let mut report = IkReport::default();
     loop {
         body.forward(&mut scratch.frames);
@@ -184,15 +187,9 @@ impl TaskScratch {
     }
 }
 
-/// One stacked solve's inputs.
+/// One stacked solve: its problem and what is derived from it once.
 struct Stacked<'a> {
-    tasks: &'a [Task],
-    targets: &'a [DVec3],
-    joints: &'a TaskJoints,
-    travel: &'a [f64],
-    freedom: RootFreedom,
-    up: DVec3,
-    params: &'a IkParams,
+    p: Problem<'a>,
     affects: Vec<Vec<bool>>,
     /// The orientation goals (task, goal): their rows follow the positions', in this order.
     turns: Vec<(usize, OrientationGoal)>,
@@ -205,10 +202,10 @@ impl Stacked<'_> {
     /// the largest unclamped error.
     fn errors(&self, frames: &[Transform], e: &mut [f64]) -> f64 {
         let mut residual: f64 = 0.0;
-        for (t, task) in self.tasks.iter().enumerate() {
-            let error = self.targets[t] - frames[task.effector].translation;
+        for (t, task) in self.p.tasks.iter().enumerate() {
+            let error = self.p.targets[t] - frames[task.effector].translation;
             residual = residual.max(error.length());
-            let limit = self.params.max_error_step;
+            let limit = self.p.params.max_error_step;
             let step = if error.length() > limit {
                 error * (limit / error.length())
             } else {
@@ -223,12 +220,12 @@ impl Stacked<'_> {
     /// Each orientation goal's error, clamped to the largest turn and weighted, into its rows of
     /// `e`; returns the largest unclamped error (radians).
     fn turn_errors(&self, frames: &[Transform], e: &mut [f64]) -> f64 {
-        let first = 3 * self.tasks.len();
+        let first = 3 * self.p.tasks.len();
         let mut largest: f64 = 0.0;
         for (i, (t, goal)) in self.turns.iter().enumerate() {
-            let error = goal.error(frames[self.tasks[*t].effector].rotation);
+            let error = goal.error(frames[self.p.tasks[*t].effector].rotation);
             largest = largest.max(error.length());
-            let row = self.params.clamp_turn(error) * self.turn_scale(i);
+            let row = self.p.params.clamp_turn(error) * self.turn_scale(i);
             e[first + 3 * i..first + 3 * i + 3].copy_from_slice(&row.to_array());
         }
         largest
@@ -238,23 +235,23 @@ impl Stacked<'_> {
     /// weights.
     fn turn_scale(&self, i: usize) -> f64 {
         let (t, goal) = &self.turns[i];
-        self.lever * (self.tasks[*t].weight * goal.weight).sqrt()
+        self.lever * (self.p.tasks[*t].weight * goal.weight).sqrt()
     }
 
     fn lever(&self, frames: &[Transform], t: usize, origin: DVec3) -> DVec3 {
-        frames[self.tasks[t].effector].translation - origin
+        frames[self.p.tasks[t].effector].translation - origin
     }
 
     /// `J W Jᵀ + λ² I` into `a`, task-weighted: rows of task t scaled by sqrt(weight_t).
     fn normal_matrix(&self, frames: &[Transform], root: usize, a: &mut [f64]) {
-        let n3 = 3 * (self.tasks.len() + self.turns.len());
+        let n3 = 3 * (self.p.tasks.len() + self.turns.len());
         a.fill(0.0);
-        let lambda2 = self.params.damping * self.params.damping;
+        let lambda2 = self.p.params.damping * self.p.params.damping;
         for i in 0..n3 {
             a[i * n3 + i] = lambda2;
         }
-        for (k, &j) in self.joints.joints.iter().enumerate() {
-            let weight = self.joints.weights[k];
+        for (k, &j) in self.p.joints.joints.iter().enumerate() {
+            let weight = self.p.joints.weights[k];
             self.add_ball(
                 frames,
                 frames[j].translation,
@@ -263,16 +260,16 @@ impl Stacked<'_> {
                 a,
             );
         }
-        if self.freedom.tilt > 0.0 {
+        if self.p.freedom.tilt > 0.0 {
             self.add_ball(
                 frames,
                 frames[root].translation,
-                self.freedom.tilt,
+                self.p.freedom.tilt,
                 &|_| true,
                 a,
             );
         }
-        if self.freedom.height > 0.0 {
+        if self.p.freedom.height > 0.0 {
             self.add_slide(a);
         }
     }
@@ -286,11 +283,11 @@ impl Stacked<'_> {
         affects_t: &dyn Fn(usize) -> bool,
         a: &mut [f64],
     ) {
-        let n3 = 3 * (self.tasks.len() + self.turns.len());
+        let n3 = 3 * (self.p.tasks.len() + self.turns.len());
         // Weighted levers of the tasks the joint moves (None for the others).
-        let r: Vec<Option<DVec3>> = (0..self.tasks.len())
+        let r: Vec<Option<DVec3>> = (0..self.p.tasks.len())
             .map(|t| {
-                affects_t(t).then(|| self.lever(frames, t, origin) * self.tasks[t].weight.sqrt())
+                affects_t(t).then(|| self.lever(frames, t, origin) * self.p.tasks[t].weight.sqrt())
             })
             .collect();
         for (t, rt) in r.iter().enumerate() {
@@ -314,7 +311,7 @@ impl Stacked<'_> {
         affects_t: &dyn Fn(usize) -> bool,
         a: &mut [f64],
     ) {
-        let m = self.tasks.len();
+        let m = self.p.tasks.len();
         let n3 = 3 * (m + self.turns.len());
         for (i, &(t, _)) in self.turns.iter().enumerate() {
             if !affects_t(t) {
@@ -340,11 +337,11 @@ impl Stacked<'_> {
 
     /// A slide along up moves every effector by up: block (t, s) += w up upᵀ.
     fn add_slide(&self, a: &mut [f64]) {
-        let (m, up) = (self.tasks.len(), self.up);
+        let (m, up) = (self.p.tasks.len(), self.p.up);
         let n3 = 3 * (m + self.turns.len());
         for t in 0..m {
             for s in 0..m {
-                let wt = (self.tasks[t].weight * self.tasks[s].weight).sqrt() * self.freedom.height;
+                let wt = (self.p.tasks[t].weight * self.p.tasks[s].weight).sqrt() * self.p.freedom.height;
                 for r in 0..3 {
                     for c in 0..3 {
                         a[(3 * t + r) * n3 + 3 * s + c] += wt * up[r] * up[c];
@@ -356,8 +353,8 @@ impl Stacked<'_> {
 
     fn clamp(&self, omega: DVec3) -> DVec3 {
         let angle = omega.length();
-        if angle > self.params.max_step {
-            omega * (self.params.max_step / angle)
+        if angle > self.p.params.max_step {
+            omega * (self.p.params.max_step / angle)
         } else {
             omega
         }
@@ -373,7 +370,7 @@ impl Stacked<'_> {
         origin: DVec3,
         affects_t: &dyn Fn(usize) -> bool,
     ) -> DVec3 {
-        let m = self.tasks.len();
+        let m = self.p.tasks.len();
         let moves = (0..m)
             .filter(|&t| affects_t(t))
             .map(|t| self.lever(frames, t, origin).cross(ys[t]))
@@ -391,16 +388,16 @@ impl Stacked<'_> {
     /// Moves the root and the joints by the solution `y` (all from this iteration's frames, so
     /// the order does not matter), each joint within its travel limit.
     fn update(&self, body: &mut Body, frames: &[Transform], start: &[DQuat], y: &[f64]) {
-        let m = self.tasks.len();
+        let m = self.p.tasks.len();
         let row = |i: usize| DVec3::new(y[3 * i], y[3 * i + 1], y[3 * i + 2]);
         let ys: Vec<DVec3> = (0..m)
-            .map(|t| row(t) * self.tasks[t].weight.sqrt())
+            .map(|t| row(t) * self.p.tasks[t].weight.sqrt())
             .chain((0..self.turns.len()).map(|i| row(m + i) * self.turn_scale(i)))
             .collect();
         let new_root = self.moved_root(body, frames, &ys);
-        for (k, &j) in self.joints.joints.iter().enumerate() {
+        for (k, &j) in self.p.joints.joints.iter().enumerate() {
             let omega = self.omega_at(frames, &ys, frames[j].translation, &|t| self.affects[t][k]);
-            let omega = self.clamp(omega * self.joints.weights[k]);
+            let omega = self.clamp(omega * self.p.joints.weights[k]);
             let parent = body
                 .skeleton
                 .parent(j)
@@ -408,9 +405,9 @@ impl Stacked<'_> {
             let local = parent.rotation.conjugate() * omega;
             let turned = (math::exp(local) * body.rotations[j]).normalize();
             let travelled = math::angle_between(start[k], turned);
-            body.rotations[j] = if travelled > self.travel[k] {
+            body.rotations[j] = if travelled > self.p.travel[k] {
                 start[k]
-                    .slerp(turned, self.travel[k] / travelled)
+                    .slerp(turned, self.p.travel[k] / travelled)
                     .normalize()
             } else {
                 turned
@@ -420,7 +417,7 @@ impl Stacked<'_> {
     }
 
     fn moved_root(&self, body: &Body, frames: &[Transform], ys: &[DVec3]) -> Transform {
-        let (up, freedom) = (self.up, self.freedom);
+        let (up, freedom) = (self.p.up, self.p.freedom);
         let mut new_root = *body.root;
         if freedom.tilt > 0.0 {
             let origin = frames[body.skeleton.roles().root].translation;
@@ -431,12 +428,12 @@ impl Stacked<'_> {
             new_root.rotation = (math::exp(self.clamp(omega)) * new_root.rotation).normalize();
         }
         if freedom.height > 0.0 {
-            let slide: f64 = ys[..self.tasks.len()]
+            let slide: f64 = ys[..self.p.tasks.len()]
                 .iter()
                 .map(|y| y.dot(up))
                 .sum::<f64>()
                 * freedom.height;
-            let limit = self.params.max_error_step;
+            let limit = self.p.params.max_error_step;
             new_root.translation += up * slide.clamp(-limit, limit);
         }
         new_root
@@ -576,17 +573,16 @@ mod tests {
         };
         let travel = vec![f64::INFINITY; chain.len()];
         let mut scratch = TaskScratch::default();
-        let report = solve(
-            &mut body,
-            &[task],
-            &[target],
-            &joints,
-            &travel,
-            RootFreedom::default(),
-            DVec3::Y,
-            &params,
-            &mut scratch,
-        );
+        let problem = Problem {
+            tasks: &[task],
+            targets: &[target],
+            joints: &joints,
+            travel: &travel,
+            freedom: RootFreedom::default(),
+            up: DVec3::Y,
+            params: &params,
+        };
+        let report = solve(&mut body, problem, &mut scratch);
         assert!(report.residual < 1e-4 && report.angle < 1e-3, "{report:?}");
         body.forward(&mut frames);
         assert!((frames[hand].translation - target).length() < 1e-4);
