@@ -55,6 +55,6 @@ pub use hierarchy::{Channel, Hierarchy};
 pub use motion::Motion;
 pub use pose::{Pose, Space, Transform};
 pub use rig::{RigOverrides, Units, UpAxis};
-pub use solver::{FieldData, Weighted};
 pub use roles::{Limb, LimbPart, Role, Roles, Side};
 pub use skeleton::Skeleton;
+pub use solver::{FieldData, Weighted};

@@ -6,12 +6,12 @@ mod common;
 
 use glam::{DQuat, DVec3};
 use posefield_core::character::{Character, Slot};
-use posefield_core::{Channel, Hierarchy};
 use posefield_core::io::bvh;
 use posefield_core::math::{angle_between, Axis};
 use posefield_core::pose::{world_from_joints, Transform};
 use posefield_core::LimbPart;
 use posefield_core::{roles, Motion, Side, Skeleton, Space, Units, UpAxis};
+use posefield_core::{Channel, Hierarchy};
 use proptest::prelude::*;
 
 fn data(name: &str) -> Motion {

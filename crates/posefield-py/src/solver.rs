@@ -423,7 +423,7 @@ impl PySolver {
         self.inner
             .effector_positions()
             .iter()
-            .map(|p| p.to_array())
+            .map(DVec3::to_array)
             .collect()
     }
 
@@ -433,7 +433,7 @@ impl PySolver {
         self.inner
             .effector_rotations()
             .iter()
-            .map(|q| q.to_array())
+            .map(DQuat::to_array)
             .collect()
     }
 

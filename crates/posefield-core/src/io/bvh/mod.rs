@@ -193,9 +193,7 @@ pub fn height_cm(motion: &Motion) -> Option<f64> {
         motion.translations(),
         motion.num_frames(),
     );
-    let sample = PostureSample {
-        frames: &positions,
-    };
+    let sample = PostureSample { frames: &positions };
     let skeleton = motion.skeleton();
     detect_height(h, skeleton.roles(), skeleton.up(), &sample).map(|h| h * skeleton.cm_per_unit())
 }

@@ -341,7 +341,8 @@ impl Stacked<'_> {
         let n3 = 3 * (m + self.turns.len());
         for t in 0..m {
             for s in 0..m {
-                let wt = (self.p.tasks[t].weight * self.p.tasks[s].weight).sqrt() * self.p.freedom.height;
+                let wt = (self.p.tasks[t].weight * self.p.tasks[s].weight).sqrt()
+                    * self.p.freedom.height;
                 for r in 0..3 {
                     for c in 0..3 {
                         a[(3 * t + r) * n3 + 3 * s + c] += wt * up[r] * up[c];
