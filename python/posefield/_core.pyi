@@ -248,10 +248,11 @@ class Solver:
     def step(
         self,
         target: npt.ArrayLike,
-        orientation: npt.ArrayLike | Sequence[npt.ArrayLike | None] | None = None,
-        look_at: npt.ArrayLike | None = None,
         root: npt.ArrayLike | None = None,
         ground: npt.ArrayLike | None = None,
+        *,
+        orientation: npt.ArrayLike | Sequence[npt.ArrayLike | None] | None = None,
+        look_at: npt.ArrayLike | None = None,
         orientation_weight: float = 1.0,
     ) -> Pose: ...
     def follow(

@@ -300,23 +300,24 @@ impl PySolver {
     }
 
     /// One time step toward `target` (world, rig units): 3 numbers for one effector, or an
-    /// (effectors, 3) array for several. `orientation`: the effector's world rotation as a
+    /// (effectors, 3) array for several. Keywords only (`root` stays second, as it always
+    /// was): `orientation`: the effector's world rotation as a
     /// quaternion (x, y, z, w) or a 3x3 matrix (for several effectors one per effector, None
     /// where it has none), met with `orientation_weight` (1: as much as the position).
     /// `look_at`: a world point the head faces. `root`: the root's world transform as
     /// (x, y, z, qx, qy, qz, qw) or a 4x4 matrix; by default the root stays (in full-body mode:
     /// it is solved). `ground` (full body): the root's point on the floor and its heading, as
     /// (x, y, z, qx, qy, qz, qw); height and tilt are then solved. Returns the pose.
-    #[pyo3(signature = (target, orientation = None, look_at = None, root = None, ground = None, orientation_weight = 1.0))]
+    #[pyo3(signature = (target, root = None, ground = None, *, orientation = None, look_at = None, orientation_weight = 1.0))]
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         py: Python<'_>,
         target: &Bound<'_, PyAny>,
-        orientation: Option<&Bound<'_, PyAny>>,
-        look_at: Option<&Bound<'_, PyAny>>,
         root: Option<&Bound<'_, PyAny>>,
         ground: Option<&Bound<'_, PyAny>>,
+        orientation: Option<&Bound<'_, PyAny>>,
+        look_at: Option<&Bound<'_, PyAny>>,
         orientation_weight: f64,
     ) -> PyResult<PyPose> {
         let targets = self.targets_from(target)?;

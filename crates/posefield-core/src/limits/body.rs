@@ -99,12 +99,25 @@ impl BodyLimits {
         model_rotations(skeleton, rotations, model);
         self.slots
             .iter()
-            .map(|s| {
-                let own = self.canonical(model[s.joint], s.rest);
-                s.limit
-                    .excess(self.parent_canonical(s, model).conjugate() * own)
-            })
+            .map(|s| self.slot_excess(s, model))
             .fold(0.0, f64::max)
+    }
+
+    /// How far (radians) the worst limited slot of `joints` lies outside its limits, given every
+    /// body joint's root-space rotation `model` (what a choice among a few placements of those
+    /// joints weighs).
+    pub fn excess_of_joints(&self, model: &[DQuat], joints: &[usize]) -> f64 {
+        self.slots
+            .iter()
+            .filter(|s| joints.contains(&s.joint))
+            .map(|s| self.slot_excess(s, model))
+            .fold(0.0, f64::max)
+    }
+
+    fn slot_excess(&self, s: &LimitedSlot, model: &[DQuat]) -> f64 {
+        let own = self.canonical(model[s.joint], s.rest);
+        s.limit
+            .excess(self.parent_canonical(s, model).conjugate() * own)
     }
 
     /// How far (radians) the worst slot of a pose given by its canonical orientations lies

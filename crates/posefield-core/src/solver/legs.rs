@@ -22,6 +22,10 @@ const TOE_CLEARANCE_CM: f64 = 0.5;
 /// How far in front of the knee (as a share of the leg's length) the point lies that its bend
 /// turns toward.
 const KNEE_POLE: f64 = 0.15;
+/// The thigh's twist about its bone is searched in steps of this (degrees), this many each way,
+/// for a knee within its limits.
+const TWIST_STEP_DEG: f64 = 7.5;
+const TWIST_STEPS: usize = 12;
 /// Corrections of the root for the knees at most, per step.
 const FLOOR_PASSES: usize = 3;
 
@@ -201,6 +205,12 @@ impl Solver {
         let thigh_world = (turn_thigh * frames[thigh].rotation).normalize();
         let turn_shin = arc(turn_thigh * (ankle - knee), footing.position - new_knee);
         let shin_world = (turn_shin * turn_thigh * frames[shin].rotation).normalize();
+        let thigh_world = if shin != thigh {
+            self.twist_within_limits(thigh, shin, thigh_world, shin_world, new_knee - hip)
+        } else {
+            thigh_world
+        };
+        let frames = &self.scratch.frames;
         let parent = skeleton
             .parent(thigh)
             .map_or(DQuat::IDENTITY, |p| frames[p].rotation);
@@ -212,6 +222,50 @@ impl Solver {
         if let Some(toe) = toe {
             self.rotations[toe] = (footing.foot.conjugate() * footing.toe).normalize();
         }
+    }
+
+    /// The thigh's world rotation turned about its own bone (`bone`, anchor space: the knee
+    /// stays where it is, the shin keeps `shin_world`) by the least angle that puts the hip and
+    /// the knee within their learned limits, or nearest them: a knee bends about its own hinge,
+    /// not sideways (the two-bone IK fixes where the knee is, not how the thigh is twisted).
+    fn twist_within_limits(
+        &self,
+        thigh: usize,
+        shin: usize,
+        thigh_world: DQuat,
+        shin_world: DQuat,
+        bone: DVec3,
+    ) -> DQuat {
+        let Some(axis) = bone.try_normalize().filter(|_| self.settings.limits) else {
+            return thigh_world;
+        };
+        let root = self.root_in_anchor.rotation.conjugate();
+        let mut model: Vec<DQuat> = self
+            .scratch
+            .frames
+            .iter()
+            .map(|f| root * f.rotation)
+            .collect();
+        model[shin] = root * shin_world;
+        let mut excess = |q: DQuat| {
+            model[thigh] = root * q;
+            self.field.limits.excess_of_joints(&model, &[thigh, shin])
+        };
+        let mut best = (excess(thigh_world), thigh_world);
+        for k in 1..=TWIST_STEPS {
+            if best.0 <= 0.0 {
+                break;
+            }
+            for sign in [1.0, -1.0] {
+                let angle = sign * k as f64 * TWIST_STEP_DEG.to_radians();
+                let q = (DQuat::from_axis_angle(axis, angle) * thigh_world).normalize();
+                let e = excess(q);
+                if e < best.0 {
+                    best = (e, q);
+                }
+            }
+        }
+        best.1
     }
 
     /// Lowers the root a little where a planted foot's leg could not reach it (root height along
