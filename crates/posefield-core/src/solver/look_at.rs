@@ -131,7 +131,7 @@ impl Solver {
         }
         self.turn_joint(chest, DQuat::IDENTITY.slerp(turn, (angle - cone) / angle));
         self.within_travel(&[chest], budget.soft);
-        self.enforce_limits();
+        self.enforce_limits_of(&[chest]);
     }
 
     /// The neck and head turn the gaze onto the look-at point (anchor space), within their
@@ -156,7 +156,7 @@ impl Solver {
                 self.turn_joint(j, DQuat::IDENTITY.slerp(turn, share));
             }
             self.within_travel(&joints, budget.soft);
-            self.enforce_limits();
+            self.enforce_limits_of(&joints);
         }
     }
 

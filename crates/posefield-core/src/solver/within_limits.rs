@@ -29,6 +29,19 @@ impl Solver {
             .project(skeleton, &mut self.rotations, model, free)
     }
 
+    /// Moves `joints` (and no other) into their learned limits, when the limits are on; true
+    /// when one moved. For a stage that turns only those (the look-at's neck and head).
+    pub(super) fn enforce_limits_of(&mut self, joints: &[usize]) -> bool {
+        if !self.settings.limits {
+            return false;
+        }
+        let skeleton = self.character.body().skeleton();
+        let model = &mut self.scratch.model;
+        self.field
+            .limits
+            .project(skeleton, &mut self.rotations, model, |j| joints.contains(&j))
+    }
+
     /// `solve` (`iterations` at most), then the limits: where the IK's result lies outside
     /// them, it is projected onto them and the IK goes on one iteration at a time, each projected
     /// again (a projected descent that slides along the limits), `iterations` more at most.
