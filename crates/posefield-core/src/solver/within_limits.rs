@@ -39,7 +39,9 @@ impl Solver {
         let model = &mut self.scratch.model;
         self.field
             .limits
-            .project(skeleton, &mut self.rotations, model, |j| joints.contains(&j))
+            .project(skeleton, &mut self.rotations, model, |j| {
+                joints.contains(&j)
+            })
     }
 
     /// `solve` (`iterations` at most), then the limits: where the IK's result lies outside
