@@ -77,23 +77,17 @@ impl Gaze {
             .and_then(|c| skeleton.chain(c, joint))
             .map_or_else(|| vec![joint], |p| p[1..].to_vec());
         let neck = path.len().saturating_sub(1).max(1) as f64;
-        let shares = path.iter().enumerate().map(|(i, &j)| {
-            let own = if j == joint {
+        let weight = |k: usize| {
+            if k == joint {
                 HEAD_SHARE
             } else {
                 (1.0 - HEAD_SHARE) / neck
-            };
-            let left: f64 = path[i..]
-                .iter()
-                .map(|&k| {
-                    if k == joint {
-                        HEAD_SHARE
-                    } else {
-                        (1.0 - HEAD_SHARE) / neck
-                    }
-                })
-                .sum();
-            (j, own / left)
+            }
+        };
+        // Each joint's share of what is left to turn when its turn comes (the head's is 1).
+        let shares = path.iter().enumerate().map(|(i, &j)| {
+            let left: f64 = path[i..].iter().map(|&k| weight(k)).sum();
+            (j, weight(j) / left)
         });
         Ok(Some(Gaze {
             joint,
