@@ -77,40 +77,45 @@ fn clip_track_dict(
     keep_rotations: bool,
 ) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
-    let f64s = |v: Vec<f64>| PyArray1::from_vec(py, v);
-    let bools = |v: Vec<bool>| PyArray1::from_vec(py, v);
     let frames = track.step_us.len();
-    d.set_item("mpjpe_cm", f64s(track.mpjpe_cm))?;
-    d.set_item("mpjpe_upper_cm", f64s(track.mpjpe_upper_cm))?;
-    d.set_item("rot_speed_deg", f64s(track.rot_speed_deg))?;
-    d.set_item("pops", bools(track.pops))?;
-    d.set_item("accel_deg", f64s(track.accel_deg))?;
-    d.set_item(
-        "reference_rot_speed_deg",
-        f64s(track.reference_rot_speed_deg),
-    )?;
-    d.set_item("reference_pops", bools(track.reference_pops))?;
-    d.set_item("reference_accel_deg", f64s(track.reference_accel_deg))?;
-    d.set_item("limit_excess_deg", f64s(track.limit_excess_deg))?;
-    d.set_item(
-        "reference_limit_excess_deg",
-        f64s(track.reference_limit_excess_deg),
-    )?;
-    d.set_item("step_us", f64s(track.step_us))?;
-    if !track.orientation_error_deg.is_empty() {
-        d.set_item("orientation_error_deg", f64s(track.orientation_error_deg))?;
+    // Per-frame figures, one value a frame (the asked-for ones only when the run asked).
+    let figures = [
+        ("mpjpe_cm", track.mpjpe_cm),
+        ("mpjpe_upper_cm", track.mpjpe_upper_cm),
+        ("rot_speed_deg", track.rot_speed_deg),
+        ("accel_deg", track.accel_deg),
+        ("reference_rot_speed_deg", track.reference_rot_speed_deg),
+        ("reference_accel_deg", track.reference_accel_deg),
+        ("limit_excess_deg", track.limit_excess_deg),
+        (
+            "reference_limit_excess_deg",
+            track.reference_limit_excess_deg,
+        ),
+        ("step_us", track.step_us),
+        ("root_error_cm", track.root_error_cm),
+        ("heading_error_deg", track.heading_error_deg),
+        ("below_floor_cm", track.below_floor_cm),
+    ];
+    let asked = [
+        ("orientation_error_deg", track.orientation_error_deg),
+        ("look_at_error_deg", track.look_at_error_deg),
+    ];
+    let asked = asked.into_iter().filter(|(_, v)| !v.is_empty());
+    for (name, values) in figures.into_iter().chain(asked) {
+        d.set_item(name, PyArray1::from_vec(py, values))?;
     }
-    if !track.look_at_error_deg.is_empty() {
-        d.set_item("look_at_error_deg", f64s(track.look_at_error_deg))?;
+    let flags = [
+        ("pops", track.pops),
+        ("reference_pops", track.reference_pops),
+        ("root_flips", track.root_flips),
+    ];
+    for (name, values) in flags {
+        d.set_item(name, PyArray1::from_vec(py, values))?;
     }
-    d.set_item("root_error_cm", f64s(track.root_error_cm))?;
-    d.set_item("heading_error_deg", f64s(track.heading_error_deg))?;
-    d.set_item("root_flips", bools(track.root_flips))?;
-    d.set_item("below_floor_cm", f64s(track.below_floor_cm))?;
     let e = track.effector_error_cm.len() / frames.max(1);
     d.set_item(
         "effector_error_cm",
-        f64s(track.effector_error_cm).reshape(vec![frames, e])?,
+        PyArray1::from_vec(py, track.effector_error_cm).reshape(vec![frames, e])?,
     )?;
     d.set_item(
         "foot_skate_cm",

@@ -80,6 +80,16 @@ impl Solver {
                 weight,
             })
         }));
+        let goals = &self.scratch.goals;
+        let turning = self.effectors.joints.iter().enumerate();
+        let turning = turning.filter(|&(k, _)| goals.get(k).is_some_and(Option::is_some));
+        self.scratch.turning.clear();
+        self.scratch.turning.extend(turning.map(|(_, &e)| e));
+        if !self.scratch.turning.is_empty() && self.single.is_none() {
+            let mut joints = std::mem::take(&mut self.scratch.turning_joints);
+            self.with_turning_effectors(&self.apf_joints.task, &mut joints);
+            self.scratch.turning_joints = joints;
+        }
     }
 
     /// The goals in the root's space, as the importance reads them (empty for none).
@@ -97,24 +107,27 @@ impl Solver {
         self.scratch.goals.get(k).copied().flatten()
     }
 
-    /// `joints` and their `travel`, with every effector that has an orientation goal and is not
-    /// among them appended (weight 1, travel `wrist`): an effector turns on its own.
-    pub(super) fn with_turning_effectors(
-        &self,
-        joints: &TaskJoints,
-        travel: &[f64],
-        wrist: f64,
-    ) -> (TaskJoints, Vec<f64>) {
-        let mut joints = joints.clone();
-        let mut travel = travel.to_vec();
-        for (k, &e) in self.effectors.joints.iter().enumerate() {
-            if self.goal(k).is_some() && !joints.joints.contains(&e) {
-                joints.joints.push(e);
-                joints.weights.push(1.0);
-                travel.push(wrist);
-            }
+    /// `joints` with every effector that has an orientation goal this step and is not among
+    /// them appended (weight 1) into `out`: an effector turns on its own. The appended ones are
+    /// [`Solver::turning_outside`]'s, in its order.
+    pub(super) fn with_turning_effectors(&self, joints: &TaskJoints, out: &mut TaskJoints) {
+        out.clone_from(joints);
+        for e in self.turning_outside(&joints.joints) {
+            out.joints.push(e);
+            out.weights.push(1.0);
         }
-        (joints, travel)
+    }
+
+    /// The effectors with an orientation goal this step that are not among `joints`.
+    pub(super) fn turning_outside<'a>(
+        &'a self,
+        joints: &'a [usize],
+    ) -> impl Iterator<Item = usize> + 'a {
+        self.scratch
+            .turning
+            .iter()
+            .copied()
+            .filter(|e| !joints.contains(e))
     }
 
     /// The largest angle between an effector's rotation and its goal now, degrees (0 without

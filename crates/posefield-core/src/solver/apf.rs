@@ -11,6 +11,7 @@ use super::speed::SpeedBudget;
 use super::{Solution, Solver, RADIUS_GROWTH};
 use crate::field::attraction::{blend_into, blended_root, pull, smooth, toward};
 use crate::field::importance::{arm_singularity, importance, ImportanceParams};
+use crate::math::angle_between;
 use crate::pose::Transform;
 
 /// Which IK a step runs.
@@ -36,7 +37,7 @@ enum RootMode {
 impl Solver {
     pub(super) fn step_apf(&mut self, solve_root: bool) -> Solution {
         let budget = SpeedBudget::new(&self.settings, self.fresh);
-        self.scratch.previous.clone_from(&self.rotations);
+        // `scratch.previous` holds the rotations at the step's start (see `step_aimed`).
         self.scratch.previous_root = self.root_in_anchor;
         let targets = self.root_space_targets();
         let radius = self.kernel_radius(targets.len());
@@ -146,10 +147,7 @@ impl Solver {
             let mask = &self.ik_mask;
             // An effector given an orientation keeps its own joint's rotation: the goal, not
             // the candidates, says how it turns.
-            let aimed: Vec<usize> = (0..self.effectors.joints.len())
-                .filter(|&k| self.goal(k).is_some())
-                .map(|k| self.effectors.joints[k])
-                .collect();
+            let aimed = &self.scratch.turning;
             let targets = &self.smoothed;
             let (rotations, field) = (&mut self.rotations, &self.field);
             pull(rotations, targets, field, budget.rate, budget.field, |j| {
@@ -259,12 +257,12 @@ impl Solver {
             &self.rotations,
             &mut self.scratch.travel,
         );
-        if reach == Reach::Single && self.goal(0).is_some() {
-            // The hand's own joint turns for its orientation, under the hard limit.
-            let e = self.effectors.joints[0];
-            let turned = crate::math::angle_between(self.scratch.previous[e], self.rotations[e]);
-            self.scratch.travel.push((budget.hard - turned).max(0.0));
-        }
+        // An effector given an orientation turns its own joint too, under the hard limit.
+        let previous = &self.scratch.previous;
+        let left =
+            |e: usize| (budget.hard - angle_between(previous[e], self.rotations[e])).max(0.0);
+        let wrists: Vec<f64> = self.turning_outside(joints).map(left).collect();
+        self.scratch.travel.extend(wrists);
     }
 
     pub(super) fn head_is_effector(&self) -> bool {
@@ -328,19 +326,19 @@ impl Solver {
         };
         let tasks = std::mem::take(&mut self.scratch.stack.0);
         let targets = std::mem::take(&mut self.scratch.stack.1);
-        let report = if tasks.iter().any(|t| t.orientation.is_some()) {
-            let hard = SpeedBudget::new(&self.settings, self.fresh).hard;
-            let (joints, travel) =
-                self.with_turning_effectors(&self.apf_joints.task, &self.scratch.travel, hard);
-            self.solve_tasks(&tasks, &targets, &joints, &travel, freedom, &params)
-        } else {
-            let joints = std::mem::take(&mut self.apf_joints.task);
-            let travel = std::mem::take(&mut self.scratch.travel);
-            let report = self.solve_tasks(&tasks, &targets, &joints, &travel, freedom, &params);
-            self.apf_joints.task = joints;
-            self.scratch.travel = travel;
-            report
+        // With orientation goals, the joints with the effectors that turn (set once a step).
+        let turning = !self.scratch.turning.is_empty();
+        let joints = match turning {
+            true => std::mem::take(&mut self.scratch.turning_joints),
+            false => std::mem::take(&mut self.apf_joints.task),
         };
+        let travel = std::mem::take(&mut self.scratch.travel);
+        let report = self.solve_tasks(&tasks, &targets, &joints, &travel, freedom, &params);
+        match turning {
+            true => self.scratch.turning_joints = joints,
+            false => self.apf_joints.task = joints,
+        }
+        self.scratch.travel = travel;
         self.scratch.stack = (tasks, targets);
         if root != RootMode::Fixed {
             self.limit_root_speed();

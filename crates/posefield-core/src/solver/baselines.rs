@@ -3,7 +3,7 @@
 //! the rest of the body at the neutral pose).
 
 use super::ik::chain::ChainGoal;
-use super::ik::tasks::RootFreedom;
+use super::ik::tasks::{RootFreedom, TaskJoints};
 use super::ik::IkParams;
 use super::{Solution, Solver};
 
@@ -51,9 +51,16 @@ impl Solver {
         let tasks = self.effector_tasks();
         let targets = self.scratch.local_targets.clone();
         let params = self.ik_params();
-        let unlimited = vec![f64::INFINITY; self.dls_joints.joints.len()];
-        let (joints, unlimited) =
-            self.with_turning_effectors(&self.dls_joints, &unlimited, f64::INFINITY);
+        // The chains' joints, with the effectors that turn for their orientations.
+        let turning = !self.scratch.turning.is_empty();
+        let joints = if turning {
+            let mut joints = TaskJoints::default();
+            self.with_turning_effectors(&self.dls_joints, &mut joints);
+            joints
+        } else {
+            std::mem::take(&mut self.dls_joints)
+        };
+        let unlimited = vec![f64::INFINITY; joints.joints.len()];
         let freedom = RootFreedom::default();
         let report = self.solve_within_limits(params.max_iterations, |s, n| {
             let params = IkParams {
@@ -62,6 +69,9 @@ impl Solver {
             };
             s.solve_tasks(&tasks, &targets, &joints, &unlimited, freedom, &params)
         });
+        if !turning {
+            self.dls_joints = joints;
+        }
         Solution {
             iterations: report.iterations,
             ..Default::default()

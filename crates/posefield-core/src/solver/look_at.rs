@@ -39,8 +39,9 @@ pub struct Gaze {
     /// Its forward axis, in its own frame (unit).
     pub axis: DVec3,
     /// The joints that turn it within the cone, from the lowest (a neck joint) to the joint
-    /// itself, each with its share of what is left to turn.
-    turners: Vec<(usize, f64)>,
+    /// itself, and each one's share of what is left to turn when its turn comes.
+    turners: Vec<usize>,
+    shares: Vec<f64>,
     /// The chest, which turns beyond the cone.
     chest: Option<usize>,
 }
@@ -85,14 +86,14 @@ impl Gaze {
             }
         };
         // Each joint's share of what is left to turn when its turn comes (the head's is 1).
-        let shares = path.iter().enumerate().map(|(i, &j)| {
-            let left: f64 = path[i..].iter().map(|&k| weight(k)).sum();
-            (j, weight(j) / left)
-        });
+        let shares = (0..path.len())
+            .map(|i| weight(path[i]) / path[i..].iter().map(|&k| weight(k)).sum::<f64>())
+            .collect();
         Ok(Some(Gaze {
             joint,
             axis,
-            turners: shares.collect(),
+            turners: path,
+            shares,
             chest,
         }))
     }
@@ -135,22 +136,21 @@ impl Solver {
         let Some(gaze) = self.gaze.clone() else {
             return;
         };
-        let turners: Vec<(usize, f64)> = if self.head_is_effector() {
-            vec![(gaze.joint, 1.0)]
+        let (joints, shares): (&[usize], &[f64]) = if self.head_is_effector() {
+            (std::slice::from_ref(&gaze.joint), &[1.0])
         } else {
-            gaze.turners.clone()
+            (&gaze.turners, &gaze.shares)
         };
-        let joints: Vec<usize> = turners.iter().map(|t| t.0).collect();
         for _ in 0..LOOK_ITERATIONS {
             if self.gaze_turn(&gaze, point).1 <= LOOK_TOLERANCE {
                 return;
             }
-            for &(j, share) in &turners {
+            for (&j, &share) in joints.iter().zip(shares) {
                 let (turn, _) = self.gaze_turn(&gaze, point);
                 self.turn_joint(j, DQuat::IDENTITY.slerp(turn, share));
             }
-            self.within_travel(&joints, budget.soft);
-            self.enforce_limits_of(&joints);
+            self.within_travel(joints, budget.soft);
+            self.enforce_limits_of(joints);
         }
     }
 

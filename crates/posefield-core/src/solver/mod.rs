@@ -164,6 +164,10 @@ struct Scratch {
     local_targets: Vec<DVec3>,
     /// The step's orientation goals per effector, anchor space (empty for none).
     goals: Vec<Option<OrientationGoal>>,
+    /// The effectors with an orientation goal this step, and (several effectors) the apf
+    /// solve's joints with them added: what the stacked solve moves then.
+    turning: Vec<usize>,
+    turning_joints: TaskJoints,
     /// The step's look-at point, anchor space.
     look: Option<DVec3>,
     /// The rotations at the start of the step.
