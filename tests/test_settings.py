@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import ast
+import re
 
 import pytest
 
 import posefield
 from conftest import DATA, REPO, run_cli
 from posefield._core import build_settings_info, solver_settings_info
+from posefield.build import build_database
 from posefield.settings import markdown
 
 
@@ -73,3 +75,31 @@ def test_settings_command_lists_them_all():
     assert result.returncode == 0
     for info in build_settings_info() + solver_settings_info():
         assert f"  {info['name']} = " in result.stdout
+
+
+#: A value outside each range (by the range's words). An infinity is refused on its way in: JSON,
+#: which carries the settings across, cannot hold it.
+_OUTSIDE = {
+    "finite": float("inf"),
+    "a positive number": 0.0,
+    "0 or more": -0.5,
+    "in (0, 1]": 1.5,
+    "in [0, 1]": -0.1,
+    "in [0, 10]": 11.0,
+}
+
+
+@pytest.fixture(scope="module")
+def small_db(tmp_path_factory):
+    out = tmp_path_factory.mktemp("settings") / "db.pfdb"
+    build_database([DATA / "arm_yup_cm.bvh"], out, progress=False)
+    return posefield.PoseDatabase.load(out)
+
+
+@pytest.mark.parametrize("info", [i for i in solver_settings_info() if i["range"]], ids=lambda i: i["name"])
+def test_each_ranged_solver_setting_refuses_a_value_outside_its_range(info, small_db):
+    posefield.Solver(small_db, "apf", **{info["name"]: info["default"]})
+    bad = _OUTSIDE[info["range"]]
+    words = "a finite number" if info["range"] == "finite" else info["range"]
+    with pytest.raises(posefield.InvalidInputError, match=re.escape(f"setting {info['name']} must be {words}")):
+        posefield.Solver(small_db, "apf", **{info["name"]: bad})

@@ -35,6 +35,7 @@ class _SettingInfo(TypedDict):
     default: Any
     unit: str
     doc: str
+    range: str
 
 def build_settings_info() -> list[_SettingInfo]: ...
 def solver_settings_info() -> list[_SettingInfo]: ...

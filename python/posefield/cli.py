@@ -108,7 +108,8 @@ def _setting_options(p: argparse.ArgumentParser, infos: list[dict[str, Any]]) ->
     for info in infos:
         name, default, unit = info["name"], info["default"], info["unit"]
         suffix = f" {unit}" if unit and default is not None else ""
-        help_text = f"{info['doc']} (default {_shown(default)}{suffix})"
+        accepts = f"; {info['range']}" if info["range"] else ""
+        help_text = f"{info['doc']} (default {_shown(default)}{suffix}{accepts})"
         kwargs: dict[str, Any] = {"dest": name, "default": None, "help": help_text.replace("%", "%%")}
         if isinstance(default, bool):
             kwargs["action"] = "store_true"
@@ -254,7 +255,8 @@ def cmd_settings(args: argparse.Namespace) -> int:
         print(f"{kind} settings:")
         for i in info():
             unit = f" {i['unit']}" if i["unit"] else ""
-            print(f"  {i['name']} = {json.dumps(i['default'])}{unit}\n      {i['doc']}")
+            accepts = f" ({i['range']})" if i["range"] else ""
+            print(f"  {i['name']} = {json.dumps(i['default'])}{unit}{accepts}\n      {i['doc']}")
     return 0
 
 

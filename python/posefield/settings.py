@@ -1,4 +1,4 @@
-"""Every build and solver setting, as the core describes it (name, default, unit, meaning).
+"""Every build and solver setting, as the core describes it (name, default, unit, range, meaning).
 
     >>> from posefield.settings import markdown
     >>> "cell_size_cm" in markdown()
@@ -28,9 +28,9 @@ def _shown(default: Any) -> str:
 
 def table(kind: str) -> str:
     """A markdown table of the `kind` ("build" or "solver") settings."""
-    rows = ["| setting | default | unit | meaning |", "|---|---|---|---|"]
-    for info in KINDS[kind]():
-        rows.append(f"| `{info['name']}` | {_shown(info['default'])} | {info['unit']} | {info['doc']} |")
+    rows = ["| setting | default | unit | range | meaning |", "|---|---|---|---|---|"]
+    for i in KINDS[kind]():
+        rows.append(f"| `{i['name']}` | {_shown(i['default'])} | {i['unit']} | {i['range']} | {i['doc']} |")
     return "\n".join(rows)
 
 

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::settings::{check_positive, define_settings, Settings};
+use crate::settings::{define_settings, Settings};
 use crate::skeleton::Skeleton;
 
 /// Database file format version written by this build. Version 3 adds the ranges of every
@@ -49,17 +49,22 @@ define_settings! {
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
     #[serde(default)]
     pub struct BuildSettings {
-        effectors: Vec<String> = vec!["right_hand".into()], "",
-            "Effector joints or roles; the first one's position picks the cell.";
-        cell_size_cm: f64 = 10.0, "cm", "Edge of a grid cell.";
-        poses_per_cell: usize = 32, "", "Representative poses kept per cell (k of k-means, at most).";
-        stride: usize = 1, "", "Use every stride-th frame of each clip.";
-        samples_per_cell: usize = 512, "",
-            "Poses per cell fed to k-means at most (a bounded, order-independent sample: bounds the build's memory).";
-        seed: u64 = 0, "", "Seed of the k-means initialisation.";
-        kmeans_iterations: usize = 30, "", "Lloyd iterations of k-means at most.";
-        history_s: Vec<f64> = vec![1.0 / 15.0, 1.0 / 6.0, 1.0 / 3.0], "s",
-            "How far back each stored pose remembers where its effectors were: the recent path that tells a wave from a reach.";
+        /// Effector joints or roles; the first one's position picks the cell.
+        effectors: Vec<String> = vec!["right_hand".into()], "";
+        /// Edge of a grid cell.
+        cell_size_cm: f64 = 10.0, "cm", Positive;
+        /// Representative poses kept per cell (k of k-means, at most).
+        poses_per_cell: usize = 32, "";
+        /// Use every stride-th frame of each clip.
+        stride: usize = 1, "";
+        /// Poses per cell fed to k-means at most (a bounded, order-independent sample: bounds the build's memory).
+        samples_per_cell: usize = 512, "";
+        /// Seed of the k-means initialisation.
+        seed: u64 = 0, "";
+        /// Lloyd iterations of k-means at most.
+        kmeans_iterations: usize = 30, "";
+        /// How far back each stored pose remembers where its effectors were: the recent path that tells a wave from a reach.
+        history_s: Vec<f64> = vec![1.0 / 15.0, 1.0 / 6.0, 1.0 / 3.0], "s";
     }
 }
 
@@ -73,12 +78,7 @@ impl Settings for BuildSettings {
         if self.effectors.is_empty() {
             return bad("at least one effector is needed".into());
         }
-        check_positive(&[("cell_size_cm", self.cell_size_cm)]).map_err(|_| {
-            Error::invalid(format!(
-                "cell size must be a positive number of cm, got {}",
-                self.cell_size_cm
-            ))
-        })?;
+        self.check_ranges()?;
         if self.poses_per_cell == 0 || self.stride == 0 || self.samples_per_cell == 0 {
             return bad("poses per cell, stride and samples per cell must be at least 1".into());
         }

@@ -16,6 +16,66 @@ pub struct SettingInfo {
     pub unit: &'static str,
     /// What it means, one line.
     pub doc: &'static str,
+    /// The values it accepts.
+    pub range: Range,
+}
+
+/// The values a numeric setting accepts (checked by [`Settings::validate`]; front ends show
+/// [`Range::describe`]). Settings with rules of their own (counts, lists) check them by hand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Range {
+    /// Any value of its type (or checked by hand).
+    Any,
+    /// A finite number.
+    Finite,
+    /// A finite number above 0.
+    Positive,
+    /// 0 or a finite number above it.
+    NonNegative,
+    /// In (0, 1].
+    Share,
+    /// In [0, 1].
+    Fraction,
+    /// In [0, 10]: a weight relative to the effectors'.
+    Weight,
+}
+
+impl Range {
+    /// What the range accepts, as messages and help say it ("" for [`Range::Any`]).
+    pub const fn describe(self) -> &'static str {
+        match self {
+            Range::Any => "",
+            Range::Finite => "finite",
+            Range::Positive => "a positive number",
+            Range::NonNegative => "0 or more",
+            Range::Share => "in (0, 1]",
+            Range::Fraction => "in [0, 1]",
+            Range::Weight => "in [0, 10]",
+        }
+    }
+
+    fn accepts(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Range::Any | Range::Finite => true,
+                Range::Positive => v > 0.0,
+                Range::NonNegative => v >= 0.0,
+                Range::Share => v > 0.0 && v <= 1.0,
+                Range::Fraction => (0.0..=1.0).contains(&v),
+                Range::Weight => (0.0..=10.0).contains(&v),
+            }
+    }
+
+    /// Checks setting `name`'s value `v`; the message names the setting.
+    pub(crate) fn check(self, name: &str, v: f64) -> Result<()> {
+        if self.accepts(v) {
+            return Ok(());
+        }
+        Err(Error::invalid(format!(
+            "setting {name} must be {}, got {v}",
+            self.describe()
+        )))
+    }
 }
 
 /// A settings struct: serde, a default, a field table and range checks.
@@ -70,13 +130,19 @@ fn invalid(e: serde_json::Error) -> Error {
     Error::invalid(e.to_string())
 }
 
-/// Declares a settings struct once: per field its type, default, unit and meaning. Generates
-/// the struct (documented fields), `Default` and the [`SettingInfo`] table (`FIELDS`).
+/// Declares a settings struct once: per field its meaning (one `///` line), type, default, unit
+/// and, for a number checked by its range alone, that [`Range`]. Generates the struct
+/// (documented fields), `Default`, the [`SettingInfo`] table (`INFO`) and `check_ranges`.
 macro_rules! define_settings {
+    (@range) => { $crate::settings::Range::Any };
+    (@range $range:ident) => { $crate::settings::Range::$range };
     (
         $(#[$meta:meta])*
         pub struct $name:ident {
-            $( $field:ident : $ty:ty = $default:expr, $unit:literal, $doc:literal; )*
+            $(
+                #[doc = $doc:literal]
+                $field:ident : $ty:ty = $default:expr, $unit:literal $(, $range:ident)?;
+            )*
         }
     ) => {
         $(#[$meta])*
@@ -96,32 +162,19 @@ macro_rules! define_settings {
                 $( $crate::settings::SettingInfo {
                     name: stringify!($field),
                     unit: $unit,
-                    doc: $doc,
+                    doc: $doc.trim_ascii_start(),
+                    range: define_settings!(@range $($range)?),
                 }, )*
             ];
+
+            /// Checks every field that has a [`Range`](crate::settings::Range), in declaration
+            /// order.
+            fn check_ranges(&self) -> $crate::error::Result<()> {
+                $( $( $crate::settings::Range::$range.check(stringify!($field), self.$field as f64)?; )? )*
+                Ok(())
+            }
         }
     };
 }
 
 pub(crate) use define_settings;
-
-/// Checks that each named value is finite and positive.
-pub(crate) fn check_positive(values: &[(&str, f64)]) -> Result<()> {
-    check_range(values, "a positive number", |v| v > 0.0)
-}
-
-/// Checks that each named value is finite and `accept`s it (`what` says what is expected).
-pub(crate) fn check_range(
-    values: &[(&str, f64)],
-    what: &str,
-    accept: impl Fn(f64) -> bool,
-) -> Result<()> {
-    for &(name, v) in values {
-        if !(v.is_finite() && accept(v)) {
-            return Err(Error::invalid(format!(
-                "setting {name} must be {what}, got {v}"
-            )));
-        }
-    }
-    Ok(())
-}

@@ -218,7 +218,7 @@ fn settings_are_checked() {
         .validate()
         .unwrap_err()
         .to_string()
-        .contains("cell size"));
+        .contains("setting cell_size_cm must be a positive number"));
     let data = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data"));
     let clips = find_clips(&[data.join("arm_yup_cm.bvh")]).unwrap();
     let (m, _) = read_clip(&clips[0], &Default::default()).unwrap();

@@ -239,7 +239,7 @@ fn header_with_invalid_settings() {
     let file = edited(|h, _| h["settings"]["cell_size_cm"] = 0.0.into());
     assert_refused(
         &file,
-        "case.pfdb: invalid build settings in the header (cell size must be",
+        "case.pfdb: invalid build settings in the header (setting cell_size_cm must be a positive number, got 0",
     );
 }
 

@@ -6,7 +6,7 @@ use posefield_core::format::BuildSettings;
 use posefield_core::settings::Settings;
 use posefield_core::solver::SolverSettings;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{IntoPyDict, PyDict, PyList};
 
 use crate::errors::{IntoPy, InvalidInputError};
 
@@ -15,26 +15,33 @@ pub fn from_kwargs<T: Settings>(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<
     T::merged(&kwargs_json::<T>(kwargs)?).py_err()
 }
 
-/// Keyword arguments as a JSON object, for [`Settings::merged`] and its kin.
+/// Keyword arguments as a JSON object, for [`Settings::merged`] and its kin. A value JSON cannot
+/// hold (an object, an infinity, a NaN) is refused with its setting's name.
 pub fn kwargs_json<T: Settings>(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<serde_json::Map<String, serde_json::Value>> {
+    let mut out = serde_json::Map::new();
     let Some(kwargs) = kwargs else {
-        return Ok(Default::default());
+        return Ok(out);
     };
-    let text: String = kwargs
-        .py()
-        .import("json")?
-        .call_method1("dumps", (kwargs,))
-        .map_err(|_| {
+    let dumps = kwargs.py().import("json")?.getattr("dumps")?;
+    let strict = [("allow_nan", false)].into_py_dict(kwargs.py())?;
+    for (key, value) in kwargs.iter() {
+        let name: String = key.extract()?;
+        let refused = |why: String| {
             InvalidInputError::new_err(format!(
-                "{} settings must be numbers, strings, booleans or lists of them",
+                "{} setting {name} must be a finite number, a string, a boolean or a list of them, got {value}{why}",
                 T::KIND
             ))
-        })?
-        .extract()?;
-    serde_json::from_str(&text)
-        .map_err(|e| InvalidInputError::new_err(format!("bad {} setting: {e}", T::KIND)))
+        };
+        let text: String = dumps
+            .call((&value,), Some(&strict))
+            .map_err(|_| refused(String::new()))?
+            .extract()?;
+        let parsed = serde_json::from_str(&text).map_err(|e| refused(format!(" ({e})")))?;
+        out.insert(name, parsed);
+    }
+    Ok(out)
 }
 
 /// `settings` as a dict.
@@ -56,18 +63,19 @@ fn describe<'py, T: Settings>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         )?;
         d.set_item("unit", info.unit)?;
         d.set_item("doc", info.doc)?;
+        d.set_item("range", info.range.describe())?;
         out.append(d)?;
     }
     Ok(out)
 }
 
-/// The build settings: a list of {name, default, unit, doc}, in declaration order.
+/// The build settings: a list of {name, default, unit, doc, range}, in declaration order.
 #[pyfunction]
 pub fn build_settings_info(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     describe::<BuildSettings>(py)
 }
 
-/// The solver settings: a list of {name, default, unit, doc}, in declaration order.
+/// The solver settings: a list of {name, default, unit, doc, range}, in declaration order.
 #[pyfunction]
 pub fn solver_settings_info(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     describe::<SolverSettings>(py)

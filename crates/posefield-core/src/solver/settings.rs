@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{list_choices, Error, Result};
-use crate::settings::{check_positive, check_range, define_settings, SettingInfo, Settings};
+use crate::settings::{define_settings, SettingInfo, Settings};
 
 /// Which solver runs. All share the same interface and work budget.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -52,73 +52,88 @@ define_settings! {
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
     #[serde(default)]
     pub struct SolverSettings {
-        method: Method = Method::Apf, "", "The method: apf, dls or nearest.";
-        effector: Option<String> = None, "",
-            "The effector (joint or role name, one of the database's effectors); default the database's first. Ignored when effectors is given.";
-        effectors: Vec<String> = Vec::new(), "",
-            "Several effectors at once (joint or role names among the database's effectors); each step then takes one target per effector.";
-        effector_weights: Vec<f64> = Vec::new(), "",
-            "Weight of each of effectors (how much meeting its target matters relative to the others); default 1 each.";
-        full_body: bool = false, "",
-            "Full-body mode: the root is solved (height and tilt; heading and floor position too with free_root), pulled by the candidates, and feet that are not effectors stay planted until a step is needed.";
-        free_root: bool = false, "",
-            "Full body: a step given no root solves the root's heading and its point on the floor too (toward where the candidates put them, at a body's turning and walking speed), instead of keeping them.";
-        root_height_weight: f64 = 0.1, "", "Full body: weight of the root's height in the IK (lets a low reach crouch).";
-        root_tilt_weight: f64 = 0.05, "", "Full body: weight of the root's tilt in the IK (lets a far reach lean).";
-        root_time_constant_s: f64 = 0.5, "s",
-            "Full body: time constant of the root's pull toward the candidates' height and tilt (slower than the joints': a body's weight moves slowly).";
-        floor_cm: f64 = 0.0, "cm", "Full body: height of the floor along the up axis.";
-        step_distance_cm: f64 = 25.0, "cm",
-            "Full body: a planted foot steps when the hip has moved this far from it along the floor.";
-        step_speed_cm_s: f64 = 150.0, "cm/s", "Full body: how fast a foot moves when it steps.";
-        planted_foot_weight: f64 = 1.0, "",
-            "Full body: weight of keeping a planted foot in place, relative to the effectors.";
-        max_iterations: usize = 20, "", "IK iterations per step at most: the fixed work budget.";
-        tolerance_cm: f64 = 0.005, "cm", "IK stops when the effector is this close to the target.";
-        damping_cm: f64 = 1.5, "cm", "DLS damping λ.";
-        max_ik_step_deg: f64 = 20.0, "deg", "Largest rotation of one joint in one IK iteration.";
-        radius_cm: f64 = 8.0, "cm",
-            "Candidates are the stored poses whose effector lies within this of the target (beyond the nearest one).";
-        pose_sigma_cm: f64 = 6.0, "cm", "Pose closeness scale of the importance (RMS over the upper body).";
-        history_sigma_cm: f64 = 4.0, "cm",
-            "Path closeness scale of the importance: candidates whose effector came by the path the target came by weigh more.";
-        history_widen: f64 = 2.0, "",
-            "A target path unlike every stored one (a user's drag rather than a person's motion) widens the path scale to this many times the best candidate's path distance (0 keeps it fixed).";
-        top_k: usize = 24, "", "At most this many candidates attract at once.";
-        field_time_constant_s: f64 = 0.04, "s",
-            "Time constant of the field's pull: after this long the pose has covered 63% of the way to the (smoothed) blend of the candidates.";
-        field_smoothing_s: f64 = 0.04, "s",
-            "Time constant of the low-pass on the candidates' blend before the pull (0 for none): two cascaded stages keep the pose's velocity continuous when candidates change.";
-        max_field_speed_deg_s: f64 = 360.0, "deg/s", "Largest joint rotation speed the field may cause.";
-        ik_gain_far: f64 = 0.35, "",
-            "The IK step gain rises from this (error at or beyond ik_blend_cm) to 1 (error 0): IK does not simply override the field while the effector is far.";
-        ik_blend_cm: f64 = 30.0, "cm", "Error at and beyond which the IK step gain is ik_gain_far.";
-        clavicle_weight: f64 = 0.3, "", "Weight of the clavicle in the arm's IK (the shoulder and elbow have 1).";
-        spine_ik_weight: f64 = 0.05, "",
-            "apf: weight of the spine joints in the IK (0 keeps the IK on the arm); a small weight lets the torso lean in when the arm alone cannot reach.";
-        max_chain_field_speed_deg_s: f64 = 180.0, "deg/s",
-            "apf: largest rotation speed the field may give the IK chain's joints (the IK moves them too; this keeps the sum smooth).";
-        max_spine_ik_speed_deg_s: f64 = 400.0, "deg/s",
-            "apf: largest rotation speed the IK may give the spine joints when they only help the arms.";
-        max_ik_speed_deg_s: f64 = 540.0, "deg/s",
-            "apf: largest rotation speed of any joint the IK moves, the field's pull included: a target moving faster than smooth motion allows is met a frame later rather than with a pop.";
-        catch_up_cm: f64 = 0.25, "cm",
-            "apf: when that speed limit leaves an effector farther than this from its target, the limit is lifted for the rest of the step.";
-        max_joint_speed_deg_s: f64 = 600.0, "deg/s",
-            "apf: the hard limit, even when catching up: no joint the IK moves turns faster (the evaluation protocol's pop speed).";
-        frame_time_s: f64 = 1.0 / 30.0, "s", "Seconds between steps (the clip's frame time in evaluations).";
-        orientation_sigma_deg: f64 = 20.0, "deg",
-            "Orientation closeness scale of the importance: a candidate whose effector is turned this far from a step's orientation goal weighs e^-1/2 of one that matches it.";
-        look_at_joint: Option<String> = None, "",
-            "The joint (or role) whose forward axis a step's look-at point turns; default the head.";
-        look_at_axis: Vec<f64> = Vec::new(), "",
-            "The look-at joint's forward axis in its own frame (x, y, z); default the character's forward direction in that joint's frame in the rest pose.";
-        look_at_cone_deg: f64 = 70.0, "deg",
-            "Look-at: within this angle of the body's gaze the neck and head turn; beyond it the chest helps, up to its limits.";
-        limits: bool = true, "",
-            "Every method keeps each body joint's rotation (relative to its parent's) within the range the library shows (learned at build time); false turns the limits off, for comparison.";
-        limit_margin_deg: f64 = 5.0, "deg",
-            "The learned limits are widened by this much beyond what the library shows (its swing cells and twist bins are 5 degrees wide).";
+        /// The method: apf, dls or nearest.
+        method: Method = Method::Apf, "";
+        /// The effector (joint or role name, one of the database's effectors); default the database's first. Ignored when effectors is given.
+        effector: Option<String> = None, "";
+        /// Several effectors at once (joint or role names among the database's effectors); each step then takes one target per effector.
+        effectors: Vec<String> = Vec::new(), "";
+        /// Weight of each of effectors (how much meeting its target matters relative to the others); default 1 each.
+        effector_weights: Vec<f64> = Vec::new(), "";
+        /// Full-body mode: the root is solved (height and tilt; heading and floor position too with free_root), pulled by the candidates, and feet that are not effectors stay planted until a step is needed.
+        full_body: bool = false, "";
+        /// Full body: a step given no root solves the root's heading and its point on the floor too (toward where the candidates put them, at a body's turning and walking speed), instead of keeping them.
+        free_root: bool = false, "";
+        /// Full body: weight of the root's height in the IK (lets a low reach crouch).
+        root_height_weight: f64 = 0.1, "", Weight;
+        /// Full body: weight of the root's tilt in the IK (lets a far reach lean).
+        root_tilt_weight: f64 = 0.05, "", Weight;
+        /// Full body: time constant of the root's pull toward the candidates' height and tilt (slower than the joints': a body's weight moves slowly).
+        root_time_constant_s: f64 = 0.5, "s", Positive;
+        /// Full body: height of the floor along the up axis.
+        floor_cm: f64 = 0.0, "cm", Finite;
+        /// Full body: a planted foot steps when the hip has moved this far from it along the floor.
+        step_distance_cm: f64 = 25.0, "cm", Positive;
+        /// Full body: how fast a foot moves when it steps.
+        step_speed_cm_s: f64 = 150.0, "cm/s", Positive;
+        /// Full body: weight of keeping a planted foot in place, relative to the effectors.
+        planted_foot_weight: f64 = 1.0, "", Positive;
+        /// IK iterations per step at most: the fixed work budget.
+        max_iterations: usize = 20, "";
+        /// IK stops when the effector is this close to the target.
+        tolerance_cm: f64 = 0.005, "cm", Positive;
+        /// DLS damping λ.
+        damping_cm: f64 = 1.5, "cm", Positive;
+        /// Largest rotation of one joint in one IK iteration.
+        max_ik_step_deg: f64 = 20.0, "deg", Positive;
+        /// Candidates are the stored poses whose effector lies within this of the target (beyond the nearest one).
+        radius_cm: f64 = 8.0, "cm", Positive;
+        /// Pose closeness scale of the importance (RMS over the upper body).
+        pose_sigma_cm: f64 = 6.0, "cm", Positive;
+        /// Path closeness scale of the importance: candidates whose effector came by the path the target came by weigh more.
+        history_sigma_cm: f64 = 4.0, "cm", Positive;
+        /// A target path unlike every stored one (a user's drag rather than a person's motion) widens the path scale to this many times the best candidate's path distance (0 keeps it fixed).
+        history_widen: f64 = 2.0, "", NonNegative;
+        /// At most this many candidates attract at once.
+        top_k: usize = 24, "";
+        /// Time constant of the field's pull: after this long the pose has covered 63% of the way to the (smoothed) blend of the candidates.
+        field_time_constant_s: f64 = 0.04, "s", Positive;
+        /// Time constant of the low-pass on the candidates' blend before the pull (0 for none): two cascaded stages keep the pose's velocity continuous when candidates change.
+        field_smoothing_s: f64 = 0.04, "s", NonNegative;
+        /// Largest joint rotation speed the field may cause.
+        max_field_speed_deg_s: f64 = 360.0, "deg/s", Positive;
+        /// The IK step gain rises from this (error at or beyond ik_blend_cm) to 1 (error 0): IK does not simply override the field while the effector is far.
+        ik_gain_far: f64 = 0.35, "", Share;
+        /// Error at and beyond which the IK step gain is ik_gain_far.
+        ik_blend_cm: f64 = 30.0, "cm", Positive;
+        /// Weight of the clavicle in the arm's IK (the shoulder and elbow have 1).
+        clavicle_weight: f64 = 0.3, "", Share;
+        /// apf: weight of the spine joints in the IK (0 keeps the IK on the arm); a small weight lets the torso lean in when the arm alone cannot reach.
+        spine_ik_weight: f64 = 0.05, "", Fraction;
+        /// apf: largest rotation speed the field may give the IK chain's joints (the IK moves them too; this keeps the sum smooth).
+        max_chain_field_speed_deg_s: f64 = 180.0, "deg/s", Positive;
+        /// apf: largest rotation speed the IK may give the spine joints when they only help the arms.
+        max_spine_ik_speed_deg_s: f64 = 400.0, "deg/s", Positive;
+        /// apf: largest rotation speed of any joint the IK moves, the field's pull included: a target moving faster than smooth motion allows is met a frame later rather than with a pop.
+        max_ik_speed_deg_s: f64 = 540.0, "deg/s", Positive;
+        /// apf: when that speed limit leaves an effector farther than this from its target, the limit is lifted for the rest of the step.
+        catch_up_cm: f64 = 0.25, "cm", Positive;
+        /// apf: the hard limit, even when catching up: no joint the IK moves turns faster (the evaluation protocol's pop speed).
+        max_joint_speed_deg_s: f64 = 600.0, "deg/s", Positive;
+        /// Seconds between steps (the clip's frame time in evaluations).
+        frame_time_s: f64 = 1.0 / 30.0, "s", Positive;
+        /// Orientation closeness scale of the importance: a candidate whose effector is turned this far from a step's orientation goal weighs e^-1/2 of one that matches it.
+        orientation_sigma_deg: f64 = 20.0, "deg", Positive;
+        /// The joint (or role) whose forward axis a step's look-at point turns; default the head.
+        look_at_joint: Option<String> = None, "";
+        /// The look-at joint's forward axis in its own frame (x, y, z); default the character's forward direction in that joint's frame in the rest pose.
+        look_at_axis: Vec<f64> = Vec::new(), "";
+        /// Look-at: within this angle of the body's gaze the neck and head turn; beyond it the chest helps, up to its limits.
+        look_at_cone_deg: f64 = 70.0, "deg", Positive;
+        /// Every method keeps each body joint's rotation (relative to its parent's) within the range the library shows (learned at build time); false turns the limits off, for comparison.
+        limits: bool = true, "";
+        /// The learned limits are widened by this much beyond what the library shows (its swing cells and twist bins are 5 degrees wide).
+        limit_margin_deg: f64 = 5.0, "deg", NonNegative;
     }
 }
 
@@ -127,63 +142,7 @@ impl Settings for SolverSettings {
     const FIELDS: &'static [SettingInfo] = Self::INFO;
 
     fn validate(&self) -> Result<()> {
-        check_positive(&[
-            ("tolerance_cm", self.tolerance_cm),
-            ("damping_cm", self.damping_cm),
-            ("max_ik_step_deg", self.max_ik_step_deg),
-            ("orientation_sigma_deg", self.orientation_sigma_deg),
-            ("look_at_cone_deg", self.look_at_cone_deg),
-            ("radius_cm", self.radius_cm),
-            ("pose_sigma_cm", self.pose_sigma_cm),
-            ("history_sigma_cm", self.history_sigma_cm),
-            ("field_time_constant_s", self.field_time_constant_s),
-            ("root_time_constant_s", self.root_time_constant_s),
-            ("max_field_speed_deg_s", self.max_field_speed_deg_s),
-            (
-                "max_chain_field_speed_deg_s",
-                self.max_chain_field_speed_deg_s,
-            ),
-            ("max_spine_ik_speed_deg_s", self.max_spine_ik_speed_deg_s),
-            ("max_ik_speed_deg_s", self.max_ik_speed_deg_s),
-            ("catch_up_cm", self.catch_up_cm),
-            ("max_joint_speed_deg_s", self.max_joint_speed_deg_s),
-            ("ik_blend_cm", self.ik_blend_cm),
-            ("step_distance_cm", self.step_distance_cm),
-            ("step_speed_cm_s", self.step_speed_cm_s),
-            ("planted_foot_weight", self.planted_foot_weight),
-            ("frame_time_s", self.frame_time_s),
-        ])?;
-        check_range(
-            &[
-                ("ik_gain_far", self.ik_gain_far),
-                ("clavicle_weight", self.clavicle_weight),
-            ],
-            "in (0, 1]",
-            |v| v > 0.0 && v <= 1.0,
-        )?;
-        check_range(
-            &[("spine_ik_weight", self.spine_ik_weight)],
-            "in [0, 1]",
-            |v| (0.0..=1.0).contains(&v),
-        )?;
-        check_range(
-            &[
-                ("root_height_weight", self.root_height_weight),
-                ("root_tilt_weight", self.root_tilt_weight),
-            ],
-            "in [0, 10]",
-            |v| (0.0..=10.0).contains(&v),
-        )?;
-        check_range(&[("floor_cm", self.floor_cm)], "finite", |_| true)?;
-        check_range(
-            &[
-                ("history_widen", self.history_widen),
-                ("field_smoothing_s", self.field_smoothing_s),
-                ("limit_margin_deg", self.limit_margin_deg),
-            ],
-            "0 or more",
-            |v| v >= 0.0,
-        )?;
+        self.check_ranges()?;
         self.check_effector_weights()?;
         if self.free_root && !self.full_body {
             return Err(Error::invalid("setting free_root needs full_body"));
