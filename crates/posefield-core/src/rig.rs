@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::hierarchy::Hierarchy;
-use crate::roles::Roles;
+use crate::roles::{LimbPart, Roles};
 
 /// Length units of a rig.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -176,7 +176,8 @@ pub fn rest_positions(hierarchy: &Hierarchy, root: usize) -> Vec<DVec3> {
 pub fn character_frame(hierarchy: &Hierarchy, roles: &Roles) -> Result<DQuat> {
     let p = rest_positions(hierarchy, roles.root);
     let [left, right] = roles.limbs;
-    let shoulders = left.shoulder.zip(right.shoulder);
+    let both = |part| left.get(part).zip(right.get(part));
+    let shoulders = both(LimbPart::Shoulder);
     let top = roles
         .neck
         .or(roles.head)
@@ -193,10 +194,8 @@ pub fn character_frame(hierarchy: &Hierarchy, roles: &Roles) -> Result<DQuat> {
             ))
         })?
         .normalize();
-    let pair = left
-        .thigh
-        .zip(right.thigh)
-        .or(left.upper_arm.zip(right.upper_arm))
+    let pair = both(LimbPart::Thigh)
+        .or(both(LimbPart::UpperArm))
         .or(shoulders);
     let across = pair.map_or(DVec3::ZERO, |(l, r)| p[l] - p[r]);
     let left_axis = across - up * across.dot(up);
@@ -263,17 +262,19 @@ pub fn detect_height(
     let legs: Vec<f64> = roles
         .limbs
         .iter()
-        .filter_map(|limb| match (limb.thigh, limb.shin, limb.foot) {
-            (Some(thigh), Some(shin), Some(foot)) => {
-                let drop = median(
-                    sample
-                        .frames
-                        .iter()
-                        .map(|f| (f[roles.root] - f[thigh]).dot(up)),
-                );
-                Some(len(shin) + len(foot) + drop.max(0.0))
+        .filter_map(|limb| {
+            match [LimbPart::Thigh, LimbPart::Shin, LimbPart::Foot].map(|p| limb.get(p)) {
+                [Some(thigh), Some(shin), Some(foot)] => {
+                    let drop = median(
+                        sample
+                            .frames
+                            .iter()
+                            .map(|f| (f[roles.root] - f[thigh]).dot(up)),
+                    );
+                    Some(len(shin) + len(foot) + drop.max(0.0))
+                }
+                _ => None,
             }
-            _ => None,
         })
         .collect();
     let (below, bottom_fraction) = match legs.is_empty() {

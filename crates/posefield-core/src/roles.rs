@@ -130,79 +130,25 @@ impl LimbPart {
     }
 }
 
-/// The joints of one side's limbs (`None` where the rig has no such joint). Stored as the eight
-/// parts in order, shoulder to toe.
+/// The joints of one side's limbs, by part (`None` where the rig has no such joint); stored (and
+/// serialised) as the eight parts in order, shoulder to toe.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(from = "[Option<usize>; 8]", into = "[Option<usize>; 8]")]
-pub struct Limb {
-    /// The clavicle.
-    pub shoulder: Option<usize>,
-    /// The upper arm.
-    pub upper_arm: Option<usize>,
-    /// The forearm.
-    pub forearm: Option<usize>,
-    /// The hand (wrist).
-    pub hand: Option<usize>,
-    /// The thigh.
-    pub thigh: Option<usize>,
-    /// The shin.
-    pub shin: Option<usize>,
-    /// The foot (ankle).
-    pub foot: Option<usize>,
-    /// The toe.
-    pub toe: Option<usize>,
-}
+#[serde(transparent)]
+pub struct Limb([Option<usize>; 8]);
 
 impl Limb {
     /// The joint of `part`.
     pub fn get(&self, part: LimbPart) -> Option<usize> {
-        let [shoulder, upper_arm, forearm, hand, thigh, shin, foot, toe] = (*self).into();
-        match part {
-            LimbPart::Shoulder => shoulder,
-            LimbPart::UpperArm => upper_arm,
-            LimbPart::Forearm => forearm,
-            LimbPart::Hand => hand,
-            LimbPart::Thigh => thigh,
-            LimbPart::Shin => shin,
-            LimbPart::Foot => foot,
-            LimbPart::Toe => toe,
-        }
+        self.0[part as usize]
     }
 
     fn set(&mut self, part: LimbPart, joint: Option<usize>) {
-        let mut parts: [Option<usize>; 8] = (*self).into();
-        parts[part as usize] = joint;
-        *self = parts.into();
+        self.0[part as usize] = joint;
     }
-}
 
-impl From<[Option<usize>; 8]> for Limb {
-    fn from(p: [Option<usize>; 8]) -> Limb {
-        Limb {
-            shoulder: p[0],
-            upper_arm: p[1],
-            forearm: p[2],
-            hand: p[3],
-            thigh: p[4],
-            shin: p[5],
-            foot: p[6],
-            toe: p[7],
-        }
-    }
-}
-
-impl From<Limb> for [Option<usize>; 8] {
-    fn from(l: Limb) -> Self {
-        [
-            l.shoulder,
-            l.upper_arm,
-            l.forearm,
-            l.hand,
-            l.thigh,
-            l.shin,
-            l.foot,
-            l.toe,
-        ]
+    /// The same limb with every joint renumbered by `to` (`None` where it gives none).
+    pub fn renumbered(&self, to: impl Fn(usize) -> Option<usize>) -> Limb {
+        Limb(self.0.map(|j| j.and_then(&to)))
     }
 }
 
@@ -699,9 +645,12 @@ fn find_root(hierarchy: &Hierarchy, roles: &Roles, named_hips: Option<usize>) ->
     let upper = roles
         .neck
         .or(roles.head)
-        .or(left.shoulder)
-        .or(right.shoulder);
-    let thighs: Vec<usize> = [left.thigh, right.thigh].into_iter().flatten().collect();
+        .or(left.get(LimbPart::Shoulder))
+        .or(right.get(LimbPart::Shoulder));
+    let thighs: Vec<usize> = [left, right]
+        .iter()
+        .filter_map(|l| l.get(LimbPart::Thigh))
+        .collect();
     let mut joined: Vec<usize> = thighs.clone();
     joined.extend(upper);
     if !thighs.is_empty() && upper.is_some() {
@@ -715,9 +664,9 @@ fn find_root(hierarchy: &Hierarchy, roles: &Roles, named_hips: Option<usize>) ->
 /// Joints strictly between the root and the neck (or head, or the clavicles' meeting point).
 fn spine_chain(hierarchy: &Hierarchy, roles: &Roles) -> Vec<usize> {
     let [left, right] = roles.limbs;
-    let clavicles: Vec<usize> = [left.shoulder, right.shoulder]
-        .into_iter()
-        .flatten()
+    let clavicles: Vec<usize> = [left, right]
+        .iter()
+        .filter_map(|l| l.get(LimbPart::Shoulder))
         .collect();
     let chest = common_ancestor(hierarchy, &clavicles);
     let (top, inclusive) = match (roles.neck, roles.head, chest) {

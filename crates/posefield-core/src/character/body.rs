@@ -8,7 +8,7 @@ use glam::{DQuat, DVec3};
 use super::slot::{Slot, SLOTS};
 use crate::error::Result;
 use crate::hierarchy::Hierarchy;
-use crate::roles::{Limb, LimbPart, Roles};
+use crate::roles::{Limb, Roles};
 use crate::skeleton::Skeleton;
 
 /// The body of a character: a skeleton of its own whose joint 0 is the root, and where each of
@@ -236,10 +236,7 @@ pub fn twist_about(q: DQuat, axis: DVec3) -> DQuat {
 
 /// The roles of the compact body, mapped from the rig's (helpers dropped: the body has none).
 fn compact_roles(roles: &Roles, of_full: &impl Fn(usize) -> Option<usize>) -> Roles {
-    let limb = |l: &Limb| {
-        let parts: [Option<usize>; 8] = LimbPart::ALL.map(|p| l.get(p).and_then(of_full));
-        Limb::from(parts)
-    };
+    let limb = |l: &Limb| l.renumbered(of_full);
     Roles {
         root: 0,
         spine: roles.spine.iter().filter_map(|&j| of_full(j)).collect(),
