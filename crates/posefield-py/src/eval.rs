@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use numpy::{PyArray1, PyArrayMethods};
 use posefield_core::character::Character;
 use posefield_core::eval;
 use posefield_core::pose::Transform;
@@ -76,22 +76,12 @@ fn clip_track_dict(
     joints: usize,
     keep_rotations: bool,
 ) -> PyResult<Bound<'_, PyDict>> {
-    let d = PyDict::new(py);
-    let frames = track.step_us.len();
+    let d = track_dict(py, track.solved, joints, keep_rotations)?;
+    figures_items(&d, "reference_", track.reference)?;
     // Per-frame figures, one value a frame (the asked-for ones only when the run asked).
     let figures = [
         ("mpjpe_cm", track.mpjpe_cm),
         ("mpjpe_upper_cm", track.mpjpe_upper_cm),
-        ("rot_speed_deg", track.rot_speed_deg),
-        ("accel_deg", track.accel_deg),
-        ("reference_rot_speed_deg", track.reference_rot_speed_deg),
-        ("reference_accel_deg", track.reference_accel_deg),
-        ("limit_excess_deg", track.limit_excess_deg),
-        (
-            "reference_limit_excess_deg",
-            track.reference_limit_excess_deg,
-        ),
-        ("step_us", track.step_us),
         ("root_error_cm", track.root_error_cm),
         ("heading_error_deg", track.heading_error_deg),
         ("below_floor_cm", track.below_floor_cm),
@@ -104,28 +94,56 @@ fn clip_track_dict(
     for (name, values) in figures.into_iter().chain(asked) {
         d.set_item(name, PyArray1::from_vec(py, values))?;
     }
-    let flags = [
-        ("pops", track.pops),
-        ("reference_pops", track.reference_pops),
-        ("root_flips", track.root_flips),
-    ];
-    for (name, values) in flags {
-        d.set_item(name, PyArray1::from_vec(py, values))?;
-    }
-    let e = track.effector_error_cm.len() / frames.max(1);
-    d.set_item(
-        "effector_error_cm",
-        PyArray1::from_vec(py, track.effector_error_cm).reshape(vec![frames, e])?,
-    )?;
-    d.set_item(
-        "foot_skate_cm",
-        PyArray1::from_vec(py, track.foot_skate_cm).reshape(vec![frames, 2])?,
-    )?;
+    Ok(d)
+}
+
+/// A solve's record as a dict of per-frame arrays (`keep_rotations` adds the solved body
+/// rotations, `frames × joints × 4`, and roots, `frames × 7`).
+fn track_dict(
+    py: Python<'_>,
+    track: eval::Track,
+    joints: usize,
+    keep_rotations: bool,
+) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    let frames = track.step_us.len();
+    let per_frame = |values: Vec<f64>| {
+        let width = values.len() / frames.max(1);
+        PyArray1::from_vec(py, values).reshape(vec![frames, width])
+    };
+    d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
+    d.set_item("effector_error_cm", per_frame(track.effector_error_cm)?)?;
+    d.set_item("foot_skate_cm", per_frame(track.foot_skate_cm)?)?;
+    d.set_item("root_flips", PyArray1::from_vec(py, track.root_flips))?;
+    figures_items(&d, "", track.figures)?;
     if keep_rotations {
-        let r: Bound<'_, PyArrayDyn<f64>> = quats(py, &track.rotations, &[frames, joints, 4])?;
-        d.set_item("rotations", r)?;
+        d.set_item(
+            "rotations",
+            quats(py, &track.rotations, &[frames, joints, 4])?,
+        )?;
+        let roots: Vec<f64> = track.roots.iter().flat_map(|&t| seven(t)).collect();
+        d.set_item("roots", per_frame(roots)?)?;
     }
     Ok(d)
+}
+
+/// A motion's figures into `d`, each name after `prefix`.
+fn figures_items(d: &Bound<'_, PyDict>, prefix: &str, f: eval::MotionFigures) -> PyResult<()> {
+    let py = d.py();
+    d.set_item(
+        format!("{prefix}rot_speed_deg"),
+        PyArray1::from_vec(py, f.rot_speed_deg),
+    )?;
+    d.set_item(format!("{prefix}pops"), PyArray1::from_vec(py, f.pops))?;
+    d.set_item(
+        format!("{prefix}accel_deg"),
+        PyArray1::from_vec(py, f.accel_deg),
+    )?;
+    d.set_item(
+        format!("{prefix}limit_excess_deg"),
+        PyArray1::from_vec(py, f.limit_excess_deg),
+    )?;
+    Ok(())
 }
 
 /// Real poses naturalness is measured against (`posefield.evaluate`'s drags): every frame of
@@ -235,37 +253,9 @@ pub fn track_path<'py>(
             Ok::<_, posefield_core::Error>((track, natural))
         })
         .py_err()?;
-    let frames = track.step_us.len();
-    let d = PyDict::new(py);
+    let d = track_dict(py, track, solver.skeleton().len(), keep_rotations)?;
     if let Some(n) = naturalness {
         d.set_item("naturalness_cm", PyArray1::from_vec(py, n))?;
-    }
-    d.set_item(
-        "effector_error_cm",
-        PyArray1::from_vec(py, track.effector_error_cm).reshape(vec![frames, e])?,
-    )?;
-    d.set_item("rot_speed_deg", PyArray1::from_vec(py, track.rot_speed_deg))?;
-    d.set_item("pops", PyArray1::from_vec(py, track.pops))?;
-    d.set_item("accel_deg", PyArray1::from_vec(py, track.accel_deg))?;
-    d.set_item(
-        "limit_excess_deg",
-        PyArray1::from_vec(py, track.limit_excess_deg),
-    )?;
-    d.set_item("step_us", PyArray1::from_vec(py, track.step_us))?;
-    d.set_item("root_flips", PyArray1::from_vec(py, track.root_flips))?;
-    let feet = track.foot_skate_cm.len() / frames.max(1);
-    d.set_item(
-        "foot_skate_cm",
-        PyArray1::from_vec(py, track.foot_skate_cm).reshape(vec![frames, feet])?,
-    )?;
-    if keep_rotations {
-        let j = solver.skeleton().len();
-        d.set_item("rotations", quats(py, &track.rotations, &[frames, j, 4])?)?;
-        let roots: Vec<f64> = track.roots.iter().flat_map(|&t| seven(t)).collect();
-        d.set_item(
-            "roots",
-            PyArray1::from_vec(py, roots).reshape(vec![frames, 7])?,
-        )?;
     }
     Ok(d)
 }

@@ -3,6 +3,7 @@
 
 use glam::{DQuat, DVec3};
 
+use super::track::largest_turn_deg;
 use super::{ClipTrack, PLANTED_HEIGHT_CM, PLANTED_SPEED_CM_S, POP_DEG_PER_S, ROOT_FLIP_DEG};
 use crate::math::angle_between;
 use crate::motion::Motion;
@@ -81,10 +82,14 @@ pub(super) fn measure(
     let lowest = super::clip_floor(motion);
     let mut previous_feet: Vec<Option<DVec3>> = vec![None; joints.feet.len()];
     for f in 0..motion.num_frames() {
-        let rotations = &track.rotations[f * b..(f + 1) * b];
-        world_from_joints(body.parents(), rotations, &translations, &mut solved);
+        world_from_joints(
+            body.parents(),
+            track.solved.pose(f),
+            &translations,
+            &mut solved,
+        );
         let truth = &world[f * n..(f + 1) * n];
-        let ours_root = track.roots[f];
+        let ours_root = track.solved.roots[f];
         errors(track, &joints, &solved, truth, ours_root, root, cm);
         track
             .root_error_cm
@@ -114,7 +119,7 @@ pub(super) fn measure(
                 previous_feet[k] = Some(ours);
                 slide
             });
-            track.foot_skate_cm.push(skate.unwrap_or(f64::NAN));
+            track.solved.foot_skate_cm.push(skate.unwrap_or(f64::NAN));
         }
     }
     limits(track, solver, motion);
@@ -126,12 +131,12 @@ fn limits(track: &mut ClipTrack, solver: &Solver, motion: &Motion) {
     let limits = &solver.field().limits;
     let mut model = Vec::new();
     for f in 0..motion.num_frames() {
-        let rotations = &track.rotations[f * body.len()..(f + 1) * body.len()];
-        let ours = limits.excess(body, rotations, &mut model);
+        let ours = limits.excess(body, track.solved.pose(f), &mut model);
         let canonical = character.canonical(motion.frame_rotations(f));
         let theirs = limits.excess_of_canonical(&canonical);
-        track.limit_excess_deg.push(ours.to_degrees());
-        track.reference_limit_excess_deg.push(theirs.to_degrees());
+        let excess = [ours, theirs].map(f64::to_degrees);
+        track.solved.figures.limit_excess_deg.push(excess[0]);
+        track.reference.limit_excess_deg.push(excess[1]);
     }
 }
 
@@ -149,6 +154,7 @@ fn errors(
     for &e in &joints.effectors {
         let ours = of_rig(e).map_or(DVec3::ZERO, |b| ours_root.point(solved[b].translation));
         track
+            .solved
             .effector_error_cm
             .push((ours - truth[e].translation).length() * cm);
     }
@@ -170,25 +176,18 @@ fn smoothness(
     f: usize,
     full_body: bool,
 ) {
-    let b = track.rotations.len() / track.roots.len().max(1);
     let n = motion.skeleton().len();
     let root = motion.skeleton().roles().root;
     let pop = POP_DEG_PER_S * motion.frame_time();
-    let ours = |g: usize| &track.rotations[g * b..(g + 1) * b];
+    let ours = |g: usize| track.solved.pose(g);
     let theirs = |g: usize| motion.frame_rotations(g);
     let (mut speed, mut reference, mut flip) = (0.0, 0.0, false);
     if f > 0 {
-        let step = |a: &[DQuat], c: &[DQuat], pick: fn(&(usize, usize)) -> usize| {
-            joints
-                .speed
-                .iter()
-                .map(|j| angle_between(a[pick(j)], c[pick(j)]).to_degrees())
-                .fold(0.0, f64::max)
-        };
-        speed = step(ours(f - 1), ours(f), |j| j.0);
-        reference = step(theirs(f - 1), theirs(f), |j| j.1);
-        let our_turn =
-            angle_between(track.roots[f - 1].rotation, track.roots[f].rotation).to_degrees();
+        let speed_joints = |pick: fn(&(usize, usize)) -> usize| joints.speed.iter().map(pick);
+        speed = largest_turn_deg(ours(f - 1), ours(f), speed_joints(|j| j.0));
+        reference = largest_turn_deg(theirs(f - 1), theirs(f), speed_joints(|j| j.1));
+        let roots = &track.solved.roots;
+        let our_turn = angle_between(roots[f - 1].rotation, roots[f].rotation).to_degrees();
         let true_turn = angle_between(
             world[(f - 1) * n + root].rotation,
             world[f * n + root].rotation,
@@ -200,11 +199,6 @@ fn smoothness(
         }
         flip = our_turn > ROOT_FLIP_DEG && true_turn <= ROOT_FLIP_DEG;
     }
-    track.rot_speed_deg.push(speed);
-    track.pops.push(speed > pop);
-    track.reference_rot_speed_deg.push(reference);
-    track.reference_pops.push(reference > pop);
-    track.root_flips.push(flip);
     let (mut accel, mut reference_accel) = (0.0, 0.0);
     if f >= 2 {
         let upper = || joints.upper.iter();
@@ -216,8 +210,9 @@ fn smoothness(
             upper().map(|j| j.1),
         );
     }
-    track.accel_deg.push(accel);
-    track.reference_accel_deg.push(reference_accel);
+    track.solved.root_flips.push(flip);
+    track.solved.figures.push_motion(speed, accel, pop);
+    track.reference.push_motion(reference, reference_accel, pop);
 }
 
 /// The largest angular acceleration of `joints` over three consecutive frames' local rotations:

@@ -10,10 +10,11 @@
 mod measure;
 mod natural;
 mod path;
+mod track;
 
 use std::time::Instant;
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::motion::Motion;
@@ -22,7 +23,8 @@ use crate::roles::{LimbPart, Side};
 use crate::solver::{Aims, RootInput, Solver};
 
 pub use natural::{PoseReference, UpperBody, FLOOR_GROUPS};
-pub use path::{track_path, PathTrack};
+pub use path::track_path;
+pub use track::{MotionFigures, Track};
 
 /// A joint rotating faster than this pops (20° per frame at 30 fps).
 pub const POP_DEG_PER_S: f64 = 600.0;
@@ -43,48 +45,21 @@ pub const ACCEL_SKIP_FRAMES: usize = 10;
 /// Per-frame measurements of one method on one clip.
 #[derive(Clone, Debug, Default)]
 pub struct ClipTrack {
-    /// Effector to target after the frame's solve, cm: `frames × effectors`.
-    pub effector_error_cm: Vec<f64>,
+    /// The solve: its poses, effector errors (against the clip's own effectors) and motion.
+    pub solved: Track,
+    /// The clip's own motion figures.
+    pub reference: MotionFigures,
     /// Mean per-joint position error over the body joints, root space, cm.
     pub mpjpe_cm: Vec<f64>,
     /// The same over the upper body.
     pub mpjpe_upper_cm: Vec<f64>,
-    /// Largest rotation change of any joint since the previous frame, degrees (0 at frame 0).
-    pub rot_speed_deg: Vec<f64>,
-    /// Frames where some joint rotated faster than [`POP_DEG_PER_S`].
-    pub pops: Vec<bool>,
-    /// Largest upper-body joint angular acceleration (the angle between consecutive frame-to-frame
-    /// local rotation changes), degrees per frame² (0 for the first two frames).
-    pub accel_deg: Vec<f64>,
-    /// The clip's own rotation speed per frame, degrees.
-    pub reference_rot_speed_deg: Vec<f64>,
-    /// The clip's own pops.
-    pub reference_pops: Vec<bool>,
-    /// The clip's own upper-body acceleration.
-    pub reference_accel_deg: Vec<f64>,
-    /// Wall time of each frame's solve, microseconds.
-    pub step_us: Vec<f64>,
     /// Distance between the solved and the true root, cm (0 when the root is given).
     pub root_error_cm: Vec<f64>,
     /// Angle between the solved and the true root's heading, degrees (0 when it is given).
     pub heading_error_deg: Vec<f64>,
-    /// Frames where the solved root turned more than [`ROOT_FLIP_DEG`] and the true one did not.
-    pub root_flips: Vec<bool>,
-    /// Per frame and foot (left, right): how far our foot slid along the floor since the
-    /// previous frame, cm, where the true foot is planted; NaN where it is not.
-    pub foot_skate_cm: Vec<f64>,
     /// Per frame, the lowest point of the solved body (any joint) below the clip's floor, cm
     /// (0 when nothing is below it).
     pub below_floor_cm: Vec<f64>,
-    /// The solved body local rotations (root space), `frames × body joints`.
-    pub rotations: Vec<DQuat>,
-    /// The solved roots (world).
-    pub roots: Vec<Transform>,
-    /// How far the solved body's worst joint lies outside the learned limits, degrees (0
-    /// inside).
-    pub limit_excess_deg: Vec<f64>,
-    /// The same of the clip's own poses.
-    pub reference_limit_excess_deg: Vec<f64>,
     /// With [`Asks::orientation`]: the largest angle between an effector and the clip's own
     /// orientation of it, degrees, per frame.
     pub orientation_error_deg: Vec<f64>,
@@ -188,7 +163,7 @@ pub fn track_clip(
         };
         let start = Instant::now();
         let solution = solver.step_aimed(&targets, &aims, input)?;
-        track.step_us.push(start.elapsed().as_secs_f64() * 1e6);
+        track.solved.record(solver, start);
         if asks.orientation {
             track
                 .orientation_error_deg
@@ -197,10 +172,6 @@ pub fn track_clip(
         if asks.look_at {
             track.look_at_error_deg.push(solution.look_at_error_deg);
         }
-        track
-            .rotations
-            .extend_from_slice(solver.root_space_rotations());
-        track.roots.push(solver.root());
     }
     measure::measure(&mut track, solver, motion, &world, floor);
     Ok(track)

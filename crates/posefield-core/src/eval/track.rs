@@ -1,0 +1,83 @@
+//! What every evaluation records of a solver's frames (a clip tracked, a path followed), and
+//! the motion figures a solved body and a clip's own frames share.
+
+use std::time::Instant;
+
+use glam::DQuat;
+
+use crate::math::angle_between;
+use crate::pose::Transform;
+use crate::solver::Solver;
+
+/// A motion's own figures, frame by frame: how fast and how smoothly it turns, and how far it
+/// leaves the learned limits.
+#[derive(Clone, Debug, Default)]
+pub struct MotionFigures {
+    /// Largest rotation change of any joint since the previous frame, degrees (0 at frame 0).
+    pub rot_speed_deg: Vec<f64>,
+    /// Frames where some joint rotated faster than [`POP_DEG_PER_S`](super::POP_DEG_PER_S).
+    pub pops: Vec<bool>,
+    /// Largest upper-body joint angular acceleration (the angle between consecutive frame-to-frame
+    /// local rotation changes), degrees per frame² (0 for the first two frames).
+    pub accel_deg: Vec<f64>,
+    /// How far the worst joint lies outside the learned limits, degrees (0 inside).
+    pub limit_excess_deg: Vec<f64>,
+}
+
+impl MotionFigures {
+    /// Appends a frame's rotation speed (a pop beyond `pop` degrees) and acceleration.
+    pub(super) fn push_motion(&mut self, speed: f64, accel: f64, pop: f64) {
+        self.rot_speed_deg.push(speed);
+        self.pops.push(speed > pop);
+        self.accel_deg.push(accel);
+    }
+}
+
+/// Per-frame record of one method's solve: the solved poses and what they show.
+#[derive(Clone, Debug, Default)]
+pub struct Track {
+    /// Wall time of each step, microseconds.
+    pub step_us: Vec<f64>,
+    /// The solved body local rotations (root space), `frames × body joints`.
+    pub rotations: Vec<DQuat>,
+    /// The solved roots (world).
+    pub roots: Vec<Transform>,
+    /// Effector to target after each step, cm: `frames × effectors`.
+    pub effector_error_cm: Vec<f64>,
+    /// The solved motion's figures.
+    pub figures: MotionFigures,
+    /// Frames where the solved root turned more than [`ROOT_FLIP_DEG`](super::ROOT_FLIP_DEG)
+    /// (and, against a clip, the true root did not).
+    pub root_flips: Vec<bool>,
+    /// Per frame and foot, how far it slid along the floor since the previous frame, cm, where
+    /// it should stand (against a clip: where the true foot is planted; on a path: where it was
+    /// planted at both frames); NaN elsewhere.
+    pub foot_skate_cm: Vec<f64>,
+}
+
+impl Track {
+    /// Records the step that began at `started`: its time, the solver's pose and root.
+    pub(super) fn record(&mut self, solver: &Solver, started: Instant) {
+        self.step_us.push(started.elapsed().as_secs_f64() * 1e6);
+        self.rotations
+            .extend_from_slice(solver.root_space_rotations());
+        self.roots.push(solver.root());
+    }
+
+    /// Frame `f`'s solved body rotations.
+    pub(super) fn pose(&self, f: usize) -> &[DQuat] {
+        let b = self.rotations.len() / self.roots.len().max(1);
+        &self.rotations[f * b..(f + 1) * b]
+    }
+}
+
+/// The largest rotation of any of `joints` from frame `a` to frame `b`, degrees.
+pub(super) fn largest_turn_deg(
+    a: &[DQuat],
+    b: &[DQuat],
+    joints: impl Iterator<Item = usize>,
+) -> f64 {
+    joints
+        .map(|j| angle_between(a[j], b[j]).to_degrees())
+        .fold(0.0, f64::max)
+}
