@@ -49,12 +49,19 @@ fn f32_bytes(values: impl Iterator<Item = f64>) -> Vec<u8> {
     values.flat_map(|v| (v as f32).to_le_bytes()).collect()
 }
 
+/// `values` as little-endian bytes, each by `to_le`.
+fn le_bytes<T: Copy, const N: usize>(values: &[T], to_le: fn(T) -> [u8; N]) -> Vec<u8> {
+    values.iter().flat_map(|&v| to_le(v)).collect()
+}
+
 fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
     let a = db.arrays();
     let (p, j, e, c) = (db.len(), SLOTS, db.effectors().len(), db.num_cells());
     let h = db.header().settings.history_s.len();
     let quats = |q: &[DQuat]| f32_bytes(q.iter().flat_map(|q| [q.x, q.y, q.z, q.w]));
     let vecs = |v: &[DVec3]| f32_bytes(v.iter().flat_map(|v| [v.x, v.y, v.z]));
+    let u32s = |v: &[u32]| le_bytes(v, u32::to_le_bytes);
+    let i32s = |v: &[i32]| le_bytes(v, i32::to_le_bytes);
     let t = |name, dtype, shape: Vec<usize>, data| Tensor {
         name,
         dtype,
@@ -76,28 +83,15 @@ fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
             "origins",
             Dtype::U32,
             vec![p, 2],
-            a.origins
-                .iter()
-                .flatten()
-                .flat_map(|v| v.to_le_bytes())
-                .collect(),
+            u32s(a.origins.as_flattened()),
         ),
         t(
             "cell_keys",
             Dtype::I32,
             vec![c, 3],
-            a.cell_keys
-                .iter()
-                .flatten()
-                .flat_map(|v| v.to_le_bytes())
-                .collect(),
+            i32s(a.cell_keys.as_flattened()),
         ),
-        t(
-            "cell_starts",
-            Dtype::U32,
-            vec![c + 1],
-            a.cell_starts.iter().flat_map(|v| v.to_le_bytes()).collect(),
-        ),
+        t("cell_starts", Dtype::U32, vec![c + 1], u32s(&a.cell_starts)),
         t(
             "seen_ranges",
             Dtype::U8,

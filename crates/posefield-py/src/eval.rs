@@ -54,7 +54,15 @@ pub fn track_clip<'py>(
             eval::track_clip(&mut solver, m, label, asks).map(|t| (t, solver.skeleton().len()))
         })
         .map_err(|e| prefixed(label, e))?;
-    clip_track_dict(py, track.0, track.1, keep_rotations)
+    let (mut track, joints) = track;
+    let d = track_dict(
+        py,
+        std::mem::take(&mut track.solved),
+        joints,
+        keep_rotations,
+    )?;
+    clip_items(&d, track)?;
+    Ok(d)
 }
 
 /// A core error about a clip, named by the clip (once).
@@ -70,14 +78,10 @@ fn prefixed(label: &str, e: posefield_core::Error) -> PyErr {
     }
 }
 
-fn clip_track_dict(
-    py: Python<'_>,
-    track: eval::ClipTrack,
-    joints: usize,
-    keep_rotations: bool,
-) -> PyResult<Bound<'_, PyDict>> {
-    let d = track_dict(py, track.solved, joints, keep_rotations)?;
-    figures_items(&d, "reference_", track.reference)?;
+/// A clip's figures beyond its solve's record into `d`.
+fn clip_items(d: &Bound<'_, PyDict>, track: eval::ClipTrack) -> PyResult<()> {
+    let py = d.py();
+    figures_items(d, "reference_", track.reference)?;
     // Per-frame figures, one value a frame (the asked-for ones only when the run asked).
     let figures = [
         ("mpjpe_cm", track.mpjpe_cm),
@@ -94,7 +98,7 @@ fn clip_track_dict(
     for (name, values) in figures.into_iter().chain(asked) {
         d.set_item(name, PyArray1::from_vec(py, values))?;
     }
-    Ok(d)
+    Ok(())
 }
 
 /// A solve's record as a dict of per-frame arrays (`keep_rotations` adds the solved body

@@ -10,7 +10,7 @@ use posefield_core::Motion;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::points;
+use crate::convert::{points, quats, vecs};
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{PyMotion, PyPose, PySkeleton};
@@ -420,22 +420,22 @@ impl PySolver {
 
     /// Every effector's world position now, (effectors, 3).
     #[getter]
-    fn effector_positions(&mut self) -> Vec<[f64; 3]> {
-        self.inner
-            .effector_positions()
-            .iter()
-            .map(DVec3::to_array)
-            .collect()
+    fn effector_positions<'py>(
+        &mut self,
+        py: Python<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let p = self.inner.effector_positions();
+        vecs(py, &p, &[p.len(), 3])
     }
 
     /// Every effector's world rotation now, (effectors, 4) quaternions (x, y, z, w).
     #[getter]
-    fn effector_rotations(&mut self) -> Vec<[f64; 4]> {
-        self.inner
-            .effector_rotations()
-            .iter()
-            .map(DQuat::to_array)
-            .collect()
+    fn effector_rotations<'py>(
+        &mut self,
+        py: Python<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = self.inner.effector_rotations();
+        quats(py, &q, &[q.len(), 4])
     }
 
     /// The look-at joint's name (of the character's rig) and its forward axis in the joint's

@@ -39,6 +39,30 @@ enum Tree {
     Empty,
 }
 
+/// What a query of the tree asks for.
+#[derive(Clone, Copy)]
+enum Ask {
+    /// Every item within this squared distance, unsorted.
+    Within(f64),
+    /// The nearest few.
+    Nearest(std::num::NonZeroUsize),
+}
+
+impl Ask {
+    /// The items of `tree` that answer it at `point`.
+    fn of<const K: usize>(self, tree: &ImmutableKdTree<f64, K>, point: [f64; K]) -> Vec<u32> {
+        let query = tree.query(&point);
+        let found = match self {
+            Ask::Within(r2) => query
+                .within::<SquaredEuclidean<f64>>(r2)
+                .unsorted()
+                .execute(),
+            Ask::Nearest(few) => query.nearest_n::<SquaredEuclidean<f64>>(few).execute(),
+        };
+        found.into_iter().map(|r| r.item).collect()
+    }
+}
+
 impl std::fmt::Debug for EffectorIndex {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
@@ -103,54 +127,21 @@ impl EffectorIndex {
             .sqrt()
     }
 
-    /// Poses whose projection lies within `radius` of the query's (a superset of the exact ball),
-    /// each given to `found`.
-    fn projected_ball(&self, q: &[f64], radius: f64, mut found: impl FnMut(u32)) {
+    /// The tree's answer to `ask` at `q` projected onto its axes.
+    fn projected(&self, q: &[f64], ask: Ask) -> Vec<u32> {
         let pick = |i: usize| self.project(i, q);
-        let r2 = radius * radius;
-        let results = match &self.tree {
-            Tree::D3(t) => t
-                .query(&[pick(0), pick(1), pick(2)])
-                .within::<SquaredEuclidean<f64>>(r2)
-                .unsorted()
-                .execute(),
-            Tree::D6(t) => {
-                let point: [f64; TREE_DIMS] = std::array::from_fn(pick);
-                t.query(&point)
-                    .within::<SquaredEuclidean<f64>>(r2)
-                    .unsorted()
-                    .execute()
-            }
-            Tree::Empty => return,
-        };
-        results.into_iter().for_each(|r| found(r.item));
+        match &self.tree {
+            Tree::D3(t) => ask.of(t, std::array::from_fn(pick)),
+            Tree::D6(t) => ask.of(t, std::array::from_fn(pick)),
+            Tree::Empty => Vec::new(),
+        }
     }
 
     /// A pose near the query, fast: the best, by exact distance, of the few nearest in the
     /// projection (an upper bound on the true nearest distance, and usually the nearest itself).
     fn near(&self, q: &[f64]) -> Option<Candidate> {
-        let pick = |i: usize| self.project(i, q);
         let few = std::num::NonZeroUsize::new(NEAR_FEW).unwrap_or(std::num::NonZeroUsize::MIN);
-        let items: Vec<u32> = match &self.tree {
-            Tree::D3(t) => t
-                .query(&[pick(0), pick(1), pick(2)])
-                .nearest_n::<SquaredEuclidean<f64>>(few)
-                .execute()
-                .into_iter()
-                .map(|r| r.item)
-                .collect(),
-            Tree::D6(t) => {
-                let point: [f64; TREE_DIMS] = std::array::from_fn(pick);
-                t.query(&point)
-                    .nearest_n::<SquaredEuclidean<f64>>(few)
-                    .execute()
-                    .into_iter()
-                    .map(|r| r.item)
-                    .collect()
-            }
-            Tree::Empty => return None,
-        };
-        items
+        self.projected(q, Ask::Nearest(few))
             .into_iter()
             .map(|p| Candidate {
                 pose: p,
@@ -176,12 +167,12 @@ impl EffectorIndex {
         // The true nearest is no farther than `near`, so this ball holds it and all we want.
         // A hair wider: the tree sums the squares in its own order.
         let ball = (near.distance + extra) * (1.0 + 1e-9) + 1e-12;
-        self.projected_ball(&q, ball, |p| {
-            out.push(Candidate {
-                pose: p,
-                distance: self.exact(p as usize, &q),
-            })
-        });
+        // The projection's ball holds the exact one.
+        let within = self.projected(&q, Ask::Within(ball * ball));
+        out.extend(within.into_iter().map(|p| Candidate {
+            pose: p,
+            distance: self.exact(p as usize, &q),
+        }));
         if !out.iter().any(|c| c.pose == near.pose) {
             out.push(near);
         }

@@ -144,44 +144,44 @@ impl FieldData {
     /// Body local rotations of stored pose `p`.
     #[inline]
     pub fn stored_of(&self, p: usize) -> &[DQuat] {
-        let j = self.reference.len();
-        &self.stored[p * j..(p + 1) * j]
+        row(&self.stored, p, self.reference.len())
     }
 
     /// Chart coordinates of stored pose `p`.
     #[inline]
     pub fn chart_of(&self, p: usize) -> &[DVec3] {
-        let j = self.reference.len();
-        &self.chart[p * j..(p + 1) * j]
+        row(&self.chart, p, self.reference.len())
     }
 
     /// The attracting effectors' recent paths in stored pose `p`, effector-major.
     #[inline]
     pub fn history_of(&self, p: usize) -> &[DVec3] {
-        let h = self.lags_s.len() * self.effectors.len();
-        &self.history[p * h..(p + 1) * h]
+        row(&self.history, p, self.lags_s.len() * self.effectors.len())
     }
 
     /// Shape-joint positions of stored pose `p`.
     #[inline]
     pub fn shape_of(&self, p: usize) -> &[DVec3] {
-        let s = self.shape_joints.len();
-        &self.shape[p * s..(p + 1) * s]
+        row(&self.shape, p, self.shape_joints.len())
     }
 
     /// The attracting effectors' root-space rotations in stored pose `p`.
     #[inline]
     pub fn orientations_of(&self, p: usize) -> &[DQuat] {
-        let e = self.effectors.len();
-        &self.orientations[p * e..(p + 1) * e]
+        row(&self.orientations, p, self.effectors.len())
     }
 
     /// The attracting effectors' positions in stored pose `p`.
     #[inline]
     pub fn positions_of(&self, p: usize) -> &[DVec3] {
-        let e = self.effectors.len();
-        &self.positions[p * e..(p + 1) * e]
+        row(&self.positions, p, self.effectors.len())
     }
+}
+
+/// Row `p` of `all`, rows of `width` entries (one per stored pose).
+#[inline]
+fn row<T>(all: &[T], p: usize, width: usize) -> &[T] {
+    &all[p * width..(p + 1) * width]
 }
 
 /// Every stored pose's body local rotations on `character`, `poses × body joints`.
