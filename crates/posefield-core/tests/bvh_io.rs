@@ -112,9 +112,26 @@ fn the_good_file_parses() {
     assert_eq!(m.num_frames(), 2);
 }
 
+/// Edits of the good file that break it: (replace, with, error line, message). One edit a line.
+#[rustfmt::skip]
+const BAD_EDITS: &[(&str, &str, usize, &str)] = &[
+    ("0 91 0 0 0 0 0 0 0", "0 91 0 0 0 0 0 0", 20, "expected 9 values"),
+    ("0 91 0 0 0", "0 91 abc 0 0", 20, "expected a number, found 'abc'"),
+    ("Frames: 2", "Frames: 3", 20, "file ends after 2 frames, but 'Frames:' declares 3"),
+    ("JOINT Chest", "JOINT Hips", 6, "duplicate joint name 'Hips'"),
+    ("Xrotation Yrotation\n    End", "Wrotation Yrotation\n    End", 9, "unknown channel 'Wrotation'"),
+    ("MOTION", "MOTIONS", 16, "found 'MOTIONS'"),
+    ("0 90 0 0", "0 nan 0 0", 19, "not finite"),
+    ("0.033333", "0", 18, "frame time must be a positive"),
+    ("0.033333", "-1", 18, "frame time must be a positive"),
+    ("CHANNELS 3", "CHANNELS 7", 9, "channel count from 0 to 6"),
+    ("Frames: 2", "Frames: two", 17, "whole number of frames"),
+    ("OFFSET 0 50 0", "OFFSET 0 50", 9, "found 'CHANNELS'"),
+];
+
 #[test]
 fn each_bad_input_gets_one_clear_error() {
-    let cases: Vec<(String, usize, &str)> = vec![
+    let mut cases: Vec<(String, usize, &str)> = vec![
         (String::new(), 1, "the file is empty"),
         (GOOD[..60].to_string(), 5, "file ends"),
         (
@@ -123,66 +140,15 @@ fn each_bad_input_gets_one_clear_error() {
             "expected 'MOTION'",
         ),
         (
-            GOOD.replace("0 91 0 0 0 0 0 0 0", "0 91 0 0 0 0 0 0"),
-            20,
-            "expected 9 values",
-        ),
-        (
-            GOOD.replace("0 91 0 0 0", "0 91 abc 0 0"),
-            20,
-            "expected a number, found 'abc'",
-        ),
-        (
-            GOOD.replace("Frames: 2", "Frames: 3"),
-            20,
-            "file ends after 2 frames, but 'Frames:' declares 3",
-        ),
-        (
-            GOOD.replace("JOINT Chest", "JOINT Hips"),
-            6,
-            "duplicate joint name 'Hips'",
-        ),
-        (
-            GOOD.replace(
-                "Xrotation Yrotation\n    End",
-                "Wrotation Yrotation\n    End",
-            ),
-            9,
-            "unknown channel 'Wrotation'",
-        ),
-        (GOOD.replace("MOTION", "MOTIONS"), 16, "found 'MOTIONS'"),
-        (GOOD.replace("0 90 0 0", "0 nan 0 0"), 19, "not finite"),
-        (
-            GOOD.replace("0.033333", "0"),
-            18,
-            "frame time must be a positive",
-        ),
-        (
-            GOOD.replace("0.033333", "-1"),
-            18,
-            "frame time must be a positive",
-        ),
-        (
-            GOOD.replace("CHANNELS 3", "CHANNELS 7"),
-            9,
-            "channel count from 0 to 6",
-        ),
-        (
-            GOOD.replace("Frames: 2", "Frames: two"),
-            17,
-            "whole number of frames",
-        ),
-        (
             GOOD.to_string() + "1 2 3 4 5 6 7 8 9\n",
             21,
             "more frame data",
         ),
-        (
-            GOOD.replace("OFFSET 0 50 0", "OFFSET 0 50"),
-            9,
-            "found 'CHANNELS'",
-        ),
     ];
+    for &(from, to, line, expected) in BAD_EDITS {
+        assert!(GOOD.contains(from), "{from:?} is not in the good file");
+        cases.push((GOOD.replace(from, to), line, expected));
+    }
     for (text, line, expected) in cases {
         let (got_line, message) = parse_err(&text);
         assert!(
