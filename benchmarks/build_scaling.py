@@ -94,7 +94,7 @@ def throughput(args: argparse.Namespace, work: Path) -> None:
     from distributed import Client, LocalCluster
 
     from posefield.build import build_database
-    from posefield.distributed import ALLOWED_FAILURES, WORKER_ENV, build_distributed
+    from posefield.distributed import ALLOWED_FAILURES, WORKER_ENV
 
     local_times, dask_times = [], []
     report = {}
@@ -115,11 +115,13 @@ def throughput(args: argparse.Namespace, work: Path) -> None:
     with cluster, Client(cluster) as client:
         for _ in range(args.repeat):
             start = time.perf_counter()
-            build_distributed([LIBRARY], work / "dask.pfdb", scheduler=cluster.scheduler_address, progress=False)
+            build_database(
+                [LIBRARY], work / "dask.pfdb", scheduler=cluster.scheduler_address, engine="dask", progress=False
+            )
             dask_times.append(time.perf_counter() - start)
         worker_peaks = client.run(_peak_mb)
     start = time.perf_counter()
-    build_distributed([LIBRARY], work / "dask2.pfdb", n_workers=args.workers, progress=False)
+    build_database([LIBRARY], work / "dask2.pfdb", n_workers=args.workers, engine="dask", progress=False)
     with_start = time.perf_counter() - start
     same = (work / "local.pfdb").read_bytes() == (work / "dask.pfdb").read_bytes() == (work / "dask2.pfdb").read_bytes()
     local_s, dask_s = statistics.median(local_times), statistics.median(dask_times)

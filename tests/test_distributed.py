@@ -20,7 +20,7 @@ distributed = pytest.importorskip("distributed")
 import cloudpickle  # noqa: E402  (comes with distributed)
 import dask  # noqa: E402
 
-from posefield.distributed import DistributedBuildError, build_distributed  # noqa: E402
+from posefield.distributed import DistributedBuildError  # noqa: E402
 
 # The plugins below run on the workers, which cannot import this file: ship them by value.
 cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -72,7 +72,7 @@ def local_bytes(subset, tmp_path_factory):
 @needs_library
 def test_dask_build_is_byte_identical(subset, local_bytes, tmp_path):
     out = tmp_path / "dask.pfdb"
-    report = build_distributed(subset, out, n_workers=2, progress=False)
+    report = build_database(subset, out, n_workers=2, engine="dask", progress=False)
     assert out.read_bytes() == local_bytes
     assert report["workers"] == 2 and report["clips"] == len(subset) and report["bytes"] == len(local_bytes)
 
@@ -86,7 +86,7 @@ def test_a_worker_killed_mid_build_changes_nothing(subset, local_bytes, tmp_path
         client.register_plugin(KillOnMap(after=3, marker=str(marker)), name="kill-once")
         pids = set(client.run(os.getpid).values())
         out = tmp_path / "dask.pfdb"
-        build_distributed(subset, out, scheduler=cluster.scheduler_address, progress=False)
+        build_database(subset, out, scheduler=cluster.scheduler_address, engine="dask", progress=False)
         assert marker.exists() and int(marker.read_text()) in pids, "a worker was killed mid-build"
         assert out.read_bytes() == local_bytes
         client.wait_for_workers(2, timeout=30)  # the nanny restarted it
@@ -98,7 +98,7 @@ def test_workers_dying_more_than_allowed_fail_with_one_line(subset, tmp_path):
     with _cluster(allowed_failures=0) as cluster, distributed.Client(cluster) as client:
         client.register_plugin(KillOnMap(after=0, marker=None), name="kill-always")
         with pytest.raises(DistributedBuildError) as e:
-            build_distributed(subset, out, scheduler=cluster.scheduler_address, progress=False)
+            build_database(subset, out, scheduler=cluster.scheduler_address, engine="dask", progress=False)
     message = str(e.value)
     assert "\n" not in message and "workers died running the map of" in message and "allowed-failures = 0" in message
     assert isinstance(e.value, posefield.PosefieldError)
@@ -110,7 +110,9 @@ def test_no_scheduler_fails_with_one_line_and_writes_nothing(tmp_path):
     with pytest.raises(
         DistributedBuildError, match=r"^cannot reach the dask scheduler at tcp://127\.0\.0\.1:9 within 1 s$"
     ) as e:
-        build_distributed([DATA / "arm_yup_cm.bvh"], out, scheduler="tcp://127.0.0.1:9", timeout_s=1, progress=False)
+        build_database(
+            [DATA / "arm_yup_cm.bvh"], out, scheduler="tcp://127.0.0.1:9", timeout_s=1, engine="dask", progress=False
+        )
     assert "\n" not in str(e.value)
     assert not out.exists()
 
@@ -123,7 +125,9 @@ def test_cli_engine_dask_writes_the_local_file(tmp_path):
     assert r.returncode == 0, r.stderr
     assert dask_file.read_bytes() == local.read_bytes()
     r = run_cli("build", clip, "-o", str(tmp_path / "x.pfdb"), "--scheduler", "tcp://127.0.0.1:9")
-    assert r.returncode == 1 and r.stderr.strip() == "posefield build: --scheduler needs --engine dask"
+    assert (
+        r.returncode == 1 and r.stderr.strip() == "posefield build: a scheduler needs the dask engine (--engine dask)"
+    )
 
 
 # ---- the synthetic library --------------------------------------------------------------------

@@ -32,6 +32,8 @@ from posefield._text import plural
 
 #: Clips parsed per batch: enough for both cores, small enough to report progress often.
 BATCH = 16
+#: Where a build runs: this process, or a dask cluster (the same file byte for byte).
+ENGINES = ("local", "dask")
 
 
 def choose_rig(clips: list[tuple[str, str]], skip_bad: bool) -> tuple[list[tuple[str, str]], list[dict[str, str]], str]:
@@ -68,19 +70,40 @@ def build_database(
     up: str | None = None,
     mapping: str | Path | None = None,
     progress: bool = True,
+    engine: str = "local",
+    scheduler: str | None = None,
+    n_workers: int = 2,
+    timeout_s: float = 30.0,
     **settings: Any,
 ) -> dict[str, Any]:
     """Builds a pose database from BVH files and folders; writes it to `output` (atomically)
     unless that is None. `settings` are the build settings by name (`effectors`,
     `cell_size_cm`, ...: `posefield._core.build_settings_info()` lists them with their defaults;
     unknown names are rejected). Returns a summary (clips, frames, cells, poses, bytes, seconds,
-    skipped) with the database under "database"."""
+    skipped) with the database under "database".
+
+    `engine="dask"` builds on a dask cluster instead, the same file byte for byte
+    (`posefield.distributed`): the scheduler at `scheduler`, or a local cluster of `n_workers`
+    processes; `timeout_s` bounds the wait for it. Its summary adds "workers"."""
     start = time.perf_counter()
+    if engine not in ENGINES:
+        raise InvalidInputError(f"engine '{engine}' unknown; engines are: {', '.join(ENGINES)}")
+    if engine == "local" and scheduler is not None:
+        raise InvalidInputError("a scheduler needs the dask engine (--engine dask)")
     accepted, skipped, overrides, first = prepare(inputs, skip_bad, units, up, mapping)
-    builder = Builder(first.skeleton, **settings)
-    failed = _feed(builder, accepted, overrides, skip_bad, progress)
-    skipped += failed
-    return write_and_summarize(builder.finish(), output, start, skipped, inputs)
+    extra: dict[str, Any] = {}
+    if engine == "dask":
+        from posefield.distributed import build_on_cluster
+
+        cluster = {"scheduler": scheduler, "n_workers": n_workers, "timeout_s": timeout_s}
+        db, failed, extra = build_on_cluster(accepted, overrides, first, settings, cluster, skip_bad, progress)
+    else:
+        builder = Builder(first.skeleton, **settings)
+        failed = _feed(builder, accepted, overrides, skip_bad, progress)
+        db = builder.finish()
+    report = write_and_summarize(db, output, start, skipped + failed, inputs)
+    report.update(extra)
+    return report
 
 
 def prepare(inputs: Sequence[str | Path], skip_bad: bool, units: str | None, up: str | None, mapping):

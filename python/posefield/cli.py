@@ -17,6 +17,7 @@ from typing import Any
 
 from posefield._core import METHODS, InvalidInputError, PosefieldError, __version__, build_settings_info
 from posefield._text import plural
+from posefield.build import ENGINES
 
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = 130
@@ -171,20 +172,14 @@ def cmd_build(args: argparse.Namespace) -> int:
     from posefield.build import build_database, format_build
     from posefield.database import plot_coverage
 
-    build, engine = build_database, {}
-    if args.engine == "dask":
-        from posefield.distributed import build_distributed
-
-        build, engine = build_distributed, {"scheduler": args.scheduler}
-    elif args.scheduler is not None:
-        raise InvalidInputError("--scheduler needs --engine dask")
-    report = build(
+    report = build_database(
         args.library,
         args.output,
         skip_bad=args.skip_bad,
         progress=not args.json and sys.stderr.isatty(),
+        engine=args.engine,
+        scheduler=args.scheduler,
         **_overrides(args),
-        **engine,
         **_given_settings(args, build_settings_info()),
     )
     db = report.pop("database")
@@ -381,8 +376,8 @@ def _build(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument(
         "--engine",
-        choices=["local", "dask"],
-        default="local",
+        choices=ENGINES,
+        default=ENGINES[0],
         help="local: this process (default); dask: a dask cluster, the same file byte for byte",
     )
     p.add_argument(

@@ -1,7 +1,7 @@
 """Offline, distributed: `posefield build --engine dask`, the build of `build.py` on a dask cluster.
 
-    >>> from posefield.distributed import build_distributed
-    >>> report = build_distributed(["library/"], "poses.pfdb", n_workers=2)  # doctest: +SKIP
+    >>> from posefield.build import build_database
+    >>> report = build_database(["library/"], "poses.pfdb", engine="dask", n_workers=2)  # doctest: +SKIP
 
 The same map, shuffle, reduce and assemble steps as the local build, run by the same core
 functions on dask workers, so the file is byte-identical to `build_database`'s for the same
@@ -19,7 +19,6 @@ from __future__ import annotations
 import logging
 import math
 import operator
-import time
 import uuid
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
@@ -28,6 +27,7 @@ from typing import Any
 
 from posefield._core import (
     Builder,
+    PoseDatabase,
     PosefieldError,
     assemble,
     chosen_frames,
@@ -37,7 +37,7 @@ from posefield._core import (
     reduce_cell,
     skeleton_to_json,
 )
-from posefield.build import _progress, check_failures, prepare, write_and_summarize
+from posefield.build import _progress, check_failures
 
 #: Times a task may be on a worker that dies before the build gives up (our own cluster's
 #: scheduler; a scheduler given by address keeps its own setting).
@@ -58,34 +58,28 @@ class DistributedBuildError(PosefieldError):
     """A distributed build that could not finish (no scheduler, workers dying, a failed task)."""
 
 
-def build_distributed(
-    inputs: Sequence[str | Path],
-    output: str | Path | None,
-    *,
-    scheduler: str | None = None,
-    n_workers: int = 2,
-    timeout_s: float = 30.0,
-    skip_bad: bool = False,
-    units: str | None = None,
-    up: str | None = None,
-    mapping: str | Path | None = None,
-    progress: bool = True,
-    **settings: Any,
-) -> dict[str, Any]:
-    """`build_database` on a dask cluster: the scheduler at `scheduler` (whose workers can read
-    the clips at the same paths and import posefield; run them with RAYON_NUM_THREADS set to
-    their threads), or a local cluster of `n_workers` single-threaded processes started and
-    closed here (a script that calls this must do so under `if __name__ == "__main__":`, as
-    the workers re-import it). `timeout_s` bounds the wait for the scheduler and its first
-    worker. `settings` as for `build_database`. Returns the same summary as `build_database`,
-    plus "workers"."""
-    start = time.perf_counter()
-    accepted, skipped, overrides, first = prepare(inputs, skip_bad, units, up, mapping)
+def build_on_cluster(
+    accepted: list[tuple[str, str]],
+    overrides: dict[str, Any],
+    first: Any,
+    settings: dict[str, Any],
+    cluster: dict[str, Any],
+    skip_bad: bool,
+    progress: bool,
+) -> tuple[PoseDatabase, list[dict[str, str]], dict[str, Any]]:
+    """`build_database(..., engine="dask")`'s build of the prepared library (`accepted` clips
+    read with `overrides`, the `first` readable clip setting it up): on the scheduler at
+    `cluster["scheduler"]` (whose workers can read the clips at the same paths and import
+    posefield; run them with RAYON_NUM_THREADS set to their threads), or a local cluster of
+    `cluster["n_workers"]` single-threaded processes started and closed here (a script that
+    builds so must do it under `if __name__ == "__main__":`, as the workers re-import it).
+    `cluster["timeout_s"]` bounds the wait for the scheduler and its first worker. Returns the
+    database, the clips skipped and the summary's extra figures ("workers")."""
     # Checks settings and effectors before a cluster starts; every setting spelt out for the workers.
     settings = Builder(first.skeleton, **settings).settings
     rig = skeleton_to_json(first.skeleton)
     clips = [(index, label, str(path)) for index, (label, path) in enumerate(accepted)]
-    with _client(scheduler, n_workers, timeout_s) as client:
+    with _client(cluster["scheduler"], cluster["n_workers"], cluster["timeout_s"]) as client:
         workers = len(client.scheduler_info()["workers"])
         metas, reduced = _run(client, clips, rig, settings, overrides, workers, progress)
         sources, offsets, failures = [], [], []
@@ -95,13 +89,11 @@ def build_distributed(
             else:
                 sources.append((index, *source))
                 offsets.append(result)
-        skipped += check_failures(failures, {label: Path(path) for _, label, path in clips}, skip_bad)
+        skipped = check_failures(failures, {label: Path(path) for _, label, path in clips}, skip_bad)
         cells = {key: samples for part in reduced for key, samples in part.items()}
         completed = _read_back(client, clips, sources, cells, rig, settings, overrides, workers)
     db = assemble(first.skeleton, sources, offsets, cells, completed, settings=settings)
-    report = write_and_summarize(db, output, start, skipped, inputs)
-    report["workers"] = workers
-    return report
+    return db, skipped, {"workers": workers}
 
 
 def _read_back(client, clips, sources, cells, rig, settings, overrides, workers) -> list[bytes]:
