@@ -13,6 +13,7 @@ METHODS: list[str]
 SPACES: list[str]
 ROLES: list[str]
 LIMIT_VIOLATION_DEG: float
+ACCEL_SKIP_FRAMES: int
 FORMAT_VERSION: int
 
 _Path = str | PathLike[str]

@@ -30,8 +30,8 @@ METHODS = tuple(_core.METHODS)
 #: Clips loaded (in parallel, in the core) at a time.
 BATCH = 16
 #: Frames at each clip's start left out of the acceleration figures (the solver leaves the
-#: neutral pose there).
-ACCEL_SKIP = 10
+#: neutral pose there): the core's.
+ACCEL_SKIP = _core.ACCEL_SKIP_FRAMES
 # A joint farther than this outside its learned limits (degrees) violates them: rounding aside.
 LIMIT_VIOLATION_DEG = _core.LIMIT_VIOLATION_DEG
 #: Clips the printed report names as the worst of each method.

@@ -72,6 +72,7 @@ mod _core {
             .collect();
         m.add("ROLES", roles)?;
         m.add("LIMIT_VIOLATION_DEG", posefield_core::limits::VIOLATION_DEG)?;
+        m.add("ACCEL_SKIP_FRAMES", posefield_core::eval::ACCEL_SKIP_FRAMES)?;
         m.add("FORMAT_VERSION", posefield_core::offline::FORMAT_VERSION)?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         Ok(())
