@@ -77,6 +77,56 @@ def test_a_batch_steps_each_character_as_a_lone_solver(db, clips, kwargs, effect
 
 
 @needs_library
+def test_aimed_batch_steps_each_character_as_a_lone_solver(db, clips):
+    """Orientations and look-at points, one per character, as lone solvers take them."""
+    count, kwargs = 5, {"effectors": ["right_hand", "left_hand"]}
+    targets, roots = paths(clips, count, db, 2)
+    batch = posefield.SolverBatch(db, count, **kwargs)
+    lone = lone_solvers(db, count, **kwargs)
+    heads = roots[:, :, :3] + [0, 160, 60]
+    turn = np.array([0.0, 0.0, np.sin(0.3), np.cos(0.3)])
+    for f in range(len(targets)):
+        orientation = np.tile(turn, (count, 2, 1))
+        batch.step(targets[f], roots[f], orientation=orientation, look_at=heads[f], orientation_weight=0.5)
+        for k, s in enumerate(lone):
+            s.step(
+                targets[f][k],
+                roots[f][k],
+                orientation=list(orientation[k]),
+                look_at=heads[f][k],
+                orientation_weight=0.5,
+            )
+    assert np.array_equal(batch.rotations, np.stack([s.pose.rotations for s in lone]))
+    # The aims steer: the same steps without them end elsewhere. (How well a lone solver meets
+    # them is test_orientation's; a point behind a character is met only within its limits.)
+    plain = posefield.SolverBatch(db, count, **kwargs)
+    for f in range(len(targets)):
+        plain.step(targets[f], roots[f])
+    assert not np.allclose(plain.rotations, batch.rotations, atol=1e-3)
+    assert min(s.last_step.look_at_error_deg for s in lone) < 1.0
+
+
+@needs_library
+def test_bad_aims_name_the_character_and_move_nobody(db):
+    batch = posefield.SolverBatch(db, 3, effectors=["right_hand", "left_hand"])
+    before = batch.rotations.copy()
+    good = np.tile(posefield.Solver(db, effectors=["right_hand", "left_hand"]).effector_positions, (3, 1, 1))
+    unit = np.tile([0.0, 0.0, 0.0, 1.0], (3, 2, 1))
+    head = batch.positions("world")[1, batch.character.joint(str(batch.character.roles["head"]))]
+    cases = [
+        ({"orientation": unit[:, 0]}, r"orientation must have shape \(3, 2, 4\)"),
+        ({"orientation": unit * [1, 1, 1, 2]}, "character 0: orientation 0 must be a finite unit quaternion"),
+        ({"look_at": np.zeros((2, 3))}, r"look_at must have shape \(3, 3\) or \(3,\)"),
+        ({"look_at": np.array([[0, 0, 500.0], head, [0, 0, 500.0]])}, "character 1: the look-at point"),
+        ({"orientation": unit, "orientation_weight": -1.0}, "character 0: orientation 0's weight"),
+    ]
+    for aims, message in cases:
+        with pytest.raises(posefield.InvalidInputError, match=message):
+            batch.step(good, **aims)
+    assert np.array_equal(batch.rotations, before)
+
+
+@needs_library
 def test_threads_do_not_change_a_step(db, clips):
     targets, roots = paths(clips, 40, db, 1)
     batches = [posefield.SolverBatch(db, 40, threads=t) for t in (1, 2, 3)] + [posefield.SolverBatch(db, 40)]

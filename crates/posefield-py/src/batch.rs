@@ -4,7 +4,7 @@ use glam::{DQuat, DVec3};
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use posefield_core::pose::Transform;
 use posefield_core::solver::{
-    SolverBatch, SolverSettings, MAX_CHARACTERS, MAX_THREADS, SHARED_SETTINGS,
+    Aims, SolverBatch, SolverSettings, MAX_CHARACTERS, MAX_THREADS, SHARED_SETTINGS,
 };
 use posefield_core::Space;
 use pyo3::prelude::*;
@@ -121,20 +121,27 @@ impl PySolverBatch {
 
     /// One time step of every character: `targets` (count, 3) or (count, effectors, 3), world,
     /// rig units; `roots` (count, 7) as (x, y, z, qx, qy, qz, qw), or None: each root stays.
-    #[pyo3(signature = (targets, roots = None))]
+    /// Keywords: `orientation`, each effector's world rotation, (count, effectors, 4) or
+    /// (count, 4) quaternions (x, y, z, w), met with `orientation_weight`; `look_at`, the point
+    /// each head faces, (count, 3), or 3 numbers for all.
+    #[pyo3(signature = (targets, roots = None, *, orientation = None, look_at = None, orientation_weight = 1.0))]
     fn step(
         &mut self,
         py: Python<'_>,
         targets: &Bound<'_, PyAny>,
         roots: Option<&Bound<'_, PyAny>>,
+        orientation: Option<&Bound<'_, PyAny>>,
+        look_at: Option<&Bound<'_, PyAny>>,
+        orientation_weight: f64,
     ) -> PyResult<()> {
         let targets = self.targets_from(targets)?;
         let roots = roots
             .filter(|r| !r.is_none())
             .map(|r| self.roots_from(r))
             .transpose()?;
+        let aims = self.aims_from(orientation, look_at, orientation_weight)?;
         let inner = &mut self.inner;
-        py.detach(|| inner.step(&targets, roots.as_deref()))
+        py.detach(|| inner.step_aimed(&targets, &aims, roots.as_deref()))
             .py_err()
     }
 
@@ -257,6 +264,52 @@ impl PySolverBatch {
             )));
         }
         Ok(crate::convert::points(&values))
+    }
+
+    /// Each character's aims: orientations (count, effectors, 4) or (count, 4) for one
+    /// effector, look-at points (count, 3) or one (3,) for all; none when neither is given.
+    fn aims_from(
+        &self,
+        orientation: Option<&Bound<'_, PyAny>>,
+        look_at: Option<&Bound<'_, PyAny>>,
+        weight: f64,
+    ) -> PyResult<Vec<Aims>> {
+        let (n, e) = (self.inner.len(), self.inner.effectors());
+        let orientation = orientation.filter(|v| !v.is_none());
+        let look_at = look_at.filter(|v| !v.is_none());
+        if orientation.is_none() && look_at.is_none() {
+            return Ok(Vec::new());
+        }
+        let mut aims = vec![Aims::default(); n];
+        if let Some(o) = orientation {
+            let (values, shape) = shaped(o, "orientation")?;
+            if !(shape == [n, e, 4] || (e == 1 && shape == [n, 4])) {
+                return Err(InvalidInputError::new_err(format!(
+                    "orientation must have shape ({n}, {e}, 4) (characters, effectors, xyzw), got {}",
+                    shape_text(&shape)
+                )));
+            }
+            for (a, q) in aims.iter_mut().zip(values.chunks_exact(4 * e)) {
+                a.orientations = q
+                    .chunks_exact(4)
+                    .map(|q| Some((DQuat::from_xyzw(q[0], q[1], q[2], q[3]), weight)))
+                    .collect();
+            }
+        }
+        if let Some(p) = look_at {
+            let (values, shape) = shaped(p, "look_at")?;
+            if !(shape == [n, 3] || shape == [3]) {
+                return Err(InvalidInputError::new_err(format!(
+                    "look_at must have shape ({n}, 3) or (3,), got {}",
+                    shape_text(&shape)
+                )));
+            }
+            let points = crate::convert::points(&values);
+            for (k, a) in aims.iter_mut().enumerate() {
+                a.look_at = Some(points[k.min(points.len() - 1)]);
+            }
+        }
+        Ok(aims)
     }
 
     /// Roots of shape (count, 7).

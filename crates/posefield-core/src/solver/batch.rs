@@ -32,7 +32,7 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use super::{
-    check_vector, checked_transform, RootInput, Scratch, Solution, Solver, SolverSettings,
+    check_vector, checked_transform, Aims, RootInput, Scratch, Solution, Solver, SolverSettings,
 };
 use crate::character::Character;
 use crate::database::PoseDatabase;
@@ -162,7 +162,20 @@ impl SolverBatch {
     /// `world_from_root` (else each root stays where it is, as [`Solver::step`] with `None`).
     /// Every input is checked before any character moves: an error changes nothing.
     pub fn step(&mut self, targets: &[DVec3], roots: Option<&[Transform]>) -> Result<()> {
+        self.step_aimed(targets, &[], roots)
+    }
+
+    /// [`SolverBatch::step`], each character meeting its own [`Aims`] too (effector
+    /// orientations, a point to look at): `aims` holds one per character, or none.
+    pub fn step_aimed(
+        &mut self,
+        targets: &[DVec3],
+        aims: &[Aims],
+        roots: Option<&[Transform]>,
+    ) -> Result<()> {
         self.check_inputs(targets, roots)?;
+        self.check_aims(aims)?;
+        let none = Aims::default();
         let e = self.effectors();
         let work = self
             .solvers
@@ -173,7 +186,8 @@ impl SolverBatch {
             .with_min_len(MIN_CHUNK);
         let step = |(k, ((solver, solution), targets)): StepItem<'_>| -> Result<()> {
             let root = roots.map_or(RootInput::Keep, |r| RootInput::Given(r[k]));
-            *solution = step_on_lent_scratch(solver, targets, root)
+            let aims = aims.get(k).unwrap_or(&none);
+            *solution = step_on_lent_scratch(solver, targets, aims, root)
                 .map_err(|err| Error::invalid(format!("character {k}: {err}")))?;
             Ok(())
         };
@@ -206,6 +220,25 @@ impl SolverBatch {
             Some((k, err)) => Err(Error::invalid(format!("character {k}: {err}"))),
             None => Ok(()),
         }
+    }
+
+    /// The checks [`Solver::step_aimed`] makes of the aims, for every character (a look-at
+    /// point at a character's head included).
+    fn check_aims(&mut self, aims: &[Aims]) -> Result<()> {
+        let (n, e) = (self.len(), self.effectors());
+        if !aims.is_empty() && aims.len() != n {
+            return Err(Error::invalid(format!(
+                "{} aims given for {n} characters: give one per character, or none",
+                aims.len()
+            )));
+        }
+        for (k, (solver, a)) in self.solvers.iter_mut().zip(aims).enumerate() {
+            let looks = |p| solver.look_at_error_deg(p).map(|_| ());
+            a.check(e)
+                .and_then(|()| a.look_at.map_or(Ok(()), looks))
+                .map_err(|err| Error::invalid(format!("character {k}: {err}")))?;
+        }
+        Ok(())
     }
 
     /// Every character (`None`) or one back to the neutral pose and the default root.
@@ -357,13 +390,14 @@ thread_local! {
 fn step_on_lent_scratch(
     solver: &mut Solver,
     targets: &[DVec3],
+    aims: &Aims,
     root: RootInput,
 ) -> Result<Solution> {
     let mut lent = SCRATCH.take();
     lent.frames
         .resize(solver.skeleton().len(), Transform::IDENTITY);
     std::mem::swap(&mut solver.scratch, &mut lent);
-    let solution = solver.step_many(targets, root);
+    let solution = solver.step_aimed(targets, aims, root);
     std::mem::swap(&mut solver.scratch, &mut lent);
     SCRATCH.set(lent);
     solution
