@@ -139,6 +139,40 @@ def live_run(package, arm, hand: str, empty, start) -> dict:
     }
 
 
+#: The aimed bake turns the hand's target by these (degrees, about x and z) over its frames.
+TURN_DEG = (20.0, 35.0)
+
+
+def aimed_bake(package, arm, hand: str, head: str, empty, database: str) -> dict:
+    """A second bake with the hand turning with its target (which now turns too) and the head
+    facing a look-at Empty a metre ahead of it (toward the hand's target): per frame, how far the
+    hand's rotation relative to its target strays from the start's, degrees."""
+    scene = bpy.context.scene
+    for frame in range(1, FRAMES + 1):
+        share = (frame - 1) / (FRAMES - 1)
+        empty.rotation_euler = (math.radians(TURN_DEG[0]) * share, 0.0, math.radians(TURN_DEG[1]) * share)
+        empty.keyframe_insert("rotation_euler", frame=frame)
+    scene.frame_set(1)
+    head_at = arm.matrix_world @ arm.pose.bones[head].head
+    ahead = empty.matrix_world.translation - head_at
+    ahead.z = 0.0
+    look = bpy.data.objects.new("look here", None)
+    look.location = head_at + ahead.normalized() + type(ahead)((0.0, 0.0, 0.1))
+    bpy.context.collection.objects.link(look)
+    arm.posefield.targets[0].turns = True
+    arm.posefield.look_at = look
+
+    def relative(frame: int):
+        scene.frame_set(frame)
+        hand_world = (arm.matrix_world @ arm.pose.bones[hand].matrix).to_quaternion()
+        return empty.matrix_world.to_3x3().normalized().to_quaternion().inverted() @ hand_world
+
+    start = relative(1)
+    result = bpy.ops.posefield.bake(database=database, targets=f"right_hand={empty.name}", method="apf")
+    strays = [math.degrees(start.rotation_difference(relative(f)).angle) for f in range(1, FRAMES + 1)]
+    return {"result": sorted(result), "hand_turn_error_deg": strays, "last": dict(package.bake.last)}
+
+
 def main(argv: list[str]) -> None:
     clip, database, out = argv[argv.index("--") + 1 :]
     package = addon()
@@ -194,6 +228,7 @@ def main(argv: list[str]) -> None:
         "hand_error_cm": hand_cm,
         "baked_rotations": baked,
         "live": live,
+        "aimed": aimed_bake(package, arm, hand, roles["head"], empty, database),
     }
     with _builtin_open(out, "w") as f:
         json.dump(report, f)

@@ -164,6 +164,24 @@ def test_live_mode_follows_at_interactive_rates(setup):
     assert errors.max() < HAND_TOLERANCE_CM
 
 
+def test_an_aimed_bake_turns_the_hand_with_its_target_and_faces_the_look_at(setup):
+    aimed = setup["report"]["aimed"]
+    strays = np.array(aimed["hand_turn_error_deg"])
+    gaze = np.array(aimed["last"]["look_at_error_deg"])
+    residual = np.array(aimed["last"]["residual_cm"])
+    print(
+        f"aimed bake: the hand's rotation relative to its turning target strays up to {strays.max():.3f}°; "
+        f"gaze error median {np.median(gaze):.3f}°, under 0.5° on {np.mean(gaze < 0.5):.0%} of frames, "
+        f"max {gaze.max():.2f}°; hand to target up to {residual.max():.4f} cm"
+    )
+    assert aimed["result"] == ["FINISHED"]
+    assert strays.max() < 1.0
+    # Where the reach at the circle's top bends the chest, the neck's learned limits hold the gaze
+    # a few degrees off for a while (3.5° at most in this run); elsewhere it is met.
+    assert np.median(gaze) < 0.1 and np.mean(gaze < 0.5) > 0.8 and gaze.max() < 6.0
+    assert residual.max() < HAND_TOLERANCE_CM
+
+
 @pytest.mark.parametrize(
     ("case", "words"),
     [

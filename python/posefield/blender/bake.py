@@ -24,26 +24,40 @@ def bake(pf: ModuleType, context, settings: dict[str, Any]) -> str:
     try:
         scene.frame_set(frames[0])  # the character starts from its pose at the range's start
         session = Session.start(pf, obj, settings, scene.render.fps_base / scene.render.fps)
-        quaternions, locations, residual_cm = follow(session, scene, frames)
+        quaternions, locations = follow(session, scene, frames)
     finally:
         scene.frame_set(current)
     action = write_action(obj, frames, continuous(quaternions), locations)
     scene.frame_set(current)  # again: the armature now shows the new action
     effectors = ", ".join(settings["targets"])
-    return f"baked {len(frames)} frames into '{action.name}': {effectors} within {residual_cm:.3f} cm (max)"
+    said = f"baked {len(frames)} frames into '{action.name}': {effectors} within {max(last['residual_cm']):.3f} cm"
+    if session.turning:
+        said += f", turned within {max(last['orientation_error_deg']):.2f}°"
+    if session.look_at is not None:
+        said += f", gaze within {max(last['look_at_error_deg']):.2f}°"
+    return said + " (max)"
 
 
-def follow(session: Session, scene, frames: list[int]) -> tuple[np.ndarray, np.ndarray, float]:
+#: The last bake's errors, frame by frame: the largest residual (cm), orientation and gaze
+#: errors (degrees).
+last: dict[str, list[float]] = {}
+
+
+def follow(session: Session, scene, frames: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """One step per frame toward the targets as animated: the pose bones' quaternions and
-    locations, (frames, bones, 4) and (frames, bones, 3), and the largest residual (cm)."""
-    quaternions, locations, residual_cm = [], [], 0.0
+    locations, (frames, bones, 4) and (frames, bones, 3); the largest errors go to `last`."""
+    quaternions, locations = [], []
+    last.update(residual_cm=[], orientation_error_deg=[], look_at_error_deg=[])
     for frame in frames:
         scene.frame_set(frame)
-        q, loc = session.rig.blender_pose(*session.step(session.target_positions()))
+        q, loc = session.rig.blender_pose(*session.step(session.inputs()))
         quaternions.append(q)
         locations.append(loc)
-        residual_cm = max(residual_cm, *session.solver.residuals_cm)
-    return np.array(quaternions), np.array(locations), residual_cm
+        report = session.solver.last_step
+        last["residual_cm"].append(max(session.solver.residuals_cm))
+        last["orientation_error_deg"].append(report.orientation_error_deg)
+        last["look_at_error_deg"].append(report.look_at_error_deg)
+    return np.array(quaternions), np.array(locations)
 
 
 def continuous(quaternions: np.ndarray) -> np.ndarray:

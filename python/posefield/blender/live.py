@@ -15,11 +15,12 @@ from collections import deque
 from typing import TYPE_CHECKING
 
 import bpy
+import numpy as np
 
 if TYPE_CHECKING:  # not imported at run time: the panel asks `running()` before numpy is known to import
     from .session import Session
 
-#: The running session (None when live mode is off), the targets it last stepped to, why it stopped.
+#: The running session (None when live mode is off), the inputs it last stepped to, why it stopped.
 state: dict = {"session": None, "last": None, "status": ""}
 timings: deque[float] = deque(maxlen=1000)
 
@@ -56,13 +57,13 @@ def on_update(scene, depsgraph) -> None:
         return
     began = time.perf_counter()
     try:
-        targets = session.target_positions()
-        if state["last"] is not None and (targets == state["last"]).all():
+        inputs = session.inputs()
+        if state["last"] is not None and np.array_equal(inputs, state["last"]):
             return
         obj = bpy.data.objects[session.armature]
-        session.rig.write_pose(obj, *session.step(targets))
+        session.rig.write_pose(obj, *session.step(inputs))
     except Exception as e:  # a handler has nobody to report to: stop, and say why in the panel
         stop(f"live mode stopped: {e}".splitlines()[0])
         return
-    state["last"] = targets
+    state["last"] = inputs
     timings.append(time.perf_counter() - began)

@@ -67,7 +67,9 @@ def targets_of(panel) -> dict[str, str]:
     return {t.effector: t.target.name for t in panel.targets if t.target} if panel else {}
 
 
-def armature_settings(context, database: str = "", targets: str = "", method: str = "") -> dict[str, Any]:
+def armature_settings(
+    context, database: str = "", targets: str = "", method: str = "", look_at: str = ""
+) -> dict[str, Any]:
     """What a session needs: the operator's own values where given, else the panel's."""
     from .session import parse_targets
 
@@ -77,6 +79,8 @@ def armature_settings(context, database: str = "", targets: str = "", method: st
         "method": method or (panel.method if panel else "apf"),
         "targets": parse_targets(targets) if targets.strip() else targets_of(panel),
         "roles": roles_of(panel),
+        "turning": [t.effector for t in panel.targets if t.turns] if panel else [],
+        "look_at": look_at or (panel.look_at.name if panel and panel.look_at else ""),
     }
 
 
@@ -185,12 +189,14 @@ class POSEFIELD_OT_bake(Reporting, bpy.types.Operator):
     database: StringProperty(name="Pose database", subtype="FILE_PATH", description="Default: the panel's")
     targets: StringProperty(name="Targets", description="EFFECTOR=OBJECT, comma-separated (default: the panel's)")
     method: StringProperty(name="Method", description="apf, dls or nearest (default: the panel's)")
+    look_at: StringProperty(name="Look at", description="The object the head faces (default: the panel's)")
 
     def work(self, context, pf: ModuleType) -> str:
         from .bake import bake
 
         live.stop()  # one solver per armature at a time
-        return bake(pf, context, armature_settings(context, self.database, self.targets, self.method))
+        settings = armature_settings(context, self.database, self.targets, self.method, self.look_at)
+        return bake(pf, context, settings)
 
 
 CLASSES = [POSEFIELD_OT_detect_roles, POSEFIELD_OT_create_targets, POSEFIELD_OT_live, POSEFIELD_OT_bake]

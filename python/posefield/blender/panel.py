@@ -61,7 +61,12 @@ class POSEFIELD_PT_panel(bpy.types.Panel):
         for item in settings.targets:
             row = box.split(factor=0.42, align=True)
             row.label(text=item.effector.replace("_", " "))
-            row.prop(item, "target", text="")
+            pick = row.row(align=True)
+            pick.prop(item, "target", text="")
+            pick.prop(item, "turns", text="", icon="ORIENTATION_GIMBAL", toggle=True)
+        row = box.split(factor=0.42, align=True)
+        row.label(text="look at")
+        row.prop(settings, "look_at", text="")
 
 
 CLASSES = [POSEFIELD_PT_panel]

@@ -53,6 +53,11 @@ class PosefieldTarget(bpy.types.PropertyGroup):
 
     effector: StringProperty(name="Effector")
     target: PointerProperty(type=bpy.types.Object, name="Target", poll=_is_empty, description="The Empty to reach for")
+    turns: BoolProperty(
+        name="Turn",
+        default=False,
+        description="The effector turns with its target, keeping the rotation relative to it it had at the start",
+    )
 
 
 class PosefieldSettings(bpy.types.PropertyGroup):
@@ -62,6 +67,9 @@ class PosefieldSettings(bpy.types.PropertyGroup):
     method: EnumProperty(name="Method", items=method_items, description="How the solver reaches")
     roles: CollectionProperty(type=PosefieldRole)
     targets: CollectionProperty(type=PosefieldTarget)
+    look_at: PointerProperty(
+        type=bpy.types.Object, name="Look at", description="The object the head faces (none: the head does not aim)"
+    )
     show_roles: BoolProperty(name="Roles", default=False, description="Show the bones mapped to roles")
 
 

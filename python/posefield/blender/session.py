@@ -1,6 +1,8 @@
 """A posefield solver driving one armature: the armature as the character (the pose database
 retargeted onto it once), its pose when the session starts as the starting pose, and one target
-object per effector.
+object per effector. An effector may turn with its target (keeping the rotation relative to it
+that it had when the session started, as a Child Of constraint with its inverse set), and the head
+may face a look-at object.
 
 The character root (the hips) stays where it is when the session starts: the arm reaches, the body
 does not walk. Joints the database does not move (fingers, face) keep their pose of that moment.
@@ -11,12 +13,13 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import bpy
+import mathutils
 import numpy as np
 
 from .rig import Rig, RigProblem
@@ -96,6 +99,11 @@ def character_motion(pf: ModuleType, rig: Rig, roles: dict[str, str]):
     return motion
 
 
+def world_rotation(obj) -> mathutils.Quaternion:
+    """`obj`'s world rotation (its scale left out)."""
+    return obj.matrix_world.to_3x3().normalized().to_quaternion()
+
+
 @dataclass
 class Session:
     """One armature, its solver and its targets."""
@@ -105,13 +113,23 @@ class Session:
     solver: Any
     root: list[float]  # the character root's world transform: x, y, z, qx, qy, qz, qw
     targets: list[str]
+    #: The effectors (indices) that turn with their target, and for each its rotation relative to
+    #: the target at the start.
+    turning: list[int] = field(default_factory=list)
+    offsets: list[mathutils.Quaternion] = field(default_factory=list)
+    look_at: str | None = None  # the object the head faces, if any
 
     @classmethod
     def start(cls, pf: ModuleType, obj, settings: dict[str, Any], frame_time: float) -> Session:
-        """`settings`: database (path), method, targets ({effector: object name}), roles ({role: bones})."""
+        """`settings`: database (path), method, targets ({effector: object name}), roles ({role:
+        bones}); optionally turning (the effectors that turn with their targets) and look_at (an
+        object name)."""
         rig = Rig.of(obj)
         db = load_database(pf, settings["database"])
         targets = target_objects(settings["targets"])
+        look_at = settings.get("look_at") or None
+        if look_at is not None:
+            target_objects({"look-at": look_at})
         rest = character_motion(pf, rig, settings.get("roles", {}))
         rotations, translations = rig.read_pose(obj)
         character = pf.Motion(rest.skeleton, rotations[None], translations[None], frame_time)
@@ -122,15 +140,37 @@ class Session:
         solver.reset(start)
         r = rest.skeleton.root
         root = [*start.positions("world")[r], *start.orientations("world")[r]]
-        return cls(obj.name, rig, solver, root, [t.name for t in targets])
+        effectors = list(settings["targets"])
+        turning = [effectors.index(e) for e in settings.get("turning", []) if e in effectors]
+        # The start pose's own effector rotations, where it stands (the solver's root is not
+        # placed until its first step).
+        world = start.orientations("world")[[rest.skeleton.joint(name) for name in solver.effectors]]
+        hands = [mathutils.Quaternion((q[3], q[0], q[1], q[2])) for q in world]
+        offsets = [world_rotation(targets[k]).inverted() @ hands[k] for k in turning]
+        return cls(obj.name, rig, solver, root, [t.name for t in targets], turning, offsets, look_at)
 
-    def target_positions(self) -> np.ndarray:
-        """(effectors, 3): every target object's world position now."""
-        return np.array([bpy.data.objects[name].matrix_world.translation for name in self.targets])
+    def inputs(self) -> np.ndarray:
+        """Everything a step reads from the scene, flat: each target's position, then the world
+        rotation (w, x, y, z) of each target an effector turns with, then the look-at point."""
+        objects = bpy.data.objects
+        values = [objects[name].matrix_world.translation for name in self.targets]
+        values += [world_rotation(objects[self.targets[k]]) for k in self.turning]
+        if self.look_at is not None:
+            values.append(objects[self.look_at].matrix_world.translation)
+        return np.concatenate([np.array(v, dtype=float) for v in values])
 
-    def step(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """One solver step toward `targets`: the pose's local rotations and translations."""
-        pose = self.solver.step(targets, root=self.root)
+    def step(self, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One solver step toward what `inputs` (as `inputs()` reads them) hold: the pose's local
+        rotations and translations."""
+        e = len(self.targets)
+        targets = inputs[: 3 * e].reshape(e, 3)
+        goals: list[list[float] | None] = [None] * e
+        for i, (k, offset) in enumerate(zip(self.turning, self.offsets, strict=True)):
+            goal = mathutils.Quaternion(inputs[3 * e + 4 * i : 3 * e + 4 * i + 4]) @ offset
+            goals[k] = [goal.x, goal.y, goal.z, goal.w]
+        orientation = None if not self.turning else goals[0] if e == 1 else goals
+        look_at = inputs[-3:] if self.look_at is not None else None
+        pose = self.solver.step(targets, root=self.root, orientation=orientation, look_at=look_at)
         return pose.rotations, pose.translations
 
     def effector_joints(self) -> list[int]:
