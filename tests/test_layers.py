@@ -114,3 +114,44 @@ def test_the_blender_addon_stays_apart_from_the_package():
     for path in (REPO / "python" / "posefield").rglob("*.py"):
         if ADDON not in path.parents:
             assert not re.search(r"^\s*(from|import) posefield\.blender\b", path.read_text(), re.M), path.name
+
+
+#: The longest function each part of the code may hold, lines (issue 16): a step reads as its stages.
+LONGEST = {"rust": 80, "python": 60}
+RUST_FN = re.compile(r"^(\s*)(pub(\([^)]*\))?\s+)?(const\s+)?(unsafe\s+)?fn\s+(\w+)")
+
+
+def rust_function_lengths(path) -> list[tuple[str, int]]:
+    """(name, lines) of every function in a Rust file: from its `fn` line to the brace that closes
+    it at the same indentation (rustfmt's layout)."""
+    lines = path.read_text().splitlines()
+    out = []
+    for i, line in enumerate(lines):
+        m = RUST_FN.match(line)
+        if not m or line.rstrip().endswith(";"):
+            continue
+        close = m.group(1) + "}"
+        end = next((j for j in range(i + 1, len(lines)) if lines[j].startswith(close)), i)
+        out.append((m.group(6), end - i + 1))
+    return out
+
+
+def test_no_function_is_longer_than_its_part_allows():
+    import ast
+
+    long = [
+        f"{p.relative_to(REPO)}: {name} ({n} lines)"
+        for p in sorted(SRC.rglob("*.rs"))
+        for name, n in rust_function_lengths(p)
+        if n > LONGEST["rust"]
+    ]
+    for p in sorted((REPO / "python" / "posefield").rglob("*.py")):
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > LONGEST["python"]:
+                    long.append(f"{p.relative_to(REPO)}: {node.name} ({n} lines)")
+    assert not long, long
+    # The measure itself sees a Rust function whole, not its first line only.
+    lengths = dict(rust_function_lengths(SRC / "settings.rs"))
+    assert lengths["merged_onto"] > 10
