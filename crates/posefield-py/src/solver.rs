@@ -292,7 +292,9 @@ impl PySolver {
         to_dict(py, self.inner.settings())
     }
 
-    /// Back to the neutral pose (or `pose`) and the default root.
+    /// Back to the neutral pose (or `pose`'s joint rotations) and the default root: `pose`'s own
+    /// root placement is not taken (a step's `root` places the character), so until that step
+    /// `effector_positions` and `effector_rotations` are those of the body at the default root.
     #[pyo3(signature = (pose = None))]
     fn reset(&mut self, pose: Option<&PyPose>) -> PyResult<()> {
         self.last = None;
