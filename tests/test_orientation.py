@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import needs_library, training_clips, validation_clips
+from conftest import CMU, needs_library, training_clips, validation_clips
 from posefield import InvalidInputError
 from posefield.build import build_database
 from posefield.evaluate import evaluate
@@ -154,3 +154,21 @@ def test_the_protocol_with_orientations_and_a_look_at_meets_both(db_path):
     assert apf["look_at_error_deg"]["p95"] <= 2.0, apf["look_at_error_deg"]
     assert apf["limit_violations_per_1000"] == 0 and dls["limit_violations_per_1000"] == 0
     assert apf["mpjpe_upper_cm"] < dls["mpjpe_upper_cm"]
+
+
+@needs_library
+@pytest.mark.skipif(not CMU.exists(), reason="../shared/motion/cmu-cc not found")
+def test_on_a_rig_the_library_never_showed_the_limits_stay_off_and_the_aims_are_met(db_path):
+    """Regression: a Bandai-Namco database on a CMU character held it in Bandai's limits, whose
+    canonical twists differ from CMU's (every CMU frame lay outside them): gaze p95 17 degrees,
+    orientation p95 2 degrees, 17.5 excess pops per 1,000 frames on 8 clips."""
+    clip = sorted(CMU.glob("005_*.bvh"))[0]
+    db = posefield.PoseDatabase.load(db_path)
+    assert posefield.Solver(db).limits_on
+    assert not posefield.Solver(db, character=posefield.load_motion(clip)).limits_on
+    assert not posefield.Solver(db, limits=False).limits_on
+    report = evaluate(db_path, [clip], methods=["apf"], orientation=True, look_at=True)
+    apf = report["methods"]["apf"]
+    assert not apf["limits_on"]
+    assert apf["look_at_error_deg"]["p95"] < 1.0 and apf["orientation_error_deg"]["p95"] < 1.0
+    assert apf["effector_error_cm"]["p95"] < 0.05

@@ -246,6 +246,7 @@ def _method_figures(tracks: list[dict[str, np.ndarray]], mask: np.ndarray) -> di
         "effector_error_out_of_reach_cm": stats(errors[~mask]),
         "accel_deg": accel_stats(tracks),
         "limit_violations_per_1000": violations_per_1000(tracks),
+        "limits_on": all(bool(t["limits_on"]) for t in tracks),
         "rot_speed_p99_deg": float(np.percentile(speed, 99)),
         "pops_per_1000": float(1000 * pops.mean()),
         "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},

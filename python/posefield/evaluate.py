@@ -105,6 +105,7 @@ def summarize(tracks: list[dict[str, np.ndarray]], effectors: Sequence[str] = ()
         "pops_excess_per_1000": float(1000 * (pops & ~reference_pops).sum() / moving),
         "accel_deg": accel_stats(tracks),
         "limit_violations_per_1000": violations_per_1000(tracks),
+        "limits_on": all(bool(t["limits_on"]) for t in tracks),
         "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
     }
     for key in ASKED:

@@ -60,6 +60,8 @@ def _method_rows(report: dict[str, Any]) -> list[str]:
 def _aims_text(m: dict[str, Any]) -> str:
     """The limits' figure, and the orientation and gaze errors of a run that asked for them."""
     parts = [f"outside the joint limits {m['limit_violations_per_1000']:.2f} per 1,000 frames"]
+    if not m.get("limits_on", True):
+        parts[0] += " (limits off: the library holds no clip of this rig)"
     for key, what in (("orientation_error_deg", "orientation error"), ("look_at_error_deg", "gaze error")):
         if key in m:
             v = m[key]

@@ -51,16 +51,18 @@ pub fn track_clip<'py>(
                 _ => character.with_base_pose(&m.pose(0))?,
             };
             let mut solver = Solver::with_character(db, Arc::new(character), s)?;
-            eval::track_clip(&mut solver, m, label, asks).map(|t| (t, solver.skeleton().len()))
+            let track = eval::track_clip(&mut solver, m, label, asks)?;
+            Ok::<_, posefield_core::Error>((track, solver.skeleton().len(), solver.limits_on()))
         })
         .map_err(|e| prefixed(label, e))?;
-    let (mut track, joints) = track;
+    let (mut track, joints, limits_on) = track;
     let d = track_dict(
         py,
         std::mem::take(&mut track.solved),
         joints,
         keep_rotations,
     )?;
+    d.set_item("limits_on", limits_on)?;
     clip_items(&d, track)?;
     Ok(d)
 }
@@ -258,6 +260,7 @@ pub fn track_path<'py>(
         })
         .py_err()?;
     let d = track_dict(py, track, solver.skeleton().len(), keep_rotations)?;
+    d.set_item("limits_on", solver.limits_on())?;
     if let Some(n) = naturalness {
         d.set_item("naturalness_cm", PyArray1::from_vec(py, n))?;
     }

@@ -414,6 +414,13 @@ impl PySolver {
             .collect()
     }
 
+    /// Whether the body is kept within the learned limits: the `limits` setting, on a character
+    /// of a rig the database's library holds (on another rig they stay off).
+    #[getter]
+    fn limits_on(&self) -> bool {
+        self.inner.limits_on()
+    }
+
     /// Every effector's distance to its target after the last step, cm.
     #[getter]
     fn residuals_cm(&self) -> Vec<f64> {

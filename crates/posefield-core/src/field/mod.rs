@@ -64,6 +64,12 @@ pub struct FieldData {
     pub index: EffectorIndex,
     /// The joint limits the library shows, on this character.
     pub limits: BodyLimits,
+    /// Whether the library holds clips of this character's rig. Limits are learned in canonical
+    /// orientations, whose twist (and spine) conventions follow each rig's rest pose, so they
+    /// hold a rig the library showed; on another rig they would hold its real poses out (a CMU
+    /// character under Bandai-Namco's limits: every frame outside them), and a solver leaves
+    /// them off there.
+    pub limits_learned: bool,
 }
 
 impl FieldData {
@@ -138,6 +144,10 @@ impl FieldData {
             tilt_reference,
             root_heights,
             limits: BodyLimits::new(character, &db.arrays().seen, limit_margin),
+            limits_learned: {
+                let rig = character.skeleton().rig_id();
+                db.header().rigs.iter().any(|r| r.rig == rig)
+            },
         }
     }
 

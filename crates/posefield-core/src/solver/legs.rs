@@ -236,7 +236,7 @@ impl Solver {
         shin_world: DQuat,
         bone: DVec3,
     ) -> DQuat {
-        let Some(axis) = bone.try_normalize().filter(|_| self.settings.limits) else {
+        let Some(axis) = bone.try_normalize().filter(|_| self.limits_on()) else {
             return thigh_world;
         };
         let root = self.root_in_anchor.rotation.conjugate();

@@ -7,10 +7,16 @@ use super::ik::IkReport;
 use super::Solver;
 
 impl Solver {
+    /// Whether this solver keeps the body within the learned limits: the `limits` setting, on a
+    /// character of a rig the library showed ([`FieldData::limits_learned`](crate::field::FieldData)).
+    pub fn limits_on(&self) -> bool {
+        self.settings.limits && self.field.limits_learned
+    }
+
     /// Moves every body joint into its learned limits (when the limits are on); true when one
     /// moved.
     pub(super) fn enforce_limits(&mut self) -> bool {
-        if !self.settings.limits {
+        if !self.limits_on() {
             return false;
         }
         let skeleton = self.character.body().skeleton();
@@ -32,7 +38,7 @@ impl Solver {
     /// Moves `joints` (and no other) into their learned limits, when the limits are on; true
     /// when one moved. For a stage that turns only those (the look-at's neck and head).
     pub(super) fn enforce_limits_of(&mut self, joints: &[usize]) -> bool {
-        if !self.settings.limits {
+        if !self.limits_on() {
             return false;
         }
         let skeleton = self.character.body().skeleton();
