@@ -60,6 +60,7 @@ def test_summary_definitions_on_hand_made_tracks():
         "reference_accel_deg": np.array([0.0, 0.0, 4.0]),
         "step_us": np.array([1.0, 2.0, 3.0]),
         "limit_excess_deg": np.array([0.0, 0.01, 3.0]),
+        "limits_on": True,
     }
     other = {**track, "pops": np.array([False, False, True]), "reference_pops": np.array([False, False, False])}
     s = summarize([track, other])
@@ -69,6 +70,7 @@ def test_summary_definitions_on_hand_made_tracks():
     assert s["pops_excess_per_1000"] == 250.0  # the first pop is the truth's own
     assert s["step_us"]["median"] == 2.0
     assert s["limit_violations_per_1000"] == pytest.approx(1000 / 3)  # 0.01° is rounding, 3° is not
+    assert s["limits_on"] and not summarize([track, {**other, "limits_on": False}])["limits_on"]
 
 
 @needs_library
