@@ -67,6 +67,33 @@ def test_follow_other_effector_and_reset(db):
 
 
 @needs_library
+@pytest.mark.parametrize("full_body", [False, True])
+def test_reset_at_a_pose_and_its_root_puts_the_body_where_the_pose_is(db, full_body):
+    """Regression: reset(pose) alone leaves the default root, so the effectors it reports lie
+    where the pose's body would at that root (the Blender add-on's hand was 5.4 degrees off)."""
+    clip = posefield.load_motion(training_clips()[3]).slice(0, 1)
+    pose = clip.pose(0)
+    r = clip.skeleton.root
+    root = [*pose.positions("world")[r], *pose.orientations("world")[r]]
+    solver = posefield.Solver(db, character=clip, effectors=["right_hand", "left_hand"], full_body=full_body)
+    hands = [clip.skeleton.joint(name) for name in solver.effectors]
+    solver.reset(pose, root=root)
+    np.testing.assert_allclose(solver.effector_positions, pose.positions("world")[hands], atol=1e-3)
+    same = np.abs(np.sum(solver.effector_rotations * pose.orientations("world")[hands], axis=1))
+    np.testing.assert_allclose(same, 1.0, atol=1e-9)
+    np.testing.assert_allclose(solver.root, root, atol=1e-9)
+    # A step that keeps the root keeps this one (full body: its point on the floor; the height and
+    # tilt above it are solved). The clip is Y-up.
+    solver.step(pose.positions("world")[hands])
+    moved = np.array(solver.root[:3]) - root[:3]
+    assert np.hypot(moved[0], moved[2]) < (0.5 if full_body else 1e-9), moved
+    before = solver.pose.rotations.copy()
+    with pytest.raises(posefield.InvalidInputError, match="root"):
+        solver.reset(None, root=[0, 0, 0, 0, 0, 0, 0])
+    np.testing.assert_array_equal(solver.pose.rotations, before)
+
+
+@needs_library
 def test_bad_input_is_rejected_clearly(db):
     solver = posefield.Solver(db)
     for bad in ([np.nan, 0, 0], [np.inf, 0, 0], [1e9, 0, 0], [1, 2]):

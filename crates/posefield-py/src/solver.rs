@@ -292,13 +292,16 @@ impl PySolver {
         to_dict(py, self.inner.settings())
     }
 
-    /// Back to the neutral pose (or `pose`'s joint rotations) and the default root: `pose`'s own
-    /// root placement is not taken (a step's `root` places the character), so until that step
-    /// `effector_positions` and `effector_rotations` are those of the body at the default root.
-    #[pyo3(signature = (pose = None))]
-    fn reset(&mut self, pose: Option<&PyPose>) -> PyResult<()> {
+    /// Back to the neutral pose (or `pose`'s joint rotations) at `root`, the root's world
+    /// transform as for `step` (default: the default root; `pose`'s own root placement is not
+    /// taken): a step that keeps the root keeps this one, and `effector_positions` and
+    /// `effector_rotations` are those of the body there. In full-body mode the root's point on
+    /// the floor and heading become its ground.
+    #[pyo3(signature = (pose = None, root = None))]
+    fn reset(&mut self, pose: Option<&PyPose>, root: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let root = root_from(root)?;
         self.last = None;
-        self.inner.reset(pose.map(|p| &p.inner)).py_err()
+        self.inner.reset_at(pose.map(|p| &p.inner), root).py_err()
     }
 
     /// One time step toward `target` (world, rig units): 3 numbers for one effector, or an

@@ -239,6 +239,29 @@ impl Solver {
             })
     }
 
+    /// Back to the neutral pose (or `pose`, a pose of the character's rig) at `root`
+    /// (`world_from_root`; `None`: the default root): as if the last step had left it there, so
+    /// that a step keeping the root keeps this one. In full-body mode the root's point on the
+    /// floor and heading become the ground frame, its height and tilt the root above it.
+    pub fn reset_at(&mut self, pose: Option<&Pose>, root: Option<Transform>) -> Result<()> {
+        let root = root.map(|r| checked_transform(r, "root")).transpose()?;
+        self.reset(pose)?;
+        let Some(root) = root else {
+            return Ok(());
+        };
+        if !self.settings.full_body {
+            self.anchor = root;
+            return Ok(());
+        }
+        let up = self.skeleton().up().vector();
+        let floor = self.settings.floor_cm / self.skeleton().cm_per_unit();
+        let p = root.translation;
+        let heading = self.character.heading(root.rotation);
+        self.anchor = Transform::new(heading, p - up * (p.dot(up) - floor));
+        self.root_in_anchor = self.anchor.inverse().mul(&root);
+        Ok(())
+    }
+
     /// Back to the neutral pose (or `pose`, a pose of the character's rig) and the default root.
     pub fn reset(&mut self, pose: Option<&Pose>) -> Result<()> {
         let joints = self.character.skeleton().len();
