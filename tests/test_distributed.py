@@ -99,6 +99,10 @@ def test_workers_dying_more_than_allowed_fail_with_one_line(subset, tmp_path):
         client.register_plugin(KillOnMap(after=0, marker=None), name="kill-always")
         with pytest.raises(DistributedBuildError) as e:
             build_database(subset, out, scheduler=cluster.scheduler_address, engine="dask", progress=False)
+        # Let the nannies finish restarting their workers before the cluster closes: closing one
+        # mid-restart fails in dask's teardown ("can only join a started process"), a flaky error.
+        client.unregister_worker_plugin("kill-always")
+        client.wait_for_workers(2, timeout=60)
     message = str(e.value)
     assert "\n" not in message and "workers died running the map of" in message and "allowed-failures = 0" in message
     assert isinstance(e.value, posefield.PosefieldError)
