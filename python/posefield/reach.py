@@ -153,7 +153,7 @@ def gaze_error_deg(solver: Solver, motion: Motion, point: np.ndarray) -> np.ndar
     joint, axis = solver.gaze
     j = solver.character.joint(joint)
     at = motion.world_positions()[:, j]
-    forward = np.array([rotation_matrix(q) @ axis for q in motion.world_rotations()[:, j]])
+    forward = rotation_matrix(motion.world_rotations()[:, j]) @ np.asarray(axis, dtype=float)
     to = point - at
     cos = np.sum(forward * to, axis=1) / np.linalg.norm(to, axis=1)
     return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))

@@ -24,8 +24,7 @@ fn circle(solver: &mut Solver, frames: usize) -> Vec<(Vec<DVec3>, Transform)> {
     let up = solver.skeleton().up().vector();
     let start = solver.effector_positions();
     let root = solver.root();
-    let on_floor = root.translation - up * root.translation.dot(up);
-    let ground = Transform::new(solver.character().heading(root.rotation), on_floor);
+    let ground = solver.ground_under(root);
     (0..frames)
         .map(|f| {
             let t = std::f64::consts::TAU * f as f64 / frames as f64;

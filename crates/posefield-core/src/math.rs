@@ -166,6 +166,28 @@ pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
     2.0 * d.xyz().length().atan2(d.w.abs())
 }
 
+/// `to`, or where the way from `from` to it turns `limit` (radians) when it turns more: a turn
+/// held to its budget.
+pub fn turn_at_most(from: DQuat, to: DQuat, limit: f64) -> DQuat {
+    let turned = angle_between(from, to);
+    if turned > limit {
+        from.slerp(to, limit / turned).normalize()
+    } else {
+        to
+    }
+}
+
+/// `v` shortened to `limit` when longer. (glam's `clamp_length_max` rounds differently: this
+/// keeps every figure bit for bit.)
+pub fn clamp_length(v: DVec3, limit: f64) -> DVec3 {
+    let length = v.length();
+    if length > limit {
+        v * (limit / length)
+    } else {
+        v
+    }
+}
+
 /// `q` or `-q`, whichever is on the same hemisphere as `reference` (same rotation, continuous
 /// components).
 pub fn same_hemisphere(q: DQuat, reference: DQuat) -> DQuat {

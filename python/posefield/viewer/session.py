@@ -196,13 +196,19 @@ class Session:
     def set_target(self, value: Any, unit: str = "rig") -> np.ndarray:
         """Moves the target (the path centre in path mode); `unit` is rig, cm or m. Returns the
         accepted point in rig units (clamped to the box around the character)."""
-        scale = {"rig": 1.0, "cm": 1.0 / self.cm_per_unit, "m": 100.0 / self.cm_per_unit}[unit]
-        finite = np.clip(as_vector3(value), -1e12, 1e12)  # so that scaling cannot overflow
-        point, _ = as_position(finite * scale, *self.box)
+        point = self._world_point(value, unit)
         with self._lock:
             self._centre = point
             if self._path == "off":
                 self._target = point.copy()
+        return point
+
+    def _world_point(self, value: Any, unit: str) -> np.ndarray:
+        """A world point given in `unit` (rig, cm or m) in rig units, clamped to the box around
+        the character."""
+        scale = {"rig": 1.0, "cm": 1.0 / self.cm_per_unit, "m": 100.0 / self.cm_per_unit}[unit]
+        finite = np.clip(as_vector3(value), -1e12, 1e12)  # so that scaling cannot overflow
+        point, _ = as_position(finite * scale, *self.box)
         return point
 
     def set_target_axis(self, axis: int, value_cm: Any) -> np.ndarray:
@@ -227,10 +233,7 @@ class Session:
     def set_look_at(self, value: Any, unit: str = "rig") -> np.ndarray | None:
         """The point the head faces (world; `unit` rig, cm or m), clamped to the box around the
         character; None: no look-at. Returns the accepted point in rig units."""
-        point = None
-        if value is not None:
-            scale = {"rig": 1.0, "cm": 1.0 / self.cm_per_unit, "m": 100.0 / self.cm_per_unit}[unit]
-            point, _ = as_position(np.clip(as_vector3(value), -1e12, 1e12) * scale, *self.box)
+        point = None if value is None else self._world_point(value, unit)
         with self._lock:
             self._look_at = point
         return point

@@ -113,13 +113,13 @@ pub fn track_clip(
     label: &str,
     asks: Asks,
 ) -> Result<ClipTrack> {
-    let character = solver.character().clone();
-    if !motion.skeleton().same_rig(character.skeleton()) {
+    let own = solver.character().skeleton();
+    if !motion.skeleton().same_rig(own) {
         return Err(Error::Mismatch(format!(
             "{label}: another rig (rig {}) than the solver's character (rig {}); make the clip's \
              own rig the character",
             motion.skeleton().rig_id(),
-            character.skeleton().rig_id()
+            own.rig_id()
         )));
     }
     let skeleton = motion.skeleton();
@@ -128,7 +128,6 @@ pub fn track_clip(
     // A free root is placed where the clip starts (as a user places a character), then solved.
     let free_root = full_body && solver.settings().free_root;
     let (root, joints) = (skeleton.roles().root, skeleton.len());
-    let up = skeleton.up().vector();
     let floor = solver.settings().floor_cm / skeleton.cm_per_unit();
     let world = motion.transforms(Space::World);
     solver.reset(None)?;
@@ -152,12 +151,7 @@ pub fn track_clip(
         let input = if free_root && f > 0 {
             RootInput::Keep
         } else if full_body {
-            let p = frame[root].translation;
-            let on_floor = p - up * (p.dot(up) - floor);
-            RootInput::Ground(Transform::new(
-                character.heading(frame[root].rotation),
-                on_floor,
-            ))
+            RootInput::Ground(solver.ground_under(frame[root]))
         } else {
             RootInput::Given(frame[root])
         };

@@ -83,12 +83,7 @@ fn root_input(solver: &Solver, root: Transform, f: usize) -> RootInput {
     if settings.free_root && f > 0 {
         return RootInput::Keep;
     }
-    let skeleton = solver.skeleton();
-    let up = skeleton.up().vector();
-    let floor = settings.floor_cm / skeleton.cm_per_unit();
-    let p = root.translation;
-    let heading = solver.character().heading(root.rotation);
-    RootInput::Ground(Transform::new(heading, p - up * (p.dot(up) - floor)))
+    RootInput::Ground(solver.ground_under(root))
 }
 
 /// Appends each free foot's slide along the floor since `before` where it was planted at both

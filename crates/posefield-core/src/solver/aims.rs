@@ -5,7 +5,7 @@ use glam::{DQuat, DVec3};
 
 use super::ik::tasks::TaskJoints;
 use super::ik::OrientationGoal;
-use super::{check_vector, Solver};
+use super::{check_vector, Method, Solver};
 use crate::error::{Error, Result};
 
 /// How far from 1 a given orientation quaternion's length may be.
@@ -86,8 +86,13 @@ impl Solver {
         self.scratch.turning.clear();
         self.scratch.turning.extend(turning.map(|(_, &e)| e));
         if !self.scratch.turning.is_empty() && self.single.is_none() {
+            // The stacked solve's joints (the method's own) with the turning effectors added.
+            let base = match self.settings.method {
+                Method::Dls => &self.dls_joints,
+                _ => &self.apf_joints.task,
+            };
             let mut joints = std::mem::take(&mut self.scratch.turning_joints);
-            self.with_turning_effectors(&self.apf_joints.task, &mut joints);
+            self.with_turning_effectors(base, &mut joints);
             self.scratch.turning_joints = joints;
         }
     }

@@ -35,8 +35,7 @@ enum RootMode {
 }
 
 impl Solver {
-    pub(super) fn step_apf(&mut self, solve_root: bool) -> Solution {
-        let budget = SpeedBudget::new(&self.settings, self.fresh);
+    pub(super) fn step_apf(&mut self, budget: &SpeedBudget, solve_root: bool) -> Solution {
         // `scratch.previous` holds the rotations at the step's start (see `step_aimed`).
         self.scratch.previous_root = self.root_in_anchor;
         let targets = self.root_space_targets();
@@ -46,9 +45,9 @@ impl Solver {
         if self.free_anchor {
             self.follow_anchor();
         }
-        self.attract(&budget, solve_root);
+        self.attract(budget, solve_root);
         if let Some(point) = self.scratch.look {
-            self.look_with_chest(point, &budget);
+            self.look_with_chest(point, budget);
         }
         let reach = match self.single {
             Some(_) => Reach::Single,
@@ -61,10 +60,10 @@ impl Solver {
                 })
             }
         };
-        let mut report = self.reach(&budget, reach);
+        let mut report = self.reach(budget, reach);
         // The reach ended within the joint limits (see `solve_limited`).
         if solve_root && !self.feet.is_empty() {
-            report = self.carry_body(&budget, report);
+            report = self.carry_body(budget, report);
         }
         Solution {
             iterations: report.iterations,
@@ -228,41 +227,42 @@ impl Solver {
     /// The travel left to each IK joint this step into `scratch.travel`: under the soft limits
     /// (the spine slower when it only helps), or the hard one.
     fn fill_travel(&mut self, budget: &SpeedBudget, reach: Reach, hard: bool) {
-        let (joints, spine): (&[usize], Vec<bool>) = match (reach, &self.single) {
+        // The single chain's spine joints come first; the stacked solve marks its own. The spine
+        // only helps the arms, unless it carries the head.
+        let (joints, single_spine) = match (reach, &self.single) {
             (Reach::Single, Some(single)) => {
                 let spine = single.reach.joints.len() - single.arm.joints.len();
-                (
-                    &single.reach.joints,
-                    (0..single.reach.joints.len()).map(|k| k < spine).collect(),
-                )
+                (single.reach.joints.as_slice(), Some(spine))
             }
-            _ => {
-                // The spine only helps the arms, unless it carries the head.
-                let helps = !self.head_is_effector();
-                let spine = self.apf_joints.spine.iter().map(|&s| s && helps).collect();
-                (&self.apf_joints.task.joints, spine)
-            }
+            _ => (self.apf_joints.task.joints.as_slice(), None),
+        };
+        let helps = !self.head_is_effector();
+        let marked = &self.apf_joints.spine;
+        let helping = |k: usize| match single_spine {
+            Some(spine) => k < spine,
+            None => marked[k] && helps,
         };
         let limit = |k: usize| {
             if hard {
                 budget.hard
             } else {
-                budget.soft_limit(spine[k])
+                budget.soft_limit(helping(k))
             }
         };
+        let mut travel = std::mem::take(&mut self.scratch.travel);
         SpeedBudget::travel_left(
             joints,
             limit,
             &self.scratch.previous,
             &self.rotations,
-            &mut self.scratch.travel,
+            &mut travel,
         );
         // An effector given an orientation turns its own joint too, under the hard limit.
         let previous = &self.scratch.previous;
         let left =
             |e: usize| (budget.hard - angle_between(previous[e], self.rotations[e])).max(0.0);
-        let wrists: Vec<f64> = self.turning_outside(joints).map(left).collect();
-        self.scratch.travel.extend(wrists);
+        travel.extend(self.turning_outside(joints).map(left));
+        self.scratch.travel = travel;
     }
 
     pub(super) fn head_is_effector(&self) -> bool {
@@ -371,11 +371,7 @@ impl Solver {
             self.root_in_anchor.translation = from.translation + moved * (most / moved.length());
         }
         let turn = (self.settings.max_joint_speed_deg_s * dt).to_radians();
-        let turned = crate::math::angle_between(from.rotation, to.rotation);
-        if turned > turn {
-            self.root_in_anchor.rotation =
-                from.rotation.slerp(to.rotation, turn / turned).normalize();
-        }
+        self.root_in_anchor.rotation = crate::math::turn_at_most(from.rotation, to.rotation, turn);
     }
 
     /// The step's stacked tasks and targets into `scratch.stack`, once per step: the effectors'

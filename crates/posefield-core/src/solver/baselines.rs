@@ -3,7 +3,7 @@
 //! the rest of the body at the neutral pose).
 
 use super::ik::chain::ChainGoal;
-use super::ik::tasks::{RootFreedom, TaskJoints};
+use super::ik::tasks::RootFreedom;
 use super::ik::IkParams;
 use super::{Solution, Solver};
 
@@ -51,14 +51,12 @@ impl Solver {
         let tasks = self.effector_tasks();
         let targets = self.scratch.local_targets.clone();
         let params = self.ik_params();
-        // The chains' joints, with the effectors that turn for their orientations.
+        // The chains' joints, with the effectors that turn for their orientations (set once a
+        // step, see `settle_goals`).
         let turning = !self.scratch.turning.is_empty();
-        let joints = if turning {
-            let mut joints = TaskJoints::default();
-            self.with_turning_effectors(&self.dls_joints, &mut joints);
-            joints
-        } else {
-            std::mem::take(&mut self.dls_joints)
+        let joints = match turning {
+            true => std::mem::take(&mut self.scratch.turning_joints),
+            false => std::mem::take(&mut self.dls_joints),
         };
         let unlimited = vec![f64::INFINITY; joints.joints.len()];
         let freedom = RootFreedom::default();
@@ -69,8 +67,9 @@ impl Solver {
             };
             s.solve_tasks(&tasks, &targets, &joints, &unlimited, freedom, &params)
         });
-        if !turning {
-            self.dls_joints = joints;
+        match turning {
+            true => self.scratch.turning_joints = joints,
+            false => self.dls_joints = joints,
         }
         Solution {
             iterations: report.iterations,

@@ -190,10 +190,7 @@ impl Solver {
         let mut moved = (now - before) * gate;
         moved -= up * moved.dot(up);
         let most = WALK_SPEED_CM_S * self.settings.frame_time_s / self.skeleton().cm_per_unit();
-        if moved.length() > most {
-            moved *= most / moved.length();
-        }
-        self.anchor.translation += moved;
+        self.anchor.translation += math::clamp_length(moved, most);
         let back =
             ((VELOCITY_WINDOW_S / self.settings.frame_time_s).round() as usize).clamp(1, n - 1);
         let oldest = at(n - 1 - back);
@@ -286,10 +283,7 @@ impl Solver {
         }
         let mut shift = fit.shift * (1.0 - (-dt / PLACE_TIME_S).exp());
         shift -= up * shift.dot(up);
-        let most_move = WALK_SPEED_CM_S * dt / cm;
-        if shift.length() > most_move {
-            shift *= most_move / shift.length();
-        }
+        let shift = math::clamp_length(shift, WALK_SPEED_CM_S * dt / cm);
         let moved = Transform::new(DQuat::from_axis_angle(up, turn), shift);
         self.anchor = self.anchor.mul(&moved);
         let back = moved.inverse();

@@ -7,6 +7,7 @@
 use glam::{DQuat, DVec3};
 
 use super::feet::{choose_steps, FootContext, Footing};
+use super::speed::hold_travel;
 use super::Solver;
 use crate::pose::Transform;
 
@@ -135,13 +136,12 @@ impl Solver {
                 .flatten();
             let toe = leg.toe.filter(|_| leg.stepping());
             let joints = leg.chain.joints.iter().copied().chain(sole).chain(toe);
-            for j in joints {
-                let (from, to) = (self.scratch.previous[j], self.rotations[j]);
-                let turned = crate::math::angle_between(from, to);
-                if turned > max_turn {
-                    self.rotations[j] = from.slerp(to, max_turn / turned).normalize();
-                }
-            }
+            hold_travel(
+                &mut self.rotations,
+                &self.scratch.previous,
+                joints,
+                max_turn,
+            );
             self.lift_toe(k);
         }
     }
@@ -205,15 +205,14 @@ impl Solver {
         let thigh_world = (turn_thigh * frames[thigh].rotation).normalize();
         let turn_shin = arc(turn_thigh * (ankle - knee), footing.position - new_knee);
         let shin_world = (turn_shin * turn_thigh * frames[shin].rotation).normalize();
+        let parent = skeleton
+            .parent(thigh)
+            .map_or(DQuat::IDENTITY, |p| frames[p].rotation);
         let thigh_world = if shin != thigh {
             self.twist_within_limits(thigh, shin, thigh_world, shin_world, new_knee - hip)
         } else {
             thigh_world
         };
-        let frames = &self.scratch.frames;
-        let parent = skeleton
-            .parent(thigh)
-            .map_or(DQuat::IDENTITY, |p| frames[p].rotation);
         self.rotations[thigh] = (parent.conjugate() * thigh_world).normalize();
         if shin != thigh {
             self.rotations[shin] = (thigh_world.conjugate() * shin_world).normalize();
@@ -229,7 +228,7 @@ impl Solver {
     /// the knee within their learned limits, or nearest them: a knee bends about its own hinge,
     /// not sideways (the two-bone IK fixes where the knee is, not how the thigh is twisted).
     fn twist_within_limits(
-        &self,
+        &mut self,
         thigh: usize,
         shin: usize,
         thigh_world: DQuat,
@@ -240,16 +239,14 @@ impl Solver {
             return thigh_world;
         };
         let root = self.root_in_anchor.rotation.conjugate();
-        let mut model: Vec<DQuat> = self
-            .scratch
-            .frames
-            .iter()
-            .map(|f| root * f.rotation)
-            .collect();
+        let mut model = std::mem::take(&mut self.scratch.model);
+        model.clear();
+        model.extend(self.scratch.frames.iter().map(|f| root * f.rotation));
         model[shin] = root * shin_world;
+        let limits = &self.field.limits;
         let mut excess = |q: DQuat| {
             model[thigh] = root * q;
-            self.field.limits.excess_of_joints(&model, &[thigh, shin])
+            limits.excess_of_joints(&model, &[thigh, shin])
         };
         let mut best = (excess(thigh_world), thigh_world);
         for k in 1..=TWIST_STEPS {
@@ -265,6 +262,7 @@ impl Solver {
                 }
             }
         }
+        self.scratch.model = model;
         best.1
     }
 

@@ -13,7 +13,7 @@
 use glam::{DQuat, DVec3};
 
 use super::settings::SolverSettings;
-use super::speed::SpeedBudget;
+use super::speed::{hold_travel, SpeedBudget};
 use super::Solver;
 use crate::character::{Character, Slot};
 use crate::error::{Error, Result};
@@ -125,7 +125,12 @@ impl Solver {
             return;
         }
         self.turn_joint(chest, DQuat::IDENTITY.slerp(turn, (angle - cone) / angle));
-        self.within_travel(&[chest], budget.soft);
+        hold_travel(
+            &mut self.rotations,
+            &self.scratch.previous,
+            [chest],
+            budget.soft,
+        );
         self.enforce_limits_of(&[chest]);
     }
 
@@ -149,7 +154,13 @@ impl Solver {
                 let (turn, _) = self.gaze_turn(&gaze, point);
                 self.turn_joint(j, DQuat::IDENTITY.slerp(turn, share));
             }
-            self.within_travel(joints, budget.soft);
+            let previous = &self.scratch.previous;
+            hold_travel(
+                &mut self.rotations,
+                previous,
+                joints.iter().copied(),
+                budget.soft,
+            );
             self.enforce_limits_of(joints);
         }
     }
@@ -170,20 +181,6 @@ impl Solver {
         let world = self.anchor_space_transform(j).rotation;
         let parent = world * self.rotations[j].conjugate();
         self.rotations[j] = (parent.conjugate() * turn * world).normalize();
-    }
-
-    /// Every one of `joints` within `limit` of where it started the step.
-    fn within_travel(&mut self, joints: &[usize], limit: f64) {
-        if self.fresh {
-            return;
-        }
-        for &j in joints {
-            let (from, to) = (self.scratch.previous[j], self.rotations[j]);
-            let turned = crate::math::angle_between(from, to);
-            if turned > limit {
-                self.rotations[j] = from.slerp(to, limit / turned).normalize();
-            }
-        }
     }
 
     /// The angle between the gaze and the direction to `point` (world space) now, degrees; an

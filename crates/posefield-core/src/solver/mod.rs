@@ -51,7 +51,7 @@ pub use look_at::{no_gaze, Gaze};
 
 pub use crate::field::importance::Weighted;
 pub use crate::field::FieldData;
-pub use root::{ground_of, RootInput};
+pub use root::RootInput;
 pub use settings::{Method, SolverSettings};
 
 use crate::character::Character;
@@ -164,8 +164,8 @@ struct Scratch {
     local_targets: Vec<DVec3>,
     /// The step's orientation goals per effector, anchor space (empty for none).
     goals: Vec<Option<OrientationGoal>>,
-    /// The effectors with an orientation goal this step, and (several effectors) the apf
-    /// solve's joints with them added: what the stacked solve moves then.
+    /// The effectors with an orientation goal this step, and (several effectors) the stacked
+    /// solve's joints (apf's or dls's) with them added: what it moves then.
     turning: Vec<usize>,
     turning_joints: TaskJoints,
     /// The step's look-at point, anchor space.
@@ -253,11 +253,7 @@ impl Solver {
             self.anchor = root;
             return Ok(());
         }
-        let up = self.skeleton().up().vector();
-        let floor = self.settings.floor_cm / self.skeleton().cm_per_unit();
-        let p = root.translation;
-        let heading = self.character.heading(root.rotation);
-        self.anchor = Transform::new(heading, p - up * (p.dot(up) - floor));
+        self.anchor = self.ground_under(root);
         self.root_in_anchor = self.anchor.inverse().mul(&root);
         Ok(())
     }
@@ -337,17 +333,16 @@ impl Solver {
         self.settle_goals(aims);
         self.scratch.look = aims.look_at.map(|p| anchor_from_world.point(p));
         self.scratch.previous.clone_from(&self.rotations);
+        let budget = speed::SpeedBudget::new(&self.settings, self.fresh);
         if let (Some(point), Method::Dls) = (self.scratch.look, self.settings.method) {
-            let budget = speed::SpeedBudget::new(&self.settings, self.fresh);
             self.look_with_chest(point, &budget);
         }
         let mut solution = match self.settings.method {
             Method::Nearest => self.step_nearest(),
             Method::Dls => self.step_dls(),
-            Method::Apf => self.step_apf(solve_root),
+            Method::Apf => self.step_apf(&budget, solve_root),
         };
         if let Some(point) = self.scratch.look {
-            let budget = speed::SpeedBudget::new(&self.settings, self.fresh);
             self.look_with_neck(point, &budget);
         }
         self.fresh = false;

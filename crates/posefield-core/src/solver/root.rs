@@ -7,6 +7,7 @@
 
 use glam::{DQuat, DVec3};
 
+use super::Solver;
 use crate::pose::Transform;
 
 /// How a step is told about the root.
@@ -21,19 +22,16 @@ pub enum RootInput {
     Ground(Transform),
 }
 
-/// The heading frame of `world_from_root`: its position dropped onto the floor (height `floor`
-/// along `up`), turned about up by its yaw (measured on `forward`, the rig's reference forward).
-pub fn ground_of(world_from_root: Transform, up: DVec3, forward: DVec3, floor: f64) -> Transform {
-    let p = world_from_root.translation;
-    let on_floor = p - up * (p.dot(up) - floor);
-    let f = world_from_root.rotation * forward;
-    let f = f - up * f.dot(up);
-    let yaw = if f.length() > 1e-9 {
-        DQuat::from_rotation_arc(forward, f.normalize())
-    } else {
-        DQuat::IDENTITY
-    };
-    Transform::new(yaw, on_floor)
+impl Solver {
+    /// The heading frame under `world_from_root` (what [`RootInput::Ground`] takes): its point
+    /// dropped onto this solver's floor, turned to the character's heading.
+    pub fn ground_under(&self, world_from_root: Transform) -> Transform {
+        let up = self.skeleton().up().vector();
+        let floor = self.settings.floor_cm / self.skeleton().cm_per_unit();
+        let p = world_from_root.translation;
+        let heading = self.character.heading(world_from_root.rotation);
+        Transform::new(heading, p - up * (p.dot(up) - floor))
+    }
 }
 
 /// A root transform in a heading frame from a height above the floor and a tilt.

@@ -5,7 +5,7 @@
 use glam::DQuat;
 
 use super::SolverSettings;
-use crate::math::angle_between;
+use crate::math::{angle_between, turn_at_most};
 
 /// How far joints may turn during one step, radians (the settings' speeds times the frame
 /// time). The first step after a reset has no previous frame to stay smooth with: nothing is
@@ -90,5 +90,18 @@ impl SpeedBudget {
                 .enumerate()
                 .map(|(k, &j)| (limit(k) - angle_between(previous[j], rotations[j])).max(0.0)),
         );
+    }
+}
+
+/// Holds each of `joints` within `limit` (radians) of where it started the step (`previous`):
+/// for a stage after the IK that turns joints on its own (the legs' placement, the look-at).
+pub fn hold_travel(
+    rotations: &mut [DQuat],
+    previous: &[DQuat],
+    joints: impl IntoIterator<Item = usize>,
+    limit: f64,
+) {
+    for j in joints {
+        rotations[j] = turn_at_most(previous[j], rotations[j], limit);
     }
 }

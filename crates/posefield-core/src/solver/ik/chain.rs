@@ -117,7 +117,7 @@ impl Chain {
             report.iterations += 1;
             // A far target (out of reach, or a jump) is approached a bounded distance at a time.
             let g = gain(report.residual).clamp(0.0, 1.0);
-            let step = clamp_length(error * g, params.max_error_step);
+            let step = math::clamp_length(error * g, params.max_error_step);
             let turn = turn.map(|(t, w)| (params.clamp_turn(t * g), w));
             let Some(omegas) = self.iteration(&frames[..n], effector, step, turn, params) else {
                 return report;
@@ -202,7 +202,7 @@ impl Chain {
         params: &IkParams,
     ) {
         for (k, &omega) in omegas.iter().enumerate() {
-            let omega = clamp_length(omega, params.max_step);
+            let omega = params.clamp_turn(omega);
             let parent_rotation = if k == 0 {
                 base.rotation
             } else {
@@ -215,12 +215,7 @@ impl Chain {
             if allowed == f64::INFINITY {
                 continue;
             }
-            let travelled = math::angle_between(start[k], rotations[j]);
-            if travelled > allowed {
-                rotations[j] = start[k]
-                    .slerp(rotations[j], allowed / travelled)
-                    .normalize();
-            }
+            rotations[j] = math::turn_at_most(start[k], rotations[j], allowed);
         }
     }
 }
@@ -287,16 +282,6 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
 /// `[v]×`, the matrix of `u ↦ v × u`.
 pub fn cross_matrix(v: DVec3) -> DMat3 {
     DMat3::from_cols(v.cross(DVec3::X), v.cross(DVec3::Y), v.cross(DVec3::Z))
-}
-
-/// `v` shortened to `limit` when longer.
-fn clamp_length(v: DVec3, limit: f64) -> DVec3 {
-    let length = v.length();
-    if length > limit {
-        v * (limit / length)
-    } else {
-        v
-    }
 }
 
 #[cfg(test)]

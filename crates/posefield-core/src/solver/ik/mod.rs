@@ -56,14 +56,10 @@ impl IkParams {
         self.max_error_step / self.max_step.max(1e-9)
     }
 
-    /// `error` (a rotation vector) shortened to the largest turn of one iteration.
-    pub fn clamp_turn(&self, error: DVec3) -> DVec3 {
-        let angle = error.length();
-        if angle > self.max_step {
-            error * (self.max_step / angle)
-        } else {
-            error
-        }
+    /// A rotation vector (an error, a joint's turn) shortened to the largest turn of one
+    /// iteration.
+    pub fn clamp_turn(&self, turn: DVec3) -> DVec3 {
+        math::clamp_length(turn, self.max_step)
     }
 }
 

@@ -132,7 +132,7 @@ pub fn solve(body: &mut Body, problem: Problem, scratch: &mut TaskScratch) -> Ik
         lever: problem.params.orientation_lever(),
     };
     let params = problem.params;
-    let n = 3 * (problem.tasks.len() + solve.turns.len());
+    let n = solve.rows();
     scratch.prepare(body, problem.joints, n);
     let mut report = IkReport::default();
     loop {
@@ -198,6 +198,11 @@ struct Stacked<'a> {
 }
 
 impl Stacked<'_> {
+    /// Rows of the stacked system: three per task's position, then three per orientation goal.
+    fn rows(&self) -> usize {
+        3 * (self.p.tasks.len() + self.turns.len())
+    }
+
     /// Each task's error, clamped to the largest correction and task-weighted, into `e`; returns
     /// the largest unclamped error.
     fn errors(&self, frames: &[Transform], e: &mut [f64]) -> f64 {
@@ -205,13 +210,7 @@ impl Stacked<'_> {
         for (t, task) in self.p.tasks.iter().enumerate() {
             let error = self.p.targets[t] - frames[task.effector].translation;
             residual = residual.max(error.length());
-            let limit = self.p.params.max_error_step;
-            let step = if error.length() > limit {
-                error * (limit / error.length())
-            } else {
-                error
-            };
-            let step = step * task.weight.sqrt();
+            let step = math::clamp_length(error, self.p.params.max_error_step) * task.weight.sqrt();
             e[3 * t..3 * t + 3].copy_from_slice(&step.to_array());
         }
         residual
@@ -244,7 +243,7 @@ impl Stacked<'_> {
 
     /// `J W Jᵀ + λ² I` into `a`, task-weighted: rows of task t scaled by sqrt(weight_t).
     fn normal_matrix(&self, frames: &[Transform], root: usize, a: &mut [f64]) {
-        let n3 = 3 * (self.p.tasks.len() + self.turns.len());
+        let n3 = self.rows();
         a.fill(0.0);
         let lambda2 = self.p.params.damping * self.p.params.damping;
         for i in 0..n3 {
@@ -283,7 +282,7 @@ impl Stacked<'_> {
         affects_t: &dyn Fn(usize) -> bool,
         a: &mut [f64],
     ) {
-        let n3 = 3 * (self.p.tasks.len() + self.turns.len());
+        let n3 = self.rows();
         // Weighted levers of the tasks the joint moves (None for the others).
         let r: Vec<Option<DVec3>> = (0..self.p.tasks.len())
             .map(|t| {
@@ -312,7 +311,7 @@ impl Stacked<'_> {
         a: &mut [f64],
     ) {
         let m = self.p.tasks.len();
-        let n3 = 3 * (m + self.turns.len());
+        let n3 = self.rows();
         for (i, &(t, _)) in self.turns.iter().enumerate() {
             if !affects_t(t) {
                 continue;
@@ -338,7 +337,7 @@ impl Stacked<'_> {
     /// A slide along up moves every effector by up: block (t, s) += w up upᵀ.
     fn add_slide(&self, a: &mut [f64]) {
         let (m, up) = (self.p.tasks.len(), self.p.up);
-        let n3 = 3 * (m + self.turns.len());
+        let n3 = self.rows();
         for t in 0..m {
             for s in 0..m {
                 let wt = (self.p.tasks[t].weight * self.p.tasks[s].weight).sqrt()
@@ -349,15 +348,6 @@ impl Stacked<'_> {
                     }
                 }
             }
-        }
-    }
-
-    fn clamp(&self, omega: DVec3) -> DVec3 {
-        let angle = omega.length();
-        if angle > self.p.params.max_step {
-            omega * (self.p.params.max_step / angle)
-        } else {
-            omega
         }
     }
 
@@ -398,21 +388,14 @@ impl Stacked<'_> {
         let new_root = self.moved_root(body, frames, &ys);
         for (k, &j) in self.p.joints.joints.iter().enumerate() {
             let omega = self.omega_at(frames, &ys, frames[j].translation, &|t| self.affects[t][k]);
-            let omega = self.clamp(omega * self.p.joints.weights[k]);
+            let omega = self.p.params.clamp_turn(omega * self.p.joints.weights[k]);
             let parent = body
                 .skeleton
                 .parent(j)
                 .map_or(Transform::IDENTITY, |p| frames[p]);
             let local = parent.rotation.conjugate() * omega;
             let turned = (math::exp(local) * body.rotations[j]).normalize();
-            let travelled = math::angle_between(start[k], turned);
-            body.rotations[j] = if travelled > self.p.travel[k] {
-                start[k]
-                    .slerp(turned, self.p.travel[k] / travelled)
-                    .normalize()
-            } else {
-                turned
-            };
+            body.rotations[j] = math::turn_at_most(start[k], turned, self.p.travel[k]);
         }
         *body.root = new_root;
     }
@@ -426,7 +409,8 @@ impl Stacked<'_> {
             if !freedom.heading {
                 omega -= up * omega.dot(up);
             }
-            new_root.rotation = (math::exp(self.clamp(omega)) * new_root.rotation).normalize();
+            new_root.rotation =
+                (math::exp(self.p.params.clamp_turn(omega)) * new_root.rotation).normalize();
         }
         if freedom.height > 0.0 {
             let slide: f64 = ys[..self.p.tasks.len()]
