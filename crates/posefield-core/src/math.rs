@@ -168,6 +168,7 @@ pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
 
 /// `to`, or where the way from `from` to it turns `limit` (radians) when it turns more: a turn
 /// held to its budget.
+#[inline]
 pub fn turn_at_most(from: DQuat, to: DQuat, limit: f64) -> DQuat {
     let turned = angle_between(from, to);
     if turned > limit {
@@ -179,6 +180,7 @@ pub fn turn_at_most(from: DQuat, to: DQuat, limit: f64) -> DQuat {
 
 /// `v` shortened to `limit` when longer. (glam's `clamp_length_max` rounds differently: this
 /// keeps every figure bit for bit.)
+#[inline]
 pub fn clamp_length(v: DVec3, limit: f64) -> DVec3 {
     let length = v.length();
     if length > limit {

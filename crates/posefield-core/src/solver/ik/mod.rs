@@ -58,6 +58,7 @@ impl IkParams {
 
     /// A rotation vector (an error, a joint's turn) shortened to the largest turn of one
     /// iteration.
+    #[inline]
     pub fn clamp_turn(&self, turn: DVec3) -> DVec3 {
         math::clamp_length(turn, self.max_step)
     }
