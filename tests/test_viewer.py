@@ -81,7 +81,7 @@ def test_validators_reject_what_is_not_a_value():
 @needs_library
 def test_session_rejects_malformed_values_and_keeps_working(db):
     s = Session(db)
-    before = (s.target().tolist(), s.method, s.effector, s.path, s.path_period_s, s.path_size_cm)
+    before = (s.target().tolist(), s.controls())
     for bad in NOT_POINTS:
         for unit in ("rig", "cm", "m"):
             with pytest.raises(InvalidMessage):
@@ -96,7 +96,7 @@ def test_session_rejects_malformed_values_and_keeps_working(db):
                 setter(bad)
     with pytest.raises(InvalidMessage):
         s.set_target_axis(3, 1.0)
-    assert (s.target().tolist(), s.method, s.effector, s.path, s.path_period_s, s.path_size_cm) == before
+    assert (s.target().tolist(), s.controls()) == before
     # Finite but absurd values are clamped, never passed on as they are.
     far = s.set_target((1e12, -1e12, 1e300))
     assert np.all(np.abs(far - np.asarray(s.box).mean(axis=0)) <= 300.0 / db.skeleton.cm_per_unit + 1e-9)
@@ -207,7 +207,8 @@ def test_server_survives_malformed_messages_from_the_wire(viewer, db):
             client.send_gui_value(handle._impl.uuid, bad)
             wait_until(lambda: s.rejected > rejected)  # noqa: B023
         client.send_gui_value(view.period._impl.uuid, "not a number")  # viser's own cast fails and is logged
-        assert np.allclose(s.target(), target) and (s.method, s.effector, s.path) == ("apf", "right_hand", "off")
+        c = s.controls()
+        assert np.allclose(s.target(), target) and (c.method, c.effector, c.path) == ("apf", "right_hand", "off")
         assert view.method.value == "apf" and view.path.value == "off" and view.period.value == 4.0
         assert s.running and s.errors == 0
 
@@ -441,7 +442,7 @@ def test_the_gizmo_turns_the_hand_and_the_head_looks_at_the_second_one(db):
     s.step()
     w, x, y, z = s.effector_rotation_wxyz()
     gx, gy, gz, gw = times(rotation_about([0, 0, 1], 30), [x, y, z, w])
-    assert s.set_orientation([gw, gx, gy, gz]) is not None and s.orienting
+    assert s.set_orientation([gw, gx, gy, gz]) is not None and s.controls().orienting
     eye = s.gaze_point()
     assert eye is not None
     s.set_look_at(eye + np.array([30, 20, 0]) / s.cm_per_unit)
@@ -460,5 +461,5 @@ def test_the_gizmo_turns_the_hand_and_the_head_looks_at_the_second_one(db):
             s.set_look_at(bad)
     s.set_orientation(None)
     s.set_look_at(None)
-    assert not s.orienting and s.look_at is None
+    assert not s.controls().orienting and s.controls().look_at is None
     assert s.step().orientation_error_deg == 0.0

@@ -1,7 +1,7 @@
 //! The batch solver for Python: arrays in, arrays out, no Python object per character.
 
 use glam::{DQuat, DVec3};
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use numpy::{PyArray1, PyArrayMethods};
 use posefield_core::pose::Transform;
 use posefield_core::solver::{
     Aims, SolverBatch, SolverSettings, MAX_CHARACTERS, MAX_THREADS, SHARED_SETTINGS,
@@ -10,7 +10,7 @@ use posefield_core::Space;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{quats, vecs};
+use crate::convert::{quats, vecs, NdArray};
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::PySkeleton;
@@ -170,14 +170,14 @@ impl PySolverBatch {
 
     /// Every character's local joint rotations (x, y, z, w), shape (count, joints, 4).
     #[getter]
-    fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn rotations<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         let (rotations, _) = self.poses(py)?;
         quats(py, &rotations, &self.shape(4))
     }
 
     /// Every character's local joint translations, shape (count, joints, 3).
     #[getter]
-    fn translations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn translations<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         let (_, translations) = self.poses(py)?;
         vecs(py, &translations, &self.shape(3))
     }
@@ -185,11 +185,7 @@ impl PySolverBatch {
     /// Every character's joint positions in `space` ("world", "model" or "local"), shape
     /// (count, joints, 3).
     #[pyo3(signature = (space = "world"))]
-    fn positions<'py>(
-        &self,
-        py: Python<'py>,
-        space: &str,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn positions<'py>(&self, py: Python<'py>, space: &str) -> NdArray<'py> {
         let space = Space::parse(space).py_err()?;
         let mut out = vec![Transform::IDENTITY; self.inner.len() * self.inner.joints()];
         py.detach(|| self.inner.transforms_into(space, &mut out))
@@ -200,14 +196,14 @@ impl PySolverBatch {
 
     /// Every character's root world transform, (count, 7): x, y, z, qx, qy, qz, qw.
     #[getter]
-    fn roots<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn roots<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         let flat: Vec<f64> = self.inner.roots().into_iter().flat_map(seven).collect();
         PyArray1::from_vec(py, flat).reshape(vec![self.inner.len(), 7])
     }
 
     /// Every effector's distance to its target after the last step, cm, (count, effectors).
     #[getter]
-    fn residuals_cm<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn residuals_cm<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         let shape = vec![self.inner.len(), self.inner.effectors()];
         PyArray1::from_vec(py, self.inner.residuals_cm()).reshape(shape)
     }

@@ -6,22 +6,17 @@ use pyo3::prelude::*;
 
 use crate::errors::InvalidInputError;
 
+/// A float64 numpy array handed to Python, or the error that kept it from being made.
+pub type NdArray<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
+
 /// `(n, 4)` or `(frames, joints, 4)` array of quaternions.
-pub fn quats<'py>(
-    py: Python<'py>,
-    q: &[DQuat],
-    shape: &[usize],
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+pub fn quats<'py>(py: Python<'py>, q: &[DQuat], shape: &[usize]) -> NdArray<'py> {
     let flat: Vec<f64> = q.iter().flat_map(|q| [q.x, q.y, q.z, q.w]).collect();
     PyArray1::from_vec(py, flat).reshape(shape.to_vec())
 }
 
 /// `(n, 3)` or `(frames, joints, 3)` array of vectors.
-pub fn vecs<'py>(
-    py: Python<'py>,
-    v: &[DVec3],
-    shape: &[usize],
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+pub fn vecs<'py>(py: Python<'py>, v: &[DVec3], shape: &[usize]) -> NdArray<'py> {
     let flat: Vec<f64> = v.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
     PyArray1::from_vec(py, flat).reshape(shape.to_vec())
 }

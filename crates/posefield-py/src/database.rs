@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use crate::convert::{int_rows, vecs};
+use crate::convert::{int_rows, vecs, NdArray};
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{overrides, PyMotion, PyPose, PySkeleton};
 use crate::settings::from_kwargs;
@@ -150,7 +150,7 @@ impl PyPoseDatabase {
     /// z forward; origin at its root), cm at the database's body size; shape (poses, effectors,
     /// 3).
     #[getter]
-    fn effector_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn effector_positions<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         let e = self.inner.effectors().len();
         vecs(
             py,
@@ -162,7 +162,7 @@ impl PyPoseDatabase {
     /// Every joint's position of every pose on the default character, in its character frame
     /// (origin at the root), rig units; shape (poses, joints, 3).
     #[getter]
-    fn model_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn model_positions<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         let j = self.inner.skeleton().len();
         let db = &self.inner;
         let all: Vec<_> = py.detach(|| {

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::{PyArray1, PyReadonlyArrayDyn};
 use posefield_core as core;
 use posefield_core::io::{bvh, gltf};
 use posefield_core::{RigOverrides, Role, Space, Units, UpAxis};
@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use rayon::prelude::*;
 
-use crate::convert::{quats, to_quats, to_vecs, vecs};
+use crate::convert::{quats, to_quats, to_vecs, vecs, NdArray};
 use crate::errors::{IntoPy, InvalidInputError};
 
 pub fn parse_space(space: &str) -> PyResult<Space> {
@@ -79,7 +79,7 @@ impl PySkeleton {
 
     /// Rest offsets in parent space, rig units, shape (joints, 3).
     #[getter]
-    fn offsets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn offsets<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         vecs(py, self.inner.offsets(), &[self.inner.len(), 3])
     }
 
@@ -190,13 +190,13 @@ pub struct PyPose {
 impl PyPose {
     /// Local rotations, shape (joints, 4), quaternions x, y, z, w.
     #[getter]
-    fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn rotations<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         quats(py, &self.inner.rotations, &[self.inner.len(), 4])
     }
 
     /// Local translations, shape (joints, 3), rig units.
     #[getter]
-    fn translations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn translations<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         vecs(py, &self.inner.translations, &[self.inner.len(), 3])
     }
 
@@ -208,22 +208,14 @@ impl PyPose {
 
     /// Joint positions in `space` ("world", "model" or "local"), shape (joints, 3).
     #[pyo3(signature = (space = "world"))]
-    fn positions<'py>(
-        &self,
-        py: Python<'py>,
-        space: &str,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn positions<'py>(&self, py: Python<'py>, space: &str) -> NdArray<'py> {
         let p = self.inner.positions(&self.skeleton, parse_space(space)?);
         vecs(py, &p, &[p.len(), 3])
     }
 
     /// Joint rotations in `space`, shape (joints, 4).
     #[pyo3(signature = (space = "world"))]
-    fn orientations<'py>(
-        &self,
-        py: Python<'py>,
-        space: &str,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn orientations<'py>(&self, py: Python<'py>, space: &str) -> NdArray<'py> {
         let t = self.inner.transforms(&self.skeleton, parse_space(space)?);
         let q: Vec<_> = t.iter().map(|t| t.rotation).collect();
         quats(py, &q, &[q.len(), 4])
@@ -288,23 +280,19 @@ impl PyMotion {
 
     /// Local rotations, shape (frames, joints, 4), quaternions x, y, z, w.
     #[getter]
-    fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn rotations<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         quats(py, self.inner.rotations(), &self.shape(4))
     }
 
     /// Local translations, shape (frames, joints, 3), rig units.
     #[getter]
-    fn translations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn translations<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         vecs(py, self.inner.translations(), &self.shape(3))
     }
 
     /// Joint positions in `space` ("world", "model" or "local"), shape (frames, joints, 3).
     #[pyo3(signature = (space = "world"))]
-    fn positions<'py>(
-        &self,
-        py: Python<'py>,
-        space: &str,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn positions<'py>(&self, py: Python<'py>, space: &str) -> NdArray<'py> {
         let space = parse_space(space)?;
         let p = py.detach(|| self.inner.positions(space));
         vecs(py, &p, &self.shape(3))
@@ -312,11 +300,7 @@ impl PyMotion {
 
     /// Joint rotations in `space`, shape (frames, joints, 4).
     #[pyo3(signature = (space = "world"))]
-    fn orientations<'py>(
-        &self,
-        py: Python<'py>,
-        space: &str,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn orientations<'py>(&self, py: Python<'py>, space: &str) -> NdArray<'py> {
         let space = parse_space(space)?;
         let q: Vec<_> = py.detach(|| {
             self.inner
@@ -329,22 +313,22 @@ impl PyMotion {
     }
 
     /// World positions, shape (frames, joints, 3).
-    fn world_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn world_positions<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         self.positions(py, "world")
     }
 
     /// Positions in the character root's space, shape (frames, joints, 3).
-    fn model_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn model_positions<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         self.positions(py, "model")
     }
 
     /// World rotations, shape (frames, joints, 4).
-    fn world_rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn world_rotations<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         self.orientations(py, "world")
     }
 
     /// Rotations in the character root's space, shape (frames, joints, 4).
-    fn model_rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn model_rotations<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         self.orientations(py, "model")
     }
 

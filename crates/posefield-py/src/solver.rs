@@ -3,14 +3,14 @@
 use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
-use numpy::{PyArray1, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use posefield_core::pose::Transform;
 use posefield_core::solver::{Aims, Method, RootInput, Solver, SolverSettings};
 use posefield_core::Motion;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{points, quats, vecs};
+use crate::convert::{points, quats, vecs, NdArray};
 use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{PyMotion, PyPose, PySkeleton};
@@ -432,20 +432,14 @@ impl PySolver {
 
     /// Every effector's world position now, (effectors, 3).
     #[getter]
-    fn effector_positions<'py>(
-        &mut self,
-        py: Python<'py>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn effector_positions<'py>(&mut self, py: Python<'py>) -> NdArray<'py> {
         let p = self.inner.effector_positions();
         vecs(py, &p, &[p.len(), 3])
     }
 
     /// Every effector's world rotation now, (effectors, 4) quaternions (x, y, z, w).
     #[getter]
-    fn effector_rotations<'py>(
-        &mut self,
-        py: Python<'py>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn effector_rotations<'py>(&mut self, py: Python<'py>) -> NdArray<'py> {
         let q = self.inner.effector_rotations();
         quats(py, &q, &[q.len(), 4])
     }
@@ -498,7 +492,7 @@ impl PySolver {
     /// The effectors' positions in every stored pose, in the world with the root where it is
     /// now (rig units): the reach volume the database shows, shape (poses, effectors, 3).
     #[getter]
-    fn reach_volume<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn reach_volume<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         let root = self.inner.root();
         let e = self.inner.effectors().len();
         let world: Vec<DVec3> = self
@@ -519,7 +513,7 @@ impl PySolver {
     /// The current candidates' poses on the character, every joint's world position with the root
     /// where it is now: shape (candidates, joints, 3).
     #[getter]
-    fn candidate_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn candidate_positions<'py>(&self, py: Python<'py>) -> NdArray<'py> {
         let weights = self.inner.weights();
         let joints = self.inner.character().skeleton().len();
         let all: Vec<DVec3> = weights

@@ -103,12 +103,12 @@ class ClientView:
     # ---- GUI -------------------------------------------------------------------------------
 
     def _build_gui(self, gui: Any) -> None:
-        s = self.session
+        s, shown = self.session, self.session.controls()
         gui.add_markdown("**posefield**: drag the gizmo; the hand follows in a natural pose.")
-        self.method = gui.add_dropdown("Method", METHODS, initial_value=s.method)
+        self.method = gui.add_dropdown("Method", METHODS, initial_value=shown.method)
         self.method.on_update(self.guarded(lambda e: s.set_method(self.method.value)))
         labels = list(s.effectors)
-        self.effector = gui.add_dropdown("Effector", labels, initial_value=s.effector, disabled=len(labels) < 2)
+        self.effector = gui.add_dropdown("Effector", labels, initial_value=shown.effector, disabled=len(labels) < 2)
         self.effector.on_update(self.guarded(lambda e: s.set_effector(self.effector.value)))
         self.ghosts = gui.add_checkbox("Show candidate poses", initial_value=True)
         self.ghosts.on_update(self.guarded(lambda e: self.figure.show_ghosts(self.ghosts.value is True)))
@@ -168,16 +168,16 @@ class ClientView:
         """Puts every control back to the session's state (after a rejected or clamped value)."""
         self._local.syncing = True
         try:
-            s = self.session
-            self.method.value = s.method
-            self.effector.value = s.effector
-            self.path.value = s.path
-            self.period.value = float(np.clip(s.path_period_s, self.period.min, self.period.max))
-            self.size.value = float(np.clip(s.path_size_cm, self.size.min, self.size.max))
-            self._show_target(s.target_centre(), gizmo=True)
-            self.orient.value = s.orienting
-            self.looking.value = s.look_at is not None
-            self.look_gizmo.visible = s.look_at is not None
+            c = self.session.controls()
+            self.method.value = c.method
+            self.effector.value = c.effector
+            self.path.value = c.path
+            self.period.value = float(np.clip(c.path_period_s, self.period.min, self.period.max))
+            self.size.value = float(np.clip(c.path_size_cm, self.size.min, self.size.max))
+            self._show_target(self.session.target_centre(), gizmo=True)
+            self.orient.value = c.orienting
+            self.looking.value = c.look_at is not None
+            self.look_gizmo.visible = c.look_at is not None
         except Exception:
             log.exception("client %s: could not restore the GUI", self.client.client_id)
         finally:
@@ -197,7 +197,7 @@ class ClientView:
 
     def _on_gizmo(self, event: Any) -> None:
         raw = self.gizmo.position
-        if self.session.orienting:
+        if self.session.controls().orienting:
             self.session.set_orientation(self.gizmo.wxyz)
         point = self.session.set_target(raw, unit="m")
         clamped = not np.allclose(point * self.m, np.asarray(raw, dtype=float), atol=1e-6)
@@ -221,7 +221,7 @@ class ClientView:
         self.session.set_look_at(self.look_gizmo.position if on else None, unit="m")
 
     def _on_look_gizmo(self, event: Any) -> None:
-        if self.session.look_at is None:
+        if self.session.controls().look_at is None:
             return
         raw = self.look_gizmo.position
         point = self.session.set_look_at(raw, unit="m")
@@ -283,12 +283,13 @@ class ClientView:
         indices, weights = frame.candidates
         order = np.argsort(-np.asarray(weights))[:4]
         candidates = ", ".join(f"#{indices[i]} ({weights[i]:.2f})" for i in order) or "none"
-        solver = f"Solver: {rate:.0f} steps/s, {self.session.method}"
+        controls = self.session.controls()
+        solver = f"Solver: {rate:.0f} steps/s, {controls.method}"
         aims = "".join(
             f"  \n**{what}** within {angle:.2f}°"
             for what, angle, on in (
-                ("Hand orientation", frame.orientation_error_deg, self.session.orienting),
-                ("Gaze", frame.look_at_error_deg, self.session.look_at is not None),
+                ("Hand orientation", frame.orientation_error_deg, controls.orienting),
+                ("Gaze", frame.look_at_error_deg, controls.look_at is not None),
             )
             if on
         )

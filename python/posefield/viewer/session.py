@@ -132,6 +132,22 @@ class Frame:
     step: int
 
 
+@dataclass(frozen=True)
+class Controls:
+    """A session's settings that the panel shows: what it restores its controls from."""
+
+    method: str
+    #: The effector's dropdown label (a role such as right_hand, or a joint name).
+    effector: str
+    path: str
+    path_period_s: float
+    path_size_cm: float
+    #: The hand follows the gizmo's rotation.
+    orienting: bool
+    #: The look-at point (world, rig units), if any.
+    look_at: tuple[float, ...] | None
+
+
 class Session:
     """The solver state of one client, stepped by a background loop at `rate_hz`."""
 
@@ -267,20 +283,18 @@ class Session:
         return t + r @ (np.clip(np.asarray(point_cm, dtype=float), -1e12, 1e12) / self.cm_per_unit)
 
     def set_method(self, value: Any) -> str:
-        method = as_choice(value, METHODS)
-        with self._lock:
-            if method != self._method:
-                self._method = method
-                self._swap_solver()
-        return method
+        return self._remake("_method", as_choice(value, METHODS))
 
     def set_effector(self, value: Any) -> str:
-        label = as_choice(value, list(self.effectors))
+        return self._remake("_effector", as_choice(value, list(self.effectors)))
+
+    def _remake(self, attribute: str, choice: str) -> str:
+        """Sets a choice the solver is made from (method, effector): a new one makes a new solver."""
         with self._lock:
-            if label != self._effector:
-                self._effector = label
+            if choice != getattr(self, attribute):
+                setattr(self, attribute, choice)
                 self._swap_solver()
-        return label
+        return choice
 
     def set_path(self, value: Any) -> str:
         path = as_choice(value, PATHS)
@@ -343,40 +357,22 @@ class Session:
 
     # ---- state (for the GUI and for tests) --------------------------------------------------
 
-    @property
-    def method(self) -> str:
-        return self._method
-
-    @property
-    def effector(self) -> str:
-        """The effector's dropdown label (a role such as right_hand, or a joint name)."""
-        return self._effector
+    def controls(self) -> Controls:
+        """What the controls show now, read at one moment (one lock for all of it)."""
+        with self._lock:
+            return Controls(
+                method=self._method,
+                effector=self._effector,
+                path=self._path,
+                path_period_s=self._period_s,
+                path_size_cm=self._size_cm,
+                orienting=self._orientation is not None,
+                look_at=None if self._look_at is None else tuple(float(v) for v in self._look_at),
+            )
 
     @property
     def effector_joint(self) -> str:
         return self.effectors[self._effector]
-
-    @property
-    def orienting(self) -> bool:
-        """The hand follows the gizmo's rotation."""
-        return self._orientation is not None
-
-    @property
-    def look_at(self) -> np.ndarray | None:
-        """The look-at point (world, rig units), if any."""
-        return None if self._look_at is None else self._look_at.copy()
-
-    @property
-    def path(self) -> str:
-        return self._path
-
-    @property
-    def path_period_s(self) -> float:
-        return self._period_s
-
-    @property
-    def path_size_cm(self) -> float:
-        return self._size_cm
 
     def target(self) -> np.ndarray:
         """The target of the last step (world, rig units)."""

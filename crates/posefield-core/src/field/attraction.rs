@@ -13,7 +13,7 @@ use crate::math;
 pub fn blended(field: &FieldData, weights: &[Weighted], j: usize) -> DQuat {
     let mut v = DVec3::ZERO;
     for w in weights {
-        v += field.chart_of(w.pose as usize)[j] * w.weight;
+        v += field.chart.row(w.pose as usize)[j] * w.weight;
     }
     field.reference[j] * math::exp(v)
 }

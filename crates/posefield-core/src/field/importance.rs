@@ -69,7 +69,8 @@ pub fn importance(
     let points = (field.lags_s.len() * field.effectors.len()).max(1) as f64;
     let history_d2 = |pose: u32, path: &[DVec3]| -> f64 {
         field
-            .history_of(pose as usize)
+            .history
+            .row(pose as usize)
             .iter()
             .zip(path)
             .map(|(a, b)| a.distance_squared(*b))
@@ -92,7 +93,7 @@ pub fn importance(
             continue;
         }
         let kernel = (1.0 - u * u).powi(2);
-        let shape = field.shape_of(c.pose as usize);
+        let shape = field.shape.row(c.pose as usize);
         let d2: f64 = shape
             .iter()
             .zip(current_shape)
@@ -104,7 +105,7 @@ pub fn importance(
             log_w -= history_scale * history_d2(c.pose, path);
         }
         if !orientations.is_empty() {
-            log_w -= orientation_penalty(field.orientations_of(c.pose as usize), orientations)
+            log_w -= orientation_penalty(field.orientations.row(c.pose as usize), orientations)
                 / (2.0 * params.orientation_sigma * params.orientation_sigma);
         }
         best = best.max(log_w);

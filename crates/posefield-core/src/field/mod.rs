@@ -11,6 +11,9 @@
 pub mod attraction;
 pub mod importance;
 pub mod index;
+mod rows;
+
+pub use rows::PoseRows;
 
 use glam::{DQuat, DVec3};
 
@@ -30,26 +33,26 @@ pub struct FieldData {
     /// Joints the field moves: every body joint but the root (joint 0).
     pub moved: Vec<usize>,
     /// Every stored pose's body local rotations, `poses × body joints`.
-    pub stored: Vec<DQuat>,
+    pub stored: PoseRows<DQuat>,
     /// Chart centre of each joint: the neutral pose's rotation.
     pub reference: Vec<DQuat>,
     /// Chart coordinates `log(reference⁻¹ q)` of every stored pose, `poses × body joints`.
-    pub chart: Vec<DVec3>,
+    pub chart: PoseRows<DVec3>,
     /// Body joints whose root-space positions measure how close two poses are.
     pub shape_joints: Vec<usize>,
     /// Their positions in every stored pose, `poses × shape joints`.
-    pub shape: Vec<DVec3>,
+    pub shape: PoseRows<DVec3>,
     /// Which of the database's effectors attract (indices into its effector list).
     pub effectors: Vec<usize>,
     /// Those effectors' positions in every stored pose, `poses × effectors`.
-    pub positions: Vec<DVec3>,
+    pub positions: PoseRows<DVec3>,
     /// Those effectors' rotations in every stored pose (root space), `poses × effectors`:
     /// derived from the stored poses when the field is made, so every effector of the database
     /// has one.
-    pub orientations: Vec<DQuat>,
+    pub orientations: PoseRows<DQuat>,
     /// Those effectors' recent paths in every stored pose (root space,
     /// `poses × effectors × lags`).
-    pub history: Vec<DVec3>,
+    pub history: PoseRows<DVec3>,
     /// History lags, seconds.
     pub lags_s: Vec<f64>,
     /// Chart centre of the root's tilt: the neutral pose's.
@@ -123,19 +126,20 @@ impl FieldData {
             .step_by(effectors.len().max(1))
             .copied()
             .collect();
+        let m = effectors.len();
         FieldData {
             moved: (1..joints).collect(),
-            chart,
+            chart: PoseRows::new(chart, joints),
             reference,
-            stored,
+            stored: PoseRows::new(stored, joints),
+            shape: PoseRows::new(shape, shape_joints.len()),
             shape_joints,
-            shape,
             effectors: effectors.to_vec(),
             grid: CellGrid::of_points(&first, db.cell_size_cm() * scale),
-            index: EffectorIndex::new(&positions, effectors.len()),
-            positions,
-            orientations,
-            history,
+            index: EffectorIndex::new(&positions, m),
+            positions: PoseRows::new(positions, m),
+            orientations: PoseRows::new(orientations, m),
+            history: PoseRows::new(history, m * db.header().settings.history_s.len()),
             lags_s: db.header().settings.history_s.clone(),
             tilt_chart: tilts
                 .iter()
@@ -150,48 +154,6 @@ impl FieldData {
             },
         }
     }
-
-    /// Body local rotations of stored pose `p`.
-    #[inline]
-    pub fn stored_of(&self, p: usize) -> &[DQuat] {
-        row(&self.stored, p, self.reference.len())
-    }
-
-    /// Chart coordinates of stored pose `p`.
-    #[inline]
-    pub fn chart_of(&self, p: usize) -> &[DVec3] {
-        row(&self.chart, p, self.reference.len())
-    }
-
-    /// The attracting effectors' recent paths in stored pose `p`, effector-major.
-    #[inline]
-    pub fn history_of(&self, p: usize) -> &[DVec3] {
-        row(&self.history, p, self.lags_s.len() * self.effectors.len())
-    }
-
-    /// Shape-joint positions of stored pose `p`.
-    #[inline]
-    pub fn shape_of(&self, p: usize) -> &[DVec3] {
-        row(&self.shape, p, self.shape_joints.len())
-    }
-
-    /// The attracting effectors' root-space rotations in stored pose `p`.
-    #[inline]
-    pub fn orientations_of(&self, p: usize) -> &[DQuat] {
-        row(&self.orientations, p, self.effectors.len())
-    }
-
-    /// The attracting effectors' positions in stored pose `p`.
-    #[inline]
-    pub fn positions_of(&self, p: usize) -> &[DVec3] {
-        row(&self.positions, p, self.effectors.len())
-    }
-}
-
-/// Row `p` of `all`, rows of `width` entries (one per stored pose).
-#[inline]
-fn row<T>(all: &[T], p: usize, width: usize) -> &[T] {
-    &all[p * width..(p + 1) * width]
 }
 
 /// Every stored pose's body local rotations on `character`, `poses × body joints`.

@@ -13,7 +13,7 @@ impl Solver {
         let Some(best) = self.field.index.nearest(&targets) else {
             return Solution::default();
         };
-        let stored = self.field.stored_of(best.pose as usize);
+        let stored = self.field.stored.row(best.pose as usize);
         for &j in &self.field.moved {
             self.rotations[j] = stored[j].normalize();
         }

@@ -90,7 +90,7 @@ impl Solver {
         let n = skeleton.len();
         let mut translations = skeleton.offsets().to_vec();
         translations[0] = DVec3::ZERO;
-        let neutral = field.stored_of(db.neutral()).to_vec();
+        let neutral = field.stored.row(db.neutral()).to_vec();
         let gaze = Gaze::of(&character, &neutral, &settings)?.map(Arc::new);
         let arm_reach = effectors
             .joints

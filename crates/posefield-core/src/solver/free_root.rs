@@ -147,10 +147,11 @@ pub fn with_hysteresis(turn: f64, last: f64) -> f64 {
 
 /// Each effector's mean position over the stored poses (root space).
 pub fn reach_centre(field: &FieldData) -> Vec<DVec3> {
+    let all = field.positions.flat();
     let m = field.effectors.len().max(1);
-    let poses = (field.positions.len() / m).max(1) as f64;
+    let poses = (all.len() / m).max(1) as f64;
     (0..field.effectors.len())
-        .map(|e| field.positions.iter().skip(e).step_by(m).sum::<DVec3>() / poses)
+        .map(|e| all.iter().skip(e).step_by(m).sum::<DVec3>() / poses)
         .collect()
 }
 
@@ -178,9 +179,8 @@ impl Solver {
         let (before, now) = (at(n - 2), at(n - 1));
         let gate = match k {
             Some(k) => {
-                let m = self.effectors.joints.len();
                 let standing = self.standing_root();
-                let neutral = self.field.positions[self.db.neutral() * m + k];
+                let neutral = self.field.positions.row(self.db.neutral())[k];
                 let tall = standing.point(neutral).dot(up);
                 let height = (now - self.anchor.translation).dot(up);
                 ((height / tall.max(1e-9) - CARRY_FROM) / (CARRY_FULL - CARRY_FROM)).clamp(0.0, 1.0)
@@ -244,7 +244,7 @@ impl Solver {
             let tilt = self.field.tilt_reference * math::exp(self.field.tilt_chart[p]);
             let heading_from_root = root_in_ground(tilt, self.field.root_heights[p], up);
             for e in 0..m {
-                let stored = heading_from_root.point(self.field.positions[p * m + e]);
+                let stored = heading_from_root.point(self.field.positions.row(p)[e]);
                 let target = self.scratch.local_targets[e];
                 let we = w.weight * self.effectors.weights[e] / share;
                 sums.add(flat(stored), flat(target), we);

@@ -604,7 +604,7 @@ impl Solver {
     /// Where the solver's effectors are in every stored pose, in the root's space (rig units):
     /// the reach volume the database shows, `poses × effectors`.
     pub fn stored_effector_positions(&self) -> &[DVec3] {
-        &self.field.positions
+        self.field.positions.flat()
     }
 
     fn world_from_root(&self) -> Transform {
@@ -616,7 +616,7 @@ impl Solver {
     pub fn stored_pose_positions(&self, p: usize) -> Vec<DVec3> {
         let (rotations, translations) = self
             .character
-            .full_pose(self.field.stored_of(p), self.world_from_root());
+            .full_pose(self.field.stored.row(p), self.world_from_root());
         let skeleton = self.character.skeleton();
         let mut frames = vec![Transform::IDENTITY; skeleton.len()];
         crate::pose::world_from_joints(skeleton.parents(), &rotations, &translations, &mut frames);
