@@ -42,9 +42,11 @@ def test_two_hands_in_full_body_mode_hold_up_on_walking_running_and_turning(hand
     assert apf["mpjpe_upper_cm"] <= 0.8 * dls["mpjpe_upper_cm"]
     assert apf["below_floor_max_cm"] <= 0.5
     # The free legs are placed on their footings, exempt from the limits' projection; the thigh
-    # turns about its bone so that the knee bends within its limits (the regression: 345 frames
-    # in 1,000 outside the limits here before, 302 after; hips and planted ankles the rest).
-    assert apf["limit_violations_per_1000"] <= 320
+    # turns about its bone so that the knee bends within its limits (345 frames in 1,000 outside
+    # the limits here before that, 302 after), and a running body's feet step fast enough to keep
+    # up with it (the regression: at the step speed alone its planted foot was left behind, the
+    # hip stretched up to 38 degrees beyond its limits; 76 in 1,000 after, ankles the most).
+    assert apf["limit_violations_per_1000"] <= 100
     for clip in report["clips_detail"]:
         assert clip["methods"]["apf"]["root_error_cm"] < 5.0, clip["file"]
 

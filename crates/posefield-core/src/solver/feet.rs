@@ -21,6 +21,11 @@ const TURN_TO_STEP: f64 = 0.6;
 const REACH_TO_STEP: f64 = 0.97;
 /// A moving body puts its next foothold this share of a step's time ahead of where it is now.
 const LEAD: f64 = 0.5;
+/// A stepping foot moves at least this many times as fast as the body along the floor, so that
+/// a run's feet keep up with it (at the step speed setting alone a running body leaves its
+/// planted foot behind, the hip stretched out of its limits). Chosen on Bandai-Namco's dataset-1
+/// walks and runs held out of the database: 1 to 2.5 tried, 1.25 the closest to the clips.
+const SWING_PER_BODY_SPEED: f64 = 1.25;
 
 /// Where a foot is held: the ankle's position and the foot's and toe's orientations (world).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -145,13 +150,14 @@ impl Foot {
             return;
         };
         let flat_velocity = along_floor(c.velocity, c.up);
-        let guess = (along_floor(c.stance.position - from.position, c.up).length() / c.speed)
-            .max(MIN_STEP_S);
+        let speed = c.speed.max(SWING_PER_BODY_SPEED * flat_velocity.length());
+        let guess =
+            (along_floor(c.stance.position - from.position, c.up).length() / speed).max(MIN_STEP_S);
         let mut to = c.stance;
         to.position += flat_velocity * guess * (1.0 + LEAD);
         to.position += c.up * (from.position.dot(c.up) - to.position.dot(c.up));
         let length = (to.position - from.position).length();
-        let duration = (length / c.speed).max(MIN_STEP_S);
+        let duration = (length / speed).max(MIN_STEP_S);
         self.step = Some(Step {
             from,
             to,
