@@ -1,8 +1,9 @@
 """Makes docs/blender-panel.png: Blender's UI with the posefield panel, a character reaching for
-its target in live mode. Run once by hand (Blender cannot draw its UI under -b; a virtual X server
-can), with the add-on installed into a Blender configuration (`posefield blender-addon --install`):
+its target in live mode, the hand turning with it and the head facing a look-at Empty. Run once
+by hand (Blender cannot draw its UI under -b; a virtual X server can), with the add-on installed
+into a Blender configuration (`posefield blender-addon --install`):
 
-    xvfb-run -s "-screen 0 1400x1040x24" blender --enable-event-simulate --window-geometry 0 0 1400 1040 \
+    xvfb-run -s "-screen 0 1400x1100x24" blender --enable-event-simulate --window-geometry 0 0 1400 1100 \
         --python tools/blender_panel_screenshot.py -- CLIP.bvh DB.pfdb docs/blender-panel.png
 
 Blender 3.4 has no API for the sidebar's active tab (nor its width): a simulated click on the
@@ -49,6 +50,14 @@ def scene() -> None:
     bpy.ops.posefield.detect_roles()
     bpy.ops.posefield.create_targets()
     target = settings.targets[0].target
+    settings.targets[0].turns = True  # the hand turns with its target
+    # The head faces an Empty ahead of the character and a little to its right (it faces -y).
+    look = bpy.data.objects.new("look-at", None)
+    look.empty_display_type = "SPHERE"
+    look.empty_display_size = 0.06
+    look.location = (-0.35, -0.8, 1.45)
+    bpy.context.scene.collection.objects.link(look)
+    settings.look_at = look
     bpy.ops.posefield.live()
     start = target.location.copy()
     for i in range(1, 31):  # the target moves there over a second, as a drag would
