@@ -2,7 +2,7 @@
 //! found by its pose alone and no caller restates how wide the rows are.
 
 /// `width` entries per stored pose, pose-major.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct PoseRows<T> {
     flat: Vec<T>,
     width: usize,
@@ -25,11 +25,5 @@ impl<T> PoseRows<T> {
     #[inline]
     pub fn flat(&self) -> &[T] {
         &self.flat
-    }
-
-    /// Entries per pose.
-    #[inline]
-    pub fn width(&self) -> usize {
-        self.width
     }
 }

@@ -74,7 +74,7 @@ define_settings! {
         floor_cm: f64 = 0.0, "cm", Finite;
         /// Full body: a planted foot steps when the hip has moved this far from it along the floor.
         step_distance_cm: f64 = 25.0, "cm", Positive;
-        /// Full body: how fast a foot moves when it steps (faster with a fast body: at least 1.25 times its speed along the floor, so a run's feet keep up).
+        /// Full body: how fast a foot moves when it steps (at least; faster under a fast body, so that a run's feet keep up with it).
         step_speed_cm_s: f64 = 150.0, "cm/s", Positive;
         /// Full body: weight of keeping a planted foot in place, relative to the effectors.
         planted_foot_weight: f64 = 1.0, "", Positive;
