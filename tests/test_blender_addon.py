@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import zipfile
 from pathlib import Path
@@ -32,6 +33,12 @@ ACTION_TOLERANCE_RAD = 1e-6
 LIVE_BUDGET_S = 2e-3
 
 
+def _own_blender(folder: Path) -> dict[str, str]:
+    """The environment with Blender's user scripts and configuration in `folder`."""
+    own = {"BLENDER_USER_SCRIPTS": str(folder / "scripts"), "BLENDER_USER_CONFIG": str(folder / "config")}
+    return {**os.environ, **own}
+
+
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory) -> dict:
     """The zip, its installation and one Blender run of the check script."""
@@ -45,8 +52,10 @@ def setup(tmp_path_factory) -> dict:
     archive = folder / "posefield_blender.zip"
     written = run_cli("blender-addon", "-o", str(archive))
     assert written.returncode == 0, written.stderr
-    # A user configuration of its own: the real home's Blender is never touched.
-    env = {**os.environ, "BLENDER_USER_SCRIPTS": str(folder / "scripts"), "BLENDER_USER_CONFIG": str(folder / "config")}
+    # A user configuration of its own, and a home of its own (Blender writes its preferences into
+    # the home's configuration while one exists, whatever BLENDER_USER_CONFIG says): the real
+    # home's Blender is never touched.
+    env = {**_own_blender(folder), "HOME": str(folder / "home")}
     installed = run_cli("blender-addon", "--install", "--blender", blender, env=env)
     assert installed.returncode == 0, installed.stderr
     clip = library_clips()[0]  # a bow: the character stands, hands at its sides
@@ -85,6 +94,20 @@ def test_install_goes_into_the_given_user_configuration(setup):
     assert (addons / "posefield_blender" / "__init__.py").exists()
     assert (setup["folder"] / "config" / "userpref.blend").exists()  # enabled and saved
     assert str(addons) in setup["installed"]
+
+
+def test_install_says_where_blender_saved_the_preferences_when_it_ignored_the_given_configuration(setup, tmp_path):
+    # The regression: with a Blender configuration in the home folder, Blender 3.4 saved the
+    # preferences there, the install said nothing, and the given configuration had none.
+    version = re.search(r"Blender (\d+\.\d+)", setup["installed"])
+    assert version is not None, setup["installed"]
+    home_config = tmp_path / "home" / ".config" / "blender" / version.group(1) / "config"
+    home_config.mkdir(parents=True)
+    env = {**_own_blender(tmp_path), "HOME": str(tmp_path / "home")}
+    installed = run_cli("blender-addon", "--install", "--blender", blender_or_skip(), env=env)
+    assert installed.returncode == 0, installed.stderr
+    assert (home_config / "userpref.blend").exists() and not (tmp_path / "config" / "userpref.blend").exists()
+    assert f"in {home_config / 'userpref.blend'}, not in BLENDER_USER_CONFIG" in installed.stderr
 
 
 def test_bake_puts_the_hand_on_the_target_on_every_frame(setup):

@@ -9,11 +9,13 @@ to Blender's sys.path to import posefield; see posefield/blender/locate.py).
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sysconfig
 import tempfile
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import posefield
@@ -67,10 +69,28 @@ def run_blender(blender: str, code: str) -> str:
     return run.stdout
 
 
-def install_addon(blender: str | None = None) -> tuple[Path, str]:
+@dataclass(frozen=True)
+class Installed:
+    """Where an installation went: the add-ons folder, Blender's version, and the preferences
+    file that records the add-on as enabled (None where Blender did not say)."""
+
+    addons: Path
+    version: str
+    preferences: Path | None
+
+    def misplaced_preferences(self, config: str | None) -> bool:
+        """True when `config` (BLENDER_USER_CONFIG) is set but Blender saved its preferences
+        elsewhere: Blender 3.4 keeps writing them to the home folder's configuration while that
+        folder exists, whatever the variable says."""
+        if not config or self.preferences is None:
+            return False
+        return Path(config).resolve() not in self.preferences.resolve().parents
+
+
+def install_addon(blender: str | None = None) -> Installed:
     """Installs and enables the add-on in the user's Blender, the documented way (Blender's own
-    addon_install, addon_enable, save_userpref), so BLENDER_USER_SCRIPTS and
-    BLENDER_USER_CONFIG are honoured. Returns the add-ons folder and Blender's version."""
+    addon_install, addon_enable, save_userpref), so BLENDER_USER_SCRIPTS is honoured, and
+    BLENDER_USER_CONFIG as far as Blender honours it (see `Installed.misplaced_preferences`)."""
     executable = blender_executable(blender)
     with tempfile.TemporaryDirectory(prefix="posefield-") as folder:
         archive = write_addon(Path(folder) / f"{ADDON}.zip")
@@ -84,4 +104,10 @@ def install_addon(blender: str | None = None) -> tuple[Path, str]:
         )
         output = run_blender(executable, code)
     found = dict(line.split("=", 1) for line in output.splitlines() if line.startswith("POSEFIELD_"))
-    return Path(found["POSEFIELD_ADDONS"]), found["POSEFIELD_BLENDER"]
+    # Blender says where it wrote them: "Writing userprefs: '<path>' ok".
+    written = re.search(r"Writing userprefs: '(.+)'", output)
+    return Installed(
+        addons=Path(found["POSEFIELD_ADDONS"]),
+        version=found["POSEFIELD_BLENDER"],
+        preferences=Path(written.group(1)) if written else None,
+    )

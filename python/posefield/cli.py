@@ -10,6 +10,7 @@ import argparse
 import difflib
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -336,8 +337,15 @@ def cmd_blender_addon(args: argparse.Namespace) -> int:
         write_addon(args.output)
         print(f"{args.output}: the posefield add-on (Blender: Edit > Preferences > Add-ons > Install...)")
     if args.install:
-        folder, version = install_addon(args.blender)
-        print(f"installed and enabled in Blender {version}: {folder}")
+        installed = install_addon(args.blender)
+        print(f"installed and enabled in Blender {installed.version}: {installed.addons}")
+        config = os.environ.get("BLENDER_USER_CONFIG")
+        if installed.misplaced_preferences(config):
+            print(
+                f"note: Blender saved the preferences that enable it in {installed.preferences}, not in "
+                f"BLENDER_USER_CONFIG ({config}): Blender does so while that folder exists",
+                file=sys.stderr,
+            )
     return 0
 
 
@@ -543,7 +551,8 @@ def _blender_addon(sub) -> None:
     p.add_argument(
         "--install",
         action="store_true",
-        help="install and enable it in your Blender configuration (honours BLENDER_USER_SCRIPTS, BLENDER_USER_CONFIG)",
+        help="install and enable it in your Blender configuration (honours BLENDER_USER_SCRIPTS and, as far as "
+        "Blender does, BLENDER_USER_CONFIG: it says where Blender saved the preferences when that was elsewhere)",
     )
     p.add_argument("--blender", metavar="PATH", help="the Blender to install into (default blender on PATH)")
     p.set_defaults(run=cmd_blender_addon)
