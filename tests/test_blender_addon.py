@@ -34,9 +34,11 @@ LIVE_BUDGET_S = 2e-3
 
 
 def _own_blender(folder: Path) -> dict[str, str]:
-    """The environment with Blender's user scripts and configuration in `folder`."""
+    """The environment with Blender's user scripts, configuration and home in `folder` (Blender
+    writes its preferences into the home's configuration while one exists, whatever
+    BLENDER_USER_CONFIG says): the real home's Blender is never touched."""
     own = {"BLENDER_USER_SCRIPTS": str(folder / "scripts"), "BLENDER_USER_CONFIG": str(folder / "config")}
-    return {**os.environ, **own}
+    return {**os.environ, **own, "HOME": str(folder / "home")}
 
 
 @pytest.fixture(scope="module")
@@ -52,10 +54,7 @@ def setup(tmp_path_factory) -> dict:
     archive = folder / "posefield_blender.zip"
     written = run_cli("blender-addon", "-o", str(archive))
     assert written.returncode == 0, written.stderr
-    # A user configuration of its own, and a home of its own (Blender writes its preferences into
-    # the home's configuration while one exists, whatever BLENDER_USER_CONFIG says): the real
-    # home's Blender is never touched.
-    env = {**_own_blender(folder), "HOME": str(folder / "home")}
+    env = _own_blender(folder)
     installed = run_cli("blender-addon", "--install", "--blender", blender, env=env)
     assert installed.returncode == 0, installed.stderr
     clip = library_clips()[0]  # a bow: the character stands, hands at its sides
@@ -103,8 +102,7 @@ def test_install_says_where_blender_saved_the_preferences_when_it_ignored_the_gi
     assert version is not None, setup["installed"]
     home_config = tmp_path / "home" / ".config" / "blender" / version.group(1) / "config"
     home_config.mkdir(parents=True)
-    env = {**_own_blender(tmp_path), "HOME": str(tmp_path / "home")}
-    installed = run_cli("blender-addon", "--install", "--blender", blender_or_skip(), env=env)
+    installed = run_cli("blender-addon", "--install", "--blender", blender_or_skip(), env=_own_blender(tmp_path))
     assert installed.returncode == 0, installed.stderr
     assert (home_config / "userpref.blend").exists() and not (tmp_path / "config" / "userpref.blend").exists()
     assert f"in {home_config / 'userpref.blend'}, not in BLENDER_USER_CONFIG" in installed.stderr
