@@ -186,6 +186,8 @@ def changed(name: str) -> dict:
         "floor_cm": 3.0,
         "frame_time_s": 0.01,
         "limit_margin_deg": 10.0,
+        "look_at_joint": "neck",
+        "look_at_axis": [0.0, 0.0, 1.0],
     }
     return {name: values[name]}
 

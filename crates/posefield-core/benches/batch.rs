@@ -1,6 +1,6 @@
 //! The batch step: 1,000 characters (`apf`, one effector, roots given) each tracking its own
 //! figure-8, on 1 and 2 threads, beside the same characters stepped one by one as lone solvers
-//! (sharing one field, as a batch's characters do).
+//! (sharing one rig, as a batch's characters do).
 //!
 //! cargo bench -p posefield-core --bench batch
 
@@ -12,7 +12,7 @@ use common::training_database;
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::DVec3;
 use posefield_core::pose::Transform;
-use posefield_core::solver::{RootInput, Solver, SolverBatch, SolverSettings};
+use posefield_core::solver::{Rig, RootInput, Solver, SolverBatch, SolverSettings};
 
 const CHARACTERS: usize = 1000;
 const FRAMES: usize = 120;
@@ -69,13 +69,10 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    // The same characters as lone solvers, sharing one field as a batch's do.
-    let field = Arc::new(Solver::field_data(&db, &character, &settings).unwrap());
+    // The same characters as lone solvers, sharing one rig as a batch's do.
+    let rig = Arc::new(Rig::new(db.clone(), character.clone(), &settings).unwrap());
     let mut lone: Vec<Solver> = (0..CHARACTERS)
-        .map(|_| {
-            let (db, character) = (db.clone(), character.clone());
-            Solver::with_field(db, character, field.clone(), settings.clone()).unwrap()
-        })
+        .map(|_| Solver::on_rig(rig.clone(), settings.clone()).unwrap())
         .collect();
     let mut f = 0;
     c.bench_function("lone_steps_1000_apf", |b| {

@@ -8,7 +8,7 @@ use common::{database, training_database};
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::DVec3;
 use posefield_core::offline::BuildSettings;
-use posefield_core::solver::{Solver, SolverSettings};
+use posefield_core::solver::{Rig, SolverSettings};
 
 fn bench(c: &mut Criterion) {
     let db = training_database();
@@ -103,9 +103,9 @@ fn five_effectors(c: &mut Criterion) {
         effectors: names,
         ..Default::default()
     };
-    let field = Solver::field_data(&db, db.character(), &settings).unwrap();
+    let field = Rig::field_data(&db, db.character(), &settings).unwrap();
     let queries = held_out_effectors(&db);
-    // The radius the solver uses for five effectors (see RADIUS_GROWTH in solver/mod.rs).
+    // The radius the solver uses for five effectors (see RADIUS_GROWTH in solver/rig.rs).
     let radius = settings.radius_cm * 5f64.powf(0.25);
     let mut out = Vec::with_capacity(256);
     let mut n = 0;

@@ -90,14 +90,18 @@ fn assert_same_as_lone_solvers(
         }
     }
     for (k, solver) in lone.iter().enumerate() {
-        let (ours, theirs) = (batch.solvers()[k].pose(), solver.pose());
+        let (ours, theirs) = (batch.pose(k).unwrap(), solver.pose());
         assert_eq!(ours.rotations, theirs.rotations, "character {k}");
         assert_eq!(ours.translations, theirs.translations, "character {k}");
-        assert_eq!(batch.solvers()[k].residuals_cm(), solver.residuals_cm());
+        let e = batch.effectors();
+        assert_eq!(
+            batch.residuals_cm()[k * e..(k + 1) * e],
+            *solver.residuals_cm()
+        );
     }
     // The characters went their own ways: no two ended in the same pose.
-    let first = batch.solvers()[0].pose().rotations;
-    assert!((1..count).all(|k| batch.solvers()[k].pose().rotations != first));
+    let first = batch.pose(0).unwrap().rotations;
+    assert!((1..count).all(|k| batch.pose(k).unwrap().rotations != first));
 }
 
 #[test]
@@ -151,7 +155,9 @@ fn bad_input_is_an_error_and_moves_nobody() {
     let hand = batch.roots()[0].point(DVec3::new(-20.0, 10.0, 25.0));
     let good = vec![hand; 4];
     batch.step(&good, None).unwrap();
-    let before: Vec<Vec<DQuat>> = batch.solvers().iter().map(|s| s.pose().rotations).collect();
+    let before: Vec<Vec<DQuat>> = (0..batch.len())
+        .map(|k| batch.pose(k).unwrap().rotations)
+        .collect();
     let mut nan = good.clone();
     nan[2].y = f64::NAN;
     let mut far = good.clone();
@@ -177,10 +183,12 @@ fn bad_input_is_an_error_and_moves_nobody() {
             .to_string();
         assert!(err.contains(message), "{err}");
     }
-    let after: Vec<Vec<DQuat>> = batch.solvers().iter().map(|s| s.pose().rotations).collect();
+    let after: Vec<Vec<DQuat>> = (0..batch.len())
+        .map(|k| batch.pose(k).unwrap().rotations)
+        .collect();
     assert_eq!(before, after);
     let character = batch.character().clone();
-    let db = batch.solvers()[0].database().clone();
+    let db = batch.rig().database().clone();
     for (count, threads, message) in [
         (0, None, "1 to 1000000 characters, 0 asked for"),
         (2, Some(0), "threads must be 1 to 1024, got 0"),
@@ -201,25 +209,22 @@ fn reset_one_or_all_and_settings_per_character() {
     let Some((_, mut batch)) = small_batch(3) else {
         return;
     };
-    let neutral = batch.solvers()[0].pose().rotations;
+    let neutral = batch.pose(0).unwrap().rotations;
     let root = batch.roots()[0];
     let targets = vec![root.point(DVec3::new(-20.0, 10.0, 25.0)); 3];
     for _ in 0..10 {
         batch.step(&targets, None).unwrap();
     }
     batch.reset(Some(1)).unwrap();
-    assert_eq!(batch.solvers()[1].pose().rotations, neutral);
-    assert_ne!(batch.solvers()[0].pose().rotations, neutral);
+    assert_eq!(batch.pose(1).unwrap().rotations, neutral);
+    assert_ne!(batch.pose(0).unwrap().rotations, neutral);
     assert!(batch
         .reset(Some(3))
         .unwrap_err()
         .to_string()
         .contains("out of range"));
     batch.reset(None).unwrap();
-    assert!(batch
-        .solvers()
-        .iter()
-        .all(|s| s.pose().rotations == neutral));
+    assert!((0..3).all(|k| batch.pose(k).unwrap().rotations == neutral));
 
     let given = serde_json::json!({"radius_cm": 12.0, "method": "dls"});
     let settings = batch.with_settings(2, given.as_object().unwrap()).unwrap();
@@ -259,8 +264,8 @@ fn outputs_are_each_characters_pose() {
     batch.poses_into(&mut rotations, &mut translations).unwrap();
     let mut model = vec![Transform::IDENTITY; 3 * joints];
     batch.transforms_into(Space::Model, &mut model).unwrap();
-    for (k, solver) in batch.solvers().iter().enumerate() {
-        let pose = solver.pose();
+    for k in 0..batch.len() {
+        let pose = batch.pose(k).unwrap();
         assert_eq!(rotations[k * joints..(k + 1) * joints], pose.rotations[..]);
         let expected = pose.transforms(db.skeleton(), Space::Model);
         assert_eq!(model[k * joints..(k + 1) * joints], expected[..]);

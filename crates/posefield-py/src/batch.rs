@@ -86,7 +86,7 @@ impl PySolverBatch {
     }
 
     fn __repr__(&self) -> String {
-        let method = self.inner.solvers()[0].settings().method.name();
+        let method = self.inner.settings(0).map_or("?", |s| s.method.name());
         format!(
             "SolverBatch({} characters, {method}, {} effector(s), {} threads)",
             self.inner.len(),
@@ -110,9 +110,9 @@ impl PySolverBatch {
     /// The effector joints' names (of the character's rig), in target order.
     #[getter]
     fn effectors(&self) -> Vec<String> {
-        let first = &self.inner.solvers()[0];
         let skeleton = self.inner.character().skeleton();
-        first
+        self.inner
+            .rig()
             .effector_joints()
             .iter()
             .map(|&j| skeleton.name(j).to_string())

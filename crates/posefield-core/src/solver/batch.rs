@@ -1,11 +1,11 @@
 //! A crowd: many characters on one database, stepped together.
 //!
-//! Every character is a [`Solver`] of its own (its pose, root, target history, scratch), while
-//! what they only read is built once and shared: the database and the retargeted field data (the
-//! stored poses on the character, their chart coordinates, the cell grid and the k-d index) sit
-//! behind `Arc`s. A step hands each character its targets (and root) and splits the characters
-//! between threads; since no character reads another's state, a batch steps every character
-//! exactly as a lone `Solver` would, bit for bit, whatever the number of threads.
+//! A batch is one [`Rig`] (the database retargeted onto the character, the chains, the neutral
+//! pose: everything a character only reads) and one [`State`] and settings per character. A
+//! step hands each character its targets (and root) and splits the characters between threads,
+//! each lending its own scratch; since no character reads another's state, a batch steps every
+//! character exactly as a lone [`Solver`](super::Solver) would, bit for bit, whatever the number
+//! of threads.
 //!
 //! ```
 //! # use std::sync::Arc;
@@ -19,7 +19,7 @@
 //! let db = Arc::new(builder.finish().unwrap());
 //! let character = Arc::new(db.character().clone());
 //! let mut crowd = SolverBatch::new(db, character, SolverSettings::default(), 3, Some(2)).unwrap();
-//! let hand = crowd.solvers()[0].root().point(DVec3::ZERO);
+//! let hand = crowd.roots()[0].point(DVec3::ZERO);
 //! let targets: Vec<DVec3> = (0..3).map(|k| hand + DVec3::new(k as f64, 30.0, 20.0)).collect();
 //! crowd.step(&targets, None).unwrap();
 //! assert_eq!(crowd.residuals_cm().len(), 3);
@@ -31,13 +31,14 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
-use super::{
-    check_vector, checked_transform, Aims, RootInput, Scratch, Solution, Solver, SolverSettings,
-};
+use super::rig::Rig;
+use super::state::State;
+use super::step::{self, Scratch};
+use super::{check_vector, checked_transform, look_at, Aims, RootInput, Solution, SolverSettings};
 use crate::character::Character;
 use crate::database::PoseDatabase;
 use crate::error::{list_choices, Error, Result};
-use crate::pose::{transforms_into, Space, Transform};
+use crate::pose::{transforms_into, Pose, Space, Transform};
 use crate::settings::Settings;
 
 /// Most characters one batch holds (about 4 KB of state each).
@@ -50,10 +51,10 @@ pub const MAX_THREADS: usize = 1024;
 /// one, so chunks of this many keep rayon's overhead small while still balancing the threads.
 const MIN_CHUNK: usize = 16;
 
-/// The settings every character of a batch shares: they decide the shared field data
-/// (`effector`, `effectors`, `full_body`) or what a character's solver is built with and keeps
-/// (its chains' weights, its default root on the floor, the lags of its target history).
-pub const SHARED_SETTINGS: [&str; 9] = [
+/// The settings every character of a rig shares: they decide the rig ([`Rig`]): its field data
+/// (`effector`, `effectors`, `full_body`, `limit_margin_deg`), its chains' weights, its default
+/// root on the floor, the lags of the target history, the gaze.
+pub const SHARED_SETTINGS: [&str; 11] = [
     "effector",
     "effectors",
     "effector_weights",
@@ -63,11 +64,17 @@ pub const SHARED_SETTINGS: [&str; 9] = [
     "floor_cm",
     "frame_time_s",
     "limit_margin_deg",
+    "look_at_joint",
+    "look_at_axis",
 ];
 
-/// Many characters on one database, each its own solver, stepped together on a thread pool.
+/// Many characters on one rig, each with its own state and settings, stepped together on a
+/// thread pool.
 pub struct SolverBatch {
-    solvers: Vec<Solver>,
+    rig: Arc<Rig>,
+    /// Each character's settings (shared until one is given its own) and state.
+    settings: Vec<Arc<SolverSettings>>,
+    states: Vec<State>,
     solutions: Vec<Solution>,
     /// The batch's own threads; `None`: rayon's global pool.
     pool: Option<rayon::ThreadPool>,
@@ -75,8 +82,8 @@ pub struct SolverBatch {
 
 impl SolverBatch {
     /// `count` characters animating `character` on `db`, each at the neutral pose and the default
-    /// root; the field data is derived once and shared. `threads`: a pool of this many threads
-    /// of the batch's own (`None`: rayon's global pool, one thread per core).
+    /// root; the rig is derived once and shared. `threads`: a pool of this many threads of the
+    /// batch's own (`None`: rayon's global pool, one thread per core).
     pub fn new(
         db: Arc<PoseDatabase>,
         character: Arc<Character>,
@@ -90,59 +97,41 @@ impl SolverBatch {
             )));
         }
         let pool = threads.map(thread_pool).transpose()?;
-        let field = Arc::new(Solver::field_data(&db, &character, &settings)?);
-        let build = || {
-            (0..count)
-                .into_par_iter()
-                .with_min_len(MIN_CHUNK)
-                .map(|_| {
-                    Solver::with_field(
-                        db.clone(),
-                        character.clone(),
-                        field.clone(),
-                        settings.clone(),
-                    )
-                })
-                .collect::<Result<Vec<Solver>>>()
-        };
-        let mut solvers = on(pool.as_ref(), build)?;
-        let (first, others) = solvers.split_at_mut(1);
-        others.iter_mut().for_each(|s| s.share_read_only(&first[0]));
-        // A character's scratch is lent to it by its thread for each step (see
-        // `step_on_lent_scratch`): between steps it holds none.
-        solvers
-            .iter_mut()
-            .for_each(|s| s.scratch = Scratch::default());
+        let rig = Arc::new(Rig::new(db, character, &settings)?);
+        let state = State::new(&rig);
+        let settings = Arc::new(settings);
         Ok(SolverBatch {
+            settings: vec![settings; count],
+            states: vec![state; count],
             solutions: vec![Solution::default(); count],
-            solvers,
+            rig,
             pool,
         })
     }
 
+    /// The rig every character steps on.
+    pub fn rig(&self) -> &Arc<Rig> {
+        &self.rig
+    }
+
     /// How many characters.
     pub fn len(&self) -> usize {
-        self.solvers.len()
+        self.states.len()
     }
 
     /// Never true: a batch holds at least one character.
     pub fn is_empty(&self) -> bool {
-        self.solvers.is_empty()
+        self.states.is_empty()
     }
 
-    /// Each character's solver, in order.
-    pub fn solvers(&self) -> &[Solver] {
-        &self.solvers
-    }
-
-    /// The character every solver animates.
+    /// The character every state animates.
     pub fn character(&self) -> &Arc<Character> {
-        self.solvers[0].character()
+        self.rig.character()
     }
 
     /// Effectors per character: each step takes this many targets per character.
     pub fn effectors(&self) -> usize {
-        self.solvers[0].effectors().len()
+        self.rig.effectors().len()
     }
 
     /// Threads a step runs on.
@@ -159,7 +148,7 @@ impl SolverBatch {
 
     /// One time step of every character: `targets` holds each character's targets in turn
     /// (`len() × effectors()`, world, rig units); `roots`, when given, each character's
-    /// `world_from_root` (else each root stays where it is, as [`Solver::step`] with `None`).
+    /// `world_from_root` (else each root stays where it is, as [`Solver::step`](super::Solver::step) with `None`).
     /// Every input is checked before any character moves: an error changes nothing.
     pub fn step(&mut self, targets: &[DVec3], roots: Option<&[Transform]>) -> Result<()> {
         self.step_aimed(targets, &[], roots)
@@ -177,24 +166,26 @@ impl SolverBatch {
         self.check_aims(aims)?;
         let none = Aims::default();
         let e = self.effectors();
+        let rig = &self.rig;
         let work = self
-            .solvers
+            .states
             .par_iter_mut()
+            .zip(self.settings.par_iter())
             .zip(self.solutions.par_iter_mut())
             .zip(targets.par_chunks(e))
             .enumerate()
             .with_min_len(MIN_CHUNK);
-        let step = |(k, ((solver, solution), targets)): StepItem<'_>| -> Result<()> {
+        let step = |(k, (((state, settings), solution), targets)): StepItem<'_>| -> Result<()> {
             let root = roots.map_or(RootInput::Keep, |r| RootInput::Given(r[k]));
             let aims = aims.get(k).unwrap_or(&none);
-            *solution = step_on_lent_scratch(solver, targets, aims, root)
+            *solution = step_on_lent_scratch(rig, settings, state, targets, aims, root)
                 .map_err(|err| Error::invalid(format!("character {k}: {err}")))?;
             Ok(())
         };
         on(self.pool.as_ref(), || work.try_for_each(step))
     }
 
-    /// The checks [`Solver::step`] makes, for every character, before any of them moves.
+    /// The checks [`Solver::step`](super::Solver::step) makes, for every character, before any of them moves.
     fn check_inputs(&self, targets: &[DVec3], roots: Option<&[Transform]>) -> Result<()> {
         let (n, e) = (self.len(), self.effectors());
         if targets.len() != n * e {
@@ -222,9 +213,9 @@ impl SolverBatch {
         }
     }
 
-    /// The checks [`Solver::step_aimed`] makes of the aims, for every character (a look-at
+    /// The checks [`Solver::step_aimed`](super::Solver::step_aimed) makes of the aims, for every character (a look-at
     /// point at a character's head included).
-    fn check_aims(&mut self, aims: &[Aims]) -> Result<()> {
+    fn check_aims(&self, aims: &[Aims]) -> Result<()> {
         let (n, e) = (self.len(), self.effectors());
         if !aims.is_empty() && aims.len() != n {
             return Err(Error::invalid(format!(
@@ -232,8 +223,8 @@ impl SolverBatch {
                 aims.len()
             )));
         }
-        for (k, (solver, a)) in self.solvers.iter_mut().zip(aims).enumerate() {
-            let looks = |p| solver.look_at_error_deg(p).map(|_| ());
+        for (k, (state, a)) in self.states.iter().zip(aims).enumerate() {
+            let looks = |p| look_at::error_deg(&self.rig, state, p).map(|_| ());
             a.check(e)
                 .and_then(|()| a.look_at.map_or(Ok(()), looks))
                 .map_err(|err| Error::invalid(format!("character {k}: {err}")))?;
@@ -248,7 +239,7 @@ impl SolverBatch {
             None => 0..self.len(),
         };
         for k in range {
-            self.solvers[k].reset(None)?;
+            self.states[k].reset(&self.rig);
             self.solutions[k] = Solution::default();
         }
         Ok(())
@@ -256,7 +247,7 @@ impl SolverBatch {
 
     /// Character `index`'s settings.
     pub fn settings(&self, index: usize) -> Result<&SolverSettings> {
-        Ok(self.solvers[self.checked(index)?].settings())
+        Ok(&self.settings[self.checked(index)?])
     }
 
     /// New settings for character `index`, its state kept: any setting but the
@@ -264,20 +255,8 @@ impl SolverBatch {
     pub fn set_settings(&mut self, index: usize, settings: SolverSettings) -> Result<()> {
         let k = self.checked(index)?;
         settings.validate()?;
-        let solver = &mut self.solvers[k];
-        let changed = changed_settings(&solver.settings, &settings)?;
-        let shared: Vec<&str> = changed
-            .into_iter()
-            .filter(|name| SHARED_SETTINGS.contains(name))
-            .collect();
-        if !shared.is_empty() {
-            return Err(Error::invalid(format!(
-                "{} cannot change per character (every character of a batch shares {}); make another batch for other values",
-                list_choices(shared),
-                list_choices(SHARED_SETTINGS)
-            )));
-        }
-        solver.settings = settings;
+        check_shared(self.rig.settings(), &settings)?;
+        self.settings[k] = Arc::new(settings);
         Ok(())
     }
 
@@ -304,33 +283,40 @@ impl SolverBatch {
 
     /// Every character's root (`world_from_root`) now.
     pub fn roots(&self) -> Vec<Transform> {
-        self.solvers.iter().map(Solver::root).collect()
+        self.states.iter().map(State::world_from_root).collect()
     }
 
     /// Every character's effector distances to their targets after the last step, cm
     /// (`len() × effectors()`).
     pub fn residuals_cm(&self) -> Vec<f64> {
-        self.solvers
+        self.states
             .iter()
-            .flat_map(|s| s.residuals_cm().iter().copied())
+            .flat_map(|s| s.residuals_cm.iter().copied())
             .collect()
     }
 
-    /// Every character's pose of the whole rig as [`Solver::pose`] gives it: local rotations into
+    /// Character `index`'s pose of the whole rig, as [`Solver::pose`](super::Solver::pose) gives
+    /// it.
+    pub fn pose(&self, index: usize) -> Result<Pose> {
+        Ok(self.states[self.checked(index)?].pose(&self.rig))
+    }
+
+    /// Every character's pose of the whole rig as [`Solver::pose`](super::Solver::pose) gives it: local rotations into
     /// `rotations` and translations into `translations` (each `len() × rig joints`).
     pub fn poses_into(&self, rotations: &mut [DQuat], translations: &mut [DVec3]) -> Result<()> {
         let joints = self.joints();
         self.check_out(rotations.len(), "rotations")?;
         self.check_out(translations.len(), "translations")?;
+        let rig = &self.rig;
         let work = self
-            .solvers
+            .states
             .par_iter()
             .zip(rotations.par_chunks_mut(joints))
             .zip(translations.par_chunks_mut(joints))
             .with_min_len(MIN_CHUNK);
         on(self.pool.as_ref(), || {
-            work.for_each(|((solver, r), t)| {
-                let pose = solver.pose();
+            work.for_each(|((state, r), t)| {
+                let pose = state.pose(rig);
                 r.copy_from_slice(&pose.rotations);
                 t.copy_from_slice(&pose.translations);
             })
@@ -339,20 +325,20 @@ impl SolverBatch {
     }
 
     /// Every character's joint transforms of the whole rig in `space` (as
-    /// [`Pose::transforms`](crate::pose::Pose::transforms) of [`Solver::pose`]), `len() × rig
+    /// [`Pose::transforms`](crate::pose::Pose::transforms) of [`Solver::pose`](super::Solver::pose)), `len() × rig
     /// joints`, into `out`.
     pub fn transforms_into(&self, space: Space, out: &mut [Transform]) -> Result<()> {
         let joints = self.joints();
         self.check_out(out.len(), "transforms")?;
-        let skeleton = self.character().skeleton();
+        let (rig, skeleton) = (&self.rig, self.character().skeleton());
         let work = self
-            .solvers
+            .states
             .par_iter()
             .zip(out.par_chunks_mut(joints))
             .with_min_len(MIN_CHUNK);
         on(self.pool.as_ref(), || {
-            work.for_each(|(solver, out)| {
-                let pose = solver.pose();
+            work.for_each(|(state, out)| {
+                let pose = state.pose(rig);
                 transforms_into(skeleton, &pose.rotations, &pose.translations, space, out);
             })
         });
@@ -383,41 +369,31 @@ thread_local! {
     static SCRATCH: Cell<Scratch> = Cell::new(Scratch::default());
 }
 
-/// One step of `solver` on its thread's scratch, which goes back to the thread afterwards (so a
-/// character of a batch keeps no candidate weights: its [`Solver::weights`] is empty). A step
-/// reads no scratch it has not written, so a lent one steps as the solver's own would (the
-/// identity tests hold it to that).
+/// One step of a character on its thread's scratch (so a character of a batch keeps no
+/// candidate weights). A step reads no scratch it has not written, so a lent one steps as a lone
+/// solver's own would (the identity tests hold it to that).
 fn step_on_lent_scratch(
-    solver: &mut Solver,
+    rig: &Rig,
+    settings: &SolverSettings,
+    state: &mut State,
     targets: &[DVec3],
     aims: &Aims,
     root: RootInput,
 ) -> Result<Solution> {
     let mut lent = SCRATCH.take();
-    lent.frames
-        .resize(solver.skeleton().len(), Transform::IDENTITY);
-    std::mem::swap(&mut solver.scratch, &mut lent);
-    let solution = solver.step_aimed(targets, aims, root);
-    std::mem::swap(&mut solver.scratch, &mut lent);
+    let solution = step::step(rig, settings, state, &mut lent, targets, aims, root);
     SCRATCH.set(lent);
     solution
 }
 
-impl Solver {
-    /// Points this solver's read-only per-character data at `other`'s, which is equal to it: the
-    /// same character, field and shared settings.
-    fn share_read_only(&mut self, other: &Solver) {
-        debug_assert!(self.neutral == other.neutral && self.ik_mask == other.ik_mask);
-        self.neutral = other.neutral.clone();
-        self.translations = other.translations.clone();
-        self.below_root = other.below_root.clone();
-        self.ik_mask = other.ik_mask.clone();
-        self.single = other.single.clone();
-    }
-}
-
-/// One character's part of a step: its index, solver, solution and targets.
-type StepItem<'a> = (usize, ((&'a mut Solver, &'a mut Solution), &'a [DVec3]));
+/// One character's part of a step: its index, state, settings, solution and targets.
+type StepItem<'a> = (
+    usize,
+    (
+        ((&'a mut State, &'a Arc<SolverSettings>), &'a mut Solution),
+        &'a [DVec3],
+    ),
+);
 
 /// `work` on `pool` (rayon's global pool when `None`).
 fn on<R: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() -> R + Send) -> R {
@@ -447,6 +423,24 @@ fn first_error<T>(items: &[T], check: impl Fn(&T) -> Result<()>) -> Option<(usiz
         .iter()
         .enumerate()
         .find_map(|(k, item)| check(item).err().map(|e| (k, e)))
+}
+
+/// An error naming the [`SHARED_SETTINGS`] in which `settings` differ from the rig's `shared`
+/// ones.
+pub(super) fn check_shared(shared: &SolverSettings, settings: &SolverSettings) -> Result<()> {
+    let changed: Vec<&str> = changed_settings(shared, settings)?
+        .into_iter()
+        .filter(|name| SHARED_SETTINGS.contains(name))
+        .collect();
+    if changed.is_empty() {
+        return Ok(());
+    }
+    Err(Error::invalid(format!(
+        "{} cannot change per character (every character of a rig shares {}); make another \
+         rig for other values",
+        list_choices(changed),
+        list_choices(SHARED_SETTINGS)
+    )))
 }
 
 /// The names of the settings whose values differ.

@@ -49,7 +49,7 @@ impl Footing {
 }
 
 #[derive(Clone, Copy, Debug)]
-struct Step {
+struct Stride {
     from: Footing,
     to: Footing,
     /// Seconds taken so far, and in all.
@@ -57,16 +57,28 @@ struct Step {
     duration: f64,
 }
 
-/// One free foot's state.
+/// A free foot's leg: read only, shared by every character of a rig.
 #[derive(Clone, Debug)]
-pub struct Foot {
+pub struct Leg {
     /// The leg, thigh to foot.
     pub chain: Chain,
     /// The toe joint, where the leg has one.
     pub toe: Option<usize>,
+}
+
+impl Leg {
+    /// Whether `j` is one of the leg's joints (its chain, foot or toe).
+    pub fn holds(&self, j: usize) -> bool {
+        self.chain.joints.contains(&j) || self.chain.effector == j || self.toe == Some(j)
+    }
+}
+
+/// One free foot's state: where it is planted, or its step under way.
+#[derive(Clone, Debug, Default)]
+pub struct Foot {
     /// Where the foot is planted, if it is.
     planted: Option<Footing>,
-    step: Option<Step>,
+    step: Option<Stride>,
 }
 
 /// What the feet need to know each step (world space).
@@ -92,16 +104,6 @@ fn along_floor(v: DVec3, up: DVec3) -> DVec3 {
 }
 
 impl Foot {
-    /// A foot that plants where it stands on the first step.
-    pub fn new(chain: Chain, toe: Option<usize>) -> Foot {
-        Foot {
-            chain,
-            toe,
-            planted: None,
-            step: None,
-        }
-    }
-
     /// Forgets where it was.
     pub fn reset(&mut self) {
         self.planted = None;
@@ -122,7 +124,7 @@ impl Foot {
 
     /// True when the planted foot should step (the body moved or turned away, or the leg cannot
     /// reach it).
-    pub fn wants_to_step(&self, c: &FootContext) -> bool {
+    pub fn wants_to_step(&self, leg: &Leg, c: &FootContext) -> bool {
         let Some(planted) = self.planted else {
             return false;
         };
@@ -132,15 +134,15 @@ impl Foot {
         let moved =
             along_floor(c.stance.position - planted.position, c.up).length() > c.step_distance;
         let turned = planted.foot.angle_between(c.stance.foot) > TURN_TO_STEP;
-        let stretched = (planted.position - c.hip).length() > REACH_TO_STEP * self.chain.reach;
+        let stretched = (planted.position - c.hip).length() > REACH_TO_STEP * leg.chain.reach;
         moved || turned || stretched
     }
 
     /// True when the leg cannot reach its planted foot at all: it must step now, whatever the
     /// other foot does.
-    pub fn cannot_reach(&self, c: &FootContext) -> bool {
+    pub fn cannot_reach(&self, leg: &Leg, c: &FootContext) -> bool {
         self.planted
-            .is_some_and(|p| (p.position - c.hip).length() > self.chain.reach)
+            .is_some_and(|p| (p.position - c.hip).length() > leg.chain.reach)
     }
 
     /// Starts a step toward where the stance will be by the time it lands (on the floor the foot
@@ -158,7 +160,7 @@ impl Foot {
         to.position += c.up * (from.position.dot(c.up) - to.position.dot(c.up));
         let length = (to.position - from.position).length();
         let duration = (length / speed).max(MIN_STEP_S);
-        self.step = Some(Step {
+        self.step = Some(Stride {
             from,
             to,
             done: 0.0,
@@ -168,7 +170,7 @@ impl Foot {
 
     /// Where the foot is held this step: planted (on the first call, where the body's stance
     /// puts it), or along its step's arc.
-    pub fn footing(&mut self, c: &FootContext) -> Footing {
+    pub fn footing(&mut self, leg: &Leg, c: &FootContext) -> Footing {
         let planted = *self.planted.get_or_insert(c.stance);
         let Some(mut step) = self.step else {
             return planted;
@@ -177,7 +179,7 @@ impl Foot {
         let t = step.done / step.duration;
         let s = t * t * (3.0 - 2.0 * t);
         let length = (step.to.position - step.from.position).length();
-        let lift = (STEP_LIFT * length).min(0.1 * self.chain.reach);
+        let lift = (STEP_LIFT * length).min(0.1 * leg.chain.reach);
         let mut at = step.from.lerp(&step.to, s);
         at.position += c.up * (lift * 4.0 * s * (1.0 - s));
         if t >= 1.0 {
@@ -192,11 +194,12 @@ impl Foot {
 
 /// Which free feet start a step this frame: a foot that cannot reach always; otherwise the one
 /// that most wants to, while no other is stepping (feet alternate).
-pub fn choose_steps(feet: &[Foot], contexts: &[FootContext]) -> Vec<bool> {
+pub fn choose_steps(legs: &[Leg], feet: &[Foot], contexts: &[FootContext]) -> Vec<bool> {
     let mut start: Vec<bool> = feet
         .iter()
+        .zip(legs)
         .zip(contexts)
-        .map(|(f, c)| f.cannot_reach(c) && !f.stepping())
+        .map(|((f, leg), c)| f.cannot_reach(leg, c) && !f.stepping())
         .collect();
     if feet.iter().any(Foot::stepping) || start.iter().any(|&s| s) {
         return start;
@@ -210,7 +213,7 @@ pub fn choose_steps(feet: &[Foot], contexts: &[FootContext]) -> Vec<bool> {
         .iter()
         .zip(contexts)
         .enumerate()
-        .filter(|(_, (f, c))| f.wants_to_step(c))
+        .filter(|(k, (f, c))| f.wants_to_step(&legs[*k], c))
         .max_by(|a, b| distance(a.1 .0, a.1 .1).total_cmp(&distance(b.1 .0, b.1 .1)));
     if let Some((k, _)) = wanting {
         start[k] = true;

@@ -21,8 +21,12 @@ use std::f64::consts::PI;
 
 use glam::{DQuat, DVec3};
 
+use super::frame::StepFrame;
+use super::rig::Rig;
 use super::root::root_in_ground;
-use super::Solver;
+use super::state::State;
+use super::SolverSettings;
+use crate::field::importance::Weighted;
 use crate::field::FieldData;
 use crate::math;
 use crate::pose::Transform;
@@ -155,143 +159,149 @@ pub fn reach_centre(field: &FieldData) -> Vec<DVec3> {
         .collect()
 }
 
-impl Solver {
-    /// Carries the anchor along the floor with the head's motion since the last step (the
-    /// targets' centroid's without a head effector), as far as the head stays about its standing
-    /// height: a head moving along the floor upright is a body walking, where the candidates
-    /// alone cannot tell a step from a reach (any root where some stored pose meets the targets
-    /// fits them). Before retrieval, so the candidates are sought from the carried root.
-    pub(super) fn carry_anchor(&mut self) {
-        // The recent targets, frame-major (`frames × effectors`), oldest first.
-        let m = self.effectors.joints.len().max(1);
-        let n = self.past_targets.len() / m;
-        if n < 2 {
-            return;
-        }
-        let up = self.skeleton().up().vector();
-        let head = self.skeleton().roles().head;
-        let k = head.and_then(|h| self.effectors.joints.iter().position(|&j| j == h));
-        let past = &self.past_targets;
-        let at = |f: usize| match k {
-            Some(k) => past[f * m + k],
-            None => (0..m).map(|e| past[f * m + e]).sum::<DVec3>() / m as f64,
-        };
-        let (before, now) = (at(n - 2), at(n - 1));
-        let gate = match k {
-            Some(k) => {
-                let standing = self.standing_root();
-                let neutral = self.field.positions.row(self.db.neutral())[k];
-                let tall = standing.point(neutral).dot(up);
-                let height = (now - self.anchor.translation).dot(up);
-                ((height / tall.max(1e-9) - CARRY_FROM) / (CARRY_FULL - CARRY_FROM)).clamp(0.0, 1.0)
-            }
-            None => 1.0,
-        };
-        let mut moved = (now - before) * gate;
-        moved -= up * moved.dot(up);
-        let most = WALK_SPEED_CM_S * self.settings.frame_time_s / self.skeleton().cm_per_unit();
-        self.anchor.translation += math::clamp_length(moved, most);
-        let back =
-            ((VELOCITY_WINDOW_S / self.settings.frame_time_s).round() as usize).clamp(1, n - 1);
-        let oldest = at(n - 1 - back);
-        let seconds = back as f64 * self.settings.frame_time_s;
-        self.head_where_walking((now - oldest) / seconds, gate);
+/// Carries the anchor along the floor with the head's motion since the last step (the targets'
+/// centroid's without a head effector), as far as the head stays about its standing height: a
+/// head moving along the floor upright is a body walking, where the candidates alone cannot
+/// tell a step from a reach (any root where some stored pose meets the targets fits them).
+/// Before retrieval, so the candidates are sought from the carried root.
+pub(super) fn carry_anchor(rig: &Rig, settings: &SolverSettings, state: &mut State) {
+    // The recent targets, frame-major (`frames × effectors`), oldest first.
+    let m = rig.effectors.joints.len().max(1);
+    let n = state.past_targets.len() / m;
+    if n < 2 {
+        return;
     }
+    let up = rig.up();
+    let head = rig.skeleton().roles().head;
+    let k = head.and_then(|h| rig.effectors.joints.iter().position(|&j| j == h));
+    let past = &state.past_targets;
+    let at = |f: usize| match k {
+        Some(k) => past[f * m + k],
+        None => (0..m).map(|e| past[f * m + e]).sum::<DVec3>() / m as f64,
+    };
+    let (before, now) = (at(n - 2), at(n - 1));
+    let gate = match k {
+        Some(k) => {
+            let neutral = rig.field.positions.row(rig.db.neutral())[k];
+            let tall = rig.standing.point(neutral).dot(up);
+            let height = (now - state.anchor.translation).dot(up);
+            ((height / tall.max(1e-9) - CARRY_FROM) / (CARRY_FULL - CARRY_FROM)).clamp(0.0, 1.0)
+        }
+        None => 1.0,
+    };
+    let mut moved = (now - before) * gate;
+    moved -= up * moved.dot(up);
+    let most = WALK_SPEED_CM_S * settings.frame_time_s / rig.cm();
+    let back = ((VELOCITY_WINDOW_S / settings.frame_time_s).round() as usize).clamp(1, n - 1);
+    let oldest = at(n - 1 - back);
+    let seconds = back as f64 * settings.frame_time_s;
+    state.anchor.translation += math::clamp_length(moved, most);
+    head_where_walking(rig, settings, state, (now - oldest) / seconds, gate);
+}
 
-    /// Turns the anchor toward `velocity` (world, along the floor) where the body walks that way:
-    /// fast enough, upright (`gate`), about forward.
-    fn head_where_walking(&mut self, velocity: DVec3, gate: f64) {
-        let up = self.skeleton().up().vector();
-        let cm = self.skeleton().cm_per_unit();
-        let flat = velocity - up * velocity.dot(up);
-        let speed = flat.length() * cm;
-        let weight = gate
-            * ((speed - WALK_HEADS_CM_S) / (WALK_HEADS_FULL_CM_S - WALK_HEADS_CM_S))
-                .clamp(0.0, 1.0);
-        if weight <= 0.0 {
-            return;
-        }
-        let body = self.root_in_anchor.rotation * (self.character.frame().conjugate() * DVec3::Z);
-        let forward = self.anchor.rotation * (body - up * body.dot(up));
-        if forward.length() < 1e-9 {
-            return;
-        }
-        let angle = forward.cross(flat).dot(up).atan2(forward.dot(flat));
-        if angle.abs() > WALK_HEADS_WITHIN_DEG.to_radians() {
-            return;
-        }
-        let dt = self.settings.frame_time_s;
-        let turn = angle * weight * (1.0 - (-dt / WALK_TURN_S).exp());
-        self.anchor.rotation =
-            (DQuat::from_axis_angle(up, turn) * self.anchor.rotation).normalize();
+/// Turns the anchor toward `velocity` (world, along the floor) where the body walks that way:
+/// fast enough, upright (`gate`), about forward.
+fn head_where_walking(
+    rig: &Rig,
+    settings: &SolverSettings,
+    state: &mut State,
+    velocity: DVec3,
+    gate: f64,
+) {
+    let up = rig.up();
+    let flat = velocity - up * velocity.dot(up);
+    let speed = flat.length() * rig.cm();
+    let weight = gate
+        * ((speed - WALK_HEADS_CM_S) / (WALK_HEADS_FULL_CM_S - WALK_HEADS_CM_S)).clamp(0.0, 1.0);
+    if weight <= 0.0 {
+        return;
     }
+    let body = state.root_in_anchor.rotation * (rig.character.frame().conjugate() * DVec3::Z);
+    let forward = state.anchor.rotation * (body - up * body.dot(up));
+    if forward.length() < 1e-9 {
+        return;
+    }
+    let angle = forward.cross(flat).dot(up).atan2(forward.dot(flat));
+    if angle.abs() > WALK_HEADS_WITHIN_DEG.to_radians() {
+        return;
+    }
+    let dt = settings.frame_time_s;
+    let turn = angle * weight * (1.0 - (-dt / WALK_TURN_S).exp());
+    state.anchor.rotation = (DQuat::from_axis_angle(up, turn) * state.anchor.rotation).normalize();
+}
 
-    /// Where the weighted candidates put the heading frame (see the module's doc), from the
-    /// step's targets in anchor space; None without candidates.
-    pub(super) fn anchor_fit(&self) -> Option<AnchorFit> {
-        let weights = &self.scratch.weights;
-        if weights.is_empty() {
-            return None;
-        }
-        let up = self.skeleton().up().vector();
-        let (x, y) = floor_axes(up);
-        let flat = |v: DVec3| [v.dot(x), v.dot(y)];
-        let m = self.effectors.joints.len();
-        let share: f64 = self.effectors.weights.iter().sum::<f64>().max(1e-12);
-        let mut sums = FloorSums::default();
-        for w in weights {
-            let p = w.pose as usize;
-            let tilt = self.field.tilt_reference * math::exp(self.field.tilt_chart[p]);
-            let heading_from_root = root_in_ground(tilt, self.field.root_heights[p], up);
-            for e in 0..m {
-                let stored = heading_from_root.point(self.field.positions.row(p)[e]);
-                let target = self.scratch.local_targets[e];
-                let we = w.weight * self.effectors.weights[e] / share;
-                sums.add(flat(stored), flat(target), we);
-            }
-        }
-        let mut facing = sums;
-        let standing = self.standing_root();
-        for (e, centre) in self.reach_centre.iter().enumerate() {
-            let we = FACE_WEIGHT / (m * m) as f64 * sums.weight * self.effectors.weights[e] / share;
-            let target = self.scratch.local_targets[e];
-            facing.add(flat(standing.point(*centre)), flat(target), we);
-        }
-        let yaw = facing.rotation(ROOT_PRIOR * sums.weight)?;
-        let [sx, sy] = sums.shift(yaw)?;
-        Some(AnchorFit {
-            yaw,
-            shift: x * sx + y * sy,
-        })
+/// Where the weighted candidates put the heading frame (see the module's doc), from the step's
+/// targets in anchor space; None without candidates.
+pub(super) fn anchor_fit(rig: &Rig, frame: &StepFrame, weights: &[Weighted]) -> Option<AnchorFit> {
+    if weights.is_empty() {
+        return None;
     }
+    let field = &rig.field;
+    let (x, y) = floor_axes(rig.up());
+    let flat = |v: DVec3| [v.dot(x), v.dot(y)];
+    let m = rig.effectors.joints.len();
+    let effector_weights = &rig.effectors.weights;
+    let share: f64 = effector_weights.iter().sum::<f64>().max(1e-12);
+    let mut sums = FloorSums::default();
+    for w in weights {
+        let p = w.pose as usize;
+        let tilt = field.tilt_reference * math::exp(field.tilt_chart[p]);
+        let heading_from_root = root_in_ground(tilt, field.root_heights[p], rig.up());
+        let stored = field.positions.row(p);
+        for e in 0..m {
+            let we = w.weight * effector_weights[e] / share;
+            let at = heading_from_root.point(stored[e]);
+            sums.add(flat(at), flat(frame.targets[e]), we);
+        }
+    }
+    let mut facing = sums;
+    for (e, centre) in rig.reach_centre.iter().enumerate() {
+        let we = FACE_WEIGHT / (m * m) as f64 * sums.weight * effector_weights[e] / share;
+        facing.add(
+            flat(rig.standing.point(*centre)),
+            flat(frame.targets[e]),
+            we,
+        );
+    }
+    let yaw = facing.rotation(ROOT_PRIOR * sums.weight)?;
+    let [sx, sy] = sums.shift(yaw)?;
+    Some(AnchorFit {
+        yaw,
+        shift: x * sx + y * sy,
+    })
+}
 
-    /// Moves the anchor part of the way toward the candidates' fit, within a body's turning and
-    /// walking speed, and the step's anchor-space targets with it.
-    pub(super) fn follow_anchor(&mut self) {
-        let Some(fit) = self.anchor_fit() else {
-            self.track_ground(self.anchor.translation);
-            return;
-        };
-        let dt = self.settings.frame_time_s;
-        let cm = self.skeleton().cm_per_unit();
-        let up = self.skeleton().up().vector();
-        let yaw = with_hysteresis(fit.yaw, self.turn_sign);
-        let most_turn = TURN_SPEED_DEG_S.to_radians() * dt;
-        let turn = (yaw * (1.0 - (-dt / HEADING_TIME_S).exp())).clamp(-most_turn, most_turn);
-        if turn.abs() > TURN_MEMORY_DEG.to_radians() {
-            self.turn_sign = turn.signum();
-        }
-        let mut shift = fit.shift * (1.0 - (-dt / PLACE_TIME_S).exp());
-        shift -= up * shift.dot(up);
-        let shift = math::clamp_length(shift, WALK_SPEED_CM_S * dt / cm);
-        let moved = Transform::new(DQuat::from_axis_angle(up, turn), shift);
-        self.anchor = self.anchor.mul(&moved);
-        let back = moved.inverse();
-        for t in &mut self.scratch.local_targets {
-            *t = back.point(*t);
-        }
-        self.track_ground(self.anchor.translation);
+/// Moves the anchor part of the way toward the candidates' fit, within a body's turning and
+/// walking speed, and the step's anchor-space targets with it.
+pub(super) fn follow_anchor(
+    rig: &Rig,
+    settings: &SolverSettings,
+    state: &mut State,
+    frame: &mut StepFrame,
+    weights: &[Weighted],
+) {
+    let dt = settings.frame_time_s;
+    let Some(fit) = anchor_fit(rig, frame, weights) else {
+        state.track_ground(state.anchor.translation, dt);
+        return;
+    };
+    let up = rig.up();
+    let yaw = with_hysteresis(fit.yaw, state.turn_sign);
+    let most_turn = TURN_SPEED_DEG_S.to_radians() * dt;
+    let turn = (yaw * (1.0 - (-dt / HEADING_TIME_S).exp())).clamp(-most_turn, most_turn);
+    if turn.abs() > TURN_MEMORY_DEG.to_radians() {
+        state.turn_sign = turn.signum();
     }
+    let mut shift = fit.shift * (1.0 - (-dt / PLACE_TIME_S).exp());
+    shift -= up * shift.dot(up);
+    let shift = math::clamp_length(shift, WALK_SPEED_CM_S * dt / rig.cm());
+    let moved = Transform::new(DQuat::from_axis_angle(up, turn), shift);
+    state.anchor = state.anchor.mul(&moved);
+    let back = moved.inverse();
+    for t in &mut frame.targets {
+        *t = back.point(*t);
+    }
+    state.track_ground(state.anchor.translation, dt);
 }
 
 #[cfg(test)]

@@ -7,8 +7,11 @@
 use glam::{DQuat, DVec3};
 
 use super::feet::{choose_steps, FootContext, Footing};
+use super::frame::StepFrame;
+use super::rig::Rig;
 use super::speed::hold_travel;
-use super::Solver;
+use super::state::State;
+use super::step::{Step, Work};
 use crate::pose::Transform;
 
 /// How close to straight a leg may get (a fully straight leg has no knee direction).
@@ -63,285 +66,331 @@ pub fn knee_position(hip: DVec3, ankle: DVec3, upper: f64, lower: f64, toward: D
     hip + u * a + v * h
 }
 
-impl Solver {
-    /// Each free foot now (full-body mode): its ankle's world position, and whether it is planted
-    /// (not stepping).
-    pub fn feet_now(&mut self) -> Vec<(DVec3, bool)> {
-        let world_from_root = self.root();
-        let saved = (self.anchor, self.root_in_anchor);
-        (self.anchor, self.root_in_anchor) = (Transform::IDENTITY, world_from_root);
-        self.forward_anchor_space(0);
-        (self.anchor, self.root_in_anchor) = saved;
-        self.feet
-            .iter()
-            .map(|f| {
-                let at = self.scratch.frames[f.chain.effector].translation;
-                (at, f.planted_at().is_some())
-            })
-            .collect()
-    }
+/// Each free foot now (full-body mode): its ankle's world position, and whether it is planted
+/// (not stepping).
+pub(super) fn feet_now(rig: &Rig, state: &State) -> Vec<(DVec3, bool)> {
+    let mut frames = vec![Transform::IDENTITY; rig.skeleton().len()];
+    state.forward(rig, state.world_from_root(), &mut frames);
+    rig.legs
+        .iter()
+        .zip(&state.feet)
+        .map(|(leg, foot)| {
+            (
+                frames[leg.chain.effector].translation,
+                foot.planted_at().is_some(),
+            )
+        })
+        .collect()
+}
 
-    /// The free feet's footings this step (anchor space): each foot's controller advanced, steps
-    /// started where the body has moved away.
-    pub(super) fn footings(&mut self) -> Vec<Footing> {
-        self.forward_anchor_space(0);
-        let anchor = self.anchor;
-        let contexts: Vec<FootContext> = (0..self.feet.len())
-            .map(|k| self.foot_context(k, anchor))
-            .collect();
-        let starts = choose_steps(&self.feet, &contexts);
-        let mut world = Vec::with_capacity(self.feet.len());
-        for ((foot, c), start) in self.feet.iter_mut().zip(&contexts).zip(starts) {
-            if start {
-                foot.start_step(c);
-            }
-            world.push(foot.footing(c));
+/// The free feet's footings this step (anchor space): each foot's controller advanced, steps
+/// started where the body has moved away.
+pub(super) fn footings(step: &Step, state: &mut State, work: &mut Work) -> Vec<Footing> {
+    let rig = step.rig;
+    state.forward(rig, state.root_in_anchor, &mut work.frames);
+    let anchor = state.anchor;
+    let contexts: Vec<FootContext> = (0..rig.legs.len())
+        .map(|k| foot_context(step, state, &work.frames, k, anchor))
+        .collect();
+    let starts = choose_steps(&rig.legs, &state.feet, &contexts);
+    let mut world = Vec::with_capacity(rig.legs.len());
+    for (((foot, leg), c), start) in state
+        .feet
+        .iter_mut()
+        .zip(&rig.legs)
+        .zip(&contexts)
+        .zip(starts)
+    {
+        if start {
+            foot.start_step(c);
         }
-        world.into_iter().map(|w| self.to_anchor(w)).collect()
+        world.push(foot.footing(leg, c));
     }
+    world.into_iter().map(|w| to_anchor(state, w)).collect()
+}
 
-    /// What foot `k`'s controller needs (world space), from the current state in
-    /// `scratch.frames` (anchor space).
-    fn foot_context(&self, k: usize, anchor: Transform) -> FootContext {
-        let cm = self.skeleton().cm_per_unit();
-        let stance = self.stance[k];
-        let leg = &self.feet[k].chain;
-        FootContext {
-            stance: Footing {
-                position: anchor.point(stance.position),
-                foot: (anchor.rotation * stance.foot).normalize(),
-                toe: (anchor.rotation * stance.toe).normalize(),
-            },
-            velocity: self.ground_velocity,
-            hip: anchor.point(self.scratch.frames[leg.joints[0]].translation),
-            up: self.skeleton().up().vector(),
-            step_distance: self.settings.step_distance_cm / cm,
-            speed: self.settings.step_speed_cm_s / cm,
-            dt: self.settings.frame_time_s,
-        }
+/// What foot `k`'s controller needs (world space), from the current state's anchor-space
+/// `frames`.
+fn foot_context(
+    step: &Step,
+    state: &State,
+    frames: &[Transform],
+    k: usize,
+    anchor: Transform,
+) -> FootContext {
+    let (rig, settings) = (step.rig, step.settings);
+    let cm = rig.cm();
+    let stance = rig.stance[k];
+    let leg = &rig.legs[k].chain;
+    FootContext {
+        stance: Footing {
+            position: anchor.point(stance.position),
+            foot: (anchor.rotation * stance.foot).normalize(),
+            toe: (anchor.rotation * stance.toe).normalize(),
+        },
+        velocity: state.ground_velocity,
+        hip: anchor.point(frames[leg.joints[0]].translation),
+        up: rig.up(),
+        step_distance: settings.step_distance_cm / cm,
+        speed: settings.step_speed_cm_s / cm,
+        dt: settings.frame_time_s,
     }
+}
 
-    /// Places every free leg on its footing (anchor space) by two-bone IK, no leg joint turning
-    /// faster than the hard speed limit `max_turn` (radians this step) allows, but for a planted
-    /// foot's sole: it holds its orientation on the floor whatever the leg above it does.
-    pub(super) fn place_legs(&mut self, footings: &[Footing], max_turn: f64) {
-        for (k, footing) in footings.iter().enumerate() {
-            self.forward_anchor_space(0);
-            self.place_leg(k, footing);
-            let leg = &self.feet[k];
-            let sole = leg
-                .stepping()
-                .then_some([leg.chain.effector])
-                .into_iter()
-                .flatten();
-            let toe = leg.toe.filter(|_| leg.stepping());
-            let joints = leg.chain.joints.iter().copied().chain(sole).chain(toe);
-            hold_travel(
-                &mut self.rotations,
-                &self.scratch.previous,
-                joints,
-                max_turn,
-            );
-            self.lift_toe(k);
-        }
+/// Places every free leg on its footing (anchor space) by two-bone IK, no leg joint turning
+/// faster than the hard speed limit `max_turn` (radians this step) allows, but for a planted
+/// foot's sole: it holds its orientation on the floor whatever the leg above it does.
+pub(super) fn place_legs(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    work: &mut Work,
+    footings: &[Footing],
+    max_turn: f64,
+) {
+    let rig = step.rig;
+    for (k, footing) in footings.iter().enumerate() {
+        state.forward(rig, state.root_in_anchor, &mut work.frames);
+        place_leg(step, state, work, k, footing);
+        let (leg, foot) = (&rig.legs[k], &state.feet[k]);
+        let sole = foot
+            .stepping()
+            .then_some([leg.chain.effector])
+            .into_iter()
+            .flatten();
+        let toe = leg.toe.filter(|_| foot.stepping());
+        let joints = leg.chain.joints.iter().copied().chain(sole).chain(toe);
+        hold_travel(&mut state.rotations, &frame.previous, joints, max_turn);
+        lift_toe(rig, state, work, k);
     }
+}
 
-    /// Pitches foot `k` up about its ankle where its toe would be below the floor (a foot that
-    /// lags its footing, or swings low).
-    fn lift_toe(&mut self, k: usize) {
-        let Some(toe) = self.feet[k].toe else {
-            return;
+/// Pitches foot `k` up about its ankle where its toe would be below the floor (a foot that lags
+/// its footing, or swings low).
+fn lift_toe(rig: &Rig, state: &mut State, work: &mut Work, k: usize) {
+    let Some(toe) = rig.legs[k].toe else {
+        return;
+    };
+    let foot = rig.legs[k].chain.effector;
+    state.forward(rig, state.root_in_anchor, &mut work.frames);
+    let frames = &work.frames;
+    let up = rig.up();
+    let clearance = TOE_CLEARANCE_CM / rig.cm();
+    let (ankle, toe_at) = (frames[foot].translation, frames[toe].translation);
+    let bone = toe_at - ankle;
+    let low = clearance - toe_at.dot(up);
+    if low <= 0.0 || bone.length() < 1e-9 || ankle.dot(up) <= clearance {
+        return;
+    }
+    // The toe on the sphere of its bone about the ankle, at the floor's clearance, heading the
+    // way it heads now: the turn about the ankle.
+    let length = bone.length();
+    let along = bone - up * bone.dot(up);
+    if along.length() < 1e-9 * length {
+        return;
+    }
+    let rise = ((clearance - ankle.dot(up)) / length).clamp(-1.0, 1.0);
+    let lifted = along.normalize() * (1.0 - rise * rise).sqrt() * length + up * rise * length;
+    let turn = arc(bone, lifted);
+    let foot_world = (turn * frames[foot].rotation).normalize();
+    let shin = rig
+        .skeleton()
+        .parent(foot)
+        .map_or(DQuat::IDENTITY, |p| frames[p].rotation);
+    state.rotations[foot] = (shin.conjugate() * foot_world).normalize();
+}
+
+fn place_leg(step: &Step, state: &mut State, work: &mut Work, k: usize, footing: &Footing) {
+    let rig = step.rig;
+    let skeleton = rig.skeleton();
+    let leg = &rig.legs[k].chain;
+    let (foot, toe) = (leg.effector, rig.legs[k].toe);
+    let frames = &work.frames;
+    let (thigh, shin) = (leg.joints[0], *leg.joints.last().unwrap_or(&leg.joints[0]));
+    let (hip, knee, ankle) = (
+        frames[thigh].translation,
+        frames[shin].translation,
+        frames[foot].translation,
+    );
+    let (upper, lower) = ((knee - hip).length(), (ankle - knee).length());
+    // The knee bends where the field's pose bends it; a nearly straight leg, whose bend has no
+    // direction, toward the body's forward (a stable pole: no flip of the knee's plane).
+    let forward = state.root_in_anchor.rotation * (rig.character.frame().conjugate() * DVec3::Z);
+    let pole = knee + forward * (KNEE_POLE * (upper + lower));
+    let new_knee = knee_position(hip, footing.position, upper, lower, pole);
+    let turn_thigh = arc(knee - hip, new_knee - hip);
+    let thigh_world = (turn_thigh * frames[thigh].rotation).normalize();
+    let turn_shin = arc(turn_thigh * (ankle - knee), footing.position - new_knee);
+    let shin_world = (turn_shin * turn_thigh * frames[shin].rotation).normalize();
+    let parent = skeleton
+        .parent(thigh)
+        .map_or(DQuat::IDENTITY, |p| frames[p].rotation);
+    let thigh_world = if shin != thigh {
+        let knee = Knee {
+            thigh,
+            shin,
+            shin_world,
+            bone: new_knee - hip,
         };
-        let foot = self.feet[k].chain.effector;
-        self.forward_anchor_space(0);
-        let up = self.skeleton().up().vector();
-        let clearance = TOE_CLEARANCE_CM / self.skeleton().cm_per_unit();
-        let (ankle, toe_at) = (
-            self.scratch.frames[foot].translation,
-            self.scratch.frames[toe].translation,
-        );
-        let bone = toe_at - ankle;
-        let low = clearance - toe_at.dot(up);
-        if low <= 0.0 || bone.length() < 1e-9 || ankle.dot(up) <= clearance {
-            return;
-        }
-        // The toe on the sphere of its bone about the ankle, at the floor's clearance, heading
-        // the way it heads now: the turn about the ankle.
-        let length = bone.length();
-        let along = bone - up * bone.dot(up);
-        if along.length() < 1e-9 * length {
-            return;
-        }
-        let rise = ((clearance - ankle.dot(up)) / length).clamp(-1.0, 1.0);
-        let lifted = along.normalize() * (1.0 - rise * rise).sqrt() * length + up * rise * length;
-        let turn = arc(bone, lifted);
-        let foot_world = (turn * self.scratch.frames[foot].rotation).normalize();
-        let shin = self
-            .skeleton()
-            .parent(foot)
-            .map_or(DQuat::IDENTITY, |p| self.scratch.frames[p].rotation);
-        self.rotations[foot] = (shin.conjugate() * foot_world).normalize();
+        twist_within_limits(step, state, work, knee, thigh_world)
+    } else {
+        thigh_world
+    };
+    state.rotations[thigh] = (parent.conjugate() * thigh_world).normalize();
+    if shin != thigh {
+        state.rotations[shin] = (thigh_world.conjugate() * shin_world).normalize();
     }
+    state.rotations[foot] = (shin_world.conjugate() * footing.foot).normalize();
+    if let Some(toe) = toe {
+        state.rotations[toe] = (footing.foot.conjugate() * footing.toe).normalize();
+    }
+}
 
-    fn place_leg(&mut self, k: usize, footing: &Footing) {
-        let skeleton = self.character.body().skeleton();
-        let leg = &self.feet[k].chain;
-        let (foot, toe) = (leg.effector, self.feet[k].toe);
-        let frames = &self.scratch.frames;
-        let (thigh, shin) = (leg.joints[0], *leg.joints.last().unwrap_or(&leg.joints[0]));
-        let (hip, knee, ankle) = (
-            frames[thigh].translation,
-            frames[shin].translation,
-            frames[foot].translation,
-        );
-        let (upper, lower) = ((knee - hip).length(), (ankle - knee).length());
-        // The knee bends where the field's pose bends it; a nearly straight leg, whose bend has
-        // no direction, toward the body's forward (a stable pole: no flip of the knee's plane).
-        let forward =
-            self.root_in_anchor.rotation * (self.character.frame().conjugate() * DVec3::Z);
-        let pole = knee + forward * (KNEE_POLE * (upper + lower));
-        let new_knee = knee_position(hip, footing.position, upper, lower, pole);
-        let turn_thigh = arc(knee - hip, new_knee - hip);
-        let thigh_world = (turn_thigh * frames[thigh].rotation).normalize();
-        let turn_shin = arc(turn_thigh * (ankle - knee), footing.position - new_knee);
-        let shin_world = (turn_shin * turn_thigh * frames[shin].rotation).normalize();
-        let parent = skeleton
-            .parent(thigh)
-            .map_or(DQuat::IDENTITY, |p| frames[p].rotation);
-        let thigh_world = if shin != thigh {
-            self.twist_within_limits(thigh, shin, thigh_world, shin_world, new_knee - hip)
+/// A knee placed by the two-bone IK: the thigh and shin joints, the shin's world rotation and
+/// the thigh's bone (anchor space).
+struct Knee {
+    thigh: usize,
+    shin: usize,
+    shin_world: DQuat,
+    bone: DVec3,
+}
+
+/// The thigh's world rotation turned about its own bone (the knee stays where it is, the shin
+/// keeps its world rotation) by the least angle that puts the hip and the knee within their
+/// learned limits, or nearest them: a knee bends about its own hinge, not sideways (the two-bone
+/// IK fixes where the knee is, not how the thigh is twisted).
+fn twist_within_limits(
+    step: &Step,
+    state: &State,
+    work: &mut Work,
+    knee: Knee,
+    thigh_world: DQuat,
+) -> DQuat {
+    let Some(axis) = knee.bone.try_normalize().filter(|_| step.limits().on()) else {
+        return thigh_world;
+    };
+    let root = state.root_in_anchor.rotation.conjugate();
+    let model = &mut work.model;
+    model.clear();
+    model.extend(work.frames.iter().map(|f| root * f.rotation));
+    model[knee.shin] = root * knee.shin_world;
+    let limits = &step.rig.field.limits;
+    let mut excess = |q: DQuat| {
+        model[knee.thigh] = root * q;
+        limits.excess_of_joints(model, &[knee.thigh, knee.shin])
+    };
+    let mut best = (excess(thigh_world), thigh_world);
+    for k in 1..=TWIST_STEPS {
+        if best.0 <= 0.0 {
+            break;
+        }
+        for sign in [1.0, -1.0] {
+            let angle = sign * k as f64 * TWIST_STEP_DEG.to_radians();
+            let q = (DQuat::from_axis_angle(axis, angle) * thigh_world).normalize();
+            let e = excess(q);
+            if e < best.0 {
+                best = (e, q);
+            }
+        }
+    }
+    best.1
+}
+
+/// Lowers the root a little where a planted foot's leg could not reach it (root height along
+/// up, the tilt kept); a foot that would need more lets go and steps (both feet may then be in
+/// the air, as in a run). Returns how far the root went down.
+pub(super) fn keep_feet_in_reach(
+    step: &Step,
+    state: &mut State,
+    work: &mut Work,
+    footings: &mut [Footing],
+) -> f64 {
+    let rig = step.rig;
+    state.forward(rig, state.root_in_anchor, &mut work.frames);
+    let up = rig.up();
+    let mut lower: f64 = 0.0;
+    let mut release = Vec::new();
+    for (k, ((foot, leg), footing)) in state
+        .feet
+        .iter()
+        .zip(&rig.legs)
+        .zip(footings.iter())
+        .enumerate()
+    {
+        if foot.stepping() {
+            continue;
+        }
+        let hip = work.frames[leg.chain.joints[0]].translation;
+        let reach = MAX_EXTENSION * leg.chain.reach;
+        // |hip + up·dh − ankle| ≤ reach holds for dh up to −b + √(b² − c).
+        let offset = hip - footing.position;
+        let (b, c) = (offset.dot(up), offset.length_squared() - reach * reach);
+        let needed = if b * b - c >= 0.0 {
+            b - (b * b - c).sqrt()
         } else {
-            thigh_world
+            f64::INFINITY
         };
-        self.rotations[thigh] = (parent.conjugate() * thigh_world).normalize();
-        if shin != thigh {
-            self.rotations[shin] = (thigh_world.conjugate() * shin_world).normalize();
-        }
-        self.rotations[foot] = (shin_world.conjugate() * footing.foot).normalize();
-        if let Some(toe) = toe {
-            self.rotations[toe] = (footing.foot.conjugate() * footing.toe).normalize();
+        if needed > MAX_DROP * leg.chain.reach {
+            release.push(k);
+        } else {
+            lower = lower.max(needed);
         }
     }
+    for k in release {
+        let context = foot_context(step, state, &work.frames, k, state.anchor);
+        state.feet[k].start_step(&context);
+        let world = state.feet[k].footing(&rig.legs[k], &context);
+        footings[k] = to_anchor(state, world);
+    }
+    if lower > 0.0 {
+        state.root_in_anchor.translation -= up * lower;
+    }
+    lower.max(0.0)
+}
 
-    /// The thigh's world rotation turned about its own bone (`bone`, anchor space: the knee
-    /// stays where it is, the shin keeps `shin_world`) by the least angle that puts the hip and
-    /// the knee within their learned limits, or nearest them: a knee bends about its own hinge,
-    /// not sideways (the two-bone IK fixes where the knee is, not how the thigh is twisted).
-    fn twist_within_limits(
-        &mut self,
-        thigh: usize,
-        shin: usize,
-        thigh_world: DQuat,
-        shin_world: DQuat,
-        bone: DVec3,
-    ) -> DQuat {
-        let Some(axis) = bone.try_normalize().filter(|_| self.limits_on()) else {
-            return thigh_world;
-        };
-        let root = self.root_in_anchor.rotation.conjugate();
-        let mut model = std::mem::take(&mut self.scratch.model);
-        model.clear();
-        model.extend(self.scratch.frames.iter().map(|f| root * f.rotation));
-        model[shin] = root * shin_world;
-        let limits = &self.field.limits;
-        let mut excess = |q: DQuat| {
-            model[thigh] = root * q;
-            limits.excess_of_joints(&model, &[thigh, shin])
-        };
-        let mut best = (excess(thigh_world), thigh_world);
-        for k in 1..=TWIST_STEPS {
-            if best.0 <= 0.0 {
-                break;
-            }
-            for sign in [1.0, -1.0] {
-                let angle = sign * k as f64 * TWIST_STEP_DEG.to_radians();
-                let q = (DQuat::from_axis_angle(axis, angle) * thigh_world).normalize();
-                let e = excess(q);
-                if e < best.0 {
-                    best = (e, q);
-                }
-            }
-        }
-        self.scratch.model = model;
-        best.1
+/// A world footing in anchor space.
+fn to_anchor(state: &State, world: Footing) -> Footing {
+    let from_world = state.anchor.inverse();
+    Footing {
+        position: from_world.point(world.position),
+        foot: (from_world.rotation * world.foot).normalize(),
+        toe: (from_world.rotation * world.toe).normalize(),
     }
+}
 
-    /// Lowers the root a little where a planted foot's leg could not reach it (root height along
-    /// up, the tilt kept); a foot that would need more lets go and steps (both feet may then be in
-    /// the air, as in a run). Returns how far the root went down.
-    pub(super) fn keep_feet_in_reach(&mut self, footings: &mut [Footing]) -> f64 {
-        self.forward_anchor_space(0);
-        let up = self.skeleton().up().vector();
-        let mut lower: f64 = 0.0;
-        let mut release = Vec::new();
-        for (k, (foot, footing)) in self.feet.iter().zip(footings.iter()).enumerate() {
-            if foot.stepping() {
-                continue;
-            }
-            let hip = self.scratch.frames[foot.chain.joints[0]].translation;
-            let reach = MAX_EXTENSION * foot.chain.reach;
-            // |hip + up·dh − ankle| ≤ reach holds for dh up to −b + √(b² − c).
-            let offset = hip - footing.position;
-            let (b, c) = (offset.dot(up), offset.length_squared() - reach * reach);
-            let needed = if b * b - c >= 0.0 {
-                b - (b * b - c).sqrt()
-            } else {
-                f64::INFINITY
-            };
-            if needed > MAX_DROP * foot.chain.reach {
-                release.push(k);
-            } else {
-                lower = lower.max(needed);
-            }
+/// Raises the root until no knee is below the floor (the clearance above it), placing the legs
+/// again each time; returns how far it went up (anchor space).
+pub(super) fn keep_knees_above_floor(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    work: &mut Work,
+    footings: &[Footing],
+    max_turn: f64,
+) -> f64 {
+    let rig = step.rig;
+    let up = rig.up();
+    let clearance = KNEE_CLEARANCE_CM / rig.cm();
+    let mut raised = 0.0;
+    for _ in 0..FLOOR_PASSES {
+        state.forward(rig, state.root_in_anchor, &mut work.frames);
+        let frames = &work.frames;
+        let lowest = rig
+            .legs
+            .iter()
+            .map(|leg| {
+                frames[*leg.chain.joints.last().unwrap_or(&leg.chain.joints[0])]
+                    .translation
+                    .dot(up)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let deficit = clearance - lowest;
+        if deficit.is_nan() || deficit <= 1e-9 {
+            break;
         }
-        for k in release {
-            let anchor = self.anchor;
-            let context = self.foot_context(k, anchor);
-            self.feet[k].start_step(&context);
-            let world = self.feet[k].footing(&context);
-            footings[k] = self.to_anchor(world);
-        }
-        if lower > 0.0 {
-            self.root_in_anchor.translation -= up * lower;
-        }
-        lower.max(0.0)
+        state.root_in_anchor.translation += up * deficit;
+        raised += deficit;
+        place_legs(step, state, frame, work, footings, max_turn);
     }
-
-    /// A world footing in anchor space.
-    fn to_anchor(&self, world: Footing) -> Footing {
-        let from_world = self.anchor.inverse();
-        Footing {
-            position: from_world.point(world.position),
-            foot: (from_world.rotation * world.foot).normalize(),
-            toe: (from_world.rotation * world.toe).normalize(),
-        }
-    }
-
-    /// Raises the root until no knee is below the floor (the clearance above it), placing the legs
-    /// again each time; returns how far it went up (anchor space).
-    pub(super) fn keep_knees_above_floor(&mut self, footings: &[Footing], max_turn: f64) -> f64 {
-        let up = self.skeleton().up().vector();
-        let clearance = KNEE_CLEARANCE_CM / self.skeleton().cm_per_unit();
-        let mut raised = 0.0;
-        for _ in 0..FLOOR_PASSES {
-            self.forward_anchor_space(0);
-            let lowest = self
-                .feet
-                .iter()
-                .map(|f| {
-                    self.scratch.frames[*f.chain.joints.last().unwrap_or(&f.chain.joints[0])]
-                        .translation
-                        .dot(up)
-                })
-                .fold(f64::INFINITY, f64::min);
-            let deficit = clearance - lowest;
-            if deficit.is_nan() || deficit <= 1e-9 {
-                break;
-            }
-            self.root_in_anchor.translation += up * deficit;
-            raised += deficit;
-            self.place_legs(footings, max_turn);
-        }
-        raised
-    }
+    raised
 }

@@ -12,9 +12,12 @@
 
 use glam::{DQuat, DVec3};
 
+use super::frame::StepFrame;
+use super::rig::Rig;
 use super::settings::SolverSettings;
-use super::speed::{hold_travel, SpeedBudget};
-use super::Solver;
+use super::speed::hold_travel;
+use super::state::State;
+use super::step::{Step, Work};
 use crate::character::{Character, Slot};
 use crate::error::{Error, Result};
 use crate::pose::{world_from_joints, Transform};
@@ -40,10 +43,10 @@ pub struct Gaze {
     pub axis: DVec3,
     /// The joints that turn it within the cone, from the lowest (a neck joint) to the joint
     /// itself, and each one's share of what is left to turn when its turn comes.
-    turners: Vec<usize>,
-    shares: Vec<f64>,
+    pub(super) turners: Vec<usize>,
+    pub(super) shares: Vec<f64>,
     /// The chest, which turns beyond the cone.
-    chest: Option<usize>,
+    pub(super) chest: Option<usize>,
 }
 
 impl Gaze {
@@ -109,95 +112,113 @@ fn forward_axis(character: &Character, neutral: &[DQuat], joint: usize) -> DVec3
     (root_from_joint.conjugate() * forward).normalize()
 }
 
-impl Solver {
-    /// Beyond the cone, the chest turns toward the look-at point (anchor space) by the excess
-    /// angle, within its limits and this step's travel.
-    pub(super) fn look_with_chest(&mut self, point: DVec3, budget: &SpeedBudget) {
-        let Some(gaze) = self.gaze.clone() else {
-            return;
-        };
-        let Some(chest) = gaze.chest.filter(|_| !self.head_is_effector()) else {
-            return;
-        };
-        let cone = self.settings.look_at_cone_deg.to_radians();
-        let (turn, angle) = self.gaze_turn(&gaze, point);
-        if angle <= cone {
+/// Beyond the cone, the chest turns toward the look-at point (anchor space) by the excess angle,
+/// within its limits and this step's travel.
+pub(super) fn with_chest(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    work: &mut Work,
+    point: DVec3,
+) {
+    let rig = step.rig;
+    let Some(gaze) = &rig.gaze else {
+        return;
+    };
+    let Some(chest) = gaze.chest.filter(|_| !rig.head_is_effector) else {
+        return;
+    };
+    let cone = step.settings.look_at_cone_deg.to_radians();
+    let (turn, angle) = gaze_turn(rig, state, gaze, point);
+    if angle <= cone {
+        return;
+    }
+    turn_joint(
+        rig,
+        state,
+        chest,
+        DQuat::IDENTITY.slerp(turn, (angle - cone) / angle),
+    );
+    hold_travel(
+        &mut state.rotations,
+        &frame.previous,
+        [chest],
+        step.budget.soft,
+    );
+    step.limits()
+        .project_joints(&[chest], &mut state.rotations, &mut work.model);
+}
+
+/// The neck and head turn the gaze onto the look-at point (anchor space), within their limits
+/// and this step's travel (the head alone when it is an effector: the neck would move it off
+/// its target).
+pub(super) fn with_neck(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    work: &mut Work,
+    point: DVec3,
+) {
+    let rig = step.rig;
+    let Some(gaze) = &rig.gaze else {
+        return;
+    };
+    let (joints, shares): (&[usize], &[f64]) = if rig.head_is_effector {
+        (std::slice::from_ref(&gaze.joint), &[1.0])
+    } else {
+        (&gaze.turners, &gaze.shares)
+    };
+    for _ in 0..LOOK_ITERATIONS {
+        if gaze_turn(rig, state, gaze, point).1 <= LOOK_TOLERANCE {
             return;
         }
-        self.turn_joint(chest, DQuat::IDENTITY.slerp(turn, (angle - cone) / angle));
+        for (&j, &share) in joints.iter().zip(shares) {
+            let (turn, _) = gaze_turn(rig, state, gaze, point);
+            turn_joint(rig, state, j, DQuat::IDENTITY.slerp(turn, share));
+        }
+        let previous = &frame.previous;
         hold_travel(
-            &mut self.rotations,
-            &self.scratch.previous,
-            [chest],
-            budget.soft,
+            &mut state.rotations,
+            previous,
+            joints.iter().copied(),
+            step.budget.soft,
         );
-        self.enforce_limits_of(&[chest]);
+        step.limits()
+            .project_joints(joints, &mut state.rotations, &mut work.model);
     }
+}
 
-    /// The neck and head turn the gaze onto the look-at point (anchor space), within their
-    /// limits and this step's travel (the head alone when it is an effector: the neck would move
-    /// it off its target).
-    pub(super) fn look_with_neck(&mut self, point: DVec3, budget: &SpeedBudget) {
-        let Some(gaze) = self.gaze.clone() else {
-            return;
-        };
-        let (joints, shares): (&[usize], &[f64]) = if self.head_is_effector() {
-            (std::slice::from_ref(&gaze.joint), &[1.0])
-        } else {
-            (&gaze.turners, &gaze.shares)
-        };
-        for _ in 0..LOOK_ITERATIONS {
-            if self.gaze_turn(&gaze, point).1 <= LOOK_TOLERANCE {
-                return;
-            }
-            for (&j, &share) in joints.iter().zip(shares) {
-                let (turn, _) = self.gaze_turn(&gaze, point);
-                self.turn_joint(j, DQuat::IDENTITY.slerp(turn, share));
-            }
-            let previous = &self.scratch.previous;
-            hold_travel(
-                &mut self.rotations,
-                previous,
-                joints.iter().copied(),
-                budget.soft,
-            );
-            self.enforce_limits_of(joints);
-        }
-    }
+/// The rotation (anchor space) taking the gaze onto `point`, and its angle.
+fn gaze_turn(rig: &Rig, state: &State, gaze: &Gaze, point: DVec3) -> (DQuat, f64) {
+    let at = state.in_anchor(rig, gaze.joint);
+    let forward = at.rotation * gaze.axis;
+    let Some(to) = (point - at.translation).try_normalize() else {
+        return (DQuat::IDENTITY, 0.0);
+    };
+    let turn = DQuat::from_rotation_arc(forward, to);
+    (turn, forward.angle_between(to))
+}
 
-    /// The rotation (anchor space) taking the gaze onto `point`, and its angle.
-    fn gaze_turn(&mut self, gaze: &Gaze, point: DVec3) -> (DQuat, f64) {
-        let at = self.anchor_space_transform(gaze.joint);
-        let forward = at.rotation * gaze.axis;
-        let Some(to) = (point - at.translation).try_normalize() else {
-            return (DQuat::IDENTITY, 0.0);
-        };
-        let turn = DQuat::from_rotation_arc(forward, to);
-        (turn, forward.angle_between(to))
-    }
+/// Turns joint `j` by `turn` (anchor space) in place.
+fn turn_joint(rig: &Rig, state: &mut State, j: usize, turn: DQuat) {
+    let world = state.in_anchor(rig, j).rotation;
+    let parent = world * state.rotations[j].conjugate();
+    state.rotations[j] = (parent.conjugate() * turn * world).normalize();
+}
 
-    /// Turns joint `j` by `turn` (anchor space) in place.
-    fn turn_joint(&mut self, j: usize, turn: DQuat) {
-        let world = self.anchor_space_transform(j).rotation;
-        let parent = world * self.rotations[j].conjugate();
-        self.rotations[j] = (parent.conjugate() * turn * world).normalize();
+/// The angle between the gaze and the direction to `point` (world space) now, degrees; an error
+/// when the rig has no look-at joint or the point is at it.
+pub(super) fn error_deg(rig: &Rig, state: &State, point: DVec3) -> Result<f64> {
+    let gaze = rig.gaze.as_ref().ok_or_else(no_gaze)?;
+    let at = state.transform_of(rig, state.world_from_root(), gaze.joint);
+    if (point - at.translation).length() * rig.cm() < NEAREST_LOOK_CM {
+        return Err(Error::invalid(format!(
+            "the look-at point {point} is at the look-at joint (within {NEAREST_LOOK_CM} \
+             cm): it has no direction"
+        )));
     }
-
-    /// The angle between the gaze and the direction to `point` (world space) now, degrees; an
-    /// error when the solver has no look-at joint or the point is at it.
-    pub(super) fn look_at_error_deg(&mut self, point: DVec3) -> Result<f64> {
-        let gaze = self.gaze.clone().ok_or_else(no_gaze)?;
-        let at = self.transform_from_root(self.world_from_root(), gaze.joint);
-        let cm = self.skeleton().cm_per_unit();
-        if (point - at.translation).length() * cm < NEAREST_LOOK_CM {
-            return Err(Error::invalid(format!(
-                "the look-at point {point} is at the look-at joint (within {NEAREST_LOOK_CM} \
-                 cm): it has no direction"
-            )));
-        }
-        let forward = at.rotation * gaze.axis;
-        Ok(forward.angle_between(point - at.translation).to_degrees())
-    }
+    let forward = at.rotation * gaze.axis;
+    Ok(forward.angle_between(point - at.translation).to_degrees())
 }
 
 /// The error of a look-at point on a character without the look-at joint.

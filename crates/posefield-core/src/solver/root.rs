@@ -7,7 +7,7 @@
 
 use glam::{DQuat, DVec3};
 
-use super::Solver;
+use super::rig::Rig;
 use crate::pose::Transform;
 
 /// How a step is told about the root.
@@ -22,12 +22,12 @@ pub enum RootInput {
     Ground(Transform),
 }
 
-impl Solver {
+impl Rig {
     /// The heading frame under `world_from_root` (what [`RootInput::Ground`] takes): its point
-    /// dropped onto this solver's floor, turned to the character's heading.
+    /// dropped onto this rig's floor, turned to the character's heading.
     pub fn ground_under(&self, world_from_root: Transform) -> Transform {
-        let up = self.skeleton().up().vector();
-        let floor = self.settings.floor_cm / self.skeleton().cm_per_unit();
+        let up = self.up();
+        let floor = self.settings.floor_cm / self.cm();
         let p = world_from_root.translation;
         let heading = self.character.heading(world_from_root.rotation);
         Transform::new(heading, p - up * (p.dot(up) - floor))

@@ -1,82 +1,88 @@
-//! The learned joint limits in a step ([`crate::limits`]): after the IK, the body is projected
-//! into its limits; where that moved an effector off its target, the IK goes on from there under
-//! the limits, and the step's last projection leaves every joint within them whatever the
-//! targets ask.
+//! The learned joint limits in a step ([`crate::limits`]), as a projector the IK is given: after
+//! a solve the body is projected into its limits; where that moved an effector off its target,
+//! the IK goes on from there under the limits, and the step's last projection leaves every
+//! joint within them whatever the targets ask.
 
+use glam::DQuat;
+
+use super::feet::Leg;
 use super::ik::IkReport;
-use super::Solver;
+use super::rig::Rig;
+use super::state::State;
+use super::SolverSettings;
+use crate::limits::BodyLimits;
+use crate::skeleton::Skeleton;
 
-impl Solver {
-    /// Whether this solver keeps the body within the learned limits: the `limits` setting, on a
-    /// character of a rig the library showed ([`FieldData::limits_learned`](crate::field::FieldData)).
-    pub fn limits_on(&self) -> bool {
-        self.settings.limits && self.field.limits_learned
+/// The limits a step holds the body within (none when they are off).
+#[derive(Clone, Copy)]
+pub(super) struct Projector<'a> {
+    limits: Option<&'a BodyLimits>,
+    skeleton: &'a Skeleton,
+    /// The free feet's legs: placed by their own IK on their footings (see `project`).
+    legs: &'a [Leg],
+}
+
+impl<'a> Projector<'a> {
+    /// The limits of `rig` under `settings` (see [`Rig::limits_on`]).
+    pub(super) fn of(rig: &'a Rig, settings: &SolverSettings) -> Projector<'a> {
+        Projector {
+            limits: rig.limits_on(settings).then_some(&rig.field.limits),
+            skeleton: rig.skeleton(),
+            legs: &rig.legs,
+        }
     }
 
-    /// Moves every body joint into its learned limits (when the limits are on); true when one
-    /// moved.
-    pub(super) fn enforce_limits(&mut self) -> bool {
-        if !self.limits_on() {
+    /// Whether the limits hold.
+    pub(super) fn on(&self) -> bool {
+        self.limits.is_some()
+    }
+
+    /// Moves every body joint into its learned limits; true when one moved. `model` is scratch.
+    pub(super) fn project(&self, rotations: &mut [DQuat], model: &mut Vec<DQuat>) -> bool {
+        let Some(limits) = self.limits else {
             return false;
-        }
-        let skeleton = self.character.body().skeleton();
-        let model = &mut self.scratch.model;
+        };
         // A free foot's leg is placed by its own IK on the footing, the sole on the floor: the
         // contact and the floor win over the limits there (projecting the hip or knee would slide
         // the planted foot, the ankle or toe tip it into the floor).
-        let feet = &self.feet;
-        let leg = |j: usize| {
-            feet.iter()
-                .any(|f| f.chain.joints.contains(&j) || f.chain.effector == j || f.toe == Some(j))
-        };
-        let free = |j: usize| j != 0 && !leg(j);
-        self.field
-            .limits
-            .project(skeleton, &mut self.rotations, model, free)
+        let legs = self.legs;
+        let free = |j: usize| j != 0 && !legs.iter().any(|leg| leg.holds(j));
+        limits.project(self.skeleton, rotations, model, free)
     }
 
-    /// Moves `joints` (and no other) into their learned limits, when the limits are on; true
-    /// when one moved. For a stage that turns only those (the look-at's neck and head).
-    pub(super) fn enforce_limits_of(&mut self, joints: &[usize]) -> bool {
-        if !self.limits_on() {
+    /// Moves `joints` (and no other) into their learned limits; true when one moved. For a
+    /// stage that turns only those (the look-at's neck and head).
+    pub(super) fn project_joints(
+        &self,
+        joints: &[usize],
+        rotations: &mut [DQuat],
+        model: &mut Vec<DQuat>,
+    ) -> bool {
+        let Some(limits) = self.limits else {
             return false;
-        }
-        let skeleton = self.character.body().skeleton();
-        let model = &mut self.scratch.model;
-        self.field
-            .limits
-            .project(skeleton, &mut self.rotations, model, |j| {
-                joints.contains(&j)
-            })
+        };
+        limits.project(self.skeleton, rotations, model, |j| joints.contains(&j))
     }
 
     /// `solve` (`iterations` at most), then the limits: where the IK's result lies outside
     /// them, it is projected onto them and the IK goes on one iteration at a time, each projected
     /// again (a projected descent that slides along the limits), `iterations` more at most.
-    pub(super) fn solve_within_limits(
-        &mut self,
+    /// `solve(state, n)` runs `n` iterations on the character's pose.
+    pub(super) fn solve(
+        &self,
+        state: &mut State,
+        model: &mut Vec<DQuat>,
         iterations: usize,
-        mut solve: impl FnMut(&mut Solver, usize) -> IkReport,
+        mut solve: impl FnMut(&mut State, usize) -> IkReport,
     ) -> IkReport {
-        let mut report = solve(self, iterations);
+        let mut report = solve(state, iterations);
         for _ in 0..iterations {
-            if !self.enforce_limits() {
+            if !self.project(&mut state.rotations, model) {
                 return report;
             }
-            report = report.then(solve(self, 1));
+            report = report.then(solve(state, 1));
         }
-        self.enforce_limits();
+        self.project(&mut state.rotations, model);
         report
-    }
-
-    /// How far (degrees) the worst body joint lies outside its learned limits now (0 inside),
-    /// whether the limits are on or not.
-    pub fn limit_excess_deg(&mut self) -> f64 {
-        let skeleton = self.character.body().skeleton();
-        let model = &mut self.scratch.model;
-        self.field
-            .limits
-            .excess(skeleton, &self.rotations, model)
-            .to_degrees()
     }
 }

@@ -1,0 +1,312 @@
+//! The reach stage: damped least squares makes the effectors meet their targets under the joint
+//! speed limits, the spine helping a little and planted feet holding, given the learned limits
+//! as a projector. One effector with the root given moves its spine-extended chain (the paper's
+//! dynamic IK weight: the gain rises as the error shrinks); several, or a solved root, one
+//! stacked solve.
+
+use glam::DVec3;
+
+use super::frame::StepFrame;
+use super::ik::chain::ChainGoal;
+use super::ik::tasks::{self, Body, Problem, RootFreedom, Task, TaskJoints, TaskScratch};
+use super::ik::{IkParams, IkReport};
+use super::rig::Rig;
+use super::speed::SpeedBudget;
+use super::state::State;
+use super::step::{Step, Work};
+use crate::math::angle_between;
+
+/// Full body: the root's height changes no faster than this, cm/s (a quick crouch or rise).
+const ROOT_SPEED_CM_S: f64 = 150.0;
+
+/// Full body: effector targets stay at least this far above the floor, cm.
+pub(super) const FLOOR_MARGIN_CM: f64 = 1.0;
+
+/// Which IK a step runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Reach {
+    /// One effector, the root given: its chain, extended by the spine.
+    Single,
+    /// Several effectors, or the root solved: one stacked solve.
+    Stacked(RootMode),
+}
+
+/// What of the root a stacked solve moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum RootMode {
+    /// The root is given.
+    Fixed,
+    /// Full body: its height and tilt.
+    Free,
+    /// Full body, the height settled (by the legs or the floor): the tilt only.
+    Tilt,
+}
+
+impl Reach {
+    /// The IK of this step (the stacked one's tasks put into `work.stack`).
+    pub(super) fn of(step: &Step, frame: &StepFrame, work: &mut Work) -> Reach {
+        if step.rig.single.is_some() {
+            return Reach::Single;
+        }
+        stack_tasks(step.rig, frame, work);
+        Reach::Stacked(if frame.solve_root {
+            RootMode::Free
+        } else {
+            RootMode::Fixed
+        })
+    }
+}
+
+/// The IK under the speed budget: the soft limits first; when they cost more than
+/// `catch_up_cm` of accuracy (the target moves faster than smooth motion allows), the rest of
+/// the iterations run under the hard limit only: meeting the target matters more.
+pub(super) fn reach(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    work: &mut Work,
+    how: Reach,
+) -> IkReport {
+    let max_iterations = step.settings.max_iterations;
+    let report = solve_limited(step, state, frame, work, how, false, max_iterations);
+    if report.residual <= step.settings.catch_up_cm / step.rig.cm() {
+        return report;
+    }
+    let rest = max_iterations.saturating_sub(report.iterations).max(1);
+    report.then(solve_limited(step, state, frame, work, how, true, rest))
+}
+
+/// One IK solve within the joint limits, each round's travel from where the body is then
+/// (under the soft speed limits, or the `hard` one).
+fn solve_limited(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    work: &mut Work,
+    how: Reach,
+    hard: bool,
+    iterations: usize,
+) -> IkReport {
+    let Work {
+        model,
+        travel,
+        stack,
+        tasks,
+        ..
+    } = work;
+    step.limits().solve(state, model, iterations, |state, n| {
+        fill_travel(step, state, frame, how, hard, travel);
+        match how {
+            Reach::Single => solve_single(step, state, frame, travel, n),
+            Reach::Stacked(root) => {
+                solve_stacked(step, state, frame, (stack, travel, tasks), root, n)
+            }
+        }
+    })
+}
+
+/// The travel left to each IK joint this step into `travel`: under the soft limits (the spine
+/// slower when it only helps), or the hard one.
+fn fill_travel(
+    step: &Step,
+    state: &State,
+    frame: &StepFrame,
+    how: Reach,
+    hard: bool,
+    travel: &mut Vec<f64>,
+) {
+    let (rig, budget) = (step.rig, &step.budget);
+    // The single chain's spine joints come first; the stacked solve marks its own. The spine
+    // only helps the arms, unless it carries the head.
+    let (joints, single_spine) = match (how, &rig.single) {
+        (Reach::Single, Some(single)) => {
+            let spine = single.reach.joints.len() - single.arm.joints.len();
+            (single.reach.joints.as_slice(), Some(spine))
+        }
+        _ => (rig.apf_joints.task.joints.as_slice(), None),
+    };
+    let helps = !rig.head_is_effector;
+    let marked = &rig.apf_joints.spine;
+    let helping = |k: usize| match single_spine {
+        Some(spine) => k < spine,
+        None => marked[k] && helps,
+    };
+    let limit = |k: usize| {
+        if hard {
+            budget.hard
+        } else {
+            budget.soft_limit(helping(k))
+        }
+    };
+    SpeedBudget::travel_left(joints, limit, &frame.previous, &state.rotations, travel);
+    // An effector given an orientation turns its own joint too, under the hard limit.
+    let previous = &frame.previous;
+    let left = |e: usize| (budget.hard - angle_between(previous[e], state.rotations[e])).max(0.0);
+    travel.extend(frame.turning_outside(joints).map(left));
+}
+
+/// One effector: the spine-extended chain, whose IK gain rises as the error shrinks (the
+/// paper's dynamic IK weight). Out of reach the body stretches toward the target rather than
+/// folding itself to chase it.
+fn solve_single(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    travel: &[f64],
+    iterations: usize,
+) -> IkReport {
+    let (rig, settings) = (step.rig, step.settings);
+    let Some(single) = &rig.single else {
+        return IkReport::default();
+    };
+    let base = state.in_anchor(rig, single.reach.base);
+    let params = IkParams {
+        max_iterations: iterations,
+        clamp_to_reach: true,
+        max_error_step: single.reach.error_step(),
+        ..step.ik_params()
+    };
+    let cm = rig.cm();
+    let (far, blend) = (settings.ik_gain_far, settings.ik_blend_cm / cm);
+    let gain = |error: f64| 1.0 - (1.0 - far) * (error / blend).min(1.0);
+    let goal = ChainGoal {
+        position: frame.targets[0],
+        orientation: frame.goal(0),
+    };
+    single
+        .reach
+        .solve(&base, &mut state.rotations, goal, &params, travel, gain)
+}
+
+/// The stacked solve's buffers: its tasks and targets, the joints' travel, its matrices.
+type StackedScratch<'a> = (&'a (Vec<Task>, Vec<DVec3>), &'a [f64], &'a mut TaskScratch);
+
+/// Several effectors (and planted feet, and the root in full-body mode): one stacked solve of
+/// the step's tasks ([`stack_tasks`]).
+fn solve_stacked(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    (stack, travel, scratch): StackedScratch,
+    root: RootMode,
+    iterations: usize,
+) -> IkReport {
+    let rig = step.rig;
+    // A slide moves an effector one unit per unit, a joint about a lever's length per radian:
+    // the height weight is scaled by a reach squared so that the two compare whatever the rig's
+    // units.
+    let lever = 10.0 * rig.error_step;
+    let freedom = match root {
+        RootMode::Fixed => RootFreedom::default(),
+        RootMode::Free | RootMode::Tilt => RootFreedom {
+            height: if root == RootMode::Free {
+                step.settings.root_height_weight * lever * lever
+            } else {
+                0.0
+            },
+            tilt: step.settings.root_tilt_weight,
+            heading: false,
+        },
+    };
+    // With orientation goals, the joints with the effectors that turn (set once a step).
+    let joints = match frame.turning.is_empty() {
+        true => &rig.apf_joints.task,
+        false => &frame.turning_joints,
+    };
+    let params = IkParams {
+        max_iterations: iterations,
+        ..step.ik_params()
+    };
+    let problem = problem(rig, &stack.0, &stack.1, joints, travel, freedom, &params);
+    let report = solve_tasks(rig, state, problem, scratch);
+    if root != RootMode::Fixed {
+        limit_root_speed(step, state, frame);
+    }
+    report
+}
+
+/// The stacked solve's problem.
+pub(super) fn problem<'a>(
+    rig: &Rig,
+    tasks: &'a [Task],
+    targets: &'a [DVec3],
+    joints: &'a TaskJoints,
+    travel: &'a [f64],
+    freedom: RootFreedom,
+    params: &'a IkParams,
+) -> Problem<'a> {
+    Problem {
+        tasks,
+        targets,
+        joints,
+        travel,
+        freedom,
+        up: rig.up(),
+        params,
+    }
+}
+
+/// The multi-effector IK on the character's state.
+pub(super) fn solve_tasks(
+    rig: &Rig,
+    state: &mut State,
+    problem: Problem,
+    scratch: &mut TaskScratch,
+) -> IkReport {
+    let mut body = Body {
+        skeleton: rig.skeleton(),
+        below_root: &rig.below_root,
+        rotations: &mut state.rotations,
+        translations: &rig.translations,
+        root: &mut state.root_in_anchor,
+    };
+    tasks::solve(&mut body, problem, scratch)
+}
+
+/// Full body: the root moves no faster than a body does (its height, and its tilt within the
+/// hard joint speed limit), whatever the IK asked of it this step.
+fn limit_root_speed(step: &Step, state: &mut State, frame: &StepFrame) {
+    if state.fresh {
+        return;
+    }
+    let dt = step.settings.frame_time_s;
+    let (from, to) = (frame.previous_root, state.root_in_anchor);
+    let moved = to.translation - from.translation;
+    let most = ROOT_SPEED_CM_S * dt / step.rig.cm();
+    if moved.length() > most {
+        state.root_in_anchor.translation = from.translation + moved * (most / moved.length());
+    }
+    let turn = (step.settings.max_joint_speed_deg_s * dt).to_radians();
+    state.root_in_anchor.rotation = crate::math::turn_at_most(from.rotation, to.rotation, turn);
+}
+
+/// The effectors' tasks, with this step's orientation goals.
+pub(super) fn effector_tasks(rig: &Rig, frame: &StepFrame) -> Vec<Task> {
+    rig.effectors
+        .joints
+        .iter()
+        .zip(&rig.effectors.weights)
+        .enumerate()
+        .map(|(k, (&effector, &weight))| Task {
+            orientation: frame.goal(k),
+            ..Task::at(effector, weight)
+        })
+        .collect()
+}
+
+/// The step's stacked tasks and targets into `work.stack`: the effectors' (in full-body mode,
+/// no effector below the floor).
+pub(super) fn stack_tasks(rig: &Rig, frame: &StepFrame, work: &mut Work) {
+    let (tasks, targets) = &mut work.stack;
+    tasks.clear();
+    tasks.extend(effector_tasks(rig, frame));
+    targets.clear();
+    targets.extend_from_slice(&frame.targets);
+    if rig.settings.full_body {
+        let up = rig.up();
+        let lowest = FLOOR_MARGIN_CM / rig.cm();
+        for t in targets.iter_mut() {
+            *t += up * (lowest - t.dot(up)).max(0.0);
+        }
+    }
+}

@@ -1,0 +1,147 @@
+//! One character's state: what a step leaves for the next (its pose, where it stands, the
+//! field's smoothed pull, the recent targets, its feet), and the forward kinematics that reads
+//! it. Nothing here is shared: a crowd holds one per character.
+
+use std::collections::VecDeque;
+
+use glam::{DQuat, DVec3};
+
+use super::feet::Foot;
+use super::rig::Rig;
+use crate::pose::{transform_below, Pose, Transform};
+
+/// Time constant of the ground point's smoothed velocity, seconds.
+const GROUND_VELOCITY_S: f64 = 0.1;
+
+/// One character's state between steps.
+#[derive(Clone, Debug)]
+pub struct State {
+    /// The body's local rotations; the root (joint 0) at identity.
+    pub(super) rotations: Vec<DQuat>,
+    /// `world_from_anchor` and `anchor_from_root` (see [`super::root`]).
+    pub(super) anchor: Transform,
+    pub(super) root_in_anchor: Transform,
+    /// No step since the last reset.
+    pub(super) fresh: bool,
+    /// The field's targets, low-passed (the first stage of the attraction's two).
+    pub(super) smoothed: Vec<DQuat>,
+    /// The recent targets, oldest first, one entry per effector per step (flat: no allocation
+    /// per entry).
+    pub(super) past_targets: VecDeque<DVec3>,
+    /// Full body: each free foot, planted or stepping (the rig's legs, in order).
+    pub(super) feet: Vec<Foot>,
+    /// How fast the ground point moves (world units per second, smoothed): where a step lands
+    /// ahead of a walking body.
+    pub(super) ground_velocity: DVec3,
+    pub(super) last_ground: Option<DVec3>,
+    /// Free root: which way the heading last turned (-1, 0, 1), for the half-turn hysteresis.
+    pub(super) turn_sign: f64,
+    /// Every effector's distance to its target after the last step, cm.
+    pub(super) residuals_cm: Vec<f64>,
+}
+
+impl State {
+    /// A character of `rig` at its neutral pose and default root.
+    pub(super) fn new(rig: &Rig) -> State {
+        State {
+            rotations: rig.neutral.clone(),
+            anchor: rig.default_anchor,
+            root_in_anchor: rig.default_root_in_anchor,
+            fresh: true,
+            smoothed: Vec::new(),
+            past_targets: VecDeque::new(),
+            feet: vec![Foot::default(); rig.legs.len()],
+            ground_velocity: DVec3::ZERO,
+            last_ground: None,
+            turn_sign: 0.0,
+            residuals_cm: vec![0.0; rig.effectors.joints.len()],
+        }
+    }
+
+    /// Back to the neutral pose and the default root, as if no step had been taken (the
+    /// residuals of the last step kept).
+    pub(super) fn reset(&mut self, rig: &Rig) {
+        self.anchor = rig.default_anchor;
+        self.root_in_anchor = rig.default_root_in_anchor;
+        self.past_targets.clear();
+        self.fresh = true;
+        self.rotations.clear();
+        self.rotations.extend_from_slice(&rig.neutral);
+        self.feet.iter_mut().for_each(Foot::reset);
+        self.ground_velocity = DVec3::ZERO;
+        self.last_ground = None;
+        self.turn_sign = 0.0;
+    }
+
+    /// The root's world transform.
+    pub(super) fn world_from_root(&self) -> Transform {
+        self.anchor.mul(&self.root_in_anchor)
+    }
+
+    /// Follows how fast the given ground point moves (a tenth of a second's smoothing).
+    pub(super) fn track_ground(&mut self, at: DVec3, dt: f64) {
+        if let Some(last) = self.last_ground {
+            let rate = 1.0 - (-dt / GROUND_VELOCITY_S).exp();
+            self.ground_velocity += ((at - last) / dt - self.ground_velocity) * rate;
+        }
+        self.last_ground = Some(at);
+    }
+
+    /// The body's transforms with the root at `root`, into `frames` (one per body joint).
+    pub(super) fn forward(&self, rig: &Rig, root: Transform, frames: &mut [Transform]) {
+        let skeleton = rig.skeleton();
+        frames[skeleton.roles().root] = root;
+        for j in 1..skeleton.len() {
+            if let Some(p) = skeleton.parent(j) {
+                frames[j] = frames[p].mul(&Transform::new(self.rotations[j], rig.translations[j]));
+            }
+        }
+    }
+
+    /// Joint `j`'s transform with the root at `root` (forward kinematics along its path only;
+    /// the same bits as [`State::forward`]'s).
+    pub(super) fn transform_of(&self, rig: &Rig, root: Transform, j: usize) -> Transform {
+        let s = rig.skeleton();
+        transform_below(
+            s.parents(),
+            &self.rotations,
+            &rig.translations,
+            s.roles().root,
+            root,
+            j,
+        )
+        .unwrap_or_else(|| {
+            let mut frames = vec![Transform::IDENTITY; s.len()];
+            self.forward(rig, root, &mut frames);
+            frames[j]
+        })
+    }
+
+    /// Joint `j`'s transform in the anchor's space.
+    pub(super) fn in_anchor(&self, rig: &Rig, j: usize) -> Transform {
+        self.transform_of(rig, self.root_in_anchor, j)
+    }
+
+    /// Every effector's world transform now.
+    pub(super) fn effector_transforms(&self, rig: &Rig) -> Vec<Transform> {
+        let world_from_root = self.world_from_root();
+        rig.effectors
+            .joints
+            .iter()
+            .map(|&e| self.transform_of(rig, world_from_root, e))
+            .collect()
+    }
+
+    /// The pose of the character's whole rig: the body's joints as solved, the root at its
+    /// place in the world, fingers and the like at the character's own pose, twist helpers a
+    /// share of their limb's twist.
+    pub(super) fn pose(&self, rig: &Rig) -> Pose {
+        let (rotations, translations) = rig
+            .character
+            .full_pose(&self.rotations, self.world_from_root());
+        Pose {
+            rotations,
+            translations,
+        }
+    }
+}
