@@ -79,6 +79,32 @@ def test_the_runtime_never_imports_the_offline_build():
         assert "offline" not in graph.get(runtime, set()), runtime
 
 
+PACKAGE = REPO / "python" / "posefield"
+
+
+def package_graph() -> dict[str, set[str]]:
+    """The package's top-level module -> the top-level modules (or subpackages) it imports, lazy
+    imports inside functions included (`import posefield` counts as `__init__`)."""
+    graph = {}
+    for path in PACKAGE.glob("*.py"):
+        text = path.read_text()
+        used = set(re.findall(r"^\s*from posefield\.(\w+)", text, re.M))
+        used |= set(re.findall(r"^\s*import posefield\.(\w+)", text, re.M))
+        for names in re.findall(r"^\s*from posefield import (.+)$", text, re.M):
+            used |= {n.strip().split(" as ")[0] for n in names.strip("()").split(",")}
+        if re.search(r"^\s*import posefield\s*$", text, re.M):
+            used.add("__init__")
+        graph[path.stem] = used - {path.stem, "_core"}
+    return graph
+
+
+def test_the_package_has_no_import_cycle():
+    graph = package_graph()
+    # The measure sees the imports that made the old cycles (lazy ones included).
+    assert "distributed" in graph["build"] and "drag" in graph["evaluate"]
+    assert cycle(graph) is None, " -> ".join(cycle(graph) or [])
+
+
 def test_the_viewer_modules_have_no_import_cycle():
     graph = {
         p.stem: set(re.findall(r"^from posefield\.viewer\.(\w+) import", p.read_text(), re.M))
@@ -155,3 +181,49 @@ def test_no_function_is_longer_than_its_part_allows():
     # The measure itself sees a Rust function whole, not its first line only.
     lengths = dict(rust_function_lengths(SRC / "settings.rs"))
     assert lengths["merged_onto"] > 10
+
+
+#: Names ARCHITECTURE.md cites that are not the project's: the standard library's, and joints of
+#: the rigs it speaks of.
+FOREIGN = {"Arc", "Bip01", "CC_Base", "CC_Base_BoneRoot", "RL_BoneRoot", "Xposition"}
+
+
+def _sources() -> str:
+    parts = [REPO / "crates", PACKAGE]
+    return "\n".join(p.read_text() for d in parts for p in d.rglob("*") if p.suffix in (".rs", ".py"))
+
+
+def cited_in_architecture_md() -> tuple[set[str], set[str]]:
+    """The paths (`a/b.rs`, `x.py`, `dir/`) and the code names (`Type`, `Type::method`,
+    `module::function`, `_core.function`) ARCHITECTURE.md cites in backticks."""
+    tokens = set(re.findall(r"`([^`\s]+)`", (REPO / "ARCHITECTURE.md").read_text()))
+    paths = {t for t in tokens if re.fullmatch(r"[\w.-]+(/[\w.-]*)*", t) and ("/" in t or t.endswith((".rs", ".py")))}
+    names = {t for t in tokens if re.fullmatch(r"([A-Z]\w+|\w+::\w+|_core\.\w+)", t) and not t.isupper()}
+    return paths, names
+
+
+def test_architecture_md_cites_only_what_exists():
+    paths, names = cited_in_architecture_md()
+    files = [
+        p.relative_to(REPO).as_posix()
+        for p in REPO.rglob("*")
+        if not {"target", ".venv", "node_modules", ".git"} & set(p.relative_to(REPO).parts)
+    ]
+    missing = [
+        p for p in sorted(paths) if not any(f == p.rstrip("/") or f.endswith("/" + p.rstrip("/")) for f in files)
+    ]
+    source = _sources()
+
+    def defined(name: str) -> bool:
+        owner, _, member = name.replace("_core.", "_core::").partition("::")
+        if member and not re.search(rf"\bfn {member}\b", source):
+            return False
+        if owner[0].isupper():
+            return bool(
+                re.search(rf"\b(struct|enum|trait|type|class) {owner}\b|create_exception!\([^)]*\b{owner}\b", source)
+            )
+        return True
+
+    missing += [n for n in sorted(names - FOREIGN) if not defined(n)]
+    assert not missing, missing
+    assert {"step.rs", "solver/within_limits.rs"} <= paths and "StepFrame::begin" in names, "the measure reads them"

@@ -18,7 +18,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from posefield import _core
 from posefield._core import (
     Builder,
     InvalidInputError,
@@ -28,6 +27,7 @@ from posefield._core import (
     load_motion,
     survey_rigs,
 )
+from posefield._engines import check_failures, progress_bar
 from posefield._text import plural
 
 #: Clips parsed per batch: enough for both cores, small enough to report progress often.
@@ -153,18 +153,6 @@ def write_and_summarize(
     }
 
 
-def check_failures(
-    failures: list[tuple[str, str, str]], paths: dict[str, Path], skip_bad: bool
-) -> list[dict[str, str]]:
-    """Clips that failed to map, as (label, error class name, message): the first one raised
-    unless `skip_bad`, else all of them reported as skipped."""
-    if failures and not skip_bad:
-        _, kind, message = failures[0]
-        error = getattr(_core, kind, PosefieldError)
-        raise error(f"{message} (pass --skip-bad to build from the other clips)")
-    return [{"file": str(paths[label]), "reason": message} for label, _, message in failures]
-
-
 def _first_readable(accepted, overrides, skip_bad: bool):
     """The first clip that parses: its skeleton sets up the builder (the others are checked
     against it). With `skip_bad`, broken clips before it are left to the feed to report."""
@@ -179,7 +167,7 @@ def _first_readable(accepted, overrides, skip_bad: bool):
 
 def _feed(builder: Builder, accepted, overrides, skip_bad: bool, progress: bool) -> list[dict[str, str]]:
     skipped: list[dict[str, str]] = []
-    bar = _progress(len(accepted)) if progress else None
+    bar = progress_bar(len(accepted)) if progress else None
     try:
         for at in range(0, len(accepted), BATCH):
             batch = accepted[at : at + BATCH]
@@ -193,21 +181,6 @@ def _feed(builder: Builder, accepted, overrides, skip_bad: bool, progress: bool)
         if bar is not None:
             bar[0].stop()
     return skipped
-
-
-def _progress(total: int):
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    bar = Progress(
-        TextColumn("building"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("clips"),
-        TimeElapsedColumn(),
-        transient=True,
-    )
-    bar.start()
-    return bar, bar.add_task("build", total=total)
 
 
 def format_build(report: dict[str, Any]) -> str:

@@ -37,7 +37,7 @@ from posefield._core import (
     reduce_cell,
     skeleton_to_json,
 )
-from posefield.build import _progress, check_failures
+from posefield._engines import check_failures, progress_bar
 
 #: Times a task may be on a worker that dies before the build gives up (our own cluster's
 #: scheduler; a scheduler given by address keeps its own setting).
@@ -213,7 +213,7 @@ def _run(client, clips, rig: str, settings: dict, overrides: dict, workers: int,
 
 
 def _wait_maps(done: Iterable[Any], total: int, chunks: list, progress: bool) -> None:
-    bar = _progress(total) if progress else None
+    bar = progress_bar(total) if progress else None
     try:
         for future in done:
             if bar is not None:

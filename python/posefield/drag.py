@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from posefield._core import InvalidInputError, Motion, PoseDatabase, PoseReference, Solver, retarget, track_path
-from posefield.evaluate import accel_stats, read_clips, stats, violations_per_1000
+from posefield.clips import read_clips
+from posefield.figures import drag_summary
 from posefield.reach import rotation_matrix
 
 FRAMES = 300
@@ -219,7 +220,7 @@ def evaluate_drag(
             track_path(db, path, root, method, reference=reference, **kwargs)
             for path, root in zip(paths, moving, strict=True)
         ]
-        methods_out[method] = _method_figures(tracks, mask)
+        methods_out[method] = drag_summary(tracks, mask)
     report = {
         "paths": n,
         "frames": len(mask),
@@ -234,29 +235,3 @@ def evaluate_drag(
     if reference is not None:
         report["reference"] = {"poses": len(reference), "floor_cm": float(np.mean(reference.floor_cm()))}
     return report
-
-
-def _method_figures(tracks: list[dict[str, np.ndarray]], mask: np.ndarray) -> dict[str, Any]:
-    errors = np.concatenate([t["effector_error_cm"].max(axis=1) for t in tracks])
-    pops = np.concatenate([t["pops"][1:] for t in tracks])
-    speed = np.concatenate([t["rot_speed_deg"][1:] for t in tracks])
-    steps = np.concatenate([t["step_us"] for t in tracks])
-    figures = {
-        "effector_error_cm": stats(errors[mask]),
-        "effector_error_out_of_reach_cm": stats(errors[~mask]),
-        "accel_deg": accel_stats(tracks),
-        "limit_violations_per_1000": violations_per_1000(tracks),
-        "limits_on": all(bool(t["limits_on"]) for t in tracks),
-        "rot_speed_p99_deg": float(np.percentile(speed, 99)),
-        "pops_per_1000": float(1000 * pops.mean()),
-        "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
-    }
-    skate = np.concatenate([t["foot_skate_cm"].reshape(-1) for t in tracks])
-    if skate.size:
-        planted = skate[~np.isnan(skate)]
-        figures["foot_skate_cm"] = float(planted.mean()) if planted.size else 0.0
-        figures["foot_skate_max_cm"] = float(planted.max()) if planted.size else 0.0
-        figures["root_flips"] = int(sum(int(t["root_flips"].sum()) for t in tracks))
-    if "naturalness_cm" in tracks[0]:
-        figures["naturalness_cm"] = float(np.concatenate([t["naturalness_cm"] for t in tracks]).mean())
-    return figures

@@ -14,7 +14,6 @@ protocol's JSON, with a breakdown per clip.
 
 from __future__ import annotations
 
-import random
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -23,145 +22,16 @@ from typing import Any
 import numpy as np
 
 from posefield import _core
-from posefield._core import InvalidInputError, Motion, PoseDatabase, find_clips, read_library_clips, track_clip
+from posefield._core import InvalidInputError, PoseDatabase, read_library_clips, track_clip
+from posefield.clips import read_clips, sample_clips
+from posefield.figures import clip_detail, full_body_summary, reference_summary, summarize
 
 PROTOCOL_VERSION = 1
 METHODS = tuple(_core.METHODS)
 #: Clips loaded (in parallel, in the core) at a time.
 BATCH = 16
-#: Frames at each clip's start left out of the acceleration figures (the solver leaves the
-#: neutral pose there): the core's.
-ACCEL_SKIP = _core.ACCEL_SKIP_FRAMES
-# A joint farther than this outside its learned limits (degrees) violates them: rounding aside.
-LIMIT_VIOLATION_DEG = _core.LIMIT_VIOLATION_DEG
 #: Clips the printed report names as the worst of each method.
 WORST = 3
-
-
-def sample_clips(inputs: Sequence[str | Path], max_clips: int | None = None, seed: int = 0) -> list[tuple[str, str]]:
-    """The clips under `inputs` (folders recursively), sorted, as (name, path): the name is the
-    path, with `#k` after it for animation k of a glTF file of several; `max_clips` of them drawn
-    with `seed` when given (the same draw for the same inputs, whatever the file system order)."""
-    clips = [(_clip_name(label, path), path) for label, path in find_clips([Path(p) for p in inputs])]
-    if not clips:
-        raise InvalidInputError(f"no motion files found in {', '.join(map(str, inputs))}")
-    if max_clips is not None and max_clips < len(clips):
-        clips = sorted(random.Random(seed).sample(clips, max_clips))
-    return clips
-
-
-def _clip_name(label: str, path: str) -> str:
-    """The path, with the label's `#k` when it names one animation of several."""
-    _, hash_mark, k = label.rpartition("#")
-    return f"{path}#{k}" if hash_mark and k.isdigit() and not path.endswith(f"#{k}") else path
-
-
-#: The per-frame figures a run adds when it asks for orientations or a look-at.
-ASKED = ("orientation_error_deg", "look_at_error_deg")
-
-
-def stats(values: np.ndarray) -> dict[str, float]:
-    """Median, 95th percentile and maximum (zeros for no values)."""
-    if len(values) == 0:
-        return {"median": 0.0, "p95": 0.0, "max": 0.0}
-    return {"median": float(np.median(values)), "p95": float(np.percentile(values, 95)), "max": float(np.max(values))}
-
-
-def accel_stats(tracks: list[dict[str, np.ndarray]], key: str = "accel_deg") -> dict[str, float]:
-    """Median and 99th percentile of the per-frame acceleration, frames after each clip's first
-    `ACCEL_SKIP`."""
-    values = np.concatenate([t[key][ACCEL_SKIP:] for t in tracks]) if tracks else np.zeros(0)
-    if len(values) == 0:
-        return {"median": 0.0, "p99": 0.0}
-    return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
-
-
-def violations_per_1000(tracks: list[dict[str, np.ndarray]], key: str = "limit_excess_deg") -> float:
-    """Frames per 1,000 with a body joint outside the learned joint limits (by more than
-    `LIMIT_VIOLATION_DEG`)."""
-    excess = np.concatenate([t[key] for t in tracks]) if tracks else np.zeros(0)
-    return float(1000 * (excess > LIMIT_VIOLATION_DEG).sum() / max(len(excess), 1))
-
-
-def summarize(tracks: list[dict[str, np.ndarray]], effectors: Sequence[str] = ()) -> dict[str, Any]:
-    """The protocol's metrics of one method, pooled over the clips' per-frame arrays. With
-    several effectors, every effector's error of every frame is pooled, and each effector's own
-    statistics are added under `effector_error_by_effector_cm`."""
-
-    def cat(key: str, skip_first: bool = False) -> np.ndarray:
-        return np.concatenate([t[key][1:] if skip_first else t[key] for t in tracks])
-
-    pops, reference_pops = cat("pops", True), cat("reference_pops", True)
-    steps = cat("step_us")
-    moving = max(len(pops), 1)
-    errors = cat("effector_error_cm")
-    errors = errors.reshape(len(errors), -1)
-    out: dict[str, Any] = {
-        "effector_error_cm": stats(errors.reshape(-1)),
-        "mpjpe_cm": float(cat("mpjpe_cm").mean()),
-        "mpjpe_upper_cm": float(cat("mpjpe_upper_cm").mean()),
-        "rot_speed_p99_deg": float(np.percentile(cat("rot_speed_deg", True), 99)) if len(pops) else 0.0,
-        "pops_per_1000": float(1000 * pops.sum() / moving),
-        "pops_excess_per_1000": float(1000 * (pops & ~reference_pops).sum() / moving),
-        "accel_deg": accel_stats(tracks),
-        "limit_violations_per_1000": violations_per_1000(tracks),
-        "limits_on": all(bool(t["limits_on"]) for t in tracks),
-        "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
-    }
-    for key in ASKED:
-        if key in tracks[0]:
-            out[key] = stats(cat(key))
-    if len(effectors) > 1:
-        out["effector_error_by_effector_cm"] = {name: stats(errors[:, k]) for k, name in enumerate(effectors)}
-    return out
-
-
-def full_body_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
-    """Full-body extras: foot slide while the true foot is planted, root error, root flips, the
-    body below the floor."""
-    skate = np.concatenate([t["foot_skate_cm"].reshape(-1) for t in tracks])
-    skate = skate[~np.isnan(skate)]
-    root = np.concatenate([t["root_error_cm"] for t in tracks])
-    heading = np.concatenate([t["heading_error_deg"] for t in tracks])
-    below = np.concatenate([t["below_floor_cm"] for t in tracks])
-    return {
-        "foot_skate_cm": float(skate.mean()) if len(skate) else 0.0,
-        "root_error_cm": float(root.mean()),
-        "root_error_max_cm": float(root.max()),
-        "heading_error_deg": stats(heading),
-        "root_flips": int(sum(int(t["root_flips"].sum()) for t in tracks)),
-        "below_floor_max_cm": float(below.max()),
-    }
-
-
-def reference_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
-    """Smoothness of the clips themselves."""
-    speed = np.concatenate([t["reference_rot_speed_deg"][1:] for t in tracks])
-    pops = np.concatenate([t["reference_pops"][1:] for t in tracks])
-    return {
-        "rot_speed_p99_deg": float(np.percentile(speed, 99)) if len(speed) else 0.0,
-        "pops_per_1000": float(1000 * pops.sum() / max(len(pops), 1)),
-        "accel_deg": accel_stats(tracks, "reference_accel_deg"),
-        "limit_violations_per_1000": violations_per_1000(tracks, "reference_limit_excess_deg"),
-    }
-
-
-def clip_detail(path: str, frames: int, per_method: dict[str, dict[str, np.ndarray]]) -> dict[str, Any]:
-    """One clip's main figures per method (`clips_detail` in the report)."""
-    methods = {}
-    for name, t in per_method.items():
-        pops = t["pops"][1:] & ~t["reference_pops"][1:]
-        figures = {
-            "effector_error_p95_cm": float(np.percentile(t["effector_error_cm"], 95)),
-            "mpjpe_cm": float(t["mpjpe_cm"].mean()),
-            "mpjpe_upper_cm": float(t["mpjpe_upper_cm"].mean()),
-            "pops_excess_per_1000": float(1000 * pops.sum() / max(len(pops), 1)),
-        }
-        if t["root_error_cm"].any():
-            figures["root_error_cm"] = float(t["root_error_cm"].mean())
-            figures["root_flips"] = int(t["root_flips"].sum())
-        methods[name] = figures
-    return {"file": str(path), "frames": frames, "methods": methods}
 
 
 def solver_effectors(db: PoseDatabase, effectors: Sequence[str] | None) -> list[str]:
@@ -289,11 +159,6 @@ def run_eval(
         )
         report["drag"]["reference_clips"] = [str(p) for p in reference] if reference else "library"
     return report
-
-
-def read_clips(inputs: Sequence[str | Path], overrides: dict[str, Any]) -> list[Motion]:
-    """Every clip under `inputs` (files or folders), read in parallel."""
-    return [motion for motion, _ in read_library_clips(sample_clips(inputs), **overrides)]
 
 
 def check_methods(methods: Sequence[str]) -> None:

@@ -1,9 +1,9 @@
 //! The protocol's figures of one tracked clip, frame by frame: errors against the clip, the
 //! motion's smoothness and the clip's own, and full-body figures (root, feet, floor).
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 
-use super::track::largest_turn_deg;
+use super::track::{motion_at, root_turn_deg};
 use super::{ClipTrack, PLANTED_HEIGHT_CM, PLANTED_SPEED_CM_S, POP_DEG_PER_S, ROOT_FLIP_DEG};
 use crate::math::angle_between;
 use crate::motion::Motion;
@@ -179,57 +179,23 @@ fn smoothness(
     let n = motion.skeleton().len();
     let root = motion.skeleton().roles().root;
     let pop = POP_DEG_PER_S * motion.frame_time();
-    let ours = |g: usize| track.solved.pose(g);
+    let (solved, roots) = (&track.solved, &track.solved.roots);
+    let ours = |g: usize| solved.pose(g);
     let theirs = |g: usize| motion.frame_rotations(g);
-    let (mut speed, mut reference, mut flip) = (0.0, 0.0, false);
-    if f > 0 {
-        let speed_joints = |pick: fn(&(usize, usize)) -> usize| joints.speed.iter().map(pick);
-        speed = largest_turn_deg(ours(f - 1), ours(f), speed_joints(|j| j.0));
-        reference = largest_turn_deg(theirs(f - 1), theirs(f), speed_joints(|j| j.1));
-        let roots = &track.solved.roots;
-        let our_turn = angle_between(roots[f - 1].rotation, roots[f].rotation).to_degrees();
-        let true_turn = angle_between(
-            world[(f - 1) * n + root].rotation,
-            world[f * n + root].rotation,
-        )
-        .to_degrees();
-        if full_body {
-            speed = f64::max(speed, our_turn);
-            reference = f64::max(reference, true_turn);
-        }
-        flip = our_turn > ROOT_FLIP_DEG && true_turn <= ROOT_FLIP_DEG;
+    let body = |pick: fn(&(usize, usize)) -> usize| joints.speed.iter().map(pick);
+    let upper = |pick: fn(&(usize, usize)) -> usize| joints.upper.iter().map(pick);
+    let (mut speed, accel) = motion_at(ours, f, body(|j| j.0), upper(|j| j.0));
+    let (mut reference, reference_accel) = motion_at(theirs, f, body(|j| j.1), upper(|j| j.1));
+    let our_turn = root_turn_deg(|g| roots[g].rotation, f);
+    let true_turn = root_turn_deg(|g| world[g * n + root].rotation, f);
+    if full_body && f > 0 {
+        speed = f64::max(speed, our_turn);
+        reference = f64::max(reference, true_turn);
     }
-    let (mut accel, mut reference_accel) = (0.0, 0.0);
-    if f >= 2 {
-        let upper = || joints.upper.iter();
-        accel = acceleration(ours(f - 2), ours(f - 1), ours(f), upper().map(|j| j.0));
-        reference_accel = acceleration(
-            theirs(f - 2),
-            theirs(f - 1),
-            theirs(f),
-            upper().map(|j| j.1),
-        );
-    }
+    let flip = our_turn > ROOT_FLIP_DEG && true_turn <= ROOT_FLIP_DEG;
     track.solved.root_flips.push(flip);
     track.solved.figures.push_motion(speed, accel, pop);
     track.reference.push_motion(reference, reference_accel, pop);
-}
-
-/// The largest angular acceleration of `joints` over three consecutive frames' local rotations:
-/// the angle between the two frame-to-frame changes, degrees.
-pub fn acceleration(
-    a: &[DQuat],
-    b: &[DQuat],
-    c: &[DQuat],
-    joints: impl Iterator<Item = usize>,
-) -> f64 {
-    joints
-        .map(|j| {
-            let first = a[j].conjugate() * b[j];
-            let second = b[j].conjugate() * c[j];
-            angle_between(first, second).to_degrees()
-        })
-        .fold(0.0, f64::max)
 }
 
 /// Whether the clip's foot `j` is planted at frame `f`: slow along the floor, near it.

@@ -5,11 +5,9 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::measure::acceleration;
-use super::track::{largest_turn_deg, Track};
+use super::track::{motion_at, root_turn_deg, Track};
 use super::{POP_DEG_PER_S, ROOT_FLIP_DEG};
 use crate::error::{Error, Result};
-use crate::math::angle_between;
 use crate::pose::Transform;
 use crate::solver::{RootInput, Solver};
 
@@ -50,23 +48,13 @@ pub fn track_path(solver: &mut Solver, targets: &[DVec3], roots: &[Transform]) -
             .figures
             .limit_excess_deg
             .push(solver.limit_excess_deg());
-        let change = match f {
-            0 => 0.0,
-            _ => largest_turn_deg(track.pose(f - 1), track.pose(f), speed.iter().copied()),
-        };
-        let accel = match f {
-            0 | 1 => 0.0,
-            _ => acceleration(
-                track.pose(f - 2),
-                track.pose(f - 1),
-                track.pose(f),
-                upper.iter().copied(),
-            ),
-        };
-        let turn = match f {
-            0 => 0.0,
-            _ => angle_between(track.roots[f - 1].rotation, track.roots[f].rotation).to_degrees(),
-        };
+        let (change, accel) = motion_at(
+            |g| track.pose(g),
+            f,
+            speed.iter().copied(),
+            upper.iter().copied(),
+        );
+        let turn = root_turn_deg(|g| track.roots[g].rotation, f);
         track.root_flips.push(turn > ROOT_FLIP_DEG);
         track.figures.push_motion(change, accel, pop);
     }

@@ -72,12 +72,53 @@ impl Track {
 }
 
 /// The largest rotation of any of `joints` from frame `a` to frame `b`, degrees.
-pub(super) fn largest_turn_deg(
-    a: &[DQuat],
-    b: &[DQuat],
-    joints: impl Iterator<Item = usize>,
-) -> f64 {
+fn largest_turn_deg(a: &[DQuat], b: &[DQuat], joints: impl Iterator<Item = usize>) -> f64 {
     joints
         .map(|j| angle_between(a[j], b[j]).to_degrees())
         .fold(0.0, f64::max)
+}
+
+/// The largest angular acceleration of `joints` over three consecutive frames' local rotations:
+/// the angle between the two frame-to-frame changes, degrees.
+pub(super) fn acceleration(
+    a: &[DQuat],
+    b: &[DQuat],
+    c: &[DQuat],
+    joints: impl Iterator<Item = usize>,
+) -> f64 {
+    joints
+        .map(|j| {
+            let first = a[j].conjugate() * b[j];
+            let second = b[j].conjugate() * c[j];
+            angle_between(first, second).to_degrees()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Frame `f`'s motion figures of a sequence of poses (`pose(g)`: frame `g`'s local rotations):
+/// the largest turn of the `speed` joints since the previous frame (0 at the first) and the
+/// largest acceleration of the `upper` joints (0 for the first two frames), degrees.
+pub(super) fn motion_at<'a>(
+    pose: impl Fn(usize) -> &'a [DQuat],
+    f: usize,
+    speed: impl Iterator<Item = usize>,
+    upper: impl Iterator<Item = usize>,
+) -> (f64, f64) {
+    let turn = match f {
+        0 => 0.0,
+        _ => largest_turn_deg(pose(f - 1), pose(f), speed),
+    };
+    let accel = match f {
+        0 | 1 => 0.0,
+        _ => acceleration(pose(f - 2), pose(f - 1), pose(f), upper),
+    };
+    (turn, accel)
+}
+
+/// How far a root turned into frame `f` (`root(g)`: frame `g`'s), degrees (0 at the first).
+pub(super) fn root_turn_deg(root: impl Fn(usize) -> DQuat, f: usize) -> f64 {
+    match f {
+        0 => 0.0,
+        _ => angle_between(root(f - 1), root(f)).to_degrees(),
+    }
 }
