@@ -12,7 +12,8 @@ import pytest
 import posefield
 from conftest import DATA, SHARED, needs_library, run_cli, training_clips, validation_clips
 from posefield.build import build_database
-from posefield.evaluate import evaluate, summarize
+from posefield.evaluate import evaluate
+from posefield.figures import BODY_FIGURES, body_summary, summarize
 
 SCHEMA = SHARED / "docs" / "eval.schema.json"
 
@@ -61,6 +62,7 @@ def test_summary_definitions_on_hand_made_tracks():
         "step_us": np.array([1.0, 2.0, 3.0]),
         "limit_excess_deg": np.array([0.0, 0.01, 3.0]),
         "limits_on": True,
+        "limits_learned": True,
     }
     other = {**track, "pops": np.array([False, False, True]), "reference_pops": np.array([False, False, False])}
     s = summarize([track, other])
@@ -71,6 +73,27 @@ def test_summary_definitions_on_hand_made_tracks():
     assert s["step_us"]["median"] == 2.0
     assert s["limit_violations_per_1000"] == pytest.approx(1000 / 3)  # 0.01° is rounding, 3° is not
     assert s["limits_on"] and not summarize([track, {**other, "limits_on": False}])["limits_on"]
+
+
+def test_body_figures_pool_as_agrol_does():
+    """Each clip's mean over the frames that have a figure, then the mean over clips (AGRoL's
+    test.py); a clip of 3 frames has no jitter, said so and left out of the jitter's mean."""
+    nan = float("nan")
+
+    def clip(frames: int, error: float, velocity: float, jitter: float) -> dict:
+        per = {key: np.full(frames, error) for _, (key, _) in BODY_FIGURES.items()}
+        per["body_velocity_cm_s"] = np.array([nan] + [velocity] * (frames - 1))
+        jerk = np.array([nan] * 3 + [jitter] * (frames - 3)) if frames > 3 else np.full(frames, nan)
+        per["body_jitter_m_s3"] = jerk
+        per["reference_body_jitter_m_s3"] = jerk / 2
+        return per
+
+    # A long clip (100 frames) and a short one (3 frames) count the same, as in AGRoL.
+    b = body_summary([clip(100, 2.0, 10.0, 300.0), clip(3, 4.0, 30.0, nan)])
+    assert b["mpjpe_cm"] == 3.0 and b["hand_pe_cm"] == 3.0 and b["root_pe_cm"] == 3.0
+    assert b["mpjve_cm_s"] == 20.0
+    assert b["jitter_1e2_m_s3"] == 3.0 and b["reference_jitter_1e2_m_s3"] == 1.5  # 10² m/s³
+    assert b["clips_without_jitter"] == 1 and b["jitter_ratio"] == 2.0
 
 
 @needs_library
@@ -108,8 +131,9 @@ def test_clips_of_another_rig_are_measured_on_their_own_rig(training_db, tmp_pat
 @needs_library
 def test_no_limits_compares_the_methods_without_the_learned_joint_limits(training_db, tmp_path):
     # Classical IK on the arm alone bends the elbow past anything in the library; with the
-    # limits (the default) no method leaves them.
-    clips = [str(p) for p in validation_clips()[:3]]
+    # limits (the default) apf never leaves them, and dls only where they would keep the hand off
+    # its target (they yield there: a body reaches).
+    clips = [str(p) for p in validation_clips() if p.stem.endswith("_009")][:12]
     figures = {}
     for flag in ([], ["--no-limits"]):
         out = tmp_path / f"eval{len(flag)}.json"
@@ -117,5 +141,5 @@ def test_no_limits_compares_the_methods_without_the_learned_joint_limits(trainin
         assert result.returncode == 0, result.stderr
         methods = json.loads(out.read_text())["methods"]
         figures[bool(flag)] = {m: methods[m]["limit_violations_per_1000"] for m in methods}
-    assert figures[False] == {"apf": 0.0, "dls": 0.0}
-    assert figures[True]["dls"] > 0.0
+    assert figures[False]["apf"] == 0.0 and figures[True]["apf"] == 0.0
+    assert 0.0 < figures[False]["dls"] < figures[True]["dls"]

@@ -381,7 +381,7 @@ def map_clips(
     up: str | None = None,
     mapping: _Path | None = None,
 ) -> tuple[
-    list[tuple[int, str, tuple[str, str, int] | None, bytes | None, tuple[str, str] | None]],
+    list[tuple[int, str, tuple[str, str, int, str, str] | None, bytes | None, tuple[str, str] | None]],
     dict[tuple[int, int, int], bytes],
 ]: ...
 def merge_cells(parts: Sequence[bytes], capacity: int) -> bytes: ...
@@ -393,7 +393,7 @@ def reduce_cell(
 ) -> bytes: ...
 def assemble(
     skeleton: Skeleton,
-    sources: Sequence[tuple[int, str, str, int]],
+    sources: Sequence[tuple[int, str, str, int, str, str]],
     offsets: Sequence[bytes],
     reduced: dict[tuple[int, int, int], bytes],
     completed: Sequence[bytes],

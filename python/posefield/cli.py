@@ -19,6 +19,7 @@ from typing import Any
 from posefield._core import METHODS, InvalidInputError, PosefieldError, __version__, build_settings_info
 from posefield._text import plural
 from posefield.build import ENGINES
+from posefield.evaluate import PROTOCOLS
 
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = 130
@@ -215,6 +216,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
             max_clips=args.max_clips,
             seed=args.seed,
             effectors=effectors,
+            protocol=args.protocol,
             full_body=args.full_body or args.free_root,
             free_root=args.free_root,
             settings={m: {"limits": False} for m in methods} if args.no_limits else None,
@@ -414,6 +416,14 @@ def _eval(sub) -> None:
     p.add_argument("--json", type=Path, metavar="FILE", help="write the protocol's JSON report here")
     p.add_argument(
         "--methods", default=",".join(METHODS), help=f"comma-separated, of {', '.join(METHODS)} (default all)"
+    )
+    p.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default="posefield",
+        help="posefield (default): the root given, the effectors as asked; three-point: a headset and two "
+        "controllers (head and hands, position and rotation), the whole body solved from the first frame's "
+        "root, the learned trackers' figures (MPJPE, H-PE, MPJVE, jitter)",
     )
     p.add_argument("--max-clips", type=int, metavar="N", help="evaluate this many clips, drawn with --seed")
     p.add_argument("--seed", type=int, default=0, help="seed of the clip draw and of the dragged paths (default 0)")

@@ -24,7 +24,7 @@ import numpy as np
 from posefield import _core
 from posefield._core import InvalidInputError, PoseDatabase, read_library_clips, track_clip
 from posefield.clips import read_clips, sample_clips
-from posefield.figures import clip_detail, full_body_summary, reference_summary, summarize
+from posefield.figures import body_summary, clip_detail, full_body_summary, reference_summary, summarize
 
 PROTOCOL_VERSION = 1
 METHODS = tuple(_core.METHODS)
@@ -32,6 +32,12 @@ METHODS = tuple(_core.METHODS)
 BATCH = 16
 #: Clips the printed report names as the worst of each method.
 WORST = 3
+#: The protocols: the shared one (the root given; the effectors, full body and aims as asked), and
+#: the three-point one of VR (a headset and two controllers: the head and both hands, position and
+#: rotation; the whole body solved, only the first frame's root given, the floor the clip's).
+PROTOCOLS = ("posefield", "three-point")
+#: What the three-point protocol tracks.
+THREE_POINT = ("right_hand", "left_hand", "head")
 
 
 def solver_effectors(db: PoseDatabase, effectors: Sequence[str] | None) -> list[str]:
@@ -46,11 +52,42 @@ def database_sources(db: PoseDatabase, names: Sequence[str], hashes: Sequence[st
     return [name for name, h in zip(names, hashes, strict=True) if h in sources]
 
 
+def protocol_modes(protocol: str, effectors, full_body: bool, free_root: bool, orientation: bool):
+    """The effectors and modes a protocol runs with: as given for the shared protocol; for the
+    three-point one its own (the three trackers, full body, free root, orientations)."""
+    if protocol not in PROTOCOLS:
+        raise InvalidInputError(f"protocol '{protocol}' unknown; protocols are: {', '.join(PROTOCOLS)}")
+    if protocol == "posefield":
+        return effectors, full_body or free_root, free_root, orientation
+    if effectors and list(effectors) != list(THREE_POINT):
+        raise InvalidInputError(f"the three-point protocol tracks {', '.join(THREE_POINT)}: give no other effectors")
+    return list(THREE_POINT), True, True, True
+
+
+def check_three_point(db: PoseDatabase, name: str, motion) -> None:
+    """One line naming what the three-point protocol misses: an effector of the database, or a
+    role of the clip's rig."""
+    missing = [e for e in THREE_POINT if e not in db.effectors]
+    if missing:
+        raise InvalidInputError(
+            f"the three-point protocol tracks {', '.join(THREE_POINT)}, and this database has no "
+            f"{', '.join(missing)} effector (build it with " + " ".join(f"--effector {e}" for e in THREE_POINT) + ")"
+        )
+    roles = motion.skeleton.roles
+    missing = [e for e in THREE_POINT if roles.get(e) is None]
+    if missing:
+        raise InvalidInputError(
+            f"{name}: the three-point protocol tracks {', '.join(THREE_POINT)}, and this clip's rig has "
+            f"no {' and no '.join(missing)} (name its joint in a --mapping file)"
+        )
+
+
 def evaluate(
     database: str | Path,
     clips: Sequence[str | Path],
     *,
     methods: Sequence[str] = METHODS,
+    protocol: str = "posefield",
     max_clips: int | None = None,
     seed: int = 0,
     effectors: Sequence[str] | None = None,
@@ -68,18 +105,24 @@ def evaluate(
     first frame only, the rest solved); `orientation` makes the targets carry the clips' effector
     orientations, `look_at` the head look 1 m along the clip's own gaze. `settings` maps a
     method to solver settings (keyword arguments of `posefield.Solver`); `overrides` (units, up,
-    mapping) say how to read the clips' rigs."""
+    mapping) say how to read the clips' rigs. `protocol="three-point"` runs the three-point
+    protocol instead (its own effectors and modes: `protocol_modes`)."""
     check_methods(methods)
+    effectors, full_body, free_root, orientation = protocol_modes(
+        protocol, effectors, full_body, free_root, orientation
+    )
     db = PoseDatabase.load(Path(database))
     paths = sample_clips(clips, max_clips, seed)
     names = solver_effectors(db, effectors)
-    common = {"effectors": names, "full_body": full_body or free_root, "free_root": free_root}
+    common = {"effectors": names, "full_body": full_body, "free_root": free_root}
     per_method: dict[str, list[dict[str, np.ndarray]]] = {m: [] for m in methods}
     detail = []
     hashes = []
     for at in range(0, len(paths), BATCH):
         batch = paths[at : at + BATCH]
         for (name, _), (motion, blake3) in zip(batch, read_library_clips(batch, **overrides), strict=True):
+            if protocol == "three-point":
+                check_three_point(db, name, motion)
             tracked = {}
             for method in methods:
                 kwargs = {**common, **(settings or {}).get(method, {})}
@@ -92,7 +135,8 @@ def evaluate(
             progress(min(at + BATCH, len(paths)), len(paths))
     sources = database_sources(db, [name for name, _ in paths], hashes)
     modes = {
-        "full_body": full_body or free_root,
+        "protocol": protocol,
+        "full_body": full_body,
         "free_root": free_root,
         "orientation": orientation,
         "look_at": look_at,
@@ -106,6 +150,7 @@ def _report(database, db, paths, names, modes, per_method, detail, seed, sources
     if modes["full_body"]:
         for m in methods:
             summaries[m].update(full_body_summary(per_method[m]))
+            summaries[m]["three_point"] = body_summary(per_method[m])
     return {
         "version": PROTOCOL_VERSION,
         "database": str(database),
@@ -169,7 +214,16 @@ def check_methods(methods: Sequence[str]) -> None:
 
 
 def warn_about_sources(report: dict[str, Any], file=sys.stderr) -> None:
-    """A warning when evaluated clips are sources of the database: its figures then flatter it."""
+    """A warning when evaluated clips are sources of the database (its figures then flatter it),
+    and one when some clips are too short for the jitter (it needs four frames)."""
+    bodies = [m["three_point"] for m in report.get("methods", {}).values() if "three_point" in m]
+    short = max((b["clips_without_jitter"] for b in bodies), default=0)
+    if short:
+        print(
+            f"note: {short} of the {report['clips']} clips are shorter than 4 frames: they have no jitter "
+            "(left out of its mean)",
+            file=file,
+        )
     sources = report.get("database_sources_evaluated", [])
     if sources:
         print(

@@ -73,10 +73,11 @@ def motion_summary(tracks: list[dict[str, np.ndarray]], prefix: str = "") -> dic
 
 
 def solve_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
-    """Whether the limits were on, and the step's time."""
+    """Whether the limits were on (and learned for the rig), and the step's time."""
     steps = frames_of(tracks, "step_us")
     return {
         "limits_on": all(bool(t["limits_on"]) for t in tracks),
+        "limits_learned": all(bool(t["limits_learned"]) for t in tracks),
         "step_us": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99))},
     }
 
@@ -117,6 +118,45 @@ def full_body_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
     }
 
 
+#: The body figures of the learned trackers' papers (per-frame keys of a clip's track, as the core
+#: names them) under the names the report gives them, and each one's scale (jitter: 10² m/s³).
+BODY_FIGURES = {
+    "mpjpe_cm": ("body_mpjpe_cm", 1.0),
+    "hand_pe_cm": ("body_hand_cm", 1.0),
+    "upper_pe_cm": ("body_upper_cm", 1.0),
+    "lower_pe_cm": ("body_lower_cm", 1.0),
+    "root_pe_cm": ("body_root_cm", 1.0),
+    "mpjve_cm_s": ("body_velocity_cm_s", 1.0),
+    "jitter_1e2_m_s3": ("body_jitter_m_s3", 0.01),
+    "reference_jitter_1e2_m_s3": ("reference_body_jitter_m_s3", 0.01),
+}
+
+
+def body_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
+    """The three-point protocol's figures, as AGRoL's test.py pools them: each clip's mean over
+    its frames (those that have the figure: velocities from the second, jitter from the fourth),
+    then the mean over clips. A clip shorter than four frames has no jitter: it is left out of
+    the jitter's mean and counted under `clips_without_jitter`."""
+    out: dict[str, Any] = {}
+    clips = [clip_body(t) for t in tracks]
+    for name in BODY_FIGURES:
+        per_clip = [c[name] for c in clips if c[name] is not None]
+        out[name] = float(np.mean(per_clip)) if per_clip else None
+    out["clips_without_jitter"] = sum(1 for c in clips if c["jitter_1e2_m_s3"] is None)
+    if out["jitter_1e2_m_s3"] is not None and out["reference_jitter_1e2_m_s3"]:
+        out["jitter_ratio"] = out["jitter_1e2_m_s3"] / out["reference_jitter_1e2_m_s3"]
+    return out
+
+
+def clip_body(track: dict[str, np.ndarray]) -> dict[str, float | None]:
+    """One clip's body figures: each the mean over the frames that have it (None for none)."""
+    out: dict[str, float | None] = {}
+    for name, (key, scale) in BODY_FIGURES.items():
+        values = track[key][~np.isnan(track[key])]
+        out[name] = scale * float(values.mean()) if values.size else None
+    return out
+
+
 def skate_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
     """How far feet slid where they should stand (mean and largest, cm), and the root flips."""
     skate = np.concatenate([t["foot_skate_cm"].reshape(-1) for t in tracks])
@@ -146,6 +186,7 @@ def clip_detail(path: str, frames: int, per_method: dict[str, dict[str, np.ndarr
         if t["root_error_cm"].any():
             figures["root_error_cm"] = float(t["root_error_cm"].mean())
             figures["root_flips"] = int(t["root_flips"].sum())
+            figures["three_point"] = clip_body(t)
         methods[name] = figures
     return {"file": str(path), "frames": frames, "methods": methods}
 

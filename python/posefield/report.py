@@ -48,6 +48,8 @@ def _method_rows(report: dict[str, Any]) -> list[str]:
             rows.append(
                 f"{'':8} heading error {h['median']:.2f} median, {h['p95']:.2f} p95, {h['max']:.2f} max (degrees)"
             )
+        if "three_point" in m:
+            rows.append(f"{'':8} " + _body_text(m["three_point"]))
     r = report["reference"]
     blank = " " * 44
     rows.append(
@@ -57,11 +59,27 @@ def _method_rows(report: dict[str, Any]) -> list[str]:
     return rows
 
 
+def _body_text(b: dict[str, Any]) -> str:
+    """The learned trackers' figures of the body in the world, as their papers give them."""
+
+    def cm(v) -> str:
+        return "-" if v is None else f"{v:.2f}"
+
+    jitter = "no jitter (every clip shorter than 4 frames)"
+    if b["jitter_1e2_m_s3"] is not None:
+        jitter = f"jitter {b['jitter_1e2_m_s3']:.2f} (real {b['reference_jitter_1e2_m_s3']:.2f}, 10^2 m/s^3)"
+    return (
+        f"body in the world: MPJPE {cm(b['mpjpe_cm'])}, H-PE {cm(b['hand_pe_cm'])}, U-PE {cm(b['upper_pe_cm'])}, "
+        f"L-PE {cm(b['lower_pe_cm'])}, root {cm(b['root_pe_cm'])} cm; MPJVE {cm(b['mpjve_cm_s'])} cm/s; {jitter}"
+    )
+
+
 def _aims_text(m: dict[str, Any]) -> str:
     """The limits' figure, and the orientation and gaze errors of a run that asked for them."""
     parts = [f"outside the joint limits {m['limit_violations_per_1000']:.2f} per 1,000 frames"]
     if not m.get("limits_on", True):
-        parts[0] += " (limits off: the library holds no clip of this rig)"
+        why = "asked for (--no-limits)" if m.get("limits_learned") else "the library holds no clip of this rig"
+        parts[0] += f" (limits off: {why})"
     for key, what in (("orientation_error_deg", "orientation error"), ("look_at_error_deg", "gaze error")):
         if key in m:
             v = m[key]

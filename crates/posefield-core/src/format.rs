@@ -30,6 +30,10 @@ pub struct SourceClip {
     pub frames: u64,
     /// Its rig's fingerprint ([`Skeleton::rig_id`]).
     pub rig: String,
+    /// Its body's canonical conventions ([`Character::conventions`](crate::character::Character::conventions));
+    /// empty in files of before, and for a clip that is no human body.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub body: String,
 }
 
 impl SourceClip {
@@ -40,6 +44,8 @@ impl SourceClip {
             blake3: blake3.into(),
             frames: motion.num_frames() as u64,
             rig: motion.skeleton().rig_id(),
+            body: crate::character::Character::new(motion.skeleton().clone())
+                .map_or_else(|_| String::new(), |c| c.conventions()),
         }
     }
 }

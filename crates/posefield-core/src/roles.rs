@@ -281,6 +281,34 @@ impl Roles {
         out
     }
 
+    /// The 22 body joints the learned trackers' papers measure (SMPL's: AGRoL's
+    /// `utils/metrics.py` indexes them), each with whether it is of the upper body: the root, the
+    /// spine chain's lowest, middle and highest joints (fewer on a shorter spine), the neck, the
+    /// head, and per side the clavicle, upper arm, forearm and hand (upper), thigh, shin, foot and
+    /// toe (lower). A rig without a role has fewer.
+    pub fn tracked_body(&self) -> Vec<(usize, bool)> {
+        let spine = match self.spine.as_slice() {
+            [] => vec![],
+            s => vec![s[0], s[s.len() / 2], s[s.len() - 1]],
+        };
+        let mut out = vec![(self.root, false)];
+        let mut add = |j: Option<usize>, upper: bool| {
+            if let Some(j) = j.filter(|j| !out.iter().any(|(k, _)| k == j)) {
+                out.push((j, upper));
+            }
+        };
+        spine.into_iter().for_each(|j| add(Some(j), true));
+        add(self.neck, true);
+        add(self.head, true);
+        for side in [Side::Left, Side::Right] {
+            for part in LimbPart::ALL {
+                let upper = part < LimbPart::Thigh;
+                add(self.limb(side).get(part), upper);
+            }
+        }
+        out
+    }
+
     /// The joints the evaluation protocol calls the body: every role but the toes.
     pub fn body_joints(&self) -> Vec<usize> {
         let mut joints: Vec<usize> = self

@@ -34,7 +34,7 @@ type Key = (i32, i32, i32);
 type ClipResult<'py> = (
     u32,
     String,
-    Option<(String, String, u64, String)>,
+    Option<(String, String, u64, String, String)>,
     Option<Bound<'py, PyBytes>>,
     Option<(String, String)>,
 );
@@ -171,7 +171,13 @@ pub fn map_clips<'py>(
             Ok((source, offsets)) => (
                 index,
                 label,
-                Some((source.path, source.blake3, source.frames, source.rig)),
+                Some((
+                    source.path,
+                    source.blake3,
+                    source.frames,
+                    source.rig,
+                    source.body,
+                )),
                 Some(PyBytes::new(py, &offsets)),
                 None,
             ),
@@ -285,14 +291,14 @@ pub fn complete_clips<'py>(
 }
 
 /// The assemble step, once: the database from the first clip's skeleton, the sources as
-/// (clip index, label, blake3, frames, rig), every clip's rest offsets (empty for clips of other
+/// (clip index, label, blake3, frames, rig, body conventions), every clip's rest offsets (empty for clips of other
 /// rigs) and the reduced cells.
 #[pyfunction]
 #[pyo3(signature = (skeleton, sources, offsets, reduced, completed, *, settings = None))]
 pub fn assemble(
     py: Python<'_>,
     skeleton: &PySkeleton,
-    sources: Vec<(u32, String, String, u64, String)>,
+    sources: Vec<(u32, String, String, u64, String, String)>,
     offsets: Vec<PyBackedBytes>,
     reduced: BTreeMap<Key, PyBackedBytes>,
     completed: Vec<PyBackedBytes>,
@@ -310,12 +316,13 @@ pub fn assemble(
     let offsets = kept.offsets();
     let sources: BTreeMap<u32, SourceClip> = sources
         .into_iter()
-        .map(|(index, path, blake3, frames, rig)| {
+        .map(|(index, path, blake3, frames, rig, body)| {
             let source = SourceClip {
                 path,
                 blake3,
                 frames,
                 rig,
+                body,
             };
             (index, source)
         })

@@ -52,10 +52,11 @@ pub fn track_clip<'py>(
             };
             let mut solver = Solver::with_character(db, Arc::new(character), s)?;
             let track = eval::track_clip(&mut solver, m, label, asks)?;
-            Ok::<_, posefield_core::Error>((track, solver.skeleton().len(), solver.limits_on()))
+            let limits = (solver.limits_on(), solver.field().limits_learned);
+            Ok::<_, posefield_core::Error>((track, solver.skeleton().len(), limits))
         })
         .map_err(|e| prefixed(label, e))?;
-    let (mut track, joints, limits_on) = track;
+    let (mut track, joints, (limits_on, limits_learned)) = track;
     let d = track_dict(
         py,
         std::mem::take(&mut track.solved),
@@ -63,6 +64,7 @@ pub fn track_clip<'py>(
         keep_rotations,
     )?;
     d.set_item("limits_on", limits_on)?;
+    d.set_item("limits_learned", limits_learned)?;
     clip_items(&d, track)?;
     Ok(d)
 }
@@ -85,12 +87,22 @@ fn clip_items(d: &Bound<'_, PyDict>, track: eval::ClipTrack) -> PyResult<()> {
     let py = d.py();
     figures_items(d, "reference_", track.reference)?;
     // Per-frame figures, one value a frame (the asked-for ones only when the run asked).
+    let body = track.body;
     let figures = [
         ("mpjpe_cm", track.mpjpe_cm),
         ("mpjpe_upper_cm", track.mpjpe_upper_cm),
         ("root_error_cm", track.root_error_cm),
         ("heading_error_deg", track.heading_error_deg),
         ("below_floor_cm", track.below_floor_cm),
+        // The body in the world, the learned trackers' figures.
+        ("body_mpjpe_cm", body.mpjpe_cm),
+        ("body_hand_cm", body.hand_cm),
+        ("body_upper_cm", body.upper_cm),
+        ("body_lower_cm", body.lower_cm),
+        ("body_root_cm", body.root_cm),
+        ("body_velocity_cm_s", body.velocity_cm_s),
+        ("body_jitter_m_s3", body.jitter_m_s3),
+        ("reference_body_jitter_m_s3", body.reference_jitter_m_s3),
     ];
     let asked = [
         ("orientation_error_deg", track.orientation_error_deg),
@@ -261,6 +273,7 @@ pub fn track_path<'py>(
         .py_err()?;
     let d = track_dict(py, track, solver.skeleton().len(), keep_rotations)?;
     d.set_item("limits_on", solver.limits_on())?;
+    d.set_item("limits_learned", solver.field().limits_learned)?;
     if let Some(n) = naturalness {
         d.set_item("naturalness_cm", PyArray1::from_vec(py, n))?;
     }

@@ -93,6 +93,25 @@ impl Character {
         })
     }
 
+    /// The fingerprint of the character's canonical conventions: its slots' rest orientations in
+    /// the character frame (rounded), which are all that decides how a pose of this rig reads as
+    /// canonical orientations. Two rigs sharing it read the same pose the same way (the two
+    /// exports of one character, one with a static joint above the hips; characters of one
+    /// creator tool with other proportions), so what a library shows of one (its joint limits)
+    /// holds for the other; rigs whose rest poses differ do not share it.
+    pub fn conventions(&self) -> String {
+        let mut hasher = blake3::Hasher::new();
+        for (slot, rest) in self.slots.iter().zip(&self.rest) {
+            let q = if rest.w < 0.0 { -*rest } else { *rest };
+            let rounded = q.to_array().map(|v| (v * 1000.0).round() as i32);
+            let known = i32::from(slot.is_some());
+            for v in std::iter::once(known).chain(rounded) {
+                hasher.update(&v.to_le_bytes());
+            }
+        }
+        hasher.finalize().to_hex()[..12].to_string()
+    }
+
     /// The same character with `pose` as its own pose (what fingers, face and the joints above
     /// the root keep): for instance the first frame of the character's own clip.
     pub fn with_base_pose(mut self, pose: &Pose) -> Result<Character> {

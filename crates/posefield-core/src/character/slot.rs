@@ -55,6 +55,15 @@ impl Slot {
         })
     }
 
+    /// The same slot on the other side (a torso slot itself).
+    pub fn mirrored(self) -> Slot {
+        match self {
+            Slot::Limb(part, Side::Left) => Slot::Limb(part, Side::Right),
+            Slot::Limb(part, Side::Right) => Slot::Limb(part, Side::Left),
+            torso => torso,
+        }
+    }
+
     /// Position in [`Slot::ALL`].
     pub fn index(self) -> usize {
         match self {

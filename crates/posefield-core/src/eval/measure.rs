@@ -3,6 +3,7 @@
 
 use glam::DVec3;
 
+use super::body::{BodyFigures, TrackedJoint};
 use super::track::{motion_at, root_turn_deg};
 use super::{ClipTrack, PLANTED_HEIGHT_CM, PLANTED_SPEED_CM_S, POP_DEG_PER_S, ROOT_FLIP_DEG};
 use crate::math::angle_between;
@@ -23,6 +24,10 @@ struct Joints {
     effectors: Vec<usize>,
     /// Per foot (left, right): (body joint, rig joint).
     feet: Vec<Option<(usize, usize)>>,
+    /// The 22 body joints the trackers' papers measure (body joint, rig joint), and what each
+    /// counts for.
+    tracked: Vec<(usize, usize)>,
+    tracked_kinds: Vec<TrackedJoint>,
 }
 
 impl Joints {
@@ -37,6 +42,15 @@ impl Joints {
                 .collect()
         };
         let body_joints = pair(roles.body_joints());
+        let hands = [Side::Left, Side::Right].map(|s| roles.get(Role::Hand(s)));
+        let tracked: Vec<(usize, usize, TrackedJoint)> = roles
+            .tracked_body()
+            .into_iter()
+            .filter_map(|(j, upper)| {
+                let hand = hands.contains(&Some(j));
+                of_rig(j).map(|b| (b, j, TrackedJoint { upper, hand }))
+            })
+            .collect();
         let speed = body_joints
             .iter()
             .copied()
@@ -55,6 +69,8 @@ impl Joints {
                         .and_then(|j| of_rig(j).map(|b| (b, j)))
                 })
                 .collect(),
+            tracked: tracked.iter().map(|&(b, j, _)| (b, j)).collect(),
+            tracked_kinds: tracked.iter().map(|t| t.2).collect(),
         }
     }
 }
@@ -81,6 +97,7 @@ pub(super) fn measure(
     let mut solved = vec![Transform::IDENTITY; b];
     let lowest = super::clip_floor(motion);
     let mut previous_feet: Vec<Option<DVec3>> = vec![None; joints.feet.len()];
+    let mut tracked = (Vec::new(), Vec::new());
     for f in 0..motion.num_frames() {
         world_from_joints(
             body.parents(),
@@ -91,6 +108,10 @@ pub(super) fn measure(
         let truth = &world[f * n..(f + 1) * n];
         let ours_root = track.solved.roots[f];
         errors(track, &joints, &solved, truth, ours_root, root, cm);
+        for &(b, r) in &joints.tracked {
+            tracked.0.push(ours_root.point(solved[b].translation));
+            tracked.1.push(truth[r].translation);
+        }
         track
             .root_error_cm
             .push((ours_root.translation - truth[root].translation).length() * cm);
@@ -122,6 +143,8 @@ pub(super) fn measure(
             track.solved.foot_skate_cm.push(skate.unwrap_or(f64::NAN));
         }
     }
+    let fps = 1.0 / motion.frame_time();
+    track.body = BodyFigures::of(&tracked.0, &tracked.1, &joints.tracked_kinds, fps, cm);
     limits(track, solver, motion);
 }
 

@@ -7,6 +7,7 @@
 //! clip's own rig is the character (the database retargeted onto it). Poses are compared in the
 //! root's space. Pooling over clips is the caller's.
 
+mod body;
 mod measure;
 mod natural;
 mod path;
@@ -22,6 +23,7 @@ use crate::pose::{Space, Transform};
 use crate::roles::{LimbPart, Side};
 use crate::solver::{Aims, RootInput, Solver};
 
+pub use body::{BodyFigures, TrackedJoint};
 pub use natural::{PoseReference, UpperBody, FLOOR_GROUPS};
 pub use path::track_path;
 pub use track::{MotionFigures, Track};
@@ -66,6 +68,8 @@ pub struct ClipTrack {
     /// With [`Asks::look_at`]: the angle between the gaze and the direction to the look-at
     /// point, degrees, per frame.
     pub look_at_error_deg: Vec<f64>,
+    /// The learned trackers' figures of the body in the world (the three-point protocol's).
+    pub body: BodyFigures,
 }
 
 /// What the protocol asks of the solver beyond the effectors' positions.

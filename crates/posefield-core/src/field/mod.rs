@@ -67,11 +67,11 @@ pub struct FieldData {
     pub index: EffectorIndex,
     /// The joint limits the library shows, on this character.
     pub limits: BodyLimits,
-    /// Whether the library holds clips of this character's rig. Limits are learned in canonical
-    /// orientations, whose twist (and spine) conventions follow each rig's rest pose, so they
-    /// hold a rig the library showed; on another rig they would hold its real poses out (a CMU
-    /// character under Bandai-Namco's limits: every frame outside them), and a solver leaves
-    /// them off there.
+    /// Whether the library holds clips read with this character's canonical conventions
+    /// ([`Character::conventions`]): limits are learned in canonical orientations, whose twist
+    /// conventions follow each rig's rest pose, so they hold a rig whose rest pose the library
+    /// showed; on another they would hold its real poses out (a CMU character under
+    /// Bandai-Namco's limits: every frame outside them), and a solver leaves them off there.
     pub limits_learned: bool,
 }
 
@@ -148,12 +148,17 @@ impl FieldData {
             tilt_reference,
             root_heights,
             limits: BodyLimits::new(character, &db.arrays().seen, limit_margin),
-            limits_learned: {
-                let rig = character.skeleton().rig_id();
-                db.header().rigs.iter().any(|r| r.rig == rig)
-            },
+            limits_learned: limits_learned(db, character),
         }
     }
+}
+
+/// Whether the library holds clips read with `character`'s canonical conventions (or, in files
+/// of before that do not record them, clips of its rig).
+fn limits_learned(db: &PoseDatabase, character: &Character) -> bool {
+    let (conventions, rig) = (character.conventions(), character.skeleton().rig_id());
+    let header = db.header();
+    header.sources.iter().any(|s| s.body == conventions) || header.rigs.iter().any(|r| r.rig == rig)
 }
 
 /// Every stored pose's body local rotations on `character`, `poses × body joints`.

@@ -34,7 +34,7 @@ struct LimitedSlot {
 impl BodyLimits {
     /// The limits `seen` (widened by `margin` radians) on `character`'s body.
     pub fn new(character: &Character, seen: &SeenRanges, margin: f64) -> BodyLimits {
-        let limits = JointLimits::new(seen, margin);
+        let limits = JointLimits::new(&seen.with_mirror(), margin);
         let body = character.body();
         let slots = Slot::ALL
             .into_iter()

@@ -74,6 +74,27 @@ impl SeenRanges {
         }
     }
 
+    /// These ranges and their mirror image (left and right swapped, every rotation reflected
+    /// across the body's middle plane): what one side of a body shows, the other can do. People
+    /// the library never saw reach with either hand; the library's actors used one more.
+    pub fn with_mirror(&self) -> SeenRanges {
+        let mut out = self.clone();
+        for slot in Slot::ALL {
+            let (swing, twist) = self.slot(slot.index());
+            let m = slot.mirrored().index() * SLOT_BYTES;
+            for i in (0..SWING_CELLS).filter(|&i| bit(swing, i)) {
+                let d = cell_centre(i);
+                set_bit(&mut out.bytes[m..], swing_cell(DVec3::new(-d.x, d.y, d.z)));
+            }
+            for b in (0..TWIST_BINS).filter(|&b| bit(twist, b)) {
+                // Reflection reverses the sense of a turn about the bone: bin b of twist t holds
+                // -t in bin TWIST_BINS - 1 - b (the bins' edges are symmetric about 0).
+                set_bit(&mut out.bytes[m + SWING_CELLS / 8..], TWIST_BINS - 1 - b);
+            }
+        }
+        out
+    }
+
     fn slot(&self, s: usize) -> (&[u8], &[u8]) {
         let bytes = &self.bytes[s * SLOT_BYTES..(s + 1) * SLOT_BYTES];
         bytes.split_at(SWING_CELLS / 8)
@@ -303,6 +324,7 @@ fn slot_limit(swing: &[u8], twist: &[u8], margin: f64) -> Option<SlotLimit> {
             }
         }
     }
+    let reach = without_spikes(reach);
     let (twist_mid, twist_half) = twist_interval(twist, margin);
     Some(SlotLimit {
         centre,
@@ -313,6 +335,27 @@ fn slot_limit(swing: &[u8], twist: &[u8], margin: f64) -> Option<SlotLimit> {
         twist_half,
     })
 }
+
+/// `reach` raised so that it falls no faster than [`BOUNDARY_SLOPE`] radians per radian of
+/// azimuth from any sector (the least such region holding the seen one): a few seen directions
+/// make a cone, not a spike, so a swing leaving the region sideways is projected a short way back,
+/// not far down the spike's side.
+fn without_spikes(reach: [f64; SECTORS]) -> [f64; SECTORS] {
+    let width = std::f64::consts::TAU / SECTORS as f64;
+    std::array::from_fn(|k| {
+        (0..SECTORS)
+            .map(|j| {
+                let apart = (k as i64 - j as i64).rem_euclid(SECTORS as i64);
+                let steps = apart.min(SECTORS as i64 - apart) as f64;
+                reach[j] - BOUNDARY_SLOPE * steps * width
+            })
+            .fold(reach[k], f64::max)
+    })
+}
+
+/// How steeply a swing region's boundary may fall from one azimuth to the next (see
+/// [`without_spikes`]).
+const BOUNDARY_SLOPE: f64 = 1.0;
 
 /// The shortest circular interval holding every seen twist bin, widened by half a bin and
 /// `margin`: its middle and half width (π when it covers the circle).

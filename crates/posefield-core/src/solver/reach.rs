@@ -94,8 +94,9 @@ fn solve_limited(
         tasks,
         ..
     } = work;
-    step.limits().solve(state, model, iterations, |state, n| {
-        fill_travel(step, state, frame, how, hard, travel);
+    let limits = step.limits();
+    limits.solve(state, model, iterations, |state, n| {
+        fill_travel(step, state, frame, (how, hard), travel);
         match how {
             Reach::Single => solve_single(step, state, frame, travel, n),
             Reach::Stacked(root) => {
@@ -106,13 +107,12 @@ fn solve_limited(
 }
 
 /// The travel left to each IK joint this step into `travel`: under the soft limits (the spine
-/// slower when it only helps), or the hard one.
+/// slower when it only helps), or the `hard` one.
 fn fill_travel(
     step: &Step,
     state: &State,
     frame: &StepFrame,
-    how: Reach,
-    hard: bool,
+    (how, hard): (Reach, bool),
     travel: &mut Vec<f64>,
 ) {
     let (rig, budget) = (step.rig, &step.budget);

@@ -132,8 +132,8 @@ define_settings! {
         look_at_cone_deg: f64 = 70.0, "deg", Positive;
         /// Every method keeps each body joint's rotation (relative to its parent's) within the range the library shows (learned at build time), on a character of a rig the library holds (another rig's canonical twists differ, so there they stay off); false turns the limits off, for comparison.
         limits: bool = true, "";
-        /// The learned limits are widened by this much beyond what the library shows (its swing cells and twist bins are 5 degrees wide).
-        limit_margin_deg: f64 = 5.0, "deg", NonNegative;
+        /// The learned limits are widened by this much beyond what the library shows (its swing cells and twist bins are 5 degrees wide): people the library never saw reach a little beyond its actors (20 keeps 99.8% of the frames of CMU subjects outside a library within them, left and right pooled).
+        limit_margin_deg: f64 = 20.0, "deg", NonNegative;
     }
 }
 

@@ -158,7 +158,6 @@ fn apf(step: &Step, state: &mut State, frame: &mut StepFrame, work: &mut Work) -
 fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> Solution {
     let rig = step.rig;
     let params = step.ik_params();
-    let limits = step.limits();
     let report = match &rig.single {
         Some(single) => {
             let arm = &single.arm;
@@ -171,6 +170,7 @@ fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> So
                 position: frame.targets[0],
                 orientation: frame.goal(0),
             };
+            let limits = step.limits();
             limits.solve(state, &mut work.model, params.max_iterations, |s, n| {
                 let params = IkParams {
                     max_iterations: n,
@@ -188,6 +188,7 @@ fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> So
                 false => &frame.turning_joints,
             };
             let unlimited = vec![f64::INFINITY; joints.joints.len()];
+            let limits = step.limits();
             let freedom = RootFreedom::default();
             let tasks_scratch = &mut work.tasks;
             let targets = &frame.targets;

@@ -20,6 +20,8 @@ pub(super) struct Projector<'a> {
     skeleton: &'a Skeleton,
     /// The free feet's legs: placed by their own IK on their footings (see `project`).
     legs: &'a [Leg],
+    /// [`YIELD_CM`] in rig units.
+    yield_above: f64,
 }
 
 impl<'a> Projector<'a> {
@@ -29,6 +31,7 @@ impl<'a> Projector<'a> {
             limits: rig.limits_on(settings).then_some(&rig.field.limits),
             skeleton: rig.skeleton(),
             legs: &rig.legs,
+            yield_above: YIELD_CM / rig.cm(),
         }
     }
 
@@ -37,7 +40,8 @@ impl<'a> Projector<'a> {
         self.limits.is_some()
     }
 
-    /// Moves every body joint into its learned limits; true when one moved. `model` is scratch.
+    /// Moves every body joint into its learned limits (but the legs of free feet); true when one
+    /// moved. `model` is scratch.
     pub(super) fn project(&self, rotations: &mut [DQuat], model: &mut Vec<DQuat>) -> bool {
         let Some(limits) = self.limits else {
             return false;
@@ -67,6 +71,11 @@ impl<'a> Projector<'a> {
     /// `solve` (`iterations` at most), then the limits: where the IK's result lies outside
     /// them, it is projected onto them and the IK goes on one iteration at a time, each projected
     /// again (a projected descent that slides along the limits), `iterations` more at most.
+    /// Where that still leaves an effector farther than [`YIELD_CM`] (or [`YIELD_ANGLE`]) from
+    /// its goal and the IK, going on from there without the limits, meets it or comes closer by
+    /// more than that, the limits yield (a person the library never saw reaches where its actors
+    /// did not; the excursion is the least the IK needs); beyond a chain's reach they hold, and
+    /// the body stretches as it would.
     /// `solve(state, n)` runs `n` iterations on the character's pose.
     pub(super) fn solve(
         &self,
@@ -76,13 +85,35 @@ impl<'a> Projector<'a> {
         mut solve: impl FnMut(&mut State, usize) -> IkReport,
     ) -> IkReport {
         let mut report = solve(state, iterations);
-        for _ in 0..iterations {
-            if !self.project(&mut state.rotations, model) {
-                return report;
-            }
-            report = report.then(solve(state, 1));
+        if !self.on() {
+            return report;
         }
-        self.project(&mut state.rotations, model);
+        let mut rounds = 0;
+        while self.project(&mut state.rotations, model) {
+            // Out of rounds, the last projection stands: where it left the effector is measured.
+            let n = usize::from(rounds < iterations);
+            report = report.then(solve(state, n));
+            rounds += 1;
+            if n == 0 {
+                break;
+            }
+        }
+        let missed = report.residual > self.yield_above || report.angle > YIELD_ANGLE;
+        if !missed || report.beyond_reach {
+            return report;
+        }
+        let kept = (state.rotations.clone(), state.root_in_anchor);
+        let free = solve(state, iterations);
+        let met = free.residual <= self.yield_above && free.angle <= YIELD_ANGLE;
+        if met || free.residual < report.residual - self.yield_above {
+            return report.then(free);
+        }
+        (state.rotations, state.root_in_anchor) = kept;
         report
     }
 }
+
+/// The limits yield where they hold an effector farther than this from its target, cm...
+pub(super) const YIELD_CM: f64 = 0.5;
+/// ... or turned farther than this from its orientation goal, radians (2°).
+pub(super) const YIELD_ANGLE: f64 = 2.0 * std::f64::consts::PI / 180.0;

@@ -16,6 +16,9 @@ use crate::skeleton::Skeleton;
 /// Most joints a chain may have (a hand chain has 3; a spine-extended one about 6).
 pub const MAX_CHAIN: usize = 12;
 
+/// A joint with less travel left than this (radians) has spent it: it takes no more of the step.
+pub const TRAVEL_SPENT: f64 = 1e-9;
+
 /// An effector and the joints that move it.
 #[derive(Clone, Debug)]
 pub struct Chain {
@@ -103,6 +106,7 @@ impl Chain {
         } else {
             goal.position
         };
+        report.beyond_reach = target != goal.position;
         loop {
             let effector = self.forward(base, rotations, &mut frames[..n]);
             let error = target - effector;
@@ -119,7 +123,9 @@ impl Chain {
             let g = gain(report.residual).clamp(0.0, 1.0);
             let step = math::clamp_length(error * g, params.max_error_step);
             let turn = turn.map(|(t, w)| (params.clamp_turn(t * g), w));
-            let Some(omegas) = self.iteration(&frames[..n], effector, step, turn, params) else {
+            let weights = self.free_weights(rotations, &start, travel);
+            let Some(omegas) = self.iteration(&frames[..n], effector, step, turn, params, &weights)
+            else {
                 return report;
             };
             self.apply(
@@ -132,6 +138,24 @@ impl Chain {
                 params,
             );
         }
+    }
+
+    /// Each chain joint's weight this iteration: its own, or 0 once it has turned as far as its
+    /// travel allows (the joints that can still move take the step instead of one that cannot).
+    fn free_weights(
+        &self,
+        rotations: &[DQuat],
+        start: &[DQuat],
+        travel: &[f64],
+    ) -> [f64; MAX_CHAIN] {
+        let mut weights = [0.0; MAX_CHAIN];
+        for (k, &j) in self.joints.iter().enumerate() {
+            let allowed = travel.get(k).copied().unwrap_or(f64::INFINITY);
+            let free = allowed == f64::INFINITY
+                || allowed - math::angle_between(start[k], rotations[j]) > TRAVEL_SPENT;
+            weights[k] = if free { self.weights[k] } else { 0.0 };
+        }
+        weights
     }
 
     /// Chain joint `k` from the base outward; `k == joints.len()` is the effector itself.
@@ -152,6 +176,7 @@ impl Chain {
         step: DVec3,
         turn: Option<(DVec3, f64)>,
         params: &IkParams,
+        weights: &[f64],
     ) -> Option<[DVec3; MAX_CHAIN + 1]> {
         let n = self.joints.len();
         let lambda2 = params.damping * params.damping;
@@ -160,7 +185,7 @@ impl Chain {
         let mut lever_sum = DVec3::ZERO;
         for k in 0..n {
             r[k] = effector - frames[k].translation;
-            let (rk, w) = (r[k], self.weights[k]);
+            let (rk, w) = (r[k], weights[k]);
             a += DMat3::from_diagonal(DVec3::splat(w * rk.length_squared())) - outer(rk, rk * w);
             lever_sum += rk * w;
         }
@@ -170,7 +195,7 @@ impl Chain {
             Some((turn, weight)) => {
                 let s = params.orientation_lever() * weight.sqrt();
                 // The effector's own joint has weight 1 and no lever.
-                let c = lambda2 + s * s * (self.weights.iter().sum::<f64>() + 1.0);
+                let c = lambda2 + s * s * (weights[..n].iter().sum::<f64>() + 1.0);
                 let b = cross_matrix(lever_sum) * -s;
                 let e_o = turn * s;
                 let schur = a - b * b.transpose() * (1.0 / c);
@@ -182,7 +207,7 @@ impl Chain {
             return None;
         }
         for k in 0..n {
-            omegas[k] = (r[k].cross(y) + y_o * s) * self.weights[k];
+            omegas[k] = (r[k].cross(y) + y_o * s) * weights[k];
         }
         omegas[n] = y_o * s;
         Some(omegas)

@@ -73,6 +73,9 @@ pub struct IkReport {
     pub residual: f64,
     /// Largest effector-to-goal orientation error at the end, radians (0 without goals).
     pub angle: f64,
+    /// The target lay beyond the chain's reach: the solve aimed at the nearest point within it
+    /// (its residual is to that point).
+    pub beyond_reach: bool,
 }
 
 impl IkReport {
@@ -82,6 +85,7 @@ impl IkReport {
             iterations: self.iterations + more.iterations,
             residual: more.residual,
             angle: more.angle,
+            beyond_reach: self.beyond_reach || more.beyond_reach,
         }
     }
 }

@@ -15,7 +15,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use super::chain::cross_matrix;
+use super::chain::{cross_matrix, TRAVEL_SPENT};
 use super::{IkParams, IkReport, OrientationGoal, ORIENTATION_TOLERANCE};
 use crate::math;
 use crate::pose::Transform;
@@ -99,6 +99,8 @@ pub struct TaskScratch {
     a: Vec<f64>,
     e: Vec<f64>,
     start: Vec<DQuat>,
+    /// Each joint's weight this iteration (0 once its travel is spent).
+    weights: Vec<f64>,
 }
 
 /// What a stacked solve is asked: the tasks and their targets (the solve's space), the joints
@@ -144,12 +146,18 @@ pub fn solve(body: &mut Body, problem: Problem, scratch: &mut TaskScratch) -> Ik
             return report;
         }
         report.iterations += 1;
-        solve.normal_matrix(&scratch.frames, body.skeleton.roles().root, &mut scratch.a);
+        solve.free_weights(body, &scratch.start, &mut scratch.weights);
+        solve.normal_matrix(
+            &scratch.frames,
+            body.skeleton.roles().root,
+            &scratch.weights,
+            &mut scratch.a,
+        );
         let mut y = scratch.e.clone();
         if !cholesky_solve(&mut scratch.a, n, &mut y) {
             return report;
         }
-        solve.update(body, &scratch.frames, &scratch.start, &y);
+        solve.update(body, &scratch.frames, &scratch.start, &scratch.weights, &y);
     }
 }
 
@@ -241,8 +249,24 @@ impl Stacked<'_> {
         frames[self.p.tasks[t].effector].translation - origin
     }
 
+    /// Each joint's weight this iteration into `out`: its own, or 0 once it has turned as far as
+    /// its travel allows (the joints that can still move take the step).
+    fn free_weights(&self, body: &Body, start: &[DQuat], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.p.joints.joints.iter().enumerate().map(|(k, &j)| {
+            let allowed = self.p.travel[k];
+            let free = allowed == f64::INFINITY
+                || allowed - math::angle_between(start[k], body.rotations[j]) > TRAVEL_SPENT;
+            if free {
+                self.p.joints.weights[k]
+            } else {
+                0.0
+            }
+        }));
+    }
+
     /// `J W Jᵀ + λ² I` into `a`, task-weighted: rows of task t scaled by sqrt(weight_t).
-    fn normal_matrix(&self, frames: &[Transform], root: usize, a: &mut [f64]) {
+    fn normal_matrix(&self, frames: &[Transform], root: usize, weights: &[f64], a: &mut [f64]) {
         let n3 = self.rows();
         a.fill(0.0);
         let lambda2 = self.p.params.damping * self.p.params.damping;
@@ -250,7 +274,7 @@ impl Stacked<'_> {
             a[i * n3 + i] = lambda2;
         }
         for (k, &j) in self.p.joints.joints.iter().enumerate() {
-            let weight = self.p.joints.weights[k];
+            let weight = weights[k];
             self.add_ball(
                 frames,
                 frames[j].translation,
@@ -378,7 +402,14 @@ impl Stacked<'_> {
 
     /// Moves the root and the joints by the solution `y` (all from this iteration's frames, so
     /// the order does not matter), each joint within its travel limit.
-    fn update(&self, body: &mut Body, frames: &[Transform], start: &[DQuat], y: &[f64]) {
+    fn update(
+        &self,
+        body: &mut Body,
+        frames: &[Transform],
+        start: &[DQuat],
+        weights: &[f64],
+        y: &[f64],
+    ) {
         let m = self.p.tasks.len();
         let row = |i: usize| DVec3::new(y[3 * i], y[3 * i + 1], y[3 * i + 2]);
         let ys: Vec<DVec3> = (0..m)
@@ -388,7 +419,7 @@ impl Stacked<'_> {
         let new_root = self.moved_root(body, frames, &ys);
         for (k, &j) in self.p.joints.joints.iter().enumerate() {
             let omega = self.omega_at(frames, &ys, frames[j].translation, &|t| self.affects[t][k]);
-            let omega = self.p.params.clamp_turn(omega * self.p.joints.weights[k]);
+            let omega = self.p.params.clamp_turn(omega * weights[k]);
             let parent = body
                 .skeleton
                 .parent(j)
