@@ -53,6 +53,16 @@ class Shown:
     full_body: bool = False
 
 
+def intro_text(full_body: bool) -> str:
+    """The panel's first line: what dragging the gizmo does (in full-body mode, to the whole body)."""
+    if full_body:
+        return (
+            "**posefield**, full body: drag the gizmo; the whole body follows it in a natural pose, "
+            "turning and stepping after the target, the effector (orange) on it."
+        )
+    return "**posefield**: drag the gizmo; the hand follows in a natural pose."
+
+
 class ClientView:
     """The per-client part of the viewer; `session` is the solver state tests read."""
 
@@ -104,7 +114,7 @@ class ClientView:
 
     def _build_gui(self, gui: Any) -> None:
         s, shown = self.session, self.session.controls()
-        gui.add_markdown("**posefield**: drag the gizmo; the hand follows in a natural pose.")
+        self.intro = gui.add_markdown(intro_text(self.shown.full_body))
         self.method = gui.add_dropdown("Method", METHODS, initial_value=shown.method)
         self.method.on_update(self.guarded(lambda e: s.set_method(self.method.value)))
         labels = list(s.effectors)

@@ -1,5 +1,6 @@
 """Drawing the character in a viser scene: a solid figure of one cylinder per bone and a sphere per
-joint (instanced meshes), translucent ghosts of the candidate poses, the target marker, the ground.
+joint (instanced meshes), translucent ghosts of the candidate poses, the target marker, the ground;
+for a replay, the real body seen through and the trackers with their axes.
 
 Positions arrive in the rig's world space and units; viser gets metres (`metres_per_unit`), and the
 scene's up direction follows the rig's.
@@ -17,6 +18,9 @@ BODY_COLOUR = (112, 140, 186)
 JOINT_COLOUR = (86, 108, 150)
 EFFECTOR_COLOUR = (240, 150, 40)
 GHOST_COLOUR = (176, 120, 230)
+#: A replay's real body (the clip's own pose), drawn translucent.
+REAL_COLOUR = (40, 200, 90)
+REAL_OPACITY = 0.5
 REACHED_COLOUR = (40, 190, 90)
 OUT_OF_REACH_COLOUR = (225, 50, 50)
 #: Most candidate poses drawn as ghosts (the heaviest ones).
@@ -152,25 +156,65 @@ class Rig:
         return centres
 
 
-class Figure:
-    """The character, its candidate ghosts and the target marker in one client's scene."""
+def joint_colours(rig: Rig, effectors: list[int]) -> np.ndarray:
+    """Every drawn joint's colour: the effectors' stand out."""
+    colours = np.tile(JOINT_COLOUR, (len(rig.joints), 1))
+    colours[np.isin(rig.joints, effectors)] = EFFECTOR_COLOUR
+    return colours.astype(np.uint8)
 
-    def __init__(self, scene: Any, rig: Rig, positions: np.ndarray, effector: int, prefix: str = "/posefield") -> None:
+
+class Body:
+    """One body in a scene: a cylinder per bone and a sphere per joint (two instanced meshes),
+    solid or, with `opacity`, translucent (a replay's real body, seen through)."""
+
+    def __init__(
+        self,
+        scene: Any,
+        rig: Rig,
+        positions: np.ndarray,
+        prefix: str,
+        *,
+        colour: tuple[int, int, int] = BODY_COLOUR,
+        joint_colours: Any = JOINT_COLOUR,
+        opacity: float | None = None,
+    ) -> None:
         self.rig = rig
         self.m = rig.metres_per_unit
         cyl_v, cyl_f = cylinder_mesh()
         sph_v, sph_f = sphere_mesh()
         centres, wxyz, scales = rig.bone_transforms(positions)
         self._scales = scales
+        seen_through = {} if opacity is None else {"opacity": opacity, "cast_shadow": False, "receive_shadow": False}
         self.bones = scene.add_batched_meshes_simple(
             f"{prefix}/bones", cyl_v, cyl_f, wxyz, centres * self.m, batched_scales=scales * self.m,
-            batched_colors=BODY_COLOUR, lod="off",
+            batched_colors=colour, lod="off", **seen_through,
         )  # fmt: skip
         self.joints = scene.add_batched_meshes_simple(
             f"{prefix}/joints", sph_v, sph_f, np.tile((1.0, 0, 0, 0), (len(rig.joints), 1)),
             rig.joint_centres(positions) * self.m, batched_scales=rig.joint_radius * self.m,
-            batched_colors=self._joint_colours(effector), lod="off",
+            batched_colors=joint_colours, lod="off", **seen_through,
         )  # fmt: skip
+
+    def draw(self, positions: np.ndarray) -> None:
+        """The body at world `positions` (joints, 3), rig units."""
+        centres, wxyz, scales = self.rig.bone_transforms(positions)
+        self.bones.batched_positions = (centres * self.m).astype(np.float32)
+        self.bones.batched_wxyzs = wxyz.astype(np.float32)
+        if np.abs(scales - self._scales).max() > 1e-6 * max(1.0, float(np.abs(scales).max())):
+            self._scales = scales
+            self.bones.batched_scales = (scales * self.m).astype(np.float32)
+        self.joints.batched_positions = (self.rig.joint_centres(positions) * self.m).astype(np.float32)
+
+
+class Figure:
+    """The character, its candidate ghosts and the target marker in one client's scene."""
+
+    def __init__(self, scene: Any, rig: Rig, positions: np.ndarray, effector: int, prefix: str = "/posefield") -> None:
+        self.rig = rig
+        self.m = rig.metres_per_unit
+        self.body = Body(scene, rig, positions, prefix, joint_colours=self._joint_colours(effector))
+        self.bones, self.joints = self.body.bones, self.body.joints
+        cyl_v, cyl_f = cylinder_mesh()
         g = MAX_GHOSTS * len(rig.bones)
         self.ghosts = scene.add_batched_meshes_simple(
             f"{prefix}/ghosts", cyl_v, cyl_f, np.tile((1.0, 0, 0, 0), (g, 1)), np.zeros((g, 3)),
@@ -186,19 +230,11 @@ class Figure:
         self._ghosts_empty = True
 
     def _joint_colours(self, effector: int) -> np.ndarray:
-        colours = np.tile(JOINT_COLOUR, (len(self.rig.joints), 1))
-        colours[self.rig.joints == effector] = EFFECTOR_COLOUR
-        return colours.astype(np.uint8)
+        return joint_colours(self.rig, [effector])
 
     def draw(self, positions: np.ndarray, target: np.ndarray, reached: bool, effector: int) -> None:
         """The character at world `positions` (joints, 3), the target marker (rig units)."""
-        centres, wxyz, scales = self.rig.bone_transforms(positions)
-        self.bones.batched_positions = (centres * self.m).astype(np.float32)
-        self.bones.batched_wxyzs = wxyz.astype(np.float32)
-        if np.abs(scales - self._scales).max() > 1e-6 * max(1.0, float(np.abs(scales).max())):
-            self._scales = scales
-            self.bones.batched_scales = (scales * self.m).astype(np.float32)
-        self.joints.batched_positions = (self.rig.joint_centres(positions) * self.m).astype(np.float32)
+        self.body.draw(positions)
         if effector != self._effector:
             self._effector = effector
             self.joints.batched_colors = self._joint_colours(effector)
@@ -232,10 +268,47 @@ class Figure:
         self._ghosts_on = bool(on)
 
 
-def add_ground(scene: Any, up: str, metres_per_unit: float, size_m: float = 8.0) -> None:
-    """The up direction and a ground grid at height 0, `size_m` across (1 m sections, 10 cm cells)."""
+class Trackers:
+    """A replay's trackers (the clip's own effectors, which the solver follows): a small sphere at
+    each (inside the solved joint while it is on its tracker) and its axes, which turn with the
+    tracker's rotation and stick out of the body."""
+
+    def __init__(self, scene: Any, rig: Rig, positions: np.ndarray, rotations_xyzw: np.ndarray, prefix: str) -> None:
+        self.m = rig.metres_per_unit
+        sph_v, sph_f = sphere_mesh()
+        n = len(positions)
+        self.spheres = scene.add_batched_meshes_simple(
+            f"{prefix}/spheres", sph_v, sph_f, np.tile((1.0, 0, 0, 0), (n, 1)), positions * self.m,
+            batched_scales=np.full(n, rig.size * 0.025), batched_colors=EFFECTOR_COLOUR, lod="off",
+            cast_shadow=False,
+        )  # fmt: skip
+        self.axes = scene.add_batched_axes(
+            f"{prefix}/axes", wxyz_of(rotations_xyzw), positions * self.m,
+            axes_length=rig.size * 0.2, axes_radius=rig.size * 0.008,
+        )  # fmt: skip
+
+    def draw(self, positions: np.ndarray, rotations_xyzw: np.ndarray) -> None:
+        """The trackers at world `positions` (trackers, 3), rig units, turned by their world
+        rotations (trackers, 4: x, y, z, w)."""
+        at = (positions * self.m).astype(np.float32)
+        self.spheres.batched_positions = at
+        self.axes.batched_positions = at
+        self.axes.batched_wxyzs = wxyz_of(rotations_xyzw).astype(np.float32)
+
+
+def wxyz_of(xyzw: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) from posefield's order (x, y, z, w) to viser's (w, x, y, z)."""
+    return np.roll(np.asarray(xyzw, dtype=float), 1, axis=-1)
+
+
+def add_ground(
+    scene: Any, up: str, metres_per_unit: float, size_m: float = 8.0, centre_m: Any = (0.0, 0.0, 0.0)
+) -> None:
+    """The up direction and a ground grid at `centre_m` (the origin: height 0; a replay's: its
+    clip's floor under the clip's path), `size_m` across (1 m sections, 10 cm cells)."""
     scene.set_up_direction("+y" if up == "y" else "+z")
     scene.add_grid(
         "/ground", width=size_m, height=size_m, plane="xz" if up == "y" else "xy", cell_size=0.1, section_size=1.0,
         plane_color=(235, 235, 235), plane_opacity=0.6, shadow_opacity=0.2,
+        position=tuple(float(v) for v in centre_m),
     )  # fmt: skip
