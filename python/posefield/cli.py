@@ -308,9 +308,11 @@ def cmd_view(args: argparse.Namespace) -> int:
     from posefield.viewer import Viewer
 
     db = PoseDatabase.load(args.database)
+    effectors = [e.strip() for e in (args.effectors or "").split(",") if e.strip()] or None
     viewer = Viewer(
         db, host=args.host, port=args.port, method=args.method, effector=args.effector, character=_character(args),
-        crowd=args.crowd, threads=args.threads, full_body=args.full_body,
+        crowd=args.crowd, threads=args.threads, full_body=args.full_body, replay=args.replay, effectors=effectors,
+        clip_options=_overrides(args),
     )  # fmt: skip
     print(f"posefield viewer: {viewer.url}  (open it in a browser; Ctrl-C to stop)", flush=True)
     viewer.serve_forever()
@@ -534,6 +536,21 @@ def _view(sub) -> None:
         "--full-body",
         action="store_true",
         help="the whole body follows the target: root heading and place solved (a free root), feet stepping",
+    )
+    p.add_argument(
+        "--replay",
+        type=Path,
+        metavar="CLIP",
+        help="play a clip back: the solver follows its own trackers (solved once, as posefield eval solves it), "
+        "the solved body beside a ghost of the real one, the evaluation's figures live; the clip's rig is the "
+        "character (--units, --up and --mapping read the clip)",
+    )
+    p.add_argument(
+        "--effectors",
+        metavar="LIST",
+        help="--replay: the effectors tracked, comma-separated: head,right_hand,left_hand is the three-point "
+        "protocol (their rotations too, only the first frame's root given); default --effector with the root "
+        "given every frame (--full-body: a free root)",
     )
     _character_option(p)
     p.set_defaults(run=cmd_view)

@@ -24,9 +24,18 @@ Design:
   `SolverBatch` in one background loop (30 Hz) and drawn in the server's scene, which every client
   shares: all bones as one line-segments node, hands and targets as two point clouds.
 
+- **Replay mode** (`Viewer(db, replay="clip.bvh", effectors=[...])`, `posefield view DB --replay
+  CLIP`): a clip's own trackers played back. The clip is solved once, up front, by the
+  evaluation's own per-frame loop in the core (`_core.track_clip`, called as `posefield eval`
+  calls it: head and both hands are the three-point protocol), so the figures shown are the
+  evaluation's; each client plays the recorded solve on a clock of its own (`replay.Playback`:
+  play, pause, a frame to look at, looping), the solved body beside the real one seen through,
+  the figures of the frame and of the frames so far in its panel.
+
 Modules: `session` (solver state and validation, no viser), `scene` (the solid figure, ghosts,
-ground), `panel` (one client's GUI and wiring), `crowd` (crowd mode's loop and drawing), `app`
-(the server).
+ground, a replay's real body and trackers), `panel` (one client's GUI and wiring), `crowd` (crowd
+mode's loop and drawing), `replay` (a replay's solve, figures and clock, no viser),
+`replay_view` (one replaying client's scene and panel), `app` (the server).
 """
 
 from posefield.viewer.app import Viewer

@@ -8,16 +8,19 @@ import logging
 import threading
 import time
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from posefield._core import Motion, PoseDatabase, Solver
+from posefield._core import InvalidInputError, Motion, PoseDatabase, Solver
 from posefield.crowd import Crowd
 from posefield.reach import frame_axes
 from posefield.viewer.crowd import CrowdView
 from posefield.viewer.panel import ClientView, Shown
+from posefield.viewer.replay import Replay, replay_camera, replay_ground
+from posefield.viewer.replay_view import ReplayView
 from posefield.viewer.scene import Rig, add_ground
 from posefield.viewer.session import Session
 
@@ -30,7 +33,10 @@ class Viewer:
     N characters in a grid instead, each reaching for its own moving target, stepped together
     by a `SolverBatch` (on `threads` threads) and shared by every client. `full_body`: the
     whole body follows the target (full-body mode with a free root: dragged around or away, the
-    character turns and steps).
+    character turns and steps). With `replay` (a clip, or a `Replay`), the clip's own trackers
+    played back instead: the solved body beside the real one, the evaluation's figures as it
+    plays (`effectors`: head and both hands for the three-point protocol; `full_body`: a free
+    root; `clip_options`: units, up, mapping to read the clip with).
 
     >>> viewer = Viewer(PoseDatabase.load("poses.pfdb"), port=0)  # doctest: +SKIP
     >>> print(viewer.url)  # doctest: +SKIP
@@ -53,27 +59,26 @@ class Viewer:
         crowd: int | None = None,
         threads: int | None = None,
         full_body: bool = False,
+        replay: Replay | str | Path | None = None,
+        effectors: Sequence[str] | None = None,
+        clip_options: dict[str, Any] | None = None,
     ) -> None:
         import viser
 
         self.db = db if isinstance(db, PoseDatabase) else PoseDatabase.load(Path(db))
-        # Fail here, not per client (nor with a server started), on bad settings.
-        Session(self.db, method=method, effector=effector, character=character, full_body=full_body)
-        chosen = {"method": method, "effector": effector, "character": character, "threads": threads}
-        crowd_state = None if crowd is None else Crowd(self.db, crowd, **chosen)
-        self.rig = Rig(self.db.skeleton if character is None else character.skeleton)
+        chosen = {"method": method, "effector": effector, "character": character}
+        #: Replay mode: the clip solved once, played by every client on a clock of its own.
+        self.replay = self._replay_of(replay, chosen, effectors, full_body, crowd, clip_options)
+        if self.replay is None:
+            # Fail here, not per client (nor with a server started), on bad settings.
+            Session(self.db, full_body=full_body, **chosen)
+        crowd_state = None if crowd is None else Crowd(self.db, crowd, threads=threads, **chosen)
+        skeleton = character.skeleton if character is not None else self.db.skeleton
+        self.rig = Rig(self.replay.skeleton if self.replay is not None else skeleton)
         self.shown = Shown(
-            self.db,
-            self.rig,
-            character,
-            method=method,
-            effector=effector,
-            rate_hz=rate_hz,
-            draw_hz=draw_hz,
-            attribution=attribution,
-            full_body=full_body,
+            self.db, self.rig, rate_hz=rate_hz, draw_hz=draw_hz, attribution=attribution, full_body=full_body, **chosen
         )
-        self._views: dict[int, ClientView] = {}
+        self._views: dict[int, ClientView | ReplayView] = {}
         self._lock = threading.Lock()
         self._closed = False
         # A session may draw once more after its browser left; viser warns about each such write.
@@ -82,15 +87,30 @@ class Viewer:
             self.server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
         #: Crowd mode: the one crowd every client sees (None: one session per client).
         self.crowd = None if crowd_state is None else CrowdView(self.server, crowd_state, self.rig)
-        ground_m = 8.0
-        if crowd_state is not None:
-            ground_m += float(np.ptp(crowd_state.places, axis=0).max()) * self.rig.metres_per_unit
-        add_ground(self.server.scene, self.db.skeleton.up, self.rig.metres_per_unit, ground_m)
+        self._add_ground()
         if self.crowd is not None:
             self.crowd.start()
         self._place_camera()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
+
+    def _replay_of(self, replay, chosen, effectors, full_body, crowd, clip_options) -> Replay | None:
+        """The replay asked for (solved here, once, before any server starts), or None; a replay
+        with what it cannot take (a crowd, another character) is refused in one line."""
+        if replay is None:
+            if effectors:
+                raise InvalidInputError("several effectors are for a replay; the live viewer drags one at a time")
+            return None
+        if crowd is not None:
+            raise InvalidInputError("a replay plays one clip: give a replay or a crowd, not both")
+        if chosen["character"] is not None:
+            raise InvalidInputError("a replay is drawn on the clip's own rig, as the evaluation's: give no character")
+        if isinstance(replay, Replay):
+            return replay
+        effectors = effectors or ([chosen["effector"]] if chosen["effector"] else None)
+        return Replay(
+            self.db, replay, method=chosen["method"], effectors=effectors, full_body=full_body, overrides=clip_options
+        )
 
     @property
     def host(self) -> str:
@@ -109,23 +129,27 @@ class Viewer:
     # ---- server-side state, for tests and tools ---------------------------------------------
 
     def sessions(self) -> dict[int, Session]:
-        """The session of each connected client, by viser client id."""
+        """The session of each connected client, by viser client id (none in a replay)."""
         with self._lock:
-            return {cid: view.session for cid, view in self._views.items()}
+            return {cid: view.session for cid, view in self._views.items() if isinstance(view, ClientView)}
 
-    def views(self) -> dict[int, ClientView]:
+    def views(self) -> dict[int, ClientView | ReplayView]:
         with self._lock:
             return dict(self._views)
 
-    def wait_for_sessions(self, count: int = 1, timeout: float = 30.0) -> list[Session]:
-        """Blocks until `count` clients are connected; returns their sessions."""
+    def wait_for_views(self, count: int = 1, timeout: float = 30.0) -> list[ClientView | ReplayView]:
+        """Blocks until `count` clients are connected; returns their views."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            sessions = self.sessions()
-            if len(sessions) >= count:
-                return list(sessions.values())
+            views = self.views()
+            if len(views) >= count:
+                return list(views.values())
             time.sleep(0.05)
-        raise TimeoutError(f"{len(self.sessions())} of {count} clients connected after {timeout:g} s")
+        raise TimeoutError(f"{len(self.views())} of {count} clients connected after {timeout:g} s")
+
+    def wait_for_sessions(self, count: int = 1, timeout: float = 30.0) -> list[Session]:
+        """Blocks until `count` clients are connected; returns their sessions."""
+        return [v.session for v in self.wait_for_views(count, timeout) if isinstance(v, ClientView)]
 
     def hand_position_cm(self, client_id: int) -> np.ndarray:
         """The effector's world position of a client's session, in cm."""
@@ -171,7 +195,10 @@ class Viewer:
         if self.crowd is not None:
             return  # the crowd, its status and its controls are the server's, shared by every client
         try:
-            view = ClientView(self.shown, client)
+            if self.replay is not None:
+                view: ClientView | ReplayView = ReplayView(self.replay, self.rig, client, self.shown.attribution)
+            else:
+                view = ClientView(self.shown, client)
         except Exception:  # one client failing to set up must not stop the server
             log.exception("client %s: could not set up its session", client.client_id)
             return
@@ -187,9 +214,25 @@ class Viewer:
         if view is not None:
             view.close()
 
+    def _add_ground(self) -> None:
+        """The ground: 8 m across under the character, wider under a crowd; a replay's at its
+        clip's floor, under its path."""
+        m, up, centre, ground_m = self.rig.metres_per_unit, self.db.skeleton.up, np.zeros(3), 8.0
+        if self.crowd is not None:
+            ground_m += float(np.ptp(self.crowd.crowd.places, axis=0).max()) * m
+        if self.replay is not None:
+            up, (centre, ground_m) = self.replay.skeleton.up, replay_ground(self.replay)
+        add_ground(self.server.scene, up, m, ground_m, centre)
+
     def _place_camera(self) -> None:
         """Looking at the character from its front, on its right-hand side, from chest height (in
-        crowd mode: at the middle of the crowd, from in front and above, back as far as it is wide)."""
+        crowd mode: at the middle of the crowd, from in front and above, back as far as it is wide;
+        a replay: its clip's path, from its side)."""
+        cam = self.server.initial_camera
+        if self.replay is not None:
+            look_at, position = replay_camera(self.replay)
+            cam.look_at, cam.position = tuple(float(v) for v in look_at), tuple(float(v) for v in position)
+            return
         solver = Solver(self.db, character=self.shown.character)
         side, up, forward = frame_axes(solver)
         hips = np.asarray(solver.root[:3]) * self.rig.metres_per_unit
@@ -199,6 +242,5 @@ class Viewer:
             width = float(np.ptp(places @ side)) + 1.0
             look_at = look_at + places.mean(axis=0)
             away = (0.7 * width + 1.5) * forward - 0.25 * width * side + (0.4 * width + 0.5) * up
-        cam = self.server.initial_camera
         cam.look_at = tuple(float(v) for v in look_at)
         cam.position = tuple(float(v) for v in look_at + away)
