@@ -1,6 +1,6 @@
 """The viewer's replay (`posefield view DB --replay CLIP`): its figures are the evaluation's, its
 drawn body is the recorded solve, its clock plays, loops and stops, bad input is one line, and a
-real browser shows it with its figures; and the panel says what follows the gizmo.
+real browser shows it with its figures; the panel says what follows the gizmo; and `view --no-browser`.
 
 Browser tests drive Debian's chromium through Playwright (as tests/test_viewer.py's); they skip
 when either is missing, unless POSEFIELD_REQUIRE_BROWSER=1 (CI), where they fail instead.
@@ -152,6 +152,22 @@ def test_bad_replays_are_refused_in_one_line(three, tmp_path, capsys):
         assert cli.main(["view", *args, "--port", "0"]) == 1
         out, err = capsys.readouterr()
         assert out == "" and len(err.strip().splitlines()) == 1 and message in err, (args, err)
+
+
+@needs_library
+def test_view_opens_a_browser_unless_told_not_to(three, monkeypatch, capsys):
+    """As `demo` does: the viewer opened in the user's browser where there is one (the demo's own
+    `open_browser`), only its address printed with --no-browser."""
+    import posefield.demo
+
+    opened = []
+    monkeypatch.setattr(posefield.demo, "open_browser", lambda url: opened.append(url) or True)
+    monkeypatch.setattr(Viewer, "serve_forever", Viewer.stop)
+    assert cli.main(["view", str(three), "--port", "0", "--no-browser"]) == 0
+    assert opened == [] and "(open it in a browser; Ctrl-C to stop)" in capsys.readouterr().out
+    assert cli.main(["view", str(three), "--port", "0", "--replay", str(WALK)]) == 0
+    assert len(opened) == 1 and opened[0].startswith("http://localhost:")
+    assert f"posefield viewer: {opened[0]}  (opened in your browser; Ctrl-C to stop)" in capsys.readouterr().out
 
 
 @needs_library

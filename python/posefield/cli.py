@@ -305,6 +305,7 @@ def cmd_retarget(args: argparse.Namespace) -> int:
 
 def cmd_view(args: argparse.Namespace) -> int:
     from posefield._core import PoseDatabase
+    from posefield.demo import open_browser
     from posefield.viewer import Viewer
 
     db = PoseDatabase.load(args.database)
@@ -314,7 +315,8 @@ def cmd_view(args: argparse.Namespace) -> int:
         crowd=args.crowd, threads=args.threads, full_body=args.full_body, replay=args.replay, effectors=effectors,
         clip_options=_overrides(args),
     )  # fmt: skip
-    print(f"posefield viewer: {viewer.url}  (open it in a browser; Ctrl-C to stop)", flush=True)
+    how = "opened in your browser" if not args.no_browser and open_browser(viewer.url) else "open it in a browser"
+    print(f"posefield viewer: {viewer.url}  ({how}; Ctrl-C to stop)", flush=True)
     viewer.serve_forever()
     return 0
 
@@ -526,6 +528,7 @@ def _view(sub) -> None:
     p = sub.add_parser("view", help="the browser viewer: drag a target, the character reaches for it")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
     _viewer_options(p)
+    p.add_argument("--no-browser", action="store_true", help="serve the viewer without opening a browser")
     p.add_argument("--method", default="apf", choices=METHODS, help="initial method (default apf)")
     p.add_argument("--effector", help="initial effector joint or role (default: the database's first)")
     p.add_argument(
