@@ -46,6 +46,7 @@ class ReplayView:
         self.shown_frame = 0
         self._floor_path = root_on_floor(replay)
         self._followed = self._floor_path[0]
+        self._camera_at_connect = client.camera.update_timestamp
         self.playback = Playback(replay.frames, replay.frame_time, self._on_frame, name=f"replay {client.client_id}")
         scene = client.scene
         self.real = Body(
@@ -144,10 +145,13 @@ class ReplayView:
     def _follow(self, frame: int) -> None:
         """Moves this client's view with the real body along the floor (turned and zoomed as
         the user left it), so that a walk stays in view."""
+        camera = self.client.camera
+        if camera.update_timestamp <= self._camera_at_connect:
+            return  # the browser has not yet said where its view is (it may not have the initial one yet)
         delta = self._floor_path[frame] - self._followed
         if float(np.abs(delta).max()) > 1e-6:
             self._followed = self._floor_path[frame]
-            self.client.camera.position = np.asarray(self.client.camera.position) + delta  # the look-at moves too
+            camera.position = np.asarray(camera.position) + delta  # the look-at moves with it
 
     def close(self) -> None:
         self.playback.stop()
