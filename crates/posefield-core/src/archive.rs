@@ -16,7 +16,9 @@ use serde_json::value::RawValue;
 use crate::character::SLOTS;
 use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
-use crate::format::{Header, FORMAT_VERSION};
+use crate::format::{
+    pack_rotation, unpack_rotation, Header, FORMAT_VERSION, OLDEST_FORMAT, PACKED_BYTES,
+};
 use crate::limits::{SeenRanges, SLOT_BYTES};
 use crate::settings::Settings;
 
@@ -68,8 +70,13 @@ fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
         shape,
         data,
     };
+    // As read or built (packed once); a database made some other way is packed here.
+    let packed: Vec<u8> = match a.packed.len() == a.rotations.len() {
+        true => a.packed.concat(),
+        false => a.rotations.iter().flat_map(|&q| pack_rotation(q)).collect(),
+    };
     vec![
-        t("rotations", Dtype::F32, vec![p, j, 4], quats(&a.rotations)),
+        t("rotations", Dtype::U8, vec![p, j, PACKED_BYTES], packed),
         t("effectors", Dtype::F32, vec![p, e, 3], vecs(&a.effectors)),
         t("history", Dtype::F32, vec![p, e, h, 3], vecs(&a.history)),
         t(
@@ -201,11 +208,11 @@ pub fn from_bytes(bytes: &[u8], label: &str) -> Result<PoseDatabase> {
             envelope.format_version
         )));
     }
-    if envelope.format_version < supported {
+    if envelope.format_version < OLDEST_FORMAT {
         return Err(err(format!(
-            "written by an older posefield (format {}); this version reads format {supported} \
-             (any rig, with the joint limits the library shows): build the database again with \
-             `posefield build`",
+            "written by an older posefield (format {}); this version reads formats \
+             {OLDEST_FORMAT} to {supported} (any rig, with the joint limits the library shows): \
+             build the database again with `posefield build`",
             envelope.format_version
         )));
     }
@@ -305,7 +312,23 @@ fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArr
             .collect::<Vec<_>>()
     };
     let (j, e) = (SLOTS, header.effectors.len());
-    let (rot, p) = get("rotations", Dtype::F32, &[j, 4])?;
+    // Format 4 packs each rotation in 40 bits; format 3 held four f32.
+    let (packed, p): (Vec<[u8; PACKED_BYTES]>, usize) = if header.format_version >= 4 {
+        let (rot, p) = get("rotations", Dtype::U8, &[j, PACKED_BYTES])?;
+        let bytes = |c: &[u8]| -> [u8; PACKED_BYTES] { std::array::from_fn(|k| c[k]) };
+        (rot.chunks_exact(PACKED_BYTES).map(bytes).collect(), p)
+    } else {
+        let (rot, p) = get("rotations", Dtype::F32, &[j, 4])?;
+        (
+            quats(f32s(&rot)).into_iter().map(pack_rotation).collect(),
+            p,
+        )
+    };
+    let rotations = match header.format_version >= 4 {
+        true => packed.iter().map(|&b| unpack_rotation(b)).collect(),
+        // A format 3 file's rotations as it held them; written again, packed.
+        false => quats(f32s(&get("rotations", Dtype::F32, &[j, 4])?.0)),
+    };
     let (eff, p_e) = get("effectors", Dtype::F32, &[e, 3])?;
     let h = header.settings.history_s.len();
     let (hist, p_v) = get("history", Dtype::F32, &[e, h, 3])?;
@@ -321,7 +344,8 @@ fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArr
         return Err("tensors disagree on the number of poses".into());
     }
     Ok(PoseArrays {
-        rotations: quats(f32s(&rot)),
+        rotations,
+        packed,
         effectors: vecs(f32s(&eff)),
         history: vecs(f32s(&hist)),
         root_heights: f32s(&heights),

@@ -32,8 +32,13 @@ pub use crate::grid::Candidate;
 /// Pose arrays, one entry per stored pose.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PoseArrays {
-    /// Canonical orientation of every slot (character frame), `poses × SLOTS`.
+    /// Canonical orientation of every slot (character frame), `poses × SLOTS`: as the file
+    /// holds them, [`packed`](PoseArrays::packed) unpacked.
     pub rotations: Vec<DQuat>,
+    /// The same rotations packed as the file holds them
+    /// ([`pack_rotation`](crate::format::pack_rotation)): written as they are, so that saving
+    /// what was read gives the same bytes (unpacking and packing again need not).
+    pub packed: Vec<[u8; crate::format::PACKED_BYTES]>,
     /// Effector positions in the character frame (origin at the root), cm at the database's
     /// body size, `poses × effectors`.
     pub effectors: Vec<DVec3>,
@@ -225,6 +230,7 @@ impl PoseDatabase {
     pub fn memory_bytes(&self) -> usize {
         let a = &self.arrays;
         32 * (a.rotations.len() + a.root_tilts.len())
+            + crate::format::PACKED_BYTES * a.packed.len()
             + 24 * (a.effectors.len() + a.history.len())
             + 8 * (a.root_heights.len() + a.origins.len())
             + 12 * a.cell_keys.len()

@@ -146,15 +146,34 @@ pub fn log(q: DQuat) -> DVec3 {
     if s < 1e-12 {
         return v * (2.0 / q.w.max(1e-300));
     }
+    // A small rotation (the solver's every step): atan(x) / x by its series, no atan2.
+    if s < SERIES_BELOW * q.w {
+        let x2 = (s / q.w) * (s / q.w);
+        let atan_over_x = 1.0
+            - x2 * (1.0 / 3.0
+                - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0)))));
+        return v * (2.0 * atan_over_x / q.w);
+    }
     v * (2.0 * s.atan2(q.w) / s)
 }
 
+/// `log` takes the series of atan below this tangent of the half angle, `exp` those of sin and
+/// cos below this angle: their remainders lie below 1e-14 there.
+const SERIES_BELOW: f64 = 0.1;
+/// See [`SERIES_BELOW`].
+const EXP_SERIES_BELOW: f64 = 0.3;
+
 /// The rotation with rotation vector `v`: the exponential map.
 pub fn exp(v: DVec3) -> DQuat {
-    let angle = v.length();
-    if angle < 1e-12 {
-        return DQuat::from_xyzw(v.x * 0.5, v.y * 0.5, v.z * 0.5, 1.0).normalize();
+    let angle2 = v.length_squared();
+    if angle2 < EXP_SERIES_BELOW * EXP_SERIES_BELOW {
+        // sin(h) / (2h) and cos(h) of the half angle h by their series: no sincos.
+        let h2 = 0.25 * angle2;
+        let s = 0.5 * (1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0 * (1.0 - h2 / 72.0))));
+        let c = 1.0 - h2 / 2.0 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0 * (1.0 - h2 / 56.0)));
+        return DQuat::from_xyzw(v.x * s, v.y * s, v.z * s, c);
     }
+    let angle = angle2.sqrt();
     let half = 0.5 * angle;
     let s = half.sin() / angle;
     DQuat::from_xyzw(v.x * s, v.y * s, v.z * s, half.cos())

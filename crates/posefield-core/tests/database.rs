@@ -101,7 +101,9 @@ fn stored_poses_are_real_library_frames_in_their_cells() {
     let hand = db.character().slot(db.effectors()[0]).unwrap();
     let hand_parent = db.skeleton().parent(hand).unwrap();
     let stored = db.pose(0).rotations[hand_parent];
-    assert!(posefield_core::math::angle_between(stored, q[hand_parent]) < 1e-5);
+    // To within the packing of a stored rotation (0.06°; the twice packed forearm's twice that).
+    let angle = posefield_core::math::angle_between(stored, q[hand_parent]).to_degrees();
+    assert!(angle < 0.12, "{angle}°");
 }
 
 #[test]
@@ -231,4 +233,42 @@ fn settings_are_checked() {
         err.contains("effector 'left_pinky'") && err.contains("right_hand"),
         "{err}"
     );
+}
+
+/// A format 3 file (four f32 per rotation; `tests/data/arm_yup_cm_format3.pfdb`, written by the
+/// build of before) still reads, and holds the poses a format 4 build of the same clip holds to
+/// within what packing a rotation in 32 bits keeps (0.06°).
+#[test]
+fn a_format_3_file_reads_as_a_format_4_build_of_the_same_clip() {
+    let data = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data"));
+    let old = archive::load(&data.join("arm_yup_cm_format3.pfdb")).unwrap();
+    assert_eq!(old.header().format_version, 3);
+    let clips = find_clips(&[data.join("arm_yup_cm.bvh")]).unwrap();
+    let new = build(&clips, BuildSettings::default());
+    assert_eq!(new.header().format_version, FORMAT_VERSION);
+    assert_eq!(old.len(), new.len());
+    for p in 0..new.len() {
+        for (a, b) in old.rotations(p).iter().zip(new.rotations(p)) {
+            let angle = posefield_core::math::angle_between(*a, *b).to_degrees();
+            assert!(angle < 0.06, "pose {p}: {angle}°");
+        }
+    }
+    // Packed, a build is what it reads back: the same poses whether saved or not.
+    let again = archive::from_bytes(&archive::to_bytes(&new).unwrap(), "x.pfdb").unwrap();
+    for p in 0..new.len() {
+        assert_eq!(again.rotations(p), new.rotations(p));
+    }
+}
+
+proptest! {
+    /// Packing keeps every unit quaternion to within 0.06° (its sign aside: one rotation).
+    #[test]
+    fn a_packed_rotation_is_the_rotation(x in -1.0f64..1.0, y in -1.0f64..1.0, z in -1.0f64..1.0, w in -1.0f64..1.0) {
+        let q = glam::DQuat::from_xyzw(x, y, z, w);
+        prop_assume!(q.length() > 1e-3);
+        let q = q.normalize();
+        let back = posefield_core::format::unpack_rotation(posefield_core::format::pack_rotation(q));
+        let angle = posefield_core::math::angle_between(q, back).to_degrees();
+        prop_assert!(angle < 0.06, "{q}: {angle}°");
+    }
 }

@@ -150,11 +150,10 @@ pub(super) fn measure(
 
 /// How far each frame's solved body and the clip's own pose lie outside the learned limits.
 fn limits(track: &mut ClipTrack, solver: &Solver, motion: &Motion) {
-    let (body, character) = (solver.skeleton(), solver.character());
+    let character = solver.character();
     let limits = &solver.field().limits;
-    let mut model = Vec::new();
     for f in 0..motion.num_frames() {
-        let ours = limits.excess(body, track.solved.pose(f), &mut model);
+        let ours = limits.excess(track.solved.pose(f));
         let canonical = character.canonical(motion.frame_rotations(f));
         let theirs = limits.excess_of_canonical(&canonical);
         let excess = [ours, theirs].map(f64::to_degrees);

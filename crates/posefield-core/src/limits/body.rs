@@ -3,8 +3,13 @@
 //!
 //! Body rotations are local; limits hold on canonical orientations (`O = C · M · C⁻¹ · F`, with
 //! `M` the joint's rotation in the root's space, `C` the character frame, `F` the slot's rest
-//! orientation). A slot outside its limits is moved onto them by the least swing and twist, and
-//! its joint's local rotation set to match; the joints below it keep their local rotations.
+//! orientation). A slot's rotation relative to its parent slot is then `Q = O_p⁻¹ · O =
+//! F_p⁻¹ · C · L · C⁻¹ · F` with `L` the product of the local rotations from the parent slot's
+//! joint (exclusive) down to the slot's: `Q = A · L · B` with `A` and `B` fixed per slot, so it
+//! reads no other joint's rotation, and most slots (well inside) are checked without a
+//! trigonometric call ([`SlotLimit::surely_inside`]). A slot outside its limits is moved onto
+//! them by the least swing and twist, and its joint's local rotation set to match; the joints
+//! below it keep their local rotations.
 
 use glam::DQuat;
 
@@ -15,20 +20,23 @@ use crate::skeleton::Skeleton;
 /// The limits of a character's compact body.
 #[derive(Clone, Debug)]
 pub struct BodyLimits {
-    /// Per limited slot, parents first: the slot, its body joint, its parent slot's body joint
-    /// (None for the slots hanging from the root), its limit and rest orientation.
+    /// Per limited slot, parents first.
     slots: Vec<LimitedSlot>,
-    frame: DQuat,
+    /// Per body joint, its limited slot's index in `slots` (None for a joint of no slot).
+    of_joint: Vec<Option<usize>>,
     limits: JointLimits,
 }
 
 #[derive(Clone, Debug)]
 struct LimitedSlot {
     joint: usize,
-    /// The parent slot's body joint and rest orientation.
-    parent: Option<(usize, DQuat)>,
+    /// The body joints between the parent slot's joint (exclusive) and this one (exclusive),
+    /// from the top: their local rotations come before the joint's in `L`.
+    between: Vec<usize>,
+    /// `Q = A · L · B`.
+    a: DQuat,
+    b: DQuat,
     limit: SlotLimit,
-    rest: DQuat,
 }
 
 impl BodyLimits {
@@ -36,88 +44,85 @@ impl BodyLimits {
     pub fn new(character: &Character, seen: &SeenRanges, margin: f64) -> BodyLimits {
         let limits = JointLimits::new(&seen.with_mirror(), margin);
         let body = character.body();
+        let skeleton = body.skeleton();
+        let frame = character.frame();
         let slots = Slot::ALL
             .into_iter()
             .filter_map(|slot| {
                 let joint = body.slot(slot)?;
                 let limit = *limits.slot(slot)?;
-                let parent = match slot.parent() {
-                    Some(p) => Some((body.slot(p)?, character.rest_orientation(p))),
-                    None => None,
+                let (top, a) = match slot.parent() {
+                    Some(p) => (
+                        body.slot(p)?,
+                        character.rest_orientation(p).conjugate() * frame,
+                    ),
+                    None => (skeleton.roles().root, frame),
                 };
                 Some(LimitedSlot {
                     joint,
-                    parent,
+                    between: between(skeleton, top, joint)?,
+                    a,
+                    b: frame.conjugate() * character.rest_orientation(slot),
                     limit,
-                    rest: character.rest_orientation(slot),
                 })
             })
-            .collect();
+            .collect::<Vec<LimitedSlot>>();
+        let mut of_joint = vec![None; skeleton.len()];
+        for (k, s) in slots.iter().enumerate() {
+            of_joint[s.joint] = Some(k);
+        }
         BodyLimits {
             slots,
-            frame: character.frame(),
+            of_joint,
             limits,
         }
     }
 
     /// Moves every limited slot joint for which `moved` is true into its limits; true when one
-    /// moved. `model` is scratch for the joints' root-space rotations.
-    pub fn project(
-        &self,
-        skeleton: &Skeleton,
-        rotations: &mut [DQuat],
-        model: &mut Vec<DQuat>,
-        moved: impl Fn(usize) -> bool,
-    ) -> bool {
-        model_rotations(skeleton, rotations, model);
+    /// moved.
+    pub fn project(&self, rotations: &mut [DQuat], moved: impl Fn(usize) -> bool) -> bool {
         let mut changed = false;
-        for s in &self.slots {
-            if !moved(s.joint) {
-                continue;
+        for s in self.slots.iter().filter(|s| moved(s.joint)) {
+            changed |= s.project(rotations);
+        }
+        changed
+    }
+
+    /// [`BodyLimits::project`] of the slots of `joints` only (parents first, as given), the
+    /// joints `skip` picks left as they are: what a solve that moved those joints checks.
+    pub fn project_joints(
+        &self,
+        rotations: &mut [DQuat],
+        joints: impl Iterator<Item = usize>,
+        skip: impl Fn(usize) -> bool,
+    ) -> bool {
+        let mut changed = false;
+        for j in joints.filter(|&j| !skip(j)) {
+            if let Some(&Some(k)) = self.of_joint.get(j) {
+                changed |= self.slots[k].project(rotations);
             }
-            let own = self.canonical(model[s.joint], s.rest);
-            let base = self.parent_canonical(s, model);
-            let Some(q) = s.limit.project(base.conjugate() * own) else {
-                continue;
-            };
-            // The slot's new root-space rotation, then its joint's local rotation under its
-            // parent joint.
-            let wanted = self.frame.conjugate() * (base * q) * s.rest.conjugate() * self.frame;
-            let above = skeleton
-                .parent(s.joint)
-                .map_or(DQuat::IDENTITY, |p| model[p]);
-            rotations[s.joint] = (above.conjugate() * wanted).normalize();
-            model_rotations(skeleton, rotations, model);
-            changed = true;
         }
         changed
     }
 
     /// How far (radians) the worst limited slot of body rotations `rotations` lies outside its
     /// limits (0 inside).
-    pub fn excess(&self, skeleton: &Skeleton, rotations: &[DQuat], model: &mut Vec<DQuat>) -> f64 {
-        model_rotations(skeleton, rotations, model);
-        self.slots
-            .iter()
-            .map(|s| self.slot_excess(s, model))
-            .fold(0.0, f64::max)
+    pub fn excess(&self, rotations: &[DQuat]) -> f64 {
+        self.excess_of_joints(rotations, |_| true)
     }
 
-    /// How far (radians) the worst limited slot of `joints` lies outside its limits, given every
-    /// body joint's root-space rotation `model` (what a choice among a few placements of those
-    /// joints weighs).
-    pub fn excess_of_joints(&self, model: &[DQuat], joints: &[usize]) -> f64 {
+    /// How far (radians) the worst limited slot whose joint `of` picks lies outside its limits,
+    /// given the body's local rotations (what a choice among a few placements of those joints
+    /// weighs).
+    pub fn excess_of_joints(&self, rotations: &[DQuat], of: impl Fn(usize) -> bool) -> f64 {
         self.slots
             .iter()
-            .filter(|s| joints.contains(&s.joint))
-            .map(|s| self.slot_excess(s, model))
+            .filter(|s| of(s.joint))
+            .map(|s| {
+                let q = (s.a * s.above(rotations) * rotations[s.joint] * s.b).normalize();
+                s.limit.excess(q)
+            })
             .fold(0.0, f64::max)
-    }
-
-    fn slot_excess(&self, s: &LimitedSlot, model: &[DQuat]) -> f64 {
-        let own = self.canonical(model[s.joint], s.rest);
-        s.limit
-            .excess(self.parent_canonical(s, model).conjugate() * own)
     }
 
     /// How far (radians) the worst slot of a pose given by its canonical orientations lies
@@ -125,26 +130,44 @@ impl BodyLimits {
     pub fn excess_of_canonical(&self, canonical: &[DQuat; SLOTS]) -> f64 {
         self.limits.excess(canonical)
     }
+}
 
-    fn canonical(&self, model: DQuat, rest: DQuat) -> DQuat {
-        (self.frame * model * self.frame.conjugate() * rest).normalize()
+impl LimitedSlot {
+    /// Moves this slot into its limits; true when it moved.
+    #[inline]
+    fn project(&self, rotations: &mut [DQuat]) -> bool {
+        let above = self.above(rotations);
+        let q = (self.a * above * rotations[self.joint] * self.b).normalize();
+        if self.limit.surely_inside(q) {
+            return false;
+        }
+        let Some(q) = self.limit.project(q) else {
+            return false;
+        };
+        // The joint's local rotation that gives the slot `q`: `L = above · local`.
+        let local = above.conjugate() * self.a.conjugate() * q * self.b.conjugate();
+        rotations[self.joint] = local.normalize();
+        true
     }
 
-    /// The canonical orientation of a slot's parent slot (the character frame's, identity, for
-    /// the slots hanging from the root).
-    fn parent_canonical(&self, s: &LimitedSlot, model: &[DQuat]) -> DQuat {
-        s.parent
-            .map_or(DQuat::IDENTITY, |(p, rest)| self.canonical(model[p], rest))
+    /// The product of the local rotations of the joints between the parent slot's and this
+    /// one's.
+    fn above(&self, rotations: &[DQuat]) -> DQuat {
+        self.between
+            .iter()
+            .fold(DQuat::IDENTITY, |q, &j| q * rotations[j])
     }
 }
 
-/// Every body joint's rotation in the root's space (the body's root, joint 0, at identity;
-/// parents come first).
-fn model_rotations(skeleton: &Skeleton, local: &[DQuat], out: &mut Vec<DQuat>) {
-    out.clear();
-    out.resize(skeleton.len(), DQuat::IDENTITY);
-    for j in 1..skeleton.len() {
-        let parent = skeleton.parent(j).map_or(DQuat::IDENTITY, |p| out[p]);
-        out[j] = parent * local[j];
+/// The joints strictly between `top` and its descendant `joint`, from the top (None when `top`
+/// is not above it).
+fn between(skeleton: &Skeleton, top: usize, joint: usize) -> Option<Vec<usize>> {
+    let mut path = Vec::new();
+    let mut j = skeleton.parent(joint)?;
+    while j != top {
+        path.push(j);
+        j = skeleton.parent(j)?;
     }
+    path.reverse();
+    Some(path)
 }

@@ -203,6 +203,14 @@ pub struct SlotLimit {
     /// The twist interval: its middle and half width, radians (half width π: any twist).
     twist_mid: f64,
     twist_half: f64,
+    /// For the quick test ([`SlotLimit::surely_inside`]): the cosine of the smallest reach of
+    /// any sector, and of each sector's reach (a hair less); the half twist interval's middle as
+    /// a half-angle rotation (cos, sin), and the tangent of a quarter of its width (infinite for
+    /// any twist).
+    inner_cos: f64,
+    reach_cos: [f64; SECTORS],
+    twist_turn: (f64, f64),
+    twist_tan: f64,
 }
 
 /// Every slot's limits (`None` for slots the library never showed).
@@ -238,6 +246,40 @@ impl JointLimits {
 }
 
 impl SlotLimit {
+    /// True when relative rotation `q` lies surely inside (false: it may lie outside), without
+    /// a trigonometric call: its bone within the region's inner cone, its twist (the
+    /// swing-twist decomposition's, `(w, y)` of `q` normalised) within the interval. What every
+    /// step asks of every slot, mostly of a pose well inside.
+    #[inline]
+    pub fn surely_inside(&self, q: DQuat) -> bool {
+        let direction = q * DVec3::Y;
+        let cos = direction.dot(self.centre);
+        if cos < self.inner_cos {
+            // Beyond the inner cone: inside all the same below the boundary's lower end between
+            // the two sector middles about the azimuth (found to 1e-5 rad without atan2; both
+            // neighbours too where it lies that close to a middle).
+            let azimuth = fast_azimuth(direction.dot(self.e1), direction.dot(self.e2));
+            let t = azimuth / (std::f64::consts::TAU / SECTORS as f64) - 0.5;
+            let (k, f) = (t.floor(), t - t.floor());
+            let at = |i: f64| self.reach_cos[(i as i64).rem_euclid(SECTORS as i64) as usize];
+            let mut bound = at(k).max(at(k + 1.0));
+            if !(1e-3..=1.0 - 1e-3).contains(&f) {
+                bound = bound.max(at(k - 1.0)).max(at(k + 2.0));
+            }
+            if cos < bound {
+                return false;
+            }
+        }
+        if self.twist_tan == f64::INFINITY {
+            return true;
+        }
+        // The twist's half-angle rotation turned back by the interval's middle's.
+        let (c, s) = self.twist_turn;
+        let (w, y) = (q.w * c + q.y * s, q.y * c - q.w * s);
+        let (w, y) = if w < 0.0 { (-w, -y) } else { (w, y) };
+        y.abs() <= self.twist_tan * w
+    }
+
     /// How far (radians) relative rotation `q` lies outside: the swing's and the twist's excess,
     /// the larger.
     pub fn excess(&self, q: DQuat) -> f64 {
@@ -284,6 +326,26 @@ impl SlotLimit {
     }
 }
 
+/// The azimuth of `(x, y)` in `[0, 2π)`, to within 1e-5 rad (a polynomial of the octant's
+/// arctangent): what finds a swing's sector, whose width is 0.2 rad.
+fn fast_azimuth(x: f64, y: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (small, large) = if ax > ay { (ay, ax) } else { (ax, ay) };
+    if large == 0.0 {
+        return 0.0;
+    }
+    let z = small / large;
+    let z2 = z * z;
+    let a = z
+        * (0.999_866
+            + z2 * (-0.330_299_5 + z2 * (0.180_141 + z2 * (-0.085_133 + z2 * 0.020_835_1))));
+    let a = if ay > ax { FRAC_PI_2 - a } else { a };
+    let a = if x < 0.0 { PI - a } else { a };
+    let a = if y < 0.0 { TAU - a } else { a };
+    a.min(TAU - 1e-12)
+}
+
 /// `angle - mid` wrapped into (-π, π].
 fn circular_offset(angle: f64, mid: f64) -> f64 {
     let d = (angle - mid).rem_euclid(std::f64::consts::TAU);
@@ -326,6 +388,10 @@ fn slot_limit(swing: &[u8], twist: &[u8], margin: f64) -> Option<SlotLimit> {
     }
     let reach = without_spikes(reach);
     let (twist_mid, twist_half) = twist_interval(twist, margin);
+    let smallest = reach.iter().copied().fold(f64::INFINITY, f64::min);
+    let reach_cos = reach.map(|r| (r - 1e-9).max(0.0).cos());
+    // A hair inside: the quick test must never call a rotation on the boundary inside.
+    let quarter = 0.5 * (twist_half - 1e-9);
     Some(SlotLimit {
         centre,
         e1,
@@ -333,6 +399,14 @@ fn slot_limit(swing: &[u8], twist: &[u8], margin: f64) -> Option<SlotLimit> {
         reach,
         twist_mid,
         twist_half,
+        inner_cos: (smallest - 1e-9).max(0.0).cos(),
+        reach_cos,
+        twist_turn: ((0.5 * twist_mid).cos(), (0.5 * twist_mid).sin()),
+        twist_tan: if twist_half >= std::f64::consts::PI {
+            f64::INFINITY
+        } else {
+            quarter.tan()
+        },
     })
 }
 
@@ -418,6 +492,49 @@ mod tests {
                 let (_, t) = swing_twist(q);
                 assert!((t - twist).abs() < 1e-9, "{q}: {t} for {twist}");
             }
+        }
+    }
+
+    #[test]
+    fn the_quick_test_never_calls_a_rotation_outside_inside() {
+        // A hinge-like region (elongated: the inner cone is small) and random rotations about
+        // it: what the quick test lets through lies inside by the full test.
+        let seen: Vec<DQuat> = (0..=40)
+            .flat_map(|k| {
+                let bend = k as f64 * 3f64.to_radians();
+                [-30.0f64, 0.0, 30.0]
+                    .map(|t| DQuat::from_rotation_x(bend) * DQuat::from_rotation_y(t.to_radians()))
+            })
+            .collect();
+        let slot = Slot::Limb(crate::roles::LimbPart::Forearm, crate::roles::Side::Left);
+        let limit = limits_of(&seen, slot, 5f64.to_radians());
+        let mut state = 11u64;
+        let mut r = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (mut quick, mut inside) = (0, 0);
+        for _ in 0..20_000 {
+            let axis = DVec3::new(r(), r(), r()).normalize();
+            let q = DQuat::from_axis_angle(axis, 4.0 * r());
+            inside += usize::from(limit.excess(q) == 0.0);
+            if limit.surely_inside(q) {
+                quick += 1;
+                assert_eq!(limit.excess(q), 0.0, "{q}");
+            }
+        }
+        // The quick test settles most of what is inside.
+        assert!(quick * 10 > inside * 7, "{quick} of {inside}");
+    }
+
+    #[test]
+    fn the_fast_azimuth_is_atan2s_to_a_hair() {
+        for k in 0..3600 {
+            let a = k as f64 * std::f64::consts::TAU / 3600.0;
+            let (x, y) = (a.cos() * 2.5, a.sin() * 2.5);
+            let exact = y.atan2(x).rem_euclid(std::f64::consts::TAU);
+            let d = (fast_azimuth(x, y) - exact).abs();
+            assert!(d < 2e-5 || (std::f64::consts::TAU - d) < 2e-5, "{a}: {d}");
         }
     }
 

@@ -13,7 +13,10 @@ use super::sample::{clip_samples, splitmix64, Detail, PoseSample, SampleSpec};
 use crate::character::SLOTS;
 use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
-use crate::format::{BuildSettings, CellKey, Header, RigSummary, SourceClip, FORMAT_VERSION};
+use crate::format::{
+    pack_rotation, unpack_rotation, BuildSettings, CellKey, Header, RigSummary, SourceClip,
+    FORMAT_VERSION,
+};
 use crate::motion::Motion;
 use crate::settings::Settings;
 use crate::skeleton::Skeleton;
@@ -451,6 +454,10 @@ pub fn assemble(
     if features.is_empty() {
         return Err(no_frames());
     }
+    // The rotations as the file holds them (packed), so that a database just built and one
+    // read back are the same; the limits learned from those.
+    arrays.packed = arrays.rotations.iter().map(|&q| pack_rotation(q)).collect();
+    arrays.rotations = arrays.packed.iter().map(|&b| unpack_rotation(b)).collect();
     for pose in arrays.rotations.chunks_exact(SLOTS) {
         let canonical: [DQuat; SLOTS] = std::array::from_fn(|s| pose[s]);
         arrays.seen.observe(&canonical);

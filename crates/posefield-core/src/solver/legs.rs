@@ -269,15 +269,20 @@ fn twist_within_limits(
     let Some(axis) = knee.bone.try_normalize().filter(|_| step.limits().on()) else {
         return thigh_world;
     };
-    let root = state.root_in_anchor.rotation.conjugate();
-    let model = &mut work.model;
-    model.clear();
-    model.extend(work.frames.iter().map(|f| root * f.rotation));
-    model[knee.shin] = root * knee.shin_world;
+    // The body's local rotations with the thigh turned to `q` and the shin keeping its world
+    // rotation.
+    let parent = step
+        .rig
+        .skeleton()
+        .parent(knee.thigh)
+        .map_or(DQuat::IDENTITY, |p| work.frames[p].rotation);
+    let local = &mut work.model;
+    local.clone_from(&state.rotations);
     let limits = &step.rig.field.limits;
     let mut excess = |q: DQuat| {
-        model[knee.thigh] = root * q;
-        limits.excess_of_joints(model, &[knee.thigh, knee.shin])
+        local[knee.thigh] = parent.conjugate() * q;
+        local[knee.shin] = q.conjugate() * knee.shin_world;
+        limits.excess_of_joints(local, |j| j == knee.thigh || j == knee.shin)
     };
     let mut best = (excess(thigh_world), thigh_world);
     for k in 1..=TWIST_STEPS {

@@ -17,7 +17,7 @@ use super::rig::Rig;
 use super::settings::SolverSettings;
 use super::speed::hold_travel;
 use super::state::State;
-use super::step::{Step, Work};
+use super::step::Step;
 use crate::character::{Character, Slot};
 use crate::error::{Error, Result};
 use crate::pose::{world_from_joints, Transform};
@@ -114,13 +114,7 @@ fn forward_axis(character: &Character, neutral: &[DQuat], joint: usize) -> DVec3
 
 /// Beyond the cone, the chest turns toward the look-at point (anchor space) by the excess angle,
 /// within its limits and this step's travel.
-pub(super) fn with_chest(
-    step: &Step,
-    state: &mut State,
-    frame: &StepFrame,
-    work: &mut Work,
-    point: DVec3,
-) {
+pub(super) fn with_chest(step: &Step, state: &mut State, frame: &StepFrame, point: DVec3) {
     let rig = step.rig;
     let Some(gaze) = &rig.gaze else {
         return;
@@ -145,20 +139,13 @@ pub(super) fn with_chest(
         [chest],
         step.budget.soft,
     );
-    step.limits()
-        .project_joints(&[chest], &mut state.rotations, &mut work.model);
+    step.limits().project_joints(&[chest], &mut state.rotations);
 }
 
 /// The neck and head turn the gaze onto the look-at point (anchor space), within their limits
 /// and this step's travel (the head alone when it is an effector: the neck would move it off
 /// its target).
-pub(super) fn with_neck(
-    step: &Step,
-    state: &mut State,
-    frame: &StepFrame,
-    work: &mut Work,
-    point: DVec3,
-) {
+pub(super) fn with_neck(step: &Step, state: &mut State, frame: &StepFrame, point: DVec3) {
     let rig = step.rig;
     let Some(gaze) = &rig.gaze else {
         return;
@@ -183,8 +170,7 @@ pub(super) fn with_neck(
             joints.iter().copied(),
             step.budget.soft,
         );
-        step.limits()
-            .project_joints(joints, &mut state.rotations, &mut work.model);
+        step.limits().project_joints(joints, &mut state.rotations);
     }
 }
 

@@ -341,10 +341,10 @@ impl Solver {
     /// How far (degrees) the worst body joint lies outside its learned limits now (0 inside),
     /// whether the limits are on or not.
     pub fn limit_excess_deg(&self) -> f64 {
-        let mut model = Vec::new();
-        let limits = &self.rig.field.limits;
-        limits
-            .excess(self.skeleton(), &self.state.rotations, &mut model)
+        self.rig
+            .field
+            .limits
+            .excess(&self.state.rotations)
             .to_degrees()
     }
 }

@@ -14,6 +14,7 @@ use super::rig::Rig;
 use super::speed::SpeedBudget;
 use super::state::State;
 use super::step::{Step, Work};
+use super::within_limits::Moved;
 use crate::math::angle_between;
 
 /// Full body: the root's height changes no faster than this, cm/s (a quick crouch or rise).
@@ -88,14 +89,23 @@ fn solve_limited(
     iterations: usize,
 ) -> IkReport {
     let Work {
-        model,
         travel,
         stack,
         tasks,
         ..
     } = work;
     let limits = step.limits();
-    limits.solve(state, model, iterations, |state, n| {
+    let joints = match (how, &step.rig.single) {
+        (Reach::Single, Some(single)) => &single.reach.joints,
+        _ => &step.rig.apf_joints.task.joints,
+    };
+    // The field's pull moved every joint before the reach.
+    let moved = Moved {
+        joints,
+        turning: &frame.turning,
+        others: true,
+    };
+    limits.solve(state, iterations, moved, |state, n| {
         fill_travel(step, state, frame, (how, hard), travel);
         match how {
             Reach::Single => solve_single(step, state, frame, travel, n),

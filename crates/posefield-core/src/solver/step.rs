@@ -26,7 +26,7 @@ use super::rig::Rig;
 use super::root::RootInput;
 use super::speed::SpeedBudget;
 use super::state::State;
-use super::within_limits::Projector;
+use super::within_limits::{Moved, Projector};
 use super::{attract, carry, free_root, look_at, reach, retrieve};
 use super::{check_vector, Method, Solution, SolverSettings};
 use crate::database::Candidate;
@@ -107,15 +107,15 @@ pub(super) fn step(
         budget: SpeedBudget::new(settings, state.fresh),
     };
     if let (Some(point), Method::Dls) = (frame.look, settings.method) {
-        look_at::with_chest(&step, state, frame, work, point);
+        look_at::with_chest(&step, state, frame, point);
     }
     let mut solution = match settings.method {
-        Method::Nearest => nearest(&step, state, frame, work),
+        Method::Nearest => nearest(&step, state, frame),
         Method::Dls => dls(&step, state, frame, work),
         Method::Apf => apf(&step, state, frame, work),
     };
     if let Some(point) = frame.look {
-        look_at::with_neck(&step, state, frame, work, point);
+        look_at::with_neck(&step, state, frame, point);
     }
     state.fresh = false;
     measure(rig, state, frame, targets, &mut solution);
@@ -138,7 +138,7 @@ fn apf(step: &Step, state: &mut State, frame: &mut StepFrame, work: &mut Work) -
     }
     attract::attract(step, state, frame, work);
     if let Some(point) = frame.look {
-        look_at::with_chest(step, state, frame, work, point);
+        look_at::with_chest(step, state, frame, point);
     }
     let how = reach::Reach::of(step, frame, work);
     let mut report = reach::reach(step, state, frame, work, how);
@@ -171,7 +171,13 @@ fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> So
                 orientation: frame.goal(0),
             };
             let limits = step.limits();
-            limits.solve(state, &mut work.model, params.max_iterations, |s, n| {
+            // Nothing else moves in a dls step (after a reset, anything may have).
+            let moved = Moved {
+                joints: &arm.joints,
+                turning: &frame.turning,
+                others: state.fresh,
+            };
+            limits.solve(state, params.max_iterations, moved, |s, n| {
                 let params = IkParams {
                     max_iterations: n,
                     ..params
@@ -192,7 +198,12 @@ fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> So
             let freedom = RootFreedom::default();
             let tasks_scratch = &mut work.tasks;
             let targets = &frame.targets;
-            limits.solve(state, &mut work.model, params.max_iterations, |s, n| {
+            let moved = Moved {
+                joints: &joints.joints,
+                turning: &frame.turning,
+                others: state.fresh,
+            };
+            limits.solve(state, params.max_iterations, moved, |s, n| {
                 let params = IkParams {
                     max_iterations: n,
                     ..params
@@ -210,7 +221,7 @@ fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> So
 }
 
 /// The stored pose whose effectors are nearest the targets; no IK.
-fn nearest(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> Solution {
+fn nearest(step: &Step, state: &mut State, frame: &StepFrame) -> Solution {
     let field = &step.rig.field;
     let Some(best) = field.index.nearest(&frame.root_targets) else {
         return Solution::default();
@@ -220,7 +231,7 @@ fn nearest(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -
         state.rotations[j] = stored[j].normalize();
     }
     // Stored poses are inside the limits they taught, to rounding.
-    step.limits().project(&mut state.rotations, &mut work.model);
+    step.limits().project(&mut state.rotations);
     Solution {
         candidates: 1,
         ..Default::default()

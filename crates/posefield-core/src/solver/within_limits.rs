@@ -11,13 +11,11 @@ use super::rig::Rig;
 use super::state::State;
 use super::SolverSettings;
 use crate::limits::BodyLimits;
-use crate::skeleton::Skeleton;
 
 /// The limits a step holds the body within (none when they are off).
 #[derive(Clone, Copy)]
 pub(super) struct Projector<'a> {
     limits: Option<&'a BodyLimits>,
-    skeleton: &'a Skeleton,
     /// The free feet's legs: placed by their own IK on their footings (see `project`).
     legs: &'a [Leg],
     /// [`YIELD_CM`] in rig units.
@@ -29,7 +27,6 @@ impl<'a> Projector<'a> {
     pub(super) fn of(rig: &'a Rig, settings: &SolverSettings) -> Projector<'a> {
         Projector {
             limits: rig.limits_on(settings).then_some(&rig.field.limits),
-            skeleton: rig.skeleton(),
             legs: &rig.legs,
             yield_above: YIELD_CM / rig.cm(),
         }
@@ -41,8 +38,13 @@ impl<'a> Projector<'a> {
     }
 
     /// Moves every body joint into its learned limits (but the legs of free feet); true when one
-    /// moved. `model` is scratch.
-    pub(super) fn project(&self, rotations: &mut [DQuat], model: &mut Vec<DQuat>) -> bool {
+    /// moved.
+    pub(super) fn project(&self, rotations: &mut [DQuat]) -> bool {
+        self.project_moved(rotations, None)
+    }
+
+    /// [`Projector::project`] of the joints `moved` names (every joint for `None`).
+    fn project_moved(&self, rotations: &mut [DQuat], moved: Option<Moved>) -> bool {
         let Some(limits) = self.limits else {
             return false;
         };
@@ -50,22 +52,23 @@ impl<'a> Projector<'a> {
         // contact and the floor win over the limits there (projecting the hip or knee would slide
         // the planted foot, the ankle or toe tip it into the floor).
         let legs = self.legs;
-        let free = |j: usize| j != 0 && !legs.iter().any(|leg| leg.holds(j));
-        limits.project(self.skeleton, rotations, model, free)
+        let placed = |j: usize| j == 0 || legs.iter().any(|leg| leg.holds(j));
+        match moved {
+            Some(m) => {
+                let joints = m.joints.iter().chain(m.turning).copied();
+                limits.project_joints(rotations, joints, placed)
+            }
+            None => limits.project(rotations, |j| !placed(j)),
+        }
     }
 
     /// Moves `joints` (and no other) into their learned limits; true when one moved. For a
     /// stage that turns only those (the look-at's neck and head).
-    pub(super) fn project_joints(
-        &self,
-        joints: &[usize],
-        rotations: &mut [DQuat],
-        model: &mut Vec<DQuat>,
-    ) -> bool {
+    pub(super) fn project_joints(&self, joints: &[usize], rotations: &mut [DQuat]) -> bool {
         let Some(limits) = self.limits else {
             return false;
         };
-        limits.project(self.skeleton, rotations, model, |j| joints.contains(&j))
+        limits.project(rotations, |j| joints.contains(&j))
     }
 
     /// `solve` (`iterations` at most), then the limits: where the IK's result lies outside
@@ -76,12 +79,13 @@ impl<'a> Projector<'a> {
     /// more than that, the limits yield (a person the library never saw reaches where its actors
     /// did not; the excursion is the least the IK needs); beyond a chain's reach they hold, and
     /// the body stretches as it would.
-    /// `solve(state, n)` runs `n` iterations on the character's pose.
+    /// `solve(state, n)` runs `n` iterations on the character's pose, moving the joints of
+    /// `moved` (the only ones projected but on the first round when others moved too).
     pub(super) fn solve(
         &self,
         state: &mut State,
-        model: &mut Vec<DQuat>,
         iterations: usize,
+        moved: Moved,
         mut solve: impl FnMut(&mut State, usize) -> IkReport,
     ) -> IkReport {
         let mut report = solve(state, iterations);
@@ -89,7 +93,11 @@ impl<'a> Projector<'a> {
             return report;
         }
         let mut rounds = 0;
-        while self.project(&mut state.rotations, model) {
+        let first = (!moved.others).then_some(moved);
+        while self.project_moved(
+            &mut state.rotations,
+            if rounds == 0 { first } else { Some(moved) },
+        ) {
             // Out of rounds, the last projection stands: where it left the effector is measured.
             let n = usize::from(rounds < iterations);
             report = report.then(solve(state, n));
@@ -111,6 +119,17 @@ impl<'a> Projector<'a> {
         (state.rotations, state.root_in_anchor) = kept;
         report
     }
+}
+
+/// The joints a solve moves (its own, and the effectors that turn for their orientation goals),
+/// and whether any other may have moved since the body was last within its limits (the field's
+/// pull, a reset): then the first projection checks every joint; the later ones check only
+/// those (a slot's rotation relative to its parent reads no other joint's).
+#[derive(Clone, Copy)]
+pub(super) struct Moved<'a> {
+    pub(super) joints: &'a [usize],
+    pub(super) turning: &'a [usize],
+    pub(super) others: bool,
 }
 
 /// The limits yield where they hold an effector farther than this from its target, cm...
