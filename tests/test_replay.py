@@ -9,11 +9,10 @@ when either is missing, unless POSEFIELD_REQUIRE_BROWSER=1 (CI), where they fail
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
-from test_viewer import browser, rendered, wait_until  # noqa: F401  (browser: a fixture)
+from test_viewer import browser, wait_until, wait_until_drawn  # noqa: F401  (browser: a fixture)
 
 import posefield
 from conftest import CMU, DATA, library_clips, needs_library, run_cli, validation_clips
@@ -208,14 +207,7 @@ def test_browser_shows_a_replay_with_its_figures(browser, three, walk):  # noqa:
             page.goto(viewer.url)
             (view,) = viewer.wait_for_views(1, timeout=30)
             view._set_playing(False)  # software WebGL drawing 60 frames a second leaves the page slow
-            page.wait_for_selector("canvas", timeout=30_000)
-            deadline = time.monotonic() + 40
-            while True:  # software WebGL: the first frame takes seconds
-                time.sleep(2.0)
-                variance, colours = rendered(page.screenshot())
-                if (variance > 50 and colours > 200) or time.monotonic() > deadline:
-                    break
-            assert variance > 50 and colours > 200, (variance, colours)
+            wait_until_drawn(page)
             text = page.inner_text("body")
             assert "posefield replay" in text and "Whole clip" in text and "Hand error (H-PE)" in text, text
             # Look at a moment: the frame's box, then Enter; the figures are those up to it.

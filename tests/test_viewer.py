@@ -290,6 +290,18 @@ def project(camera, point) -> tuple[float, float]:
     return camera.image_width / 2 + f * p[0] / p[2], camera.image_height / 2 + f * p[1] / p[2]
 
 
+def wait_until_drawn(page) -> None:
+    """Waits (40 s at most) until the page's canvas shows a drawn scene, not a blank one."""
+    page.wait_for_selector("canvas", timeout=30_000)
+    deadline = time.monotonic() + 40
+    while True:  # software WebGL: the first frame takes seconds
+        time.sleep(2.0)
+        variance, colours = rendered(page.screenshot())
+        if (variance > 50 and colours > 200) or time.monotonic() > deadline:
+            break
+    assert variance > 50 and colours > 200, (variance, colours)
+
+
 def rendered(png: bytes) -> tuple[float, int]:
     """Pixel variance and number of distinct colours of a screenshot."""
     import io
@@ -307,14 +319,7 @@ def test_browser_shows_the_character_follows_the_target_and_downloads_bvh_and_gl
     try:
         page.goto(viewer.url)
         (s,) = viewer.wait_for_sessions(1, timeout=30)
-        page.wait_for_selector("canvas", timeout=30_000)
-        deadline = time.monotonic() + 40
-        while True:  # software WebGL: the first frame takes seconds
-            time.sleep(2.0)
-            variance, colours = rendered(page.screenshot())
-            if (variance > 50 and colours > 200) or time.monotonic() > deadline:
-                break
-        assert variance > 50 and colours > 200, (variance, colours)
+        wait_until_drawn(page)
         if os.environ.get("POSEFIELD_SCREENSHOT"):
             page.screenshot(path=os.environ["POSEFIELD_SCREENSHOT"])
 

@@ -226,7 +226,7 @@ pub fn from_bytes(bytes: &[u8], label: &str) -> Result<PoseDatabase> {
     if sum != envelope.checksum {
         return Err(err("checksum mismatch: the file is corrupted".into()));
     }
-    let header: Header = serde_json::from_str(envelope.header.get())
+    let mut header: Header = serde_json::from_str(envelope.header.get())
         .map_err(|e| err(format!("corrupted header ({e})")))?;
     if header.format_version != envelope.format_version {
         return Err(err(format!(
@@ -235,6 +235,8 @@ pub fn from_bytes(bytes: &[u8], label: &str) -> Result<PoseDatabase> {
         )));
     }
     let arrays = read_arrays(&st, &header).map_err(err)?;
+    // Read, an older file is a database of today's format: saved, it is written as one.
+    header.format_version = FORMAT_VERSION;
     check_header(&header, &arrays).map_err(err)?;
     PoseDatabase::new(header, arrays).map_err(|e| match e {
         Error::Database { message, .. } => err(message),
@@ -275,60 +277,9 @@ fn check_header(header: &Header, arrays: &PoseArrays) -> std::result::Result<(),
 }
 
 fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArrays, String> {
-    let get = |name: &str,
-               dtype: Dtype,
-               width: &[usize]|
-     -> std::result::Result<(Vec<u8>, usize), String> {
-        let t = st
-            .tensor(name)
-            .map_err(|_| format!("tensor '{name}' is missing"))?;
-        let shape = t.shape();
-        if t.dtype() != dtype || shape.len() != width.len() + 1 || shape[1..] != *width {
-            return Err(format!(
-                "tensor '{name}' has dtype {:?} shape {shape:?}, expected {dtype:?} (n, {width:?})",
-                t.dtype()
-            ));
-        }
-        Ok((t.data().to_vec(), shape[0]))
-    };
-    let f32s = |b: &[u8]| {
-        b.chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
-            .collect::<Vec<_>>()
-    };
-    let u32s = |b: &[u8]| {
-        b.chunks_exact(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect::<Vec<_>>()
-    };
-    let quats = |v: Vec<f64>| {
-        v.chunks_exact(4)
-            .map(|c| DQuat::from_xyzw(c[0], c[1], c[2], c[3]))
-            .collect::<Vec<_>>()
-    };
-    let vecs = |v: Vec<f64>| {
-        v.chunks_exact(3)
-            .map(|c| DVec3::new(c[0], c[1], c[2]))
-            .collect::<Vec<_>>()
-    };
-    let (j, e) = (SLOTS, header.effectors.len());
-    // Format 4 packs each rotation in 40 bits; format 3 held four f32.
-    let (packed, p): (Vec<[u8; PACKED_BYTES]>, usize) = if header.format_version >= 4 {
-        let (rot, p) = get("rotations", Dtype::U8, &[j, PACKED_BYTES])?;
-        let bytes = |c: &[u8]| -> [u8; PACKED_BYTES] { std::array::from_fn(|k| c[k]) };
-        (rot.chunks_exact(PACKED_BYTES).map(bytes).collect(), p)
-    } else {
-        let (rot, p) = get("rotations", Dtype::F32, &[j, 4])?;
-        (
-            quats(f32s(&rot)).into_iter().map(pack_rotation).collect(),
-            p,
-        )
-    };
-    let rotations = match header.format_version >= 4 {
-        true => packed.iter().map(|&b| unpack_rotation(b)).collect(),
-        // A format 3 file's rotations as it held them; written again, packed.
-        false => quats(f32s(&get("rotations", Dtype::F32, &[j, 4])?.0)),
-    };
+    let get = |name: &str, dtype: Dtype, width: &[usize]| tensor(st, name, dtype, width);
+    let e = header.effectors.len();
+    let (rotations, packed, p) = read_rotations(st, header)?;
     let (eff, p_e) = get("effectors", Dtype::F32, &[e, 3])?;
     let h = header.settings.history_s.len();
     let (hist, p_v) = get("history", Dtype::F32, &[e, h, 3])?;
@@ -361,4 +312,68 @@ fn read_arrays(st: &SafeTensors, header: &Header) -> std::result::Result<PoseArr
         cell_starts: u32s(&starts),
         seen,
     })
+}
+
+/// The stored rotations, unpacked and packed, and how many poses: format 4 packs each in 40
+/// bits; format 3 held four f32 (kept as they were, packed for the next save).
+#[allow(clippy::type_complexity)]
+fn read_rotations(
+    st: &SafeTensors,
+    header: &Header,
+) -> std::result::Result<(Vec<DQuat>, Vec<[u8; PACKED_BYTES]>, usize), String> {
+    if header.format_version >= 4 {
+        let (rot, p) = tensor(st, "rotations", Dtype::U8, &[SLOTS, PACKED_BYTES])?;
+        let bytes = |c: &[u8]| -> [u8; PACKED_BYTES] { std::array::from_fn(|k| c[k]) };
+        let packed: Vec<_> = rot.chunks_exact(PACKED_BYTES).map(bytes).collect();
+        let rotations = packed.iter().map(|&b| unpack_rotation(b)).collect();
+        return Ok((rotations, packed, p));
+    }
+    let (rot, p) = tensor(st, "rotations", Dtype::F32, &[SLOTS, 4])?;
+    let rotations = quats(f32s(&rot));
+    let packed = rotations.iter().copied().map(pack_rotation).collect();
+    Ok((rotations, packed, p))
+}
+
+/// Tensor `name`'s bytes and rows, checked to be `dtype` with rows of shape `width`.
+fn tensor(
+    st: &SafeTensors,
+    name: &str,
+    dtype: Dtype,
+    width: &[usize],
+) -> std::result::Result<(Vec<u8>, usize), String> {
+    let t = st
+        .tensor(name)
+        .map_err(|_| format!("tensor '{name}' is missing"))?;
+    let shape = t.shape();
+    if t.dtype() != dtype || shape.len() != width.len() + 1 || shape[1..] != *width {
+        return Err(format!(
+            "tensor '{name}' has dtype {:?} shape {shape:?}, expected {dtype:?} (n, {width:?})",
+            t.dtype()
+        ));
+    }
+    Ok((t.data().to_vec(), shape[0]))
+}
+
+fn f32s(b: &[u8]) -> Vec<f64> {
+    b.chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+        .collect()
+}
+
+fn u32s(b: &[u8]) -> Vec<u32> {
+    b.chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+fn quats(v: Vec<f64>) -> Vec<DQuat> {
+    v.chunks_exact(4)
+        .map(|c| DQuat::from_xyzw(c[0], c[1], c[2], c[3]))
+        .collect()
+}
+
+fn vecs(v: Vec<f64>) -> Vec<DVec3> {
+    v.chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect()
 }

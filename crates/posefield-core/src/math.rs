@@ -179,6 +179,71 @@ pub fn exp(v: DVec3) -> DQuat {
     DQuat::from_xyzw(v.x * s, v.y * s, v.z * s, half.cos())
 }
 
+/// `e^x` for `x <= 0` to a relative 1e-9 (0 below -700): two to the power of `x / ln 2`'s
+/// whole part by the exponent's bits, its fraction by a polynomial. What weighs a candidate, a
+/// hundred times a step, where `f64::exp` is the step's largest cost.
+#[inline]
+pub fn fast_exp(x: f64) -> f64 {
+    if x < -700.0 || x.is_nan() {
+        return 0.0;
+    }
+    let x = x.min(0.0);
+    let n = (x * std::f64::consts::LOG2_E).floor();
+    let r = x - n * std::f64::consts::LN_2;
+    // e^r on [0, ln 2), Taylor to r^11: its remainder is below 1e-10 there.
+    let mut p = 1.0 / 39_916_800.0;
+    for k in (0..11).rev() {
+        p = p * r + 1.0 / FACTORIALS[k];
+    }
+    p * f64::from_bits(((n as i64 + 1023) as u64) << 52)
+}
+
+/// `ln x` for `x > 0` to 1e-12 (negative infinity for 0): the exponent's bits times ln 2, the
+/// mantissa's logarithm by the series of `atanh`. See [`fast_exp`].
+#[inline]
+pub fn fast_ln(x: f64) -> f64 {
+    if x <= 0.0 || !x.is_finite() || x < f64::MIN_POSITIVE {
+        return if x == f64::INFINITY {
+            x
+        } else if x > 0.0 {
+            x.ln()
+        } else {
+            f64::NEG_INFINITY
+        };
+    }
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let mut m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+    let mut e = e as f64;
+    // The mantissa about 1 (in [0.707, 1.414)): the series converges fastest there.
+    if m > std::f64::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1.0;
+    }
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let mut sum = 1.0 / 19.0;
+    for k in (0..9).rev() {
+        sum = sum * t2 + 1.0 / (2 * k + 1) as f64;
+    }
+    e * std::f64::consts::LN_2 + 2.0 * t * sum
+}
+
+/// `k!` for `k` up to 10.
+const FACTORIALS: [f64; 11] = [
+    1.0,
+    1.0,
+    2.0,
+    6.0,
+    24.0,
+    120.0,
+    720.0,
+    5040.0,
+    40320.0,
+    362_880.0,
+    3_628_800.0,
+];
+
 /// The angle (radians, in [0, π]) of the rotation taking `a` to `b`.
 pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
     let d = a.conjugate() * b;
@@ -216,6 +281,31 @@ pub fn same_hemisphere(q: DQuat, reference: DQuat) -> DQuat {
         -q
     } else {
         q
+    }
+}
+
+#[cfg(test)]
+mod fast_tests {
+    use super::*;
+
+    #[test]
+    fn fast_exp_and_ln_are_the_library_s_to_a_hair() {
+        for k in 0..20_000 {
+            let x = -(k as f64) * 0.0371;
+            let (a, b) = (fast_exp(x), x.exp());
+            assert!((a - b).abs() <= 1e-9 * b + 1e-300, "exp {x}: {a} vs {b}");
+        }
+        assert_eq!(fast_exp(-800.0), 0.0);
+        for k in 1..20_000 {
+            let x = k as f64 * 1.7e-4 * (1.0 + (k % 7) as f64);
+            let (a, b) = (fast_ln(x), x.ln());
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                "ln {x}: {a} vs {b}"
+            );
+        }
+        assert_eq!(fast_ln(0.0), f64::NEG_INFINITY);
+        assert!((fast_ln(1e-310) - 1e-310f64.ln()).abs() < 1e-9);
     }
 }
 

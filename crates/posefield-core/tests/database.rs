@@ -237,12 +237,15 @@ fn settings_are_checked() {
 
 /// A format 3 file (four f32 per rotation; `tests/data/arm_yup_cm_format3.pfdb`, written by the
 /// build of before) still reads, and holds the poses a format 4 build of the same clip holds to
-/// within what packing a rotation in 32 bits keeps (0.06°).
+/// within what packing a rotation in 40 bits keeps (0.06°); saved, it is a format 4 file that
+/// reads back (a regression: it was saved packed under its old version, and refused).
 #[test]
 fn a_format_3_file_reads_as_a_format_4_build_of_the_same_clip() {
     let data = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data"));
     let old = archive::load(&data.join("arm_yup_cm_format3.pfdb")).unwrap();
-    assert_eq!(old.header().format_version, 3);
+    assert_eq!(old.header().format_version, FORMAT_VERSION);
+    let resaved = archive::from_bytes(&archive::to_bytes(&old).unwrap(), "old.pfdb").unwrap();
+    assert_eq!(resaved.len(), old.len());
     let clips = find_clips(&[data.join("arm_yup_cm.bvh")]).unwrap();
     let new = build(&clips, BuildSettings::default());
     assert_eq!(new.header().format_version, FORMAT_VERSION);

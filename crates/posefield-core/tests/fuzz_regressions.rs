@@ -249,7 +249,7 @@ fn a_billion_poses_declared_allocate_nothing_up_front() {
     let bytes = seed();
     let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
     let header = String::from_utf8(bytes[8..8 + n].to_vec()).unwrap();
-    let big = header.replacen("\"shape\":[3,20,4]", "\"shape\":[1000000000,20,4]", 1);
+    let big = header.replacen("\"shape\":[3,20,5]", "\"shape\":[1000000000,20,5]", 1);
     assert_ne!(big, header);
     let mut file = (big.len() as u64).to_le_bytes().to_vec();
     file.extend_from_slice(big.as_bytes());

@@ -302,7 +302,7 @@ fn a_million_random_steps_stay_valid() {
                 let excess = solver.limit_excess_deg();
                 assert!(
                     excess <= posefield_core::limits::VIOLATION_DEG || solution.reached,
-                    "{method:?} step {i}: a joint {excess}° outside its limits, the target missed"
+                    "{method:?} step {i}: a joint {excess}° outside its limits, the target missed ({solution:?}, {:.1} from home, oriented {oriented})", (target - home).length()
                 );
                 checked_limits += 1;
             }

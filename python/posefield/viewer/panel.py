@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from posefield.viewer.scene import Figure
-from posefield.viewer.session import METHODS, PATHS, Frame, InvalidMessage, Session
+from posefield.viewer.session import METHODS, PATHS, Frame, Session, guarded_callback
 
 if TYPE_CHECKING:
     import viser
@@ -157,22 +157,11 @@ class ClientView:
     def guarded(self, fn: Callable[[Any], Any]) -> Callable[[Any], None]:
         """A callback that never raises: rejected values are logged and the GUI restored."""
 
-        @functools.wraps(fn)
-        def callback(event: Any) -> None:
-            if getattr(self._local, "syncing", False):
-                return
-            with self._callback_lock:
-                try:
-                    fn(event)
-                except InvalidMessage as e:
-                    log.warning("client %s: rejected a value: %s", self.client.client_id, e)
-                    self._restore()
-                    self.session.rejected += 1  # counted once the controls are back
-                except Exception:  # a callback must never take the server down
-                    log.exception("client %s: callback %s failed", self.client.client_id, fn)
-                    self._restore()
+        def rejected() -> None:
+            self.session.rejected += 1
 
-        return callback
+        syncing = lambda: getattr(self._local, "syncing", False)  # noqa: E731
+        return guarded_callback(fn, self.client.client_id, self._callback_lock, syncing, self._restore, rejected)
 
     def _restore(self) -> None:
         """Puts every control back to the session's state (after a rejected or clamped value)."""

@@ -28,7 +28,7 @@ import numpy as np
 from posefield._core import InvalidInputError, Motion, PoseDatabase, PosefieldError, read_library_clips, track_clip
 from posefield.clips import sample_clips
 from posefield.evaluate import THREE_POINT, check_methods, check_three_point, protocol_modes, solver_effectors
-from posefield.viewer.session import as_number, run_paced
+from posefield.viewer.session import PacedLoop, as_number
 
 log = logging.getLogger("posefield.viewer")
 
@@ -276,7 +276,7 @@ def replay_ground(replay: Replay) -> tuple[np.ndarray, float]:
     return middle + up * replay.floor * m, max(8.0, length + 4.0)
 
 
-class Playback:
+class Playback(PacedLoop):
     """One client's clock over a replay: the frame shown, playing or paused, looping or not. A
     background loop advances it in real time at the clip's frame rate (drawn at most
     `MAX_DRAW_HZ` times a second) and hands each new frame to `on_frame`."""
@@ -292,8 +292,7 @@ class Playback:
         self._playing, self._looping = True, True
         self._drawn: tuple[int, bool] | None = None
         self.errors = 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        PacedLoop.__init__(self)
 
     @property
     def frame(self) -> int:
@@ -339,22 +338,8 @@ class Playback:
                     self._at, self._playing = float(self.frames - 1), False
             return self._frame_at()
 
-    def start(self) -> None:
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, name=f"posefield-{self.name}", daemon=True)
-            self._thread.start()
-
-    def stop(self, timeout: float = 2.0) -> None:
-        self._stop.set()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout)
-
-    @property
-    def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
-
-    def _loop(self) -> None:
-        run_paced(self.tick_hz, self._stop, self._tick, self._failed)
+    def _hz(self) -> float:
+        return self.tick_hz
 
     def _tick(self) -> None:
         frame = self.advance(1.0 / self.tick_hz)

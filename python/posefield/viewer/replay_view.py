@@ -7,7 +7,6 @@ is logged and the control put back; nothing a browser sends can take the server 
 
 from __future__ import annotations
 
-import functools
 import logging
 import math
 import threading
@@ -19,7 +18,7 @@ import numpy as np
 
 from posefield.viewer.replay import Playback, Replay, root_on_floor
 from posefield.viewer.scene import REAL_COLOUR, REAL_OPACITY, Body, Trackers, joint_colours
-from posefield.viewer.session import InvalidMessage
+from posefield.viewer.session import guarded_callback
 
 if TYPE_CHECKING:
     import viser
@@ -85,22 +84,11 @@ class ReplayView:
     def guarded(self, fn: Callable[[Any], Any]) -> Callable[[Any], None]:
         """A callback that never raises: rejected values are logged and the controls restored."""
 
-        @functools.wraps(fn)
-        def callback(event: Any) -> None:
-            if getattr(self._syncing, "on", False):
-                return
-            with self._callback_lock:
-                try:
-                    fn(event)
-                except InvalidMessage as e:
-                    log.warning("client %s: rejected a value: %s", self.client.client_id, e)
-                    self._sync_controls()
-                    self.rejected += 1
-                except Exception:  # a callback must never take the server down
-                    log.exception("client %s: callback %s failed", self.client.client_id, fn)
-                    self._sync_controls()
+        def rejected() -> None:
+            self.rejected += 1
 
-        return callback
+        syncing = lambda: getattr(self._syncing, "on", False)  # noqa: E731
+        return guarded_callback(fn, self.client.client_id, self._callback_lock, syncing, self._sync_controls, rejected)
 
     def _sync_controls(self) -> None:
         """Puts the controls where the clock is (playing or not, the frame, looping)."""

@@ -12,6 +12,7 @@ clamped. The loop catches and logs any error of a step and keeps running.
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import numbers
@@ -148,7 +149,76 @@ class Controls:
     look_at: tuple[float, ...] | None
 
 
-class Session:
+def guarded_callback(
+    fn: Callable[[Any], Any],
+    client_id: int,
+    lock: Any,
+    syncing: Callable[[], bool],
+    restore: Callable[[], None],
+    rejected: Callable[[], None],
+) -> Callable[[Any], None]:
+    """A GUI callback that never raises: ignored while the controls are being synced, run under
+    `lock`; a rejected value (InvalidMessage) is logged, the controls `restore`d and `rejected`
+    counted, and anything else is logged and the controls restored (a callback must never take
+    the server down)."""
+
+    @functools.wraps(fn)
+    def callback(event: Any) -> None:
+        if syncing():
+            return
+        with lock:
+            try:
+                fn(event)
+            except InvalidMessage as e:
+                log.warning("client %s: rejected a value: %s", client_id, e)
+                restore()
+                rejected()  # counted once the controls are back
+            except Exception:
+                log.exception("client %s: callback %s failed", client_id, fn)
+                restore()
+
+    return callback
+
+
+class PacedLoop:
+    """A background thread calling `_tick` `_hz()` times a second ([`run_paced`]) until stopped;
+    an exception in a tick goes to `_failed`. The solver's session and a replay's clock."""
+
+    name: str
+
+    def __init__(self) -> None:
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        """Starts the background loop (idempotent)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._loop, name=f"posefield-{self.name}", daemon=True)
+            self._thread.start()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout)
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def _hz(self) -> float:
+        raise NotImplementedError
+
+    def _tick(self) -> None:
+        raise NotImplementedError
+
+    def _failed(self) -> None:
+        raise NotImplementedError
+
+    def _loop(self) -> None:
+        run_paced(self._hz(), self._stop, self._tick, self._failed)
+
+
+class Session(PacedLoop):
     """The solver state of one client, stepped by a background loop at `rate_hz`."""
 
     def __init__(
@@ -204,8 +274,7 @@ class Session:
         self.errors = 0
         self.rejected = 0
         self._last: Frame | None = None
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        PacedLoop.__init__(self)
 
     # ---- validated setters (called from GUI callbacks) -------------------------------------
 
@@ -427,23 +496,8 @@ class Session:
         self._last = frame
         return frame
 
-    def start(self) -> None:
-        """Starts the background loop (idempotent)."""
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, name=f"posefield-{self.name}", daemon=True)
-            self._thread.start()
-
-    def stop(self, timeout: float = 2.0) -> None:
-        self._stop.set()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout)
-
-    @property
-    def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
-
-    def _loop(self) -> None:
-        run_paced(self.rate_hz, self._stop, self._tick, self._failed)
+    def _hz(self) -> float:
+        return self.rate_hz
 
     def _tick(self) -> None:
         frame = self.step()

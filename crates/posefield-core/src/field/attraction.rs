@@ -19,11 +19,31 @@ pub fn blended(field: &FieldData, weights: &[Weighted], j: usize) -> DQuat {
 }
 
 /// The blend of every joint of `field.moved` into `out[j]` (other entries left as they are).
+/// The candidates' whole chart rows are summed at once (contiguous: what vectorises), then each
+/// joint's sum mapped back; the same sums as [`blended`]'s, in the same order.
 pub fn blend_into(field: &FieldData, weights: &[Weighted], out: &mut [DQuat]) {
+    let width = field.reference.len();
+    let mut sums = [DVec3::ZERO; MAX_BLEND_JOINTS];
+    if width > MAX_BLEND_JOINTS {
+        for &j in &field.moved {
+            out[j] = blended(field, weights, j);
+        }
+        return;
+    }
+    for w in weights {
+        let row = field.chart.row(w.pose as usize);
+        for (sum, v) in sums[..width].iter_mut().zip(row) {
+            *sum += *v * w.weight;
+        }
+    }
     for &j in &field.moved {
-        out[j] = blended(field, weights, j);
+        out[j] = field.reference[j] * math::exp(sums[j]);
     }
 }
+
+/// Body joints [`blend_into`] sums on the stack (a compact body has about 20; more fall back to
+/// a joint at a time).
+const MAX_BLEND_JOINTS: usize = 64;
 
 /// Moves each smoothed target of `field.moved` a fraction `rate` of the way to `blend` (the
 /// first of two cascaded low-pass stages: the pose's velocity then changes smoothly when the

@@ -48,6 +48,12 @@ pub type OrientationGoals<'a> = &'a [Option<(DQuat, f64)>];
 /// Normalised importance of `candidates` given the current pose's shape-joint positions (and
 /// the targets' recent path and orientations, when given). `out` is cleared first; it stays
 /// empty only when `candidates` is.
+///
+/// A candidate's log weight is its target kernel's, less its path's, orientation's and pose's
+/// distances, each scaled. The pose distance (over every shape joint) is most of the cost, and
+/// it only lowers a weight: it is computed only for the candidates whose weight without it (an
+/// upper bound) reaches the lowest of the `top_k + 1` best bounds' exact weights; the others
+/// could not make the top `k + 1` that the soft cut keeps, so the result is the same.
 pub fn importance(
     candidates: &[Candidate],
     field: &FieldData,
@@ -61,61 +67,30 @@ pub fn importance(
     let Some(nearest) = candidates.iter().map(|c| c.distance).min_by(f64::total_cmp) else {
         return;
     };
-    let s = params.singularity.clamp(0.0, 1.0);
-    // Near a singularity the target kernel sharpens and pose closeness counts for less.
-    let target_power = 1.0 + 2.0 * s;
-    let pose_scale = (1.0 - 0.8 * s) / (2.0 * params.pose_sigma * params.pose_sigma);
-    let n_shape = current_shape.len().max(1) as f64;
-    let points = (field.lags_s.len() * field.effectors.len()).max(1) as f64;
-    let history_d2 = |pose: u32, path: &[DVec3]| -> f64 {
-        field
-            .history
-            .row(pose as usize)
-            .iter()
-            .zip(path)
-            .map(|(a, b)| a.distance_squared(*b))
-            .sum()
-    };
-    let best_path = match history {
-        Some(path) if params.history_widen > 0.0 => candidates
-            .iter()
-            .map(|c| history_d2(c.pose, path))
-            .fold(f64::INFINITY, f64::min),
-        _ => 0.0,
-    };
-    let sigma2 = (params.history_sigma * params.history_sigma)
-        .max(params.history_widen * best_path / points);
-    let history_scale = 1.0 / (2.0 * sigma2 * points);
-    let mut best = f64::NEG_INFINITY;
-    for c in candidates {
+    let terms = Terms::new(field, current_shape, history, orientations, params);
+    // Each candidate's path distance (the scale's widening needs the best of them), then its
+    // bound in place; those beyond the kernel's support dropped.
+    out.extend(candidates.iter().map(|c| Weighted {
+        pose: c.pose,
+        weight: terms.path_d2(c.pose),
+    }));
+    let best_path = out.iter().map(|w| w.weight).fold(f64::INFINITY, f64::min);
+    let terms = terms.with_best_path(best_path);
+    for (w, c) in out.iter_mut().zip(candidates) {
         let u = (c.distance - nearest) / params.radius;
-        if u >= 1.0 {
-            continue;
-        }
-        let kernel = (1.0 - u * u).powi(2);
-        let shape = field.shape.row(c.pose as usize);
-        let d2: f64 = shape
-            .iter()
-            .zip(current_shape)
-            .map(|(a, b)| a.distance_squared(*b))
-            .sum::<f64>()
-            / n_shape;
-        let mut log_w = target_power * kernel.max(1e-300).ln() - pose_scale * d2;
-        if let Some(path) = history {
-            log_w -= history_scale * history_d2(c.pose, path);
-        }
-        if !orientations.is_empty() {
-            log_w -= orientation_penalty(field.orientations.row(c.pose as usize), orientations)
-                / (2.0 * params.orientation_sigma * params.orientation_sigma);
-        }
-        best = best.max(log_w);
-        out.push(Weighted {
-            pose: c.pose,
-            weight: log_w,
-        });
+        w.weight = match u < 1.0 {
+            true => terms.bound(w.pose, (1.0 - u * u).powi(2), w.weight),
+            false => f64::NEG_INFINITY,
+        };
     }
+    out.retain(|w| w.weight > f64::NEG_INFINITY);
+    exact_weights(out, &terms, params.top_k);
+    let best = out
+        .iter()
+        .map(|w| w.weight)
+        .fold(f64::NEG_INFINITY, f64::max);
     for w in out.iter_mut() {
-        w.weight = (w.weight - best).exp();
+        w.weight = crate::math::fast_exp(w.weight - best);
     }
     soft_top_k(out, params.top_k);
     let total: f64 = out.iter().map(|w| w.weight).sum();
@@ -123,6 +98,129 @@ pub fn importance(
         out.iter_mut().for_each(|w| w.weight /= total);
     } else {
         out.clear();
+    }
+}
+
+/// The bounds of `out` made exact log weights (the pose distance subtracted) where they could
+/// make the top `k + 1`; the others dropped (see [`importance`]).
+fn exact_weights(out: &mut Vec<Weighted>, terms: &Terms, k: usize) {
+    let by_bound = |a: &Weighted, b: &Weighted| b.weight.total_cmp(&a.weight);
+    if out.len() > k + 1 {
+        out.select_nth_unstable_by(k, by_bound);
+    }
+    let first = (k + 1).min(out.len());
+    for w in &mut out[..first] {
+        w.weight -= terms.pose_term(w.pose);
+    }
+    let lowest = out[..first]
+        .iter()
+        .map(|w| w.weight)
+        .fold(f64::INFINITY, f64::min);
+    for w in &mut out[first..] {
+        w.weight = match w.weight >= lowest {
+            true => w.weight - terms.pose_term(w.pose),
+            false => f64::NEG_INFINITY,
+        };
+    }
+    out.retain(|w| w.weight > f64::NEG_INFINITY);
+}
+
+/// What a candidate's log weight is made of, for one step.
+struct Terms<'a> {
+    field: &'a FieldData,
+    shape: &'a [DVec3],
+    history: Option<&'a [DVec3]>,
+    orientations: OrientationGoals<'a>,
+    /// Exponent of the target kernel, scales of the pose, path and orientation distances.
+    target_power: f64,
+    pose_scale: f64,
+    history_scale: f64,
+    orientation_scale: f64,
+    /// The path scale's parts: its own, the widening and the points a path has.
+    history_sigma2: f64,
+    history_widen: f64,
+    points: f64,
+}
+
+impl<'a> Terms<'a> {
+    fn new(
+        field: &'a FieldData,
+        shape: &'a [DVec3],
+        history: Option<&'a [DVec3]>,
+        orientations: OrientationGoals<'a>,
+        params: &ImportanceParams,
+    ) -> Terms<'a> {
+        let s = params.singularity.clamp(0.0, 1.0);
+        let points = (field.lags_s.len() * field.effectors.len()).max(1) as f64;
+        Terms {
+            field,
+            shape,
+            history,
+            orientations,
+            // Near a singularity the target kernel sharpens and pose closeness counts for less.
+            target_power: 1.0 + 2.0 * s,
+            pose_scale: (1.0 - 0.8 * s) / (2.0 * params.pose_sigma * params.pose_sigma),
+            history_scale: 0.0,
+            orientation_scale: 1.0 / (2.0 * params.orientation_sigma * params.orientation_sigma),
+            history_sigma2: params.history_sigma * params.history_sigma,
+            history_widen: match history {
+                Some(_) => params.history_widen,
+                None => 0.0,
+            },
+            points,
+        }
+    }
+
+    /// With the path scale widened after the best candidate's path distance.
+    fn with_best_path(self, best_path: f64) -> Terms<'a> {
+        let best = if self.history_widen > 0.0 {
+            best_path
+        } else {
+            0.0
+        };
+        let sigma2 = self
+            .history_sigma2
+            .max(self.history_widen * best / self.points);
+        Terms {
+            history_scale: 1.0 / (2.0 * sigma2 * self.points),
+            ..self
+        }
+    }
+
+    /// Squared distance of a stored pose's effector paths to the targets' (0 without one).
+    fn path_d2(&self, pose: u32) -> f64 {
+        let Some(path) = self.history else {
+            return 0.0;
+        };
+        let stored = self.field.history.row(pose as usize);
+        stored
+            .iter()
+            .zip(path)
+            .map(|(a, b)| a.distance_squared(*b))
+            .sum()
+    }
+
+    /// A candidate's log weight without its pose distance (an upper bound of it).
+    fn bound(&self, pose: u32, kernel: f64, path_d2: f64) -> f64 {
+        let mut log_w = self.target_power * crate::math::fast_ln(kernel.max(1e-300));
+        log_w -= self.history_scale * path_d2;
+        if !self.orientations.is_empty() {
+            let stored = self.field.orientations.row(pose as usize);
+            log_w -= orientation_penalty(stored, self.orientations) * self.orientation_scale;
+        }
+        log_w
+    }
+
+    /// What a candidate's pose distance takes off its log weight.
+    fn pose_term(&self, pose: u32) -> f64 {
+        let stored = self.field.shape.row(pose as usize);
+        let d2: f64 = stored
+            .iter()
+            .zip(self.shape)
+            .map(|(a, b)| a.distance_squared(*b))
+            .sum::<f64>()
+            / self.shape.len().max(1) as f64;
+        self.pose_scale * d2
     }
 }
 

@@ -22,8 +22,9 @@ use crate::skeleton::Skeleton;
 pub struct BodyLimits {
     /// Per limited slot, parents first.
     slots: Vec<LimitedSlot>,
-    /// Per body joint, its limited slot's index in `slots` (None for a joint of no slot).
-    of_joint: Vec<Option<usize>>,
+    /// Per body joint, the indices in `slots` of the slots whose rotation reads its local
+    /// rotation: its own, and those it lies between (a twist bone, a spine joint between slots).
+    read_by: Vec<Vec<usize>>,
     limits: JointLimits,
 }
 
@@ -67,13 +68,15 @@ impl BodyLimits {
                 })
             })
             .collect::<Vec<LimitedSlot>>();
-        let mut of_joint = vec![None; skeleton.len()];
+        let mut read_by = vec![Vec::new(); skeleton.len()];
         for (k, s) in slots.iter().enumerate() {
-            of_joint[s.joint] = Some(k);
+            for &j in s.between.iter().chain([&s.joint]) {
+                read_by[j].push(k);
+            }
         }
         BodyLimits {
             slots,
-            of_joint,
+            read_by,
             limits,
         }
     }
@@ -88,8 +91,8 @@ impl BodyLimits {
         changed
     }
 
-    /// [`BodyLimits::project`] of the slots of `joints` only (parents first, as given), the
-    /// joints `skip` picks left as they are: what a solve that moved those joints checks.
+    /// [`BodyLimits::project`] of the slots that read `joints` only (parents first, as given),
+    /// the joints `skip` picks left as they are: what a solve that moved those joints checks.
     pub fn project_joints(
         &self,
         rotations: &mut [DQuat],
@@ -97,9 +100,12 @@ impl BodyLimits {
         skip: impl Fn(usize) -> bool,
     ) -> bool {
         let mut changed = false;
-        for j in joints.filter(|&j| !skip(j)) {
-            if let Some(&Some(k)) = self.of_joint.get(j) {
-                changed |= self.slots[k].project(rotations);
+        for j in joints {
+            for &k in self.read_by.get(j).map_or(&[][..], Vec::as_slice) {
+                let slot = &self.slots[k];
+                if !skip(slot.joint) {
+                    changed |= slot.project(rotations);
+                }
             }
         }
         changed

@@ -23,6 +23,9 @@ pub struct State {
     pub(super) root_in_anchor: Transform,
     /// No step since the last reset.
     pub(super) fresh: bool,
+    /// The limits yielded in a solve since the body was last checked whole: a joint the next
+    /// solve does not move (a hand turned for a goal since dropped) may lie outside them.
+    pub(super) yielded: bool,
     /// The field's targets, low-passed (the first stage of the attraction's two).
     pub(super) smoothed: Vec<DQuat>,
     /// The recent targets, oldest first, one entry per effector per step (flat: no allocation
@@ -48,6 +51,7 @@ impl State {
             anchor: rig.default_anchor,
             root_in_anchor: rig.default_root_in_anchor,
             fresh: true,
+            yielded: false,
             smoothed: Vec::new(),
             past_targets: VecDeque::new(),
             feet: vec![Foot::default(); rig.legs.len()],

@@ -158,6 +158,24 @@ fn apf(step: &Step, state: &mut State, frame: &mut StepFrame, work: &mut Work) -
 fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> Solution {
     let rig = step.rig;
     let params = step.ik_params();
+    // The chains' joints, with the effectors that turn for their orientations (set once a step,
+    // see `StepFrame::settle_goals`).
+    let task_joints = match frame.turning.is_empty() {
+        true => &rig.dls_joints,
+        false => &frame.turning_joints,
+    };
+    let joints = match &rig.single {
+        Some(single) => &single.arm.joints,
+        None => &task_joints.joints,
+    };
+    // Nothing else moves in a dls step (after a reset, anything may have).
+    let moved = Moved {
+        joints,
+        turning: &frame.turning,
+        others: state.fresh,
+    };
+    let limits = step.limits();
+    let iterations = params.max_iterations;
     let report = match &rig.single {
         Some(single) => {
             let arm = &single.arm;
@@ -170,44 +188,20 @@ fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> So
                 position: frame.targets[0],
                 orientation: frame.goal(0),
             };
-            let limits = step.limits();
-            // Nothing else moves in a dls step (after a reset, anything may have).
-            let moved = Moved {
-                joints: &arm.joints,
-                turning: &frame.turning,
-                others: state.fresh,
-            };
-            limits.solve(state, params.max_iterations, moved, |s, n| {
-                let params = IkParams {
-                    max_iterations: n,
-                    ..params
-                };
+            limits.solve(state, iterations, moved, |s, n| {
+                let params = params.with_iterations(n);
                 arm.solve(&base, &mut s.rotations, goal, &params, &[], |_| 1.0)
             })
         }
         None => {
             let tasks = reach::effector_tasks(rig, frame);
-            // The chains' joints, with the effectors that turn for their orientations (set once
-            // a step, see `StepFrame::settle_goals`).
-            let joints = match frame.turning.is_empty() {
-                true => &rig.dls_joints,
-                false => &frame.turning_joints,
-            };
+            let joints = task_joints;
             let unlimited = vec![f64::INFINITY; joints.joints.len()];
-            let limits = step.limits();
             let freedom = RootFreedom::default();
             let tasks_scratch = &mut work.tasks;
             let targets = &frame.targets;
-            let moved = Moved {
-                joints: &joints.joints,
-                turning: &frame.turning,
-                others: state.fresh,
-            };
-            limits.solve(state, params.max_iterations, moved, |s, n| {
-                let params = IkParams {
-                    max_iterations: n,
-                    ..params
-                };
+            limits.solve(state, iterations, moved, |s, n| {
+                let params = params.with_iterations(n);
                 let problem =
                     reach::problem(rig, &tasks, targets, joints, &unlimited, freedom, &params);
                 reach::solve_tasks(rig, s, problem, tasks_scratch)

@@ -75,10 +75,10 @@ impl<'a> Projector<'a> {
     /// them, it is projected onto them and the IK goes on one iteration at a time, each projected
     /// again (a projected descent that slides along the limits), `iterations` more at most.
     /// Where that still leaves an effector farther than [`YIELD_CM`] (or [`YIELD_ANGLE`]) from
-    /// its goal and the IK, going on from there without the limits, meets it or comes closer by
-    /// more than that, the limits yield (a person the library never saw reaches where its actors
-    /// did not; the excursion is the least the IK needs); beyond a chain's reach they hold, and
-    /// the body stretches as it would.
+    /// its goal and the IK, going on from there without the limits, meets it, the limits yield
+    /// (a person the library never saw reaches where its actors did not; the excursion is the
+    /// least the IK needs); beyond a chain's reach, or where the free IK misses too, they hold,
+    /// and the body stretches as it would.
     /// `solve(state, n)` runs `n` iterations on the character's pose, moving the joints of
     /// `moved` (the only ones projected but on the first round when others moved too).
     pub(super) fn solve(
@@ -93,7 +93,8 @@ impl<'a> Projector<'a> {
             return report;
         }
         let mut rounds = 0;
-        let first = (!moved.others).then_some(moved);
+        let first = (!moved.others && !state.yielded).then_some(moved);
+        state.yielded = false;
         while self.project_moved(
             &mut state.rotations,
             if rounds == 0 { first } else { Some(moved) },
@@ -112,8 +113,11 @@ impl<'a> Projector<'a> {
         }
         let kept = (state.rotations.clone(), state.root_in_anchor);
         let free = solve(state, iterations);
+        // Only to meet it: a goal the free IK misses too (a target inside the body, an
+        // orientation no arm turns to) is no reach a body makes.
         let met = free.residual <= self.yield_above && free.angle <= YIELD_ANGLE;
-        if met || free.residual < report.residual - self.yield_above {
+        if met {
+            state.yielded = true;
             return report.then(free);
         }
         (state.rotations, state.root_in_anchor) = kept;

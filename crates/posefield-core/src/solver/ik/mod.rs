@@ -50,6 +50,14 @@ pub struct IkParams {
 }
 
 impl IkParams {
+    /// These parameters with `n` iterations at most.
+    pub fn with_iterations(self, n: usize) -> IkParams {
+        IkParams {
+            max_iterations: n,
+            ..self
+        }
+    }
+
     /// The length a radian of an orientation row is worth: a turn of `max_step` weighs as much
     /// as a move of `max_error_step`, whatever the rig's units.
     pub fn orientation_lever(&self) -> f64 {
