@@ -1,0 +1,425 @@
+//! A batch: many characters on one database, stepped together on a thread pool (the core's
+//! `SolverBatch`): arrays over the characters in, arrays over the characters out.
+
+use std::ffi::c_char;
+use std::sync::Mutex;
+
+use glam::{DQuat, DVec3};
+use posefield_core::pose::Transform;
+use posefield_core::solver::{Aims, SolverBatch, SolverSettings};
+
+use crate::args;
+use crate::character::PosefieldCharacter;
+use crate::database::PosefieldDatabase;
+use crate::guard::call;
+use crate::handles::{self, Handle};
+use crate::results::space;
+use crate::solver::{character_of, settings};
+use crate::status::{Failure, Outcome, PosefieldStatus};
+use crate::step::{check_targets, look_point, orientations_into};
+use crate::values::{
+    points_into, put_quats, put_transforms, sized, transform7, PosefieldStepReport,
+};
+
+/// A batch of characters (opaque), each its own solver, stepped together. Not for two threads
+/// at once (`POSEFIELD_STATUS_BUSY`): it runs its step on threads of its own.
+pub struct PosefieldBatch {
+    state: Mutex<BatchState>,
+}
+
+struct BatchState {
+    batch: SolverBatch,
+    targets: Vec<DVec3>,
+    roots: Vec<Transform>,
+    aims: Vec<Aims>,
+}
+
+impl Handle for PosefieldBatch {
+    const NAME: &'static str = "PosefieldBatch";
+}
+
+fn with_batch<T>(
+    batch: *const PosefieldBatch,
+    f: impl FnOnce(&mut BatchState) -> Outcome<T>,
+) -> Outcome<T> {
+    let handle = handles::get(batch, "batch")?;
+    let mut state = handles::lock(&handle.state, "batch")?;
+    f(&mut state)
+}
+
+/// `count` characters animating `character` (null: the database's own) on `db`, each at the
+/// neutral pose and the default root; `method` and `settings_json` as for
+/// `posefield_solver_new`. `threads`: a pool of that many threads of the batch's own (0: one
+/// thread per core, shared with other batches). Each character steps exactly as a lone solver
+/// would, bit for bit. `*out` is the new batch.
+///
+/// # Safety
+/// `method` and `settings_json` are null or NUL-terminated strings; `out` is null or points to
+/// a writable `PosefieldBatch*`.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_batch_new(
+    db: *const PosefieldDatabase,
+    character: *const PosefieldCharacter,
+    method: *const c_char,
+    settings_json: *const c_char,
+    count: usize,
+    threads: usize,
+    out: *mut *mut PosefieldBatch,
+) -> PosefieldStatus {
+    call("posefield_batch_new", || {
+        // SAFETY: the contract above.
+        let out = unsafe { args::handle_out(out, "out") }?;
+        // SAFETY: the contract above.
+        let method = unsafe { args::optional_text(method, "method") }?;
+        // SAFETY: the contract above.
+        let json = unsafe { args::optional_text(settings_json, "settings_json") }?;
+        let db = handles::get(db, "db")?;
+        let settings = settings(method, json)?;
+        let character = character_of(&db, character)?;
+        let threads = (threads > 0).then_some(threads);
+        let batch = SolverBatch::new(db.db.clone(), character, settings, count, threads)?;
+        let state = BatchState {
+            batch,
+            targets: Vec::new(),
+            roots: Vec::new(),
+            aims: Vec::new(),
+        };
+        out.write(handles::register(PosefieldBatch {
+            state: Mutex::new(state),
+        }));
+        Ok(())
+    })
+}
+
+/// Frees a batch (null: nothing to do). The handle is looked up, never dereferenced.
+#[no_mangle]
+pub extern "C" fn posefield_batch_free(batch: *mut PosefieldBatch) -> PosefieldStatus {
+    call("posefield_batch_free", || handles::release(batch, "batch"))
+}
+
+/// The batch's sizes into `*characters`, `*joints` (of the rig, per character) and
+/// `*effectors` (per character); each pointer may be null.
+///
+/// # Safety
+/// Each pointer is null or points to a writable `size_t`.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_batch_sizes(
+    batch: *const PosefieldBatch,
+    characters: *mut usize,
+    joints: *mut usize,
+    effectors: *mut usize,
+) -> PosefieldStatus {
+    call("posefield_batch_sizes", || {
+        let sizes = with_batch(batch, |s| {
+            Ok([s.batch.len(), s.batch.joints(), s.batch.effectors()])
+        })?;
+        for (ptr, value) in [characters, joints, effectors].into_iter().zip(sizes) {
+            if !ptr.is_null() {
+                // SAFETY: the contract above.
+                unsafe { args::out(ptr, "size") }?.write(value);
+            }
+        }
+        Ok(())
+    })
+}
+
+/// One time step of every character, the roots given or kept: `targets` holds each character's
+/// targets in turn (`targets_len` = 3 × effectors × characters, world, rig units); `roots` each
+/// character's root world transform (7 numbers each, `roots_len` = 7 × characters), or null and
+/// 0 to keep every root. Every input is checked before any character moves.
+///
+/// # Safety
+/// `targets` and `roots` are null or point to as many doubles as their lengths say.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_batch_step(
+    batch: *mut PosefieldBatch,
+    targets: *const f64,
+    targets_len: usize,
+    roots: *const f64,
+    roots_len: usize,
+) -> PosefieldStatus {
+    call("posefield_batch_step", || {
+        // SAFETY: the contract above.
+        let targets = unsafe { args::input(targets, targets_len, "targets") }?;
+        // SAFETY: the contract above.
+        let roots = unsafe { args::input(roots, roots_len, "roots") }?;
+        with_batch(batch, |s| step(s, targets, roots, &[], 1.0, &[]))
+    })
+}
+
+/// `posefield_batch_step` with each character's aims: `orientations` 4 numbers (x, y, z, w) per
+/// effector per character (4 zeros: no goal for that effector; null and 0: none), met with
+/// `orientation_weight`; `look_at` one point every head faces (3 numbers), one per character
+/// (3 × characters), or null and 0.
+///
+/// # Safety
+/// Each array is null or points to as many doubles as its length says.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn posefield_batch_step_aimed(
+    batch: *mut PosefieldBatch,
+    targets: *const f64,
+    targets_len: usize,
+    orientations: *const f64,
+    orientations_len: usize,
+    orientation_weight: f64,
+    look_at: *const f64,
+    look_at_len: usize,
+    roots: *const f64,
+    roots_len: usize,
+) -> PosefieldStatus {
+    call("posefield_batch_step_aimed", || {
+        // SAFETY: the contract above.
+        let targets = unsafe { args::input(targets, targets_len, "targets") }?;
+        // SAFETY: the contract above.
+        let orientations = unsafe { args::input(orientations, orientations_len, "orientations") }?;
+        // SAFETY: the contract above.
+        let look_at = unsafe { args::input(look_at, look_at_len, "look_at") }?;
+        // SAFETY: the contract above.
+        let roots = unsafe { args::input(roots, roots_len, "roots") }?;
+        with_batch(batch, |s| {
+            step(s, targets, roots, orientations, orientation_weight, look_at)
+        })
+    })
+}
+
+fn step(
+    s: &mut BatchState,
+    targets: &[f64],
+    roots: &[f64],
+    orientations: &[f64],
+    weight: f64,
+    look_at: &[f64],
+) -> Outcome {
+    let (n, e) = (s.batch.len(), s.batch.effectors());
+    check_targets(
+        targets,
+        3 * e * n,
+        &format!("for each of {e} effector(s) of {n} characters"),
+    )?;
+    points_into(targets, &mut s.targets);
+    let roots = match roots.len() {
+        0 => None,
+        len if len == 7 * n => {
+            s.roots.clear();
+            s.roots.extend(roots.chunks_exact(7).map(transform7));
+            Some(s.roots.as_slice())
+        }
+        len => {
+            return Err(Failure::length(
+                "roots",
+                len,
+                &format!("{} (7 per character) or 0", 7 * n),
+            ))
+        }
+    };
+    aims_into(&mut s.aims, n, e, orientations, weight, look_at)?;
+    Ok(s.batch.step_aimed(&s.targets, &s.aims, roots)?)
+}
+
+/// Each character's aims (none at all when neither orientations nor a look-at point is given).
+fn aims_into(
+    out: &mut Vec<Aims>,
+    n: usize,
+    e: usize,
+    orientations: &[f64],
+    weight: f64,
+    look_at: &[f64],
+) -> Outcome {
+    out.clear();
+    if orientations.is_empty() && look_at.is_empty() {
+        return Ok(());
+    }
+    if !orientations.is_empty() && orientations.len() != 4 * e * n {
+        return Err(Failure::length(
+            "orientations",
+            orientations.len(),
+            &format!("{} (x, y, z, w per effector per character) or 0", 4 * e * n),
+        ));
+    }
+    let looks: Vec<Option<DVec3>> = match look_at.len() {
+        0 => vec![None; n],
+        3 => vec![look_point(look_at)?; n],
+        len if len == 3 * n => look_at
+            .chunks_exact(3)
+            .map(|p| Some(DVec3::from_slice(p)))
+            .collect(),
+        len => {
+            return Err(Failure::length(
+                "look_at",
+                len,
+                &format!("3 (one point for all), {} (one per character) or 0", 3 * n),
+            ))
+        }
+    };
+    for (k, look) in looks.into_iter().enumerate() {
+        let mut aims = Aims {
+            orientations: Vec::new(),
+            look_at: look,
+        };
+        let mine = orientations.get(4 * e * k..4 * e * (k + 1)).unwrap_or(&[]);
+        orientations_into(mine, weight, &mut aims.orientations);
+        out.push(aims);
+    }
+    Ok(())
+}
+
+/// Every character's local joint rotations (x, y, z, w), character after character, into `out`
+/// (`len` = 4 × joints × characters).
+///
+/// # Safety
+/// `out` is null or points to `len` writable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_batch_rotations(
+    batch: *const PosefieldBatch,
+    out: *mut f64,
+    len: usize,
+) -> PosefieldStatus {
+    call("posefield_batch_rotations", || {
+        // SAFETY: the contract above.
+        let out = unsafe { args::output(out, len, "out") }?;
+        with_batch(batch, |s| {
+            let all = s.batch.len() * s.batch.joints();
+            let out = sized(out, 4 * all, "out", "x, y, z, w per joint per character")?;
+            let mut rotations = vec![DQuat::IDENTITY; all];
+            let mut translations = vec![DVec3::ZERO; all];
+            s.batch.poses_into(&mut rotations, &mut translations)?;
+            put_quats(rotations.into_iter(), out);
+            Ok(())
+        })
+    })
+}
+
+/// Every character's joint transforms in `space` (a `PosefieldSpace`), 7 numbers each (x, y, z,
+/// qx, qy, qz, qw), character after character, into `out` (`len` = 7 × joints × characters).
+///
+/// # Safety
+/// `out` is null or points to `len` writable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_batch_transforms(
+    batch: *const PosefieldBatch,
+    space: u32,
+    out: *mut f64,
+    len: usize,
+) -> PosefieldStatus {
+    call("posefield_batch_transforms", || {
+        let space = self::space(space)?;
+        // SAFETY: the contract above.
+        let out = unsafe { args::output(out, len, "out") }?;
+        with_batch(batch, |s| {
+            let all = s.batch.len() * s.batch.joints();
+            let out = sized(
+                out,
+                7 * all,
+                "out",
+                "x, y, z, qx, qy, qz, qw per joint per character",
+            )?;
+            let mut transforms = vec![Transform::IDENTITY; all];
+            s.batch.transforms_into(space, &mut transforms)?;
+            put_transforms(transforms.into_iter(), out);
+            Ok(())
+        })
+    })
+}
+
+/// Every character's effector distances to their targets after the last step, cm, into `out`
+/// (`len` = effectors × characters).
+///
+/// # Safety
+/// `out` is null or points to `len` writable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_batch_residuals(
+    batch: *const PosefieldBatch,
+    out: *mut f64,
+    len: usize,
+) -> PosefieldStatus {
+    call("posefield_batch_residuals", || {
+        // SAFETY: the contract above.
+        let out = unsafe { args::output(out, len, "out") }?;
+        with_batch(batch, |s| {
+            let residuals = s.batch.residuals_cm();
+            sized(
+                out,
+                residuals.len(),
+                "out",
+                "one per effector per character",
+            )?
+            .copy_from_slice(&residuals);
+            Ok(())
+        })
+    })
+}
+
+/// What each character's last step did into `out` (`len` = characters reports; zeros before any
+/// step and after a reset).
+///
+/// # Safety
+/// `out` is null or points to `len` writable `PosefieldStepReport`s.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_batch_reports(
+    batch: *const PosefieldBatch,
+    out: *mut PosefieldStepReport,
+    len: usize,
+) -> PosefieldStatus {
+    call("posefield_batch_reports", || {
+        // SAFETY: the contract above.
+        let out = unsafe { args::output(out, len, "out") }?;
+        with_batch(batch, |s| {
+            let solutions = s.batch.solutions();
+            if out.len() != solutions.len() {
+                return Err(Failure::length(
+                    "out",
+                    out.len(),
+                    &format!("{} (one per character)", solutions.len()),
+                ));
+            }
+            for (o, solution) in out.iter_mut().zip(solutions) {
+                *o = (*solution).into();
+            }
+            Ok(())
+        })
+    })
+}
+
+/// Back to the neutral pose and the default root: every character (`index` = `SIZE_MAX`) or
+/// character `index`.
+#[no_mangle]
+pub extern "C" fn posefield_batch_reset(
+    batch: *mut PosefieldBatch,
+    index: usize,
+) -> PosefieldStatus {
+    call("posefield_batch_reset", || {
+        let index = (index != usize::MAX).then_some(index);
+        with_batch(batch, |s| Ok(s.batch.reset(index)?))
+    })
+}
+
+/// Character `index`'s settings with `settings_json` (a JSON object of setting names to values)
+/// merged in, its state kept; the settings every character shares (`effectors`, `full_body`,
+/// ...: the message lists them) cannot change.
+///
+/// # Safety
+/// `settings_json` is null or a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_batch_set_settings(
+    batch: *mut PosefieldBatch,
+    index: usize,
+    settings_json: *const c_char,
+) -> PosefieldStatus {
+    call("posefield_batch_set_settings", || {
+        // SAFETY: the contract above.
+        let json = unsafe { args::text(settings_json, "settings_json") }?;
+        let given = match serde_json::from_str::<serde_json::Value>(json) {
+            Ok(serde_json::Value::Object(map)) => map,
+            _ => {
+                return Err(Failure::invalid(format!(
+                    "settings_json must be a JSON object of setting names to values; got {json:?}"
+                )))
+            }
+        };
+        with_batch(batch, |s| {
+            let settings: SolverSettings = s.batch.with_settings(index, &given)?;
+            Ok(s.batch.set_settings(index, settings)?)
+        })
+    })
+}

@@ -1,0 +1,568 @@
+//! Every kind of bad input through the ABI is a status and a message, never a crash, and a
+//! failed call changes nothing.
+
+// A test calls the ABI as a C program would: several calls under one stated contract.
+#![allow(clippy::multiple_unsafe_ops_per_block)]
+
+mod common;
+
+use std::ptr::{null, null_mut};
+
+use common::*;
+use posefield_ffi::*;
+
+#[test]
+fn null_handles_and_out_parameters_are_a_status() {
+    let mut n = 0;
+    // SAFETY: every pointer is null or a local.
+    unsafe {
+        fails(
+            posefield_solver_joint_count(null(), &mut n),
+            PosefieldStatus::NullPointer,
+            "solver is null",
+        );
+        fails(
+            posefield_solver_step(null_mut(), [0.0; 3].as_ptr(), 3, null_mut()),
+            PosefieldStatus::NullPointer,
+            "solver is null",
+        );
+        fails(
+            posefield_database_pose_count(null(), &mut n),
+            PosefieldStatus::NullPointer,
+            "db is null",
+        );
+        fails(
+            posefield_database_load(null(), &mut null_mut()),
+            PosefieldStatus::NullPointer,
+            "path is null",
+        );
+        fails(
+            posefield_database_load(c"x.pfdb".as_ptr(), null_mut()),
+            PosefieldStatus::NullPointer,
+            "out is null",
+        );
+        fails(
+            posefield_solver_new(null(), null(), null(), null(), &mut null_mut()),
+            PosefieldStatus::NullPointer,
+            "db is null",
+        );
+        fails(
+            posefield_batch_step(null_mut(), null(), 0, null(), 0),
+            PosefieldStatus::NullPointer,
+            "batch is null",
+        );
+    }
+    // Freeing null is a no-op, as free(NULL) is.
+    assert_eq!(posefield_solver_free(null_mut()), OK);
+}
+
+#[test]
+fn freed_and_made_up_handles_are_a_status() {
+    let bytes = tiny_database();
+    let db = database(&bytes);
+    let solver = solver(db, null(), None);
+    assert_eq!(posefield_solver_free(solver), OK);
+    let mut n = 0;
+    // SAFETY: `n` a local; the handles are only looked up.
+    unsafe {
+        fails(
+            posefield_solver_joint_count(solver, &mut n),
+            PosefieldStatus::InvalidHandle,
+            "freed already",
+        );
+        let wrong_kind = db.cast::<PosefieldSolver>();
+        fails(
+            posefield_solver_joint_count(wrong_kind, &mut n),
+            PosefieldStatus::InvalidHandle,
+            "is a PosefieldDatabase, not a PosefieldSolver",
+        );
+        let made_up = 0x1234usize as *const PosefieldSolver;
+        fails(
+            posefield_solver_joint_count(made_up, &mut n),
+            PosefieldStatus::InvalidHandle,
+            "never made by posefield",
+        );
+    }
+    fails(
+        posefield_solver_free(solver),
+        PosefieldStatus::InvalidHandle,
+        "freed already",
+    );
+    assert_eq!(posefield_database_free(db), OK);
+}
+
+#[test]
+fn a_wrong_length_is_a_status_that_says_the_right_one() {
+    let bytes = tiny_database();
+    let db = database(&bytes);
+    let solver = solver(db, null(), None);
+    let mut out = [0.0; 4];
+    // SAFETY: each array holds at least as many values as its length says.
+    unsafe {
+        fails(
+            posefield_solver_step(solver, [0.0; 6].as_ptr(), 6, null_mut()),
+            PosefieldStatus::WrongLength,
+            "targets: 6 given, 3 (x, y, z for each of 1 effector(s)) expected",
+        );
+        fails(
+            posefield_solver_step(solver, null(), 3, null_mut()),
+            PosefieldStatus::NullPointer,
+            "targets (of length 3) is null",
+        );
+        fails(
+            posefield_solver_rotations(solver, out.as_mut_ptr(), 4),
+            PosefieldStatus::WrongLength,
+            "out: 4 given",
+        );
+        fails(
+            posefield_solver_root(solver, out.as_mut_ptr(), 4),
+            PosefieldStatus::WrongLength,
+            "7 (x, y, z, qx, qy, qz, qw)",
+        );
+        let t = [0.0, 100.0, 0.0];
+        let q = [0.0, 0.0, 0.0];
+        fails(
+            posefield_solver_step_aimed(
+                solver,
+                t.as_ptr(),
+                3,
+                q.as_ptr(),
+                3,
+                1.0,
+                null(),
+                0,
+                0,
+                null(),
+                0,
+                null_mut(),
+            ),
+            PosefieldStatus::WrongLength,
+            "orientations: 3 given",
+        );
+        fails(
+            posefield_solver_step_aimed(
+                solver,
+                t.as_ptr(),
+                3,
+                null(),
+                0,
+                1.0,
+                t.as_ptr(),
+                2,
+                0,
+                null(),
+                0,
+                null_mut(),
+            ),
+            PosefieldStatus::WrongLength,
+            "look_at: 2 given",
+        );
+        fails(
+            posefield_solver_step_aimed(
+                solver,
+                t.as_ptr(),
+                3,
+                null(),
+                0,
+                1.0,
+                null(),
+                0,
+                1,
+                t.as_ptr(),
+                3,
+                null_mut(),
+            ),
+            PosefieldStatus::WrongLength,
+            "root: 3 given",
+        );
+        fails(
+            posefield_solver_step_aimed(
+                solver,
+                t.as_ptr(),
+                3,
+                null(),
+                0,
+                1.0,
+                null(),
+                0,
+                7,
+                null(),
+                0,
+                null_mut(),
+            ),
+            PosefieldStatus::InvalidArgument,
+            "root_mode 7 unknown",
+        );
+        fails(
+            posefield_solver_transforms(solver, 9, out.as_mut_ptr(), 4),
+            PosefieldStatus::InvalidArgument,
+            "space 9 unknown",
+        );
+        let mut name = [0 as std::ffi::c_char; 2];
+        fails(
+            posefield_solver_effector_name(solver, 0, name.as_mut_ptr(), 2, null_mut()),
+            PosefieldStatus::WrongLength,
+            "bytes (its NUL included)",
+        );
+        let misaligned = (out.as_mut_ptr() as usize + 1) as *mut f64;
+        fails(
+            posefield_solver_root(solver, misaligned, 7),
+            PosefieldStatus::InvalidArgument,
+            "misaligned",
+        );
+    }
+    assert_eq!(posefield_solver_free(solver), OK);
+    assert_eq!(posefield_database_free(db), OK);
+}
+
+#[test]
+fn a_failed_step_leaves_the_solver_as_it_was() {
+    let bytes = tiny_database();
+    let db = database(&bytes);
+    let (once, twice) = (solver(db, null(), None), solver(db, null(), None));
+    let hand = effector_positions(once);
+    let path = figure_eight(&hand, 12, 1.0);
+    let bad: [&[f64]; 4] = [
+        &[f64::NAN, 0.0, 0.0],
+        &[0.0, f64::INFINITY, 0.0],
+        &[1e300, 0.0, 0.0],
+        &[0.0; 6],
+    ];
+    for (f, targets) in path.iter().enumerate() {
+        step(once, targets);
+        let before = (rotations(twice), read(posefield_solver_root, twice, 7));
+        let target = bad[f % bad.len()];
+        // SAFETY: `target` holds as many doubles as its length says.
+        let status =
+            unsafe { posefield_solver_step(twice, target.as_ptr(), target.len(), null_mut()) };
+        assert_ne!(status, OK);
+        assert!(!last_error().is_empty());
+        assert_eq!(
+            before,
+            (rotations(twice), read(posefield_solver_root, twice, 7))
+        );
+        step(twice, targets);
+        // The failed step is as if it never was: the next step is the one the other solver took.
+        assert_eq!(rotations(once), rotations(twice), "frame {f}");
+    }
+    // A bad root or orientation changes nothing either.
+    let before = rotations(twice);
+    let nan_root = [0.0, 0.0, 0.0, f64::NAN, 0.0, 0.0, 1.0];
+    let not_unit = [0.0, 0.0, 0.0, 3.0];
+    // SAFETY: each array holds as many doubles as its length says.
+    unsafe {
+        let t = path[0].as_ptr();
+        fails(
+            posefield_solver_step_aimed(
+                twice,
+                t,
+                3,
+                null(),
+                0,
+                1.0,
+                null(),
+                0,
+                1,
+                nan_root.as_ptr(),
+                7,
+                null_mut(),
+            ),
+            PosefieldStatus::InvalidArgument,
+            "root rotation must be a finite non-zero quaternion",
+        );
+        let status = posefield_solver_step_aimed(
+            twice,
+            t,
+            3,
+            not_unit.as_ptr(),
+            4,
+            1.0,
+            null(),
+            0,
+            0,
+            null(),
+            0,
+            null_mut(),
+        );
+        fails(status, PosefieldStatus::InvalidArgument, "orientation");
+        fails(
+            posefield_solver_reset(twice, nan_root.as_ptr(), 7),
+            PosefieldStatus::InvalidArgument,
+            "root",
+        );
+    }
+    assert_eq!(before, rotations(twice));
+    for s in [once, twice] {
+        assert_eq!(posefield_solver_free(s), OK);
+    }
+    assert_eq!(posefield_database_free(db), OK);
+}
+
+#[test]
+fn a_truncated_or_foreign_database_is_a_status() {
+    let bytes = tiny_database();
+    let mut db = null_mut();
+    // SAFETY: each slice is live; `db` a local.
+    unsafe {
+        let half = &bytes[..bytes.len() / 2];
+        fails(
+            posefield_database_from_bytes(half.as_ptr(), half.len(), &mut db),
+            PosefieldStatus::Database,
+            "truncated or corrupted",
+        );
+        assert!(db.is_null());
+        let text = b"HIERARCHY\n";
+        fails(
+            posefield_database_from_bytes(text.as_ptr(), text.len(), &mut db),
+            PosefieldStatus::Database,
+            "not a pose database",
+        );
+        fails(
+            posefield_database_from_bytes(null(), 0, &mut db),
+            PosefieldStatus::NullPointer,
+            "bytes is null",
+        );
+        fails(
+            posefield_database_load(c"/nonexistent/poses.pfdb".as_ptr(), &mut db),
+            PosefieldStatus::Io,
+            "/nonexistent/poses.pfdb",
+        );
+    }
+}
+
+#[test]
+fn bad_text_settings_and_files_are_a_status() {
+    let bytes = tiny_database();
+    let db = database(&bytes);
+    let mut out = null_mut();
+    // SAFETY: NUL-terminated strings; `out` a local.
+    unsafe {
+        fails(
+            posefield_solver_new(db, null(), c"fastest".as_ptr(), null(), &mut out),
+            PosefieldStatus::InvalidArgument,
+            "method 'fastest' unknown; methods are: apf, dls, nearest",
+        );
+        fails(
+            posefield_solver_new(db, null(), null(), c"[1, 2]".as_ptr(), &mut out),
+            PosefieldStatus::InvalidArgument,
+            "settings_json must be a JSON object",
+        );
+        fails(
+            posefield_solver_new(
+                db,
+                null(),
+                null(),
+                c"{\"max_iteratons\": 3}".as_ptr(),
+                &mut out,
+            ),
+            PosefieldStatus::InvalidArgument,
+            "unknown solver setting 'max_iteratons'; settings are:",
+        );
+        fails(
+            posefield_solver_new(
+                db,
+                null(),
+                null(),
+                c"{\"radius_cm\": -1}".as_ptr(),
+                &mut out,
+            ),
+            PosefieldStatus::InvalidArgument,
+            "radius_cm",
+        );
+        let not_utf8 = [b'a', 0xff, 0];
+        fails(
+            posefield_solver_new(db, null(), not_utf8.as_ptr().cast(), null(), &mut out),
+            PosefieldStatus::InvalidArgument,
+            "method is not UTF-8",
+        );
+        fails(
+            posefield_character_load(c"/nonexistent.bvh".as_ptr(), null(), &mut null_mut()),
+            PosefieldStatus::Io,
+            "/nonexistent.bvh",
+        );
+        let truncated = repo("target/ffi-truncated.bvh");
+        std::fs::write(&truncated, "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0").unwrap();
+        let path = c(truncated.to_str().unwrap());
+        fails(
+            posefield_character_load(path.as_ptr(), null(), &mut null_mut()),
+            PosefieldStatus::Bvh,
+            "ffi-truncated.bvh:",
+        );
+        fails(
+            posefield_character_load(path.as_ptr(), c"{\"roles\": 3}".as_ptr(), &mut null_mut()),
+            PosefieldStatus::Rig,
+            "mapping file is not valid",
+        );
+    }
+    assert!(out.is_null());
+    assert_eq!(posefield_database_free(db), OK);
+}
+
+/// An upper body's joint table: hips, spine, neck and head, and `arms` (names of the arms'
+/// joints, in pairs with their parent).
+fn table(arms: bool) -> (Vec<std::ffi::CString>, Vec<i32>, Vec<f64>) {
+    let mut joints = vec![
+        ("Hips", -1, [0.0, 100.0, 0.0]),
+        ("Spine", 0, [0.0, 10.0, 0.0]),
+        ("Chest", 1, [0.0, 15.0, 0.0]),
+        ("Neck", 2, [0.0, 20.0, 0.0]),
+        ("Head", 3, [0.0, 10.0, 0.0]),
+        ("LeftUpLeg", 0, [10.0, -5.0, 0.0]),
+        ("LeftLeg", 5, [0.0, -45.0, 0.0]),
+        ("LeftFoot", 6, [0.0, -40.0, 0.0]),
+        ("RightUpLeg", 0, [-10.0, -5.0, 0.0]),
+        ("RightLeg", 8, [0.0, -45.0, 0.0]),
+        ("RightFoot", 9, [0.0, -40.0, 0.0]),
+    ];
+    if arms {
+        joints.extend([
+            ("RightShoulder", 2, [-5.0, 15.0, 0.0]),
+            ("RightArm", 11, [-12.0, 0.0, 0.0]),
+            ("RightForeArm", 12, [-28.0, 0.0, 0.0]),
+            ("RightHand", 13, [-25.0, 0.0, 0.0]),
+        ]);
+    }
+    let names = joints.iter().map(|j| c(j.0)).collect();
+    let parents = joints.iter().map(|j| j.1).collect();
+    let offsets = joints.iter().flat_map(|j| j.2).collect();
+    (names, parents, offsets)
+}
+
+fn from_table(
+    names: &[std::ffi::CString],
+    parents: &[i32],
+    offsets: &[f64],
+    units: &std::ffi::CStr,
+) -> (PosefieldStatus, *mut PosefieldCharacter) {
+    let pointers: Vec<_> = names.iter().map(|n| n.as_ptr()).collect();
+    let mut out = null_mut();
+    // SAFETY: every array holds as many values as its length says; NUL-terminated strings.
+    let status = unsafe {
+        posefield_character_from_joints(
+            pointers.as_ptr(),
+            parents.as_ptr(),
+            names.len(),
+            offsets.as_ptr(),
+            offsets.len(),
+            units.as_ptr(),
+            c"y".as_ptr(),
+            null(),
+            &mut out,
+        )
+    };
+    (status, out)
+}
+
+#[test]
+fn a_character_without_hands_cannot_reach_and_says_so() {
+    let bytes = tiny_database();
+    let db = database(&bytes);
+    let (names, parents, offsets) = table(false);
+    let (status, handless) = from_table(&names, &parents, &offsets, c"cm");
+    assert_eq!(status, OK, "{}", last_error());
+    let mut out = null_mut();
+    // SAFETY: live handles; `out` a local.
+    let status = unsafe { posefield_solver_new(db, handless, null(), null(), &mut out) };
+    fails(status, PosefieldStatus::Rig, "right_hand");
+    assert!(out.is_null());
+    let (names, parents, offsets) = table(true);
+    let (status, armed) = from_table(&names, &parents, &offsets, c"cm");
+    assert_eq!(status, OK, "{}", last_error());
+    let solver = solver(db, armed, None);
+    let mut joint = 0;
+    // SAFETY: live handle; `joint` a local.
+    let status =
+        unsafe { posefield_character_role_joint(armed, c"right_hand".as_ptr(), &mut joint) };
+    assert_eq!(status, OK);
+    assert_eq!(joint, 14);
+    for handle in [handless, armed] {
+        assert_eq!(posefield_character_free(handle), OK);
+    }
+    assert_eq!(posefield_solver_free(solver), OK);
+    assert_eq!(posefield_database_free(db), OK);
+}
+
+#[test]
+fn a_bad_joint_table_is_a_status() {
+    let (names, mut parents, offsets) = table(true);
+    fails(
+        from_table(&names, &parents, &offsets[1..], c"cm").0,
+        PosefieldStatus::WrongLength,
+        "offsets: 44 given, 3 per joint: 45 expected",
+    );
+    fails(
+        from_table(&names, &parents, &offsets, c"furlongs").0,
+        PosefieldStatus::InvalidArgument,
+        "furlongs",
+    );
+    parents[3] = 7;
+    fails(
+        from_table(&names, &parents, &offsets, c"cm").0,
+        PosefieldStatus::InvalidArgument,
+        "parents[3] is 7",
+    );
+    parents[3] = 2;
+    let mut nan = offsets.clone();
+    nan[4] = f64::NAN;
+    fails(
+        from_table(&names, &parents, &nan, c"cm").0,
+        PosefieldStatus::Rig,
+        "non-finite offset",
+    );
+    let mut twice = names.clone();
+    twice[2] = c("Spine");
+    fails(
+        from_table(&twice, &parents, &offsets, c"cm").0,
+        PosefieldStatus::Rig,
+        "duplicate joint name 'Spine'",
+    );
+    let pointers = [null(); 15];
+    let mut out = null_mut();
+    // SAFETY: arrays of 15 values; null names are refused before use.
+    let status = unsafe {
+        posefield_character_from_joints(
+            pointers.as_ptr(),
+            parents.as_ptr(),
+            15,
+            offsets.as_ptr(),
+            45,
+            c"cm".as_ptr(),
+            null(),
+            null(),
+            &mut out,
+        )
+    };
+    fails(status, PosefieldStatus::NullPointer, "names[0] is null");
+    let pointers: Vec<_> = names.iter().map(|n| n.as_ptr()).collect();
+    // SAFETY: as above.
+    let status = unsafe {
+        posefield_character_from_joints(
+            pointers.as_ptr(),
+            parents.as_ptr(),
+            15,
+            offsets.as_ptr(),
+            45,
+            c"cm".as_ptr(),
+            null(),
+            null(),
+            &mut out,
+        )
+    };
+    fails(status, PosefieldStatus::InvalidArgument, "up not given");
+}
+
+#[test]
+fn a_status_has_a_name() {
+    let name = |s: i32| {
+        // SAFETY: the function returns a static NUL-terminated string.
+        unsafe { std::ffi::CStr::from_ptr(posefield_status_name(s)) }
+            .to_str()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(
+        name(PosefieldStatus::WrongLength as i32),
+        "POSEFIELD_STATUS_WRONG_LENGTH"
+    );
+    assert_eq!(name(99), "POSEFIELD_STATUS_UNKNOWN");
+}
