@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 PYTHON ?= python3
 
-.PHONY: install lint test test-rust test-python bench all fmt
+.PHONY: install lint test test-rust test-ffi test-python bench all fmt
 
 install:
 	$(PYTHON) -m venv $(VENV)
@@ -21,7 +21,7 @@ fmt:
 lint:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
-	RUSTDOCFLAGS="-D warnings" cargo doc -p posefield-core --no-deps -q
+	RUSTDOCFLAGS="-D warnings" cargo doc -p posefield-core -p posefield-ffi --no-deps -q
 	$(PY) -m ruff check python tests benchmarks examples
 	$(PY) -m ruff format --check python tests benchmarks examples
 	$(PY) -m mypy.stubtest posefield._core --allowlist python/posefield/stubtest-allowlist.txt
@@ -29,13 +29,20 @@ lint:
 test-rust:
 	cargo test -p posefield-core
 
-test-python:
-	$(PY) -m pytest -q
+# The C ABI and its bindings: the crate's own tests, then the C, C# and C++ bindings against the
+# Python Solver (tests/test_ffi.py: needs gcc, g++, libgtest-dev, Mono and valgrind).
+test-ffi:
+	cargo test -p posefield-ffi
+	$(PY) -m pytest -q tests/test_ffi.py
 
-test: lint test-rust test-python
+test-python:
+	$(PY) -m pytest -q --ignore=tests/test_ffi.py
+
+test: lint test-rust test-ffi test-python
 
 bench:
 	cargo bench -p posefield-core
+	cargo bench -p posefield-ffi --bench abi
 	$(PY) benchmarks/library_fk.py
 
 all: install test
