@@ -14,7 +14,7 @@ use crate::database::PosefieldDatabase;
 use crate::guard::call;
 use crate::handles::{self, Handle};
 use crate::results::space;
-use crate::solver::{character_of, settings};
+use crate::solver::{character_of, json_object, settings};
 use crate::status::{Failure, Outcome, PosefieldStatus};
 use crate::step::{check_targets, look_point, orientations_into};
 use crate::values::{
@@ -409,14 +409,7 @@ pub unsafe extern "C" fn posefield_batch_set_settings(
     call("posefield_batch_set_settings", || {
         // SAFETY: the contract above.
         let json = unsafe { args::text(settings_json, "settings_json") }?;
-        let given = match serde_json::from_str::<serde_json::Value>(json) {
-            Ok(serde_json::Value::Object(map)) => map,
-            _ => {
-                return Err(Failure::invalid(format!(
-                    "settings_json must be a JSON object of setting names to values; got {json:?}"
-                )))
-            }
-        };
+        let given = json_object(json)?;
         with_batch(batch, |s| {
             let settings: SolverSettings = s.batch.with_settings(index, &given)?;
             Ok(s.batch.set_settings(index, settings)?)

@@ -1,11 +1,14 @@
-//! Handles: what C holds is the address of an object the library keeps in a registry of live
-//! handles. A call looks the address up before it touches anything, so a freed handle, one freed
-//! twice, a made-up address or a handle of another kind is a status, never a read of freed
-//! memory. The registry keeps each object behind an `Arc`: a call holds its own reference while
-//! it runs, so a free on another thread drops the object only after that call is done.
+//! Handles: what C holds is a number the library gave it, never an address it dereferences. The
+//! registry of live handles maps each to its object; a call looks its handle up before it touches
+//! anything, so a freed handle, one freed twice, a made-up value or a handle of another kind is a
+//! status, never a read of freed memory. Numbers are never reused, so a handle freed long ago is
+//! still told apart from every new one. The registry keeps each object behind an `Arc`: a call
+//! holds its own reference while it runs, so a free on another thread drops the object only
+//! after that call is done.
 
 use std::any::Any;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, LazyLock, Mutex, MutexGuard, PoisonError, RwLock, TryLockError};
 
 use crate::status::{Failure, Outcome, PosefieldStatus};
@@ -32,18 +35,22 @@ fn live_mut() -> std::sync::RwLockWriteGuard<'static, HashMap<usize, Entry>> {
     LIVE.write().unwrap_or_else(PoisonError::into_inner)
 }
 
+/// The next handle's number; handles are its multiples of 16 (so that they look like aligned
+/// pointers to tools that show them), never 0 and never reused.
+static NEXT: AtomicUsize = AtomicUsize::new(1);
+
 /// Keeps `value` and returns its handle.
 pub(crate) fn register<T: Handle>(value: T) -> *mut T {
+    let key = NEXT.fetch_add(1, Ordering::Relaxed) << 4;
     let value = Arc::new(value);
-    let ptr = Arc::as_ptr(&value).cast_mut();
     live_mut().insert(
-        ptr as usize,
+        key,
         Entry {
             kind: T::NAME,
             value,
         },
     );
-    ptr
+    std::ptr::without_provenance_mut(key)
 }
 
 /// The object behind `ptr` (a reference of the call's own), if it is a live `T`.
@@ -169,6 +176,14 @@ mod tests {
             PosefieldStatus::InvalidHandle
         );
         assert!(release(std::ptr::null_mut::<Apple>(), "apple").is_ok());
+        // A number is never given out again: the freed handle stays freed whatever comes after.
+        let later: Vec<_> = (0..100).map(|_| register(Apple)).collect();
+        assert!(later.iter().all(|&p| p != apple && get(p, "apple").is_ok()));
+        assert_eq!(
+            get(apple, "apple").unwrap_err().status,
+            PosefieldStatus::InvalidHandle
+        );
+        later.into_iter().for_each(|p| release(p, "apple").unwrap());
     }
 
     #[test]

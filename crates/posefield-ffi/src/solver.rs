@@ -43,23 +43,26 @@ pub(crate) fn settings(
     method: Option<&str>,
     settings_json: Option<&str>,
 ) -> Outcome<SolverSettings> {
-    let given = match settings_json {
-        None => serde_json::Map::new(),
-        Some(text) => match serde_json::from_str::<serde_json::Value>(text) {
-            Ok(serde_json::Value::Object(map)) => map,
-            Ok(_) | Err(_) => {
-                return Err(Failure::invalid(format!(
-                    "settings_json must be a JSON object of setting names to values, like \
-                     {{\"max_iterations\": 20, \"full_body\": true}}; got {text:?}"
-                )))
-            }
-        },
-    };
+    let given = settings_json
+        .map(json_object)
+        .transpose()?
+        .unwrap_or_default();
     let mut settings = SolverSettings::merged(&given)?;
     if let Some(method) = method {
         settings.method = Method::parse(method)?;
     }
     Ok(settings)
+}
+
+/// Settings by name: a JSON object of setting names to values.
+pub(crate) fn json_object(text: &str) -> Outcome<serde_json::Map<String, serde_json::Value>> {
+    match serde_json::from_str::<serde_json::Value>(text) {
+        Ok(serde_json::Value::Object(map)) => Ok(map),
+        _ => Err(Failure::invalid(format!(
+            "settings_json must be a JSON object of setting names to values, like \
+             {{\"max_iterations\": 20, \"full_body\": true}}; got {text:?}"
+        ))),
+    }
 }
 
 /// The character a solver animates: the given one, or (null) the database's own, as Python's
