@@ -21,7 +21,7 @@ use common::{database, effector_positions, figure_eight, shared_database, solver
 use std::time::{Duration, Instant};
 
 use criterion::Criterion;
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use posefield_core::archive;
 use posefield_core::pose::Transform;
 use posefield_core::solver::{RootInput, Solver, SolverBatch, SolverSettings};
@@ -34,47 +34,24 @@ const THREADS: usize = 2;
 fn step(c: &mut Criterion, bytes: &[u8]) {
     let db = database(bytes);
     let abi = solver(db, null(), None);
-    let mut rust = Solver::new(
-        Arc::new(archive::from_bytes(bytes, "db").unwrap()),
-        SolverSettings::default(),
-    )
-    .unwrap();
+    let core_db = Arc::new(archive::from_bytes(bytes, "db").unwrap());
+    let mut rust = Solver::new(core_db, SolverSettings::default()).unwrap();
     let path = figure_eight(&effector_positions(abi), FRAMES, 1.0);
     let points: Vec<DVec3> = path.iter().map(|t| DVec3::from_slice(t)).collect();
-    let mut group = c.benchmark_group("step_apf_one_effector");
-    let mut f = 0;
-    group.bench_function("rust", |b| {
-        b.iter(|| {
-            f = (f + 1) % FRAMES;
-            rust.step_many(&points[f..f + 1], RootInput::Keep).unwrap()
-        })
-    });
-    let mut f = 0;
-    let mut report = PosefieldStepReport::default();
-    group.bench_function("c_abi", |b| {
-        b.iter(|| {
-            f = (f + 1) % FRAMES;
-            // SAFETY: the target holds 3 doubles; `report` a local.
-            let status = unsafe { posefield_solver_step(abi, path[f].as_ptr(), 3, &mut report) };
-            assert_eq!(status, OK);
-            report
-        })
-    });
-    group.finish();
-    let (mut fa, mut fb) = (0, 0);
-    interleaved(
+    let (mut fr, mut fa) = (0, 0);
+    side_by_side(
+        c,
         "step_apf_one_effector",
-        400,
-        24,
-        || {
-            fa = (fa + 1) % FRAMES;
-            rust.step_many(&points[fa..fa + 1], RootInput::Keep)
+        (100, 400, 24),
+        &mut || {
+            fr = (fr + 1) % FRAMES;
+            rust.step_many(&points[fr..fr + 1], RootInput::Keep)
                 .unwrap();
         },
-        || {
-            fb = (fb + 1) % FRAMES;
+        &mut || {
+            fa = (fa + 1) % FRAMES;
             // SAFETY: the target holds 3 doubles.
-            let status = unsafe { posefield_solver_step(abi, path[fb].as_ptr(), 3, null_mut()) };
+            let status = unsafe { posefield_solver_step(abi, path[fa].as_ptr(), 3, null_mut()) };
             assert_eq!(status, OK);
         },
     );
@@ -106,74 +83,63 @@ fn batch(c: &mut Criterion, bytes: &[u8]) {
     let mut probe = Solver::new(core_db.clone(), SolverSettings::default()).unwrap();
     let hand = probe.root().inverse().point(probe.effector_position());
     let (targets, roots) = crowd_paths(hand, probe.root());
-    let as_points: Vec<DVec3> = targets.chunks_exact(3).map(DVec3::from_slice).collect();
-    let as_roots: Vec<Transform> = roots
+    let points: Vec<DVec3> = targets.chunks_exact(3).map(DVec3::from_slice).collect();
+    let transforms: Vec<Transform> = roots
         .chunks_exact(7)
-        .map(|r| Transform::new(glam::DQuat::from_slice(&r[3..]), DVec3::from_slice(&r[..3])))
+        .map(|r| Transform::new(DQuat::from_slice(&r[3..]), DVec3::from_slice(&r[..3])))
         .collect();
-    let mut rust = SolverBatch::new(
-        core_db,
-        character,
-        SolverSettings::default(),
-        CHARACTERS,
-        Some(THREADS),
-    )
-    .unwrap();
+    let settings = SolverSettings::default();
+    let mut rust =
+        SolverBatch::new(core_db, character, settings, CHARACTERS, Some(THREADS)).unwrap();
     let db = database(bytes);
     let mut abi = null_mut();
     // SAFETY: `abi` a local.
     let status =
         unsafe { posefield_batch_new(db, null(), null(), null(), CHARACTERS, THREADS, &mut abi) };
     assert_eq!(status, OK);
-    let mut group = c.benchmark_group("batch_step_1000_apf_2_threads");
-    group.sample_size(30);
     let frame = |f: usize| f * CHARACTERS..(f + 1) * CHARACTERS;
-    let mut f = 0;
-    group.bench_function("rust", |b| {
-        b.iter(|| {
-            f = (f + 1) % FRAMES;
-            rust.step(&as_points[frame(f)], Some(&as_roots[frame(f)]))
-                .unwrap()
-        })
-    });
-    let mut f = 0;
-    group.bench_function("c_abi", |b| {
-        b.iter(|| {
-            f = (f + 1) % FRAMES;
-            let (t, r) = (&targets[3 * f * CHARACTERS..], &roots[7 * f * CHARACTERS..]);
-            // SAFETY: each array holds at least as many doubles as its length says.
-            let status = unsafe {
-                posefield_batch_step(abi, t.as_ptr(), 3 * CHARACTERS, r.as_ptr(), 7 * CHARACTERS)
-            };
-            assert_eq!(status, OK);
-        })
-    });
-    group.finish();
-    let (mut fa, mut fb) = (0, 0);
-    interleaved(
+    let (mut fr, mut fa) = (0, 0);
+    side_by_side(
+        c,
         "batch_step_1000_apf_2_threads",
-        60,
-        1,
-        || {
-            fa = (fa + 1) % FRAMES;
-            rust.step(&as_points[frame(fa)], Some(&as_roots[frame(fa)]))
+        (30, 60, 1),
+        &mut || {
+            fr = (fr + 1) % FRAMES;
+            rust.step(&points[frame(fr)], Some(&transforms[frame(fr)]))
                 .unwrap();
         },
-        || {
-            fb = (fb + 1) % FRAMES;
+        &mut || {
+            fa = (fa + 1) % FRAMES;
             let (t, r) = (
-                &targets[3 * fb * CHARACTERS..],
-                &roots[7 * fb * CHARACTERS..],
+                &targets[3 * fa * CHARACTERS..],
+                &roots[7 * fa * CHARACTERS..],
             );
+            let (tn, rn) = (3 * CHARACTERS, 7 * CHARACTERS);
             // SAFETY: each array holds at least as many doubles as its length says.
-            let status = unsafe {
-                posefield_batch_step(abi, t.as_ptr(), 3 * CHARACTERS, r.as_ptr(), 7 * CHARACTERS)
-            };
+            let status = unsafe { posefield_batch_step(abi, t.as_ptr(), tn, r.as_ptr(), rn) };
             assert_eq!(status, OK);
         },
     );
     assert_eq!(posefield_batch_free(abi), OK);
     assert_eq!(posefield_database_free(db), OK);
+}
+
+/// Criterion's measure of `rust` and of `abi` (each one call of the pair), then both
+/// interleaved; `(samples, rounds, per_round)`: criterion's samples, the interleaved rounds and
+/// calls per round.
+fn side_by_side(
+    c: &mut Criterion,
+    name: &str,
+    (samples, rounds, per_round): (usize, usize, usize),
+    rust: &mut dyn FnMut(),
+    abi: &mut dyn FnMut(),
+) {
+    let mut group = c.benchmark_group(name);
+    group.sample_size(samples);
+    group.bench_function("rust", |b| b.iter(&mut *rust));
+    group.bench_function("c_abi", |b| b.iter(&mut *abi));
+    group.finish();
+    interleaved(name, rounds, per_round, rust, abi);
 }
 
 /// Runs `a` and `b` alternately for `rounds` rounds (odd rounds `b` first), `per_round` calls
@@ -182,8 +148,8 @@ fn interleaved(
     name: &str,
     rounds: usize,
     per_round: usize,
-    mut a: impl FnMut(),
-    mut b: impl FnMut(),
+    a: &mut dyn FnMut(),
+    b: &mut dyn FnMut(),
 ) {
     let time = |f: &mut dyn FnMut()| {
         let start = Instant::now();
@@ -195,11 +161,11 @@ fn interleaved(
     let (mut ta, mut tb) = (Vec::new(), Vec::new());
     for round in 0..rounds {
         if round % 2 == 0 {
-            ta.push(time(&mut a));
-            tb.push(time(&mut b));
+            ta.push(time(a));
+            tb.push(time(b));
         } else {
-            tb.push(time(&mut b));
-            ta.push(time(&mut a));
+            tb.push(time(b));
+            ta.push(time(a));
         }
     }
     let mut ratios: Vec<f64> = ta

@@ -229,6 +229,20 @@ PosefieldStatus posefield_batch_step_aimed(struct PosefieldBatch *batch,
                                            const double *roots,
                                            size_t roots_len);
 
+// Back to the neutral pose and the default root: every character (`index` = `SIZE_MAX`) or
+// character `index`.
+PosefieldStatus posefield_batch_reset(struct PosefieldBatch *batch, size_t index);
+
+// Character `index`'s settings with `settings_json` (a JSON object of setting names to values)
+// merged in, its state kept; the settings every character shares (`effectors`, `full_body`,
+// ...: the message lists them) cannot change.
+//
+// # Safety
+// `settings_json` is null or a NUL-terminated string.
+PosefieldStatus posefield_batch_set_settings(struct PosefieldBatch *batch,
+                                             size_t index,
+                                             const char *settings_json);
+
 // Every character's local joint rotations (x, y, z, w), character after character, into `out`
 // (`len` = 4 × joints × characters).
 //
@@ -265,20 +279,6 @@ PosefieldStatus posefield_batch_residuals(const struct PosefieldBatch *batch,
 PosefieldStatus posefield_batch_reports(const struct PosefieldBatch *batch,
                                         struct PosefieldStepReport *out,
                                         size_t len);
-
-// Back to the neutral pose and the default root: every character (`index` = `SIZE_MAX`) or
-// character `index`.
-PosefieldStatus posefield_batch_reset(struct PosefieldBatch *batch, size_t index);
-
-// Character `index`'s settings with `settings_json` (a JSON object of setting names to values)
-// merged in, its state kept; the settings every character shares (`effectors`, `full_body`,
-// ...: the message lists them) cannot change.
-//
-// # Safety
-// `settings_json` is null or a NUL-terminated string.
-PosefieldStatus posefield_batch_set_settings(struct PosefieldBatch *batch,
-                                             size_t index,
-                                             const char *settings_json);
 
 // Reads the character of a BVH or glTF file at `path` (UTF-8; `.glb`/`.gltf` are glTF, anything
 // else BVH): its skeleton, units, up axis and roles, detected as `posefield info` shows them, or

@@ -1,10 +1,10 @@
 //! A batch: many characters on one database, stepped together on a thread pool (the core's
-//! `SolverBatch`): arrays over the characters in, arrays over the characters out.
+//! `SolverBatch`): arrays over the characters in (`batch_results.rs`: arrays over them out).
 
 use std::ffi::c_char;
 use std::sync::Mutex;
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 use posefield_core::pose::Transform;
 use posefield_core::solver::{Aims, SolverBatch, SolverSettings};
 
@@ -13,13 +13,10 @@ use crate::character::PosefieldCharacter;
 use crate::database::PosefieldDatabase;
 use crate::guard::call;
 use crate::handles::{self, Handle};
-use crate::results::space;
 use crate::solver::{character_of, json_object, settings};
 use crate::status::{Failure, Outcome, PosefieldStatus};
 use crate::step::{check_targets, look_point, orientations_into};
-use crate::values::{
-    points_into, put_quats, put_transforms, sized, transform7, PosefieldStepReport,
-};
+use crate::values::{points_into, transform7};
 
 /// A batch of characters (opaque), each its own solver, stepped together. Not for two threads
 /// at once (`POSEFIELD_STATUS_BUSY`): it runs its step on threads of its own.
@@ -27,8 +24,8 @@ pub struct PosefieldBatch {
     state: Mutex<BatchState>,
 }
 
-struct BatchState {
-    batch: SolverBatch,
+pub(crate) struct BatchState {
+    pub batch: SolverBatch,
     targets: Vec<DVec3>,
     roots: Vec<Transform>,
     aims: Vec<Aims>,
@@ -38,7 +35,7 @@ impl Handle for PosefieldBatch {
     const NAME: &'static str = "PosefieldBatch";
 }
 
-fn with_batch<T>(
+pub(crate) fn with_batch<T>(
     batch: *const PosefieldBatch,
     f: impl FnOnce(&mut BatchState) -> Outcome<T>,
 ) -> Outcome<T> {
@@ -262,123 +259,6 @@ fn aims_into(
         out.push(aims);
     }
     Ok(())
-}
-
-/// Every character's local joint rotations (x, y, z, w), character after character, into `out`
-/// (`len` = 4 × joints × characters).
-///
-/// # Safety
-/// `out` is null or points to `len` writable doubles.
-#[no_mangle]
-pub unsafe extern "C" fn posefield_batch_rotations(
-    batch: *const PosefieldBatch,
-    out: *mut f64,
-    len: usize,
-) -> PosefieldStatus {
-    call("posefield_batch_rotations", || {
-        // SAFETY: the contract above.
-        let out = unsafe { args::output(out, len, "out") }?;
-        with_batch(batch, |s| {
-            let all = s.batch.len() * s.batch.joints();
-            let out = sized(out, 4 * all, "out", "x, y, z, w per joint per character")?;
-            let mut rotations = vec![DQuat::IDENTITY; all];
-            let mut translations = vec![DVec3::ZERO; all];
-            s.batch.poses_into(&mut rotations, &mut translations)?;
-            put_quats(rotations.into_iter(), out);
-            Ok(())
-        })
-    })
-}
-
-/// Every character's joint transforms in `space` (a `PosefieldSpace`), 7 numbers each (x, y, z,
-/// qx, qy, qz, qw), character after character, into `out` (`len` = 7 × joints × characters).
-///
-/// # Safety
-/// `out` is null or points to `len` writable doubles.
-#[no_mangle]
-pub unsafe extern "C" fn posefield_batch_transforms(
-    batch: *const PosefieldBatch,
-    space: u32,
-    out: *mut f64,
-    len: usize,
-) -> PosefieldStatus {
-    call("posefield_batch_transforms", || {
-        let space = self::space(space)?;
-        // SAFETY: the contract above.
-        let out = unsafe { args::output(out, len, "out") }?;
-        with_batch(batch, |s| {
-            let all = s.batch.len() * s.batch.joints();
-            let out = sized(
-                out,
-                7 * all,
-                "out",
-                "x, y, z, qx, qy, qz, qw per joint per character",
-            )?;
-            let mut transforms = vec![Transform::IDENTITY; all];
-            s.batch.transforms_into(space, &mut transforms)?;
-            put_transforms(transforms.into_iter(), out);
-            Ok(())
-        })
-    })
-}
-
-/// Every character's effector distances to their targets after the last step, cm, into `out`
-/// (`len` = effectors × characters).
-///
-/// # Safety
-/// `out` is null or points to `len` writable doubles.
-#[no_mangle]
-pub unsafe extern "C" fn posefield_batch_residuals(
-    batch: *const PosefieldBatch,
-    out: *mut f64,
-    len: usize,
-) -> PosefieldStatus {
-    call("posefield_batch_residuals", || {
-        // SAFETY: the contract above.
-        let out = unsafe { args::output(out, len, "out") }?;
-        with_batch(batch, |s| {
-            let residuals = s.batch.residuals_cm();
-            sized(
-                out,
-                residuals.len(),
-                "out",
-                "one per effector per character",
-            )?
-            .copy_from_slice(&residuals);
-            Ok(())
-        })
-    })
-}
-
-/// What each character's last step did into `out` (`len` = characters reports; zeros before any
-/// step and after a reset).
-///
-/// # Safety
-/// `out` is null or points to `len` writable `PosefieldStepReport`s.
-#[no_mangle]
-pub unsafe extern "C" fn posefield_batch_reports(
-    batch: *const PosefieldBatch,
-    out: *mut PosefieldStepReport,
-    len: usize,
-) -> PosefieldStatus {
-    call("posefield_batch_reports", || {
-        // SAFETY: the contract above.
-        let out = unsafe { args::output(out, len, "out") }?;
-        with_batch(batch, |s| {
-            let solutions = s.batch.solutions();
-            if out.len() != solutions.len() {
-                return Err(Failure::length(
-                    "out",
-                    out.len(),
-                    &format!("{} (one per character)", solutions.len()),
-                ));
-            }
-            for (o, solution) in out.iter_mut().zip(solutions) {
-                *o = (*solution).into();
-            }
-            Ok(())
-        })
-    })
 }
 
 /// Back to the neutral pose and the default root: every character (`index` = `SIZE_MAX`) or

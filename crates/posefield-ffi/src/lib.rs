@@ -59,6 +59,7 @@
 
 mod args;
 mod batch;
+mod batch_results;
 mod character;
 mod database;
 mod guard;
@@ -71,6 +72,7 @@ mod step;
 mod values;
 
 pub use batch::*;
+pub use batch_results::*;
 pub use character::*;
 pub use database::*;
 pub use guard::posefield_last_error_message;

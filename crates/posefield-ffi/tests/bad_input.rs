@@ -121,75 +121,19 @@ fn a_wrong_length_is_a_status_that_says_the_right_one() {
         );
         let t = [0.0, 100.0, 0.0];
         let q = [0.0, 0.0, 0.0];
+        let status = step_aimed(solver, &t, &q[..3], &[], 0, &[]);
         fails(
-            posefield_solver_step_aimed(
-                solver,
-                t.as_ptr(),
-                3,
-                q.as_ptr(),
-                3,
-                1.0,
-                null(),
-                0,
-                0,
-                null(),
-                0,
-                null_mut(),
-            ),
+            status,
             PosefieldStatus::WrongLength,
             "orientations: 3 given",
         );
+        let status = step_aimed(solver, &t, &[], &t[..2], 0, &[]);
+        fails(status, PosefieldStatus::WrongLength, "look_at: 2 given");
+        let status = step_aimed(solver, &t, &[], &[], 1, &t[..3]);
+        fails(status, PosefieldStatus::WrongLength, "root: 3 given");
+        let status = step_aimed(solver, &t, &[], &[], 7, &[]);
         fails(
-            posefield_solver_step_aimed(
-                solver,
-                t.as_ptr(),
-                3,
-                null(),
-                0,
-                1.0,
-                t.as_ptr(),
-                2,
-                0,
-                null(),
-                0,
-                null_mut(),
-            ),
-            PosefieldStatus::WrongLength,
-            "look_at: 2 given",
-        );
-        fails(
-            posefield_solver_step_aimed(
-                solver,
-                t.as_ptr(),
-                3,
-                null(),
-                0,
-                1.0,
-                null(),
-                0,
-                1,
-                t.as_ptr(),
-                3,
-                null_mut(),
-            ),
-            PosefieldStatus::WrongLength,
-            "root: 3 given",
-        );
-        fails(
-            posefield_solver_step_aimed(
-                solver,
-                t.as_ptr(),
-                3,
-                null(),
-                0,
-                1.0,
-                null(),
-                0,
-                7,
-                null(),
-                0,
-                null_mut(),
-            ),
+            status,
             PosefieldStatus::InvalidArgument,
             "root_mode 7 unknown",
         );
@@ -251,39 +195,12 @@ fn a_failed_step_leaves_the_solver_as_it_was() {
     let not_unit = [0.0, 0.0, 0.0, 3.0];
     // SAFETY: each array holds as many doubles as its length says.
     unsafe {
-        let t = path[0].as_ptr();
         fails(
-            posefield_solver_step_aimed(
-                twice,
-                t,
-                3,
-                null(),
-                0,
-                1.0,
-                null(),
-                0,
-                1,
-                nan_root.as_ptr(),
-                7,
-                null_mut(),
-            ),
+            step_aimed(twice, &path[0], &[], &[], 1, &nan_root),
             PosefieldStatus::InvalidArgument,
             "root rotation must be a finite non-zero quaternion",
         );
-        let status = posefield_solver_step_aimed(
-            twice,
-            t,
-            3,
-            not_unit.as_ptr(),
-            4,
-            1.0,
-            null(),
-            0,
-            0,
-            null(),
-            0,
-            null_mut(),
-        );
+        let status = step_aimed(twice, &path[0], &not_unit, &[], 0, &[]);
         fails(status, PosefieldStatus::InvalidArgument, "orientation");
         fails(
             posefield_solver_reset(twice, nan_root.as_ptr(), 7),

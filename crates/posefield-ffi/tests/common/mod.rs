@@ -180,6 +180,35 @@ pub fn step(solver: *mut PosefieldSolver, targets: &[f64]) -> PosefieldStepRepor
     report
 }
 
+/// `posefield_solver_step_aimed` with slices (empty for none), the orientation weight 1.
+pub fn step_aimed(
+    solver: *mut PosefieldSolver,
+    targets: &[f64],
+    orientations: &[f64],
+    look_at: &[f64],
+    mode: u32,
+    root: &[f64],
+) -> PosefieldStatus {
+    let (t, o, l, r) = (targets, orientations, look_at, root);
+    // SAFETY: each slice is live and holds as many doubles as its length.
+    unsafe {
+        posefield_solver_step_aimed(
+            solver,
+            t.as_ptr(),
+            t.len(),
+            o.as_ptr(),
+            o.len(),
+            1.0,
+            l.as_ptr(),
+            l.len(),
+            mode,
+            r.as_ptr(),
+            r.len(),
+            null_mut(),
+        )
+    }
+}
+
 /// `frames` frames of targets (3 per effector each): every effector traces a figure-eight 24 cm
 /// wide, 16 cm tall about where it starts, in the world's x and y, a phase of its own.
 pub fn figure_eight(start: &[f64], frames: usize, cm_per_unit: f64) -> Vec<Vec<f64>> {
