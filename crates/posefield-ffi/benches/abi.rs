@@ -55,6 +55,37 @@ fn step(c: &mut Criterion, bytes: &[u8]) {
             assert_eq!(status, OK);
         },
     );
+    // The control: two Rust solvers alike, interleaved the same way. Their ratio is what the
+    // method gives when there is no difference (two solvers' data sit in different memory).
+    let mut twin = Solver::new(
+        Arc::new(archive::from_bytes(bytes, "db").unwrap()),
+        SolverSettings::default(),
+    )
+    .unwrap();
+    let (mut fr, mut ft) = (0, 0);
+    interleaved(
+        "step_apf_one_effector (control)",
+        ("rust", "rust twin"),
+        400,
+        24,
+        &mut || {
+            fr = (fr + 1) % FRAMES;
+            rust.step_many(&points[fr..fr + 1], RootInput::Keep)
+                .unwrap();
+        },
+        &mut || {
+            ft = (ft + 1) % FRAMES;
+            twin.step_many(&points[ft..ft + 1], RootInput::Keep)
+                .unwrap();
+        },
+    );
+    // What crossing the boundary costs by itself: a call that looks its handle up, takes the
+    // solver's lock and writes one number.
+    let mut n = 0;
+    c.bench_function("abi_call/posefield_solver_effector_count", |b| {
+        // SAFETY: `n` a local.
+        b.iter(|| unsafe { posefield_solver_effector_count(abi, &mut n) })
+    });
     assert_eq!(posefield_solver_free(abi), OK);
     assert_eq!(posefield_database_free(db), OK);
 }
@@ -139,13 +170,15 @@ fn side_by_side(
     group.bench_function("rust", |b| b.iter(&mut *rust));
     group.bench_function("c_abi", |b| b.iter(&mut *abi));
     group.finish();
-    interleaved(name, rounds, per_round, rust, abi);
+    interleaved(name, ("rust", "c_abi"), rounds, per_round, rust, abi);
 }
 
 /// Runs `a` and `b` alternately for `rounds` rounds (odd rounds `b` first), `per_round` calls
-/// each; prints the median time per call of each and the median of the rounds' ratios b / a.
+/// each; prints the median time per call of each (`labels`) and the median of the rounds'
+/// ratios b / a.
 fn interleaved(
     name: &str,
+    (label_a, label_b): (&str, &str),
     rounds: usize,
     per_round: usize,
     a: &mut dyn FnMut(),
@@ -180,8 +213,8 @@ fn interleaved(
     ratios.sort_by(f64::total_cmp);
     let (ma, mb) = (median(&mut ta), median(&mut tb));
     println!(
-        "{name} interleaved ({rounds} rounds of {per_round}): rust median {ma:.2?}, c_abi median {mb:.2?}, \
-         ratio of medians {:.3}, median ratio {:.3}",
+        "{name} interleaved ({rounds} rounds of {per_round}): {label_a} median {ma:.2?}, \
+         {label_b} median {mb:.2?}, ratio of medians {:.3}, median ratio {:.3}",
         mb.as_secs_f64() / ma.as_secs_f64(),
         ratios[ratios.len() / 2]
     );
