@@ -297,7 +297,7 @@ fn bad_text_settings_and_files_are_a_status() {
             PosefieldStatus::Io,
             "/nonexistent.bvh",
         );
-        let truncated = repo("target/ffi-truncated.bvh");
+        let truncated = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("ffi-truncated.bvh");
         std::fs::write(&truncated, "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0").unwrap();
         let path = c(truncated.to_str().unwrap());
         fails(
