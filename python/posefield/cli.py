@@ -19,6 +19,7 @@ from typing import Any
 from posefield._core import METHODS, InvalidInputError, PosefieldError, __version__, build_settings_info
 from posefield._text import plural
 from posefield.build import ENGINES
+from posefield.evaluate import PROTOCOLS
 
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = 130
@@ -215,6 +216,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
             max_clips=args.max_clips,
             seed=args.seed,
             effectors=effectors,
+            protocol=args.protocol,
             full_body=args.full_body or args.free_root,
             free_root=args.free_root,
             settings={m: {"limits": False} for m in methods} if args.no_limits else None,
@@ -303,14 +305,18 @@ def cmd_retarget(args: argparse.Namespace) -> int:
 
 def cmd_view(args: argparse.Namespace) -> int:
     from posefield._core import PoseDatabase
+    from posefield.demo import open_browser
     from posefield.viewer import Viewer
 
     db = PoseDatabase.load(args.database)
+    effectors = [e.strip() for e in (args.effectors or "").split(",") if e.strip()] or None
     viewer = Viewer(
         db, host=args.host, port=args.port, method=args.method, effector=args.effector, character=_character(args),
-        crowd=args.crowd, threads=args.threads, full_body=args.full_body,
+        crowd=args.crowd, threads=args.threads, full_body=args.full_body, replay=args.replay, effectors=effectors,
+        clip_options=_overrides(args),
     )  # fmt: skip
-    print(f"posefield viewer: {viewer.url}  (open it in a browser; Ctrl-C to stop)", flush=True)
+    how = "opened in your browser" if not args.no_browser and open_browser(viewer.url) else "open it in a browser"
+    print(f"posefield viewer: {viewer.url}  ({how}; Ctrl-C to stop)", flush=True)
     viewer.serve_forever()
     return 0
 
@@ -415,6 +421,14 @@ def _eval(sub) -> None:
     p.add_argument(
         "--methods", default=",".join(METHODS), help=f"comma-separated, of {', '.join(METHODS)} (default all)"
     )
+    p.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default="posefield",
+        help="posefield (default): the root given, the effectors as asked; three-point: a headset and two "
+        "controllers (head and hands, position and rotation), the whole body solved from the first frame's "
+        "root, the learned trackers' figures (MPJPE, H-PE, MPJVE, jitter)",
+    )
     p.add_argument("--max-clips", type=int, metavar="N", help="evaluate this many clips, drawn with --seed")
     p.add_argument("--seed", type=int, default=0, help="seed of the clip draw and of the dragged paths (default 0)")
     p.add_argument("--effector", help="effector joint or role (default: the database's first)")
@@ -514,6 +528,7 @@ def _view(sub) -> None:
     p = sub.add_parser("view", help="the browser viewer: drag a target, the character reaches for it")
     p.add_argument("database", type=Path, help="pose database (.pfdb)")
     _viewer_options(p)
+    p.add_argument("--no-browser", action="store_true", help="serve the viewer without opening a browser")
     p.add_argument("--method", default="apf", choices=METHODS, help="initial method (default apf)")
     p.add_argument("--effector", help="initial effector joint or role (default: the database's first)")
     p.add_argument(
@@ -524,6 +539,21 @@ def _view(sub) -> None:
         "--full-body",
         action="store_true",
         help="the whole body follows the target: root heading and place solved (a free root), feet stepping",
+    )
+    p.add_argument(
+        "--replay",
+        type=Path,
+        metavar="CLIP",
+        help="play a clip back: the solver follows its own trackers (solved once, as posefield eval solves it), "
+        "the solved body beside a ghost of the real one, the evaluation's figures live; the clip's rig is the "
+        "character (--units, --up and --mapping read the clip)",
+    )
+    p.add_argument(
+        "--effectors",
+        metavar="LIST",
+        help="--replay: the effectors tracked, comma-separated: head,right_hand,left_hand is the three-point "
+        "protocol (their rotations too, only the first frame's root given); default --effector with the root "
+        "given every frame (--full-body: a free root)",
     )
     _character_option(p)
     p.set_defaults(run=cmd_view)

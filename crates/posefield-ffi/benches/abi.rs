@@ -111,7 +111,7 @@ fn crowd_paths(hand: DVec3, start: Transform) -> (Vec<f64>, Vec<f64>) {
 fn batch(c: &mut Criterion, bytes: &[u8]) {
     let core_db = Arc::new(archive::from_bytes(bytes, "db").unwrap());
     let character = Arc::new(core_db.character().clone());
-    let mut probe = Solver::new(core_db.clone(), SolverSettings::default()).unwrap();
+    let probe = Solver::new(core_db.clone(), SolverSettings::default()).unwrap();
     let hand = probe.root().inverse().point(probe.effector_position());
     let (targets, roots) = crowd_paths(hand, probe.root());
     let points: Vec<DVec3> = targets.chunks_exact(3).map(DVec3::from_slice).collect();

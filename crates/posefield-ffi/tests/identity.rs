@@ -225,7 +225,10 @@ fn a_batch_steps_as_the_core_batch_does() {
     // SAFETY: `abi` holds as many doubles as its length says.
     let status = unsafe { posefield_batch_rotations(batch, abi.as_mut_ptr(), abi.len()) };
     assert_eq!(status, OK);
-    let expected: Vec<f64> = core.solvers().iter().flat_map(core_rotations).collect();
+    let expected: Vec<f64> = (0..n)
+        .flat_map(|k| core.pose(k).unwrap().rotations)
+        .flat_map(|q| q.to_array())
+        .collect();
     assert_eq!(abi, expected);
     let mut reports = vec![PosefieldStepReport::default(); n];
     // SAFETY: `reports` holds `n`.

@@ -1,9 +1,10 @@
 //! The protocol's figures of one tracked clip, frame by frame: errors against the clip, the
 //! motion's smoothness and the clip's own, and full-body figures (root, feet, floor).
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 
-use super::track::largest_turn_deg;
+use super::body::{BodyFigures, TrackedJoint};
+use super::track::{motion_at, root_turn_deg};
 use super::{ClipTrack, PLANTED_HEIGHT_CM, PLANTED_SPEED_CM_S, POP_DEG_PER_S, ROOT_FLIP_DEG};
 use crate::math::angle_between;
 use crate::motion::Motion;
@@ -23,6 +24,10 @@ struct Joints {
     effectors: Vec<usize>,
     /// Per foot (left, right): (body joint, rig joint).
     feet: Vec<Option<(usize, usize)>>,
+    /// The 22 body joints the trackers' papers measure (body joint, rig joint), and what each
+    /// counts for.
+    tracked: Vec<(usize, usize)>,
+    tracked_kinds: Vec<TrackedJoint>,
 }
 
 impl Joints {
@@ -37,6 +42,15 @@ impl Joints {
                 .collect()
         };
         let body_joints = pair(roles.body_joints());
+        let hands = [Side::Left, Side::Right].map(|s| roles.get(Role::Hand(s)));
+        let tracked: Vec<(usize, usize, TrackedJoint)> = roles
+            .tracked_body()
+            .into_iter()
+            .filter_map(|(j, upper)| {
+                let hand = hands.contains(&Some(j));
+                of_rig(j).map(|b| (b, j, TrackedJoint { upper, hand }))
+            })
+            .collect();
         let speed = body_joints
             .iter()
             .copied()
@@ -55,6 +69,8 @@ impl Joints {
                         .and_then(|j| of_rig(j).map(|b| (b, j)))
                 })
                 .collect(),
+            tracked: tracked.iter().map(|&(b, j, _)| (b, j)).collect(),
+            tracked_kinds: tracked.iter().map(|t| t.2).collect(),
         }
     }
 }
@@ -81,6 +97,7 @@ pub(super) fn measure(
     let mut solved = vec![Transform::IDENTITY; b];
     let lowest = super::clip_floor(motion);
     let mut previous_feet: Vec<Option<DVec3>> = vec![None; joints.feet.len()];
+    let mut tracked = (Vec::new(), Vec::new());
     for f in 0..motion.num_frames() {
         world_from_joints(
             body.parents(),
@@ -91,6 +108,10 @@ pub(super) fn measure(
         let truth = &world[f * n..(f + 1) * n];
         let ours_root = track.solved.roots[f];
         errors(track, &joints, &solved, truth, ours_root, root, cm);
+        for &(b, r) in &joints.tracked {
+            tracked.0.push(ours_root.point(solved[b].translation));
+            tracked.1.push(truth[r].translation);
+        }
         track
             .root_error_cm
             .push((ours_root.translation - truth[root].translation).length() * cm);
@@ -122,16 +143,17 @@ pub(super) fn measure(
             track.solved.foot_skate_cm.push(skate.unwrap_or(f64::NAN));
         }
     }
+    let fps = 1.0 / motion.frame_time();
+    track.body = BodyFigures::of(&tracked.0, &tracked.1, &joints.tracked_kinds, fps, cm);
     limits(track, solver, motion);
 }
 
 /// How far each frame's solved body and the clip's own pose lie outside the learned limits.
 fn limits(track: &mut ClipTrack, solver: &Solver, motion: &Motion) {
-    let (body, character) = (solver.skeleton(), solver.character());
+    let character = solver.character();
     let limits = &solver.field().limits;
-    let mut model = Vec::new();
     for f in 0..motion.num_frames() {
-        let ours = limits.excess(body, track.solved.pose(f), &mut model);
+        let ours = limits.excess(track.solved.pose(f));
         let canonical = character.canonical(motion.frame_rotations(f));
         let theirs = limits.excess_of_canonical(&canonical);
         let excess = [ours, theirs].map(f64::to_degrees);
@@ -179,57 +201,23 @@ fn smoothness(
     let n = motion.skeleton().len();
     let root = motion.skeleton().roles().root;
     let pop = POP_DEG_PER_S * motion.frame_time();
-    let ours = |g: usize| track.solved.pose(g);
+    let (solved, roots) = (&track.solved, &track.solved.roots);
+    let ours = |g: usize| solved.pose(g);
     let theirs = |g: usize| motion.frame_rotations(g);
-    let (mut speed, mut reference, mut flip) = (0.0, 0.0, false);
-    if f > 0 {
-        let speed_joints = |pick: fn(&(usize, usize)) -> usize| joints.speed.iter().map(pick);
-        speed = largest_turn_deg(ours(f - 1), ours(f), speed_joints(|j| j.0));
-        reference = largest_turn_deg(theirs(f - 1), theirs(f), speed_joints(|j| j.1));
-        let roots = &track.solved.roots;
-        let our_turn = angle_between(roots[f - 1].rotation, roots[f].rotation).to_degrees();
-        let true_turn = angle_between(
-            world[(f - 1) * n + root].rotation,
-            world[f * n + root].rotation,
-        )
-        .to_degrees();
-        if full_body {
-            speed = f64::max(speed, our_turn);
-            reference = f64::max(reference, true_turn);
-        }
-        flip = our_turn > ROOT_FLIP_DEG && true_turn <= ROOT_FLIP_DEG;
+    let body = |pick: fn(&(usize, usize)) -> usize| joints.speed.iter().map(pick);
+    let upper = |pick: fn(&(usize, usize)) -> usize| joints.upper.iter().map(pick);
+    let (mut speed, accel) = motion_at(ours, f, body(|j| j.0), upper(|j| j.0));
+    let (mut reference, reference_accel) = motion_at(theirs, f, body(|j| j.1), upper(|j| j.1));
+    let our_turn = root_turn_deg(|g| roots[g].rotation, f);
+    let true_turn = root_turn_deg(|g| world[g * n + root].rotation, f);
+    if full_body && f > 0 {
+        speed = f64::max(speed, our_turn);
+        reference = f64::max(reference, true_turn);
     }
-    let (mut accel, mut reference_accel) = (0.0, 0.0);
-    if f >= 2 {
-        let upper = || joints.upper.iter();
-        accel = acceleration(ours(f - 2), ours(f - 1), ours(f), upper().map(|j| j.0));
-        reference_accel = acceleration(
-            theirs(f - 2),
-            theirs(f - 1),
-            theirs(f),
-            upper().map(|j| j.1),
-        );
-    }
+    let flip = our_turn > ROOT_FLIP_DEG && true_turn <= ROOT_FLIP_DEG;
     track.solved.root_flips.push(flip);
     track.solved.figures.push_motion(speed, accel, pop);
     track.reference.push_motion(reference, reference_accel, pop);
-}
-
-/// The largest angular acceleration of `joints` over three consecutive frames' local rotations:
-/// the angle between the two frame-to-frame changes, degrees.
-pub fn acceleration(
-    a: &[DQuat],
-    b: &[DQuat],
-    c: &[DQuat],
-    joints: impl Iterator<Item = usize>,
-) -> f64 {
-    joints
-        .map(|j| {
-            let first = a[j].conjugate() * b[j];
-            let second = b[j].conjugate() * c[j];
-            angle_between(first, second).to_degrees()
-        })
-        .fold(0.0, f64::max)
 }
 
 /// Whether the clip's foot `j` is planted at frame `f`: slow along the floor, near it.
