@@ -56,16 +56,22 @@ def run_cli(
     )
 
 
-def blender_or_skip(packages: str = "blender") -> str:
-    """`blender` on PATH (Debian: apt-get install -y PACKAGES, Blender 3.4); without it the test
-    skips, unless POSEFIELD_REQUIRE_BLENDER=1, where it fails."""
-    blender = shutil.which("blender")
-    if blender is None:
-        message = f"blender not on PATH (Debian: apt-get install -y {packages})"
-        if os.environ.get("POSEFIELD_REQUIRE_BLENDER") == "1":
-            pytest.fail(f"POSEFIELD_REQUIRE_BLENDER=1 but {message}")
+def tool_or_skip(name: str, packages: str, required_by: str) -> str:
+    """`name` on PATH; without it the test skips (Debian: apt-get install -y PACKAGES), unless the
+    environment variable `required_by` is 1 (CI), where it fails."""
+    path = shutil.which(name)
+    if path is None:
+        message = f"{name} not on PATH (Debian: apt-get install -y {packages})"
+        if os.environ.get(required_by) == "1":
+            pytest.fail(f"{required_by}=1 but {message}")
         pytest.skip(message)
-    return blender
+    return path
+
+
+def blender_or_skip(packages: str = "blender") -> str:
+    """`blender` on PATH (Debian's: Blender 3.4), or the test skips (fails under
+    POSEFIELD_REQUIRE_BLENDER=1)."""
+    return tool_or_skip("blender", packages, "POSEFIELD_REQUIRE_BLENDER")
 
 
 def glb_parts(data: bytes) -> tuple[dict, bytes]:

@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -24,7 +23,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import CMU, REPO, library_clips, needs_library, validation_clips
+from conftest import CMU, REPO, library_clips, needs_library, tool_or_skip, validation_clips
 
 CHARACTER = CMU / "005_01.bvh"
 INCLUDE = REPO / "crates" / "posefield-ffi" / "include"
@@ -39,15 +38,8 @@ pytestmark = needs_library
 
 
 def tool(name: str, packages: str) -> str:
-    """`name` on PATH; without it the test skips (Debian: apt-get install -y PACKAGES), or fails
-    under POSEFIELD_REQUIRE_NATIVE=1."""
-    path = shutil.which(name)
-    if path is None:
-        message = f"{name} not on PATH (Debian: apt-get install -y {packages})"
-        if os.environ.get("POSEFIELD_REQUIRE_NATIVE") == "1":
-            pytest.fail(f"POSEFIELD_REQUIRE_NATIVE=1 but {message}")
-        pytest.skip(message)
-    return path
+    """`name` on PATH, or the test skips (fails under POSEFIELD_REQUIRE_NATIVE=1)."""
+    return tool_or_skip(name, packages, "POSEFIELD_REQUIRE_NATIVE")
 
 
 def run(command: list, timeout: float = 300, **kwargs) -> subprocess.CompletedProcess:

@@ -39,9 +39,7 @@ pub(crate) fn with_batch<T>(
     batch: *const PosefieldBatch,
     f: impl FnOnce(&mut BatchState) -> Outcome<T>,
 ) -> Outcome<T> {
-    let handle = handles::get(batch, "batch")?;
-    let mut state = handles::lock(&handle.state, "batch")?;
-    f(&mut state)
+    handles::with_locked(batch, "batch", |b| &b.state, f)
 }
 
 /// `count` characters animating `character` (null: the database's own) on `db`, each at the

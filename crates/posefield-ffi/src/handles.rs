@@ -109,6 +109,19 @@ fn not_live<T: Handle>(what: &str) -> Failure {
     )
 }
 
+/// Runs `f` on the state behind the lock of handle `ptr` (`what` names it in messages; see
+/// [`lock`]): a solver's or a batch's call.
+pub(crate) fn with_locked<T: Handle, S, R>(
+    ptr: *const T,
+    what: &str,
+    state: fn(&T) -> &Mutex<S>,
+    f: impl FnOnce(&mut S) -> Outcome<R>,
+) -> Outcome<R> {
+    let handle = get(ptr, what)?;
+    let mut guard = lock(state(&handle), what)?;
+    f(&mut guard)
+}
+
 /// The state behind a solver's or a batch's lock, for one call. Another thread's call in progress
 /// is `POSEFIELD_STATUS_BUSY` (a solver steps on one thread at a time, and this says so rather
 /// than racing); a lock poisoned by a panic mid-step refuses every later call.

@@ -132,9 +132,7 @@ pub(crate) fn with_solver<T>(
     solver: *const PosefieldSolver,
     f: impl FnOnce(&mut SolverState) -> Outcome<T>,
 ) -> Outcome<T> {
-    let handle = handles::get(solver, "solver")?;
-    let mut state = handles::lock(&handle.state, "solver")?;
-    f(&mut state)
+    handles::with_locked(solver, "solver", |s| &s.state, f)
 }
 
 /// The solver's settings as a JSON object (every setting by name) into `buf`, as
