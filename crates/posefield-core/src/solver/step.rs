@@ -131,7 +131,7 @@ fn apf(step: &Step, state: &mut State, frame: &mut StepFrame, work: &mut Work) -
     let radius = step
         .rig
         .kernel_radius(step.settings, frame.root_targets.len());
-    retrieve::retrieve(step, frame, work, radius);
+    let radius = retrieve::retrieve(step, frame, work, radius);
     retrieve::weigh(step, state, frame, work, radius);
     if frame.free_anchor {
         free_root::follow_anchor(step.rig, step.settings, state, frame, &work.weights);
