@@ -13,7 +13,7 @@ from posefield._core import track_path
 from posefield.build import build_database
 from posefield.drag import evaluate_drag
 from posefield.evaluate import evaluate
-from posefield.reach import rotation_matrix
+from posefield.quaternions import matrix_from_quat_xyzw
 
 EFFECTORS = ["right_hand", "left_hand", "head"]
 FPS = 30.0
@@ -36,14 +36,14 @@ def _carried(db, solver: posefield.Solver, turn_deg: np.ndarray, shift_cm: np.nd
     frames = []
     for angle, shift in zip(np.radians(turn_deg), shift_cm, strict=True):
         axis = up * np.sin(angle / 2)
-        turn = rotation_matrix(np.array([[*axis, np.cos(angle / 2)]]))[0]
+        turn = matrix_from_quat_xyzw(np.array([[*axis, np.cos(angle / 2)]]))[0]
         frames.append(root[:3] + start @ turn.T + shift / cm)
     return np.array(frames), root
 
 
 def _headings(roots: np.ndarray, up: str) -> np.ndarray:
     """Each root's forward (its rotation's z) turned about up, as an angle (degrees, unwrapped)."""
-    forward = rotation_matrix(roots[:, 3:])[:, :, 2]
+    forward = matrix_from_quat_xyzw(roots[:, 3:])[:, :, 2]
     a, b = (0, 2) if up == "y" else (1, 0)
     return np.degrees(np.unwrap(np.arctan2(forward[:, a], forward[:, b])))
 

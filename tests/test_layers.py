@@ -105,12 +105,34 @@ def test_the_package_has_no_import_cycle():
     assert cycle(graph) is None, " -> ".join(cycle(graph) or [])
 
 
-def test_the_viewer_modules_have_no_import_cycle():
-    graph = {
-        p.stem: set(re.findall(r"^from posefield\.viewer\.(\w+) import", p.read_text(), re.M))
+def viewer_graph() -> dict[str, set[str]]:
+    """The viewer's module -> the viewer modules it imports."""
+    return {
+        p.stem: set(re.findall(r"^\s*from posefield\.viewer\.(\w+) import", p.read_text(), re.M))
         for p in VIEWER.glob("*.py")
     }
+
+
+def test_the_viewer_modules_have_no_import_cycle():
+    graph = viewer_graph()
     assert cycle(graph) is None, cycle(graph)
+
+
+#: The viewer's modules that know nothing of viser (tests drive them directly), and its bottom
+#: layer: the validation of a browser's values and the paced loop, which use no other viewer module.
+VISER_FREE = {"inputs", "paced_loop", "session", "replay", "crowd", "scene"}
+VIEWER_BOTTOM = {"inputs", "paced_loop"}
+
+
+def test_the_viewers_low_layers_stand_alone():
+    graph = viewer_graph()
+    assert VISER_FREE | VIEWER_BOTTOM <= set(graph), "the measure reads them"
+    for module in VIEWER_BOTTOM:
+        assert graph[module] == set(), module
+    for module in VISER_FREE:
+        assert not re.search(r"^\s*(import|from) viser\b", (VIEWER / f"{module}.py").read_text(), re.M), module
+    # The quaternion arithmetic is the package's bottom layer: it imports nothing of posefield.
+    assert package_graph()["quaternions"] == set()
 
 
 def addon_graph() -> dict[str, set[str]]:

@@ -18,6 +18,7 @@ import pytest
 import posefield
 from conftest import SHARED, library_clips, needs_library, run_cli
 from posefield.build import build_database
+from posefield.quaternions import matrix_from_quat_xyzw
 from posefield.viewer import InvalidMessage, Session, Viewer, as_choice, as_number, as_position, as_vector3
 from posefield.viewer.wire import CHROMIUM_FLAGS
 
@@ -278,13 +279,7 @@ def project(camera, point) -> tuple[float, float]:
     """Pixel of a world point (m) in a client's view: viser's camera is OpenCV-style (+z forward,
     +y down) with a vertical field of view."""
     w, x, y, z = camera.wxyz
-    world_from_camera = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    world_from_camera = matrix_from_quat_xyzw([x, y, z, w])
     p = world_from_camera.T @ (np.asarray(point, dtype=float) - camera.position)
     f = camera.image_height / 2 / math.tan(camera.fov / 2)
     return camera.image_width / 2 + f * p[0] / p[2], camera.image_height / 2 + f * p[1] / p[2]

@@ -25,7 +25,7 @@ import numpy as np
 from posefield._core import InvalidInputError, Motion, PoseDatabase, PoseReference, Solver, retarget, track_path
 from posefield.clips import read_clips
 from posefield.figures import drag_summary
-from posefield.reach import rotation_matrix
+from posefield.quaternions import matrix_from_quat_xyzw
 
 FRAMES = 300
 FPS = 30.0
@@ -73,12 +73,12 @@ def random_path(volume: np.ndarray, rng: np.random.Generator, cm_per_unit: float
 
 def to_root_space(roots: np.ndarray, points: np.ndarray) -> np.ndarray:
     """World points (frames, n, 3) seen from roots (frames, 7): x, y, z, qx, qy, qz, qw."""
-    return np.einsum("fji,fnj->fni", rotation_matrix(roots[:, 3:]), points - roots[:, None, :3])
+    return np.einsum("fji,fnj->fni", matrix_from_quat_xyzw(roots[:, 3:]), points - roots[:, None, :3])
 
 
 def to_world(roots: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Root-space points (frames, n, 3) in the world, the root at roots (frames, 7)."""
-    return roots[:, None, :3] + np.einsum("fij,fnj->fni", rotation_matrix(roots[:, 3:]), points)
+    return roots[:, None, :3] + np.einsum("fij,fnj->fni", matrix_from_quat_xyzw(roots[:, 3:]), points)
 
 
 def root_paths(character, motions: Sequence[Motion], n: int, rng: np.random.Generator) -> list[np.ndarray]:

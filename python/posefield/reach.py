@@ -19,32 +19,22 @@ from typing import Any
 import numpy as np
 
 from posefield._core import InvalidInputError, Motion, PoseDatabase, Solver
+from posefield.quaternions import matrix_from_quat_xyzw
 
 SHAPES = ("circle", "line", "figure8")
 CM_PER = {"cm": 1.0, "m": 100.0, "inches": 2.54, "mm": 0.1}
 
 
-def rotation_matrix(q: np.ndarray) -> np.ndarray:
-    """The 3x3 matrix of each unit quaternion (x, y, z, w): shape (..., 3, 3) for q (..., 4)."""
-    x, y, z, w = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
-    rows = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ]
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
-
-
 def model_to_world(solver: Solver, points: np.ndarray) -> np.ndarray:
     """Points in the solver's character frame (rig units) in the world, where it stands now."""
     frame = np.asarray(solver.character_frame)
-    return frame[:3] + np.asarray(points, dtype=float) @ rotation_matrix(frame[3:]).T
+    return frame[:3] + np.asarray(points, dtype=float) @ matrix_from_quat_xyzw(frame[3:]).T
 
 
 def frame_axes(solver: Solver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """World axes of the solver's character as it stands now: (left, up, forward), from its
     character frame (an upright body's up is the world's)."""
-    frame = rotation_matrix(np.asarray(solver.character_frame[3:]))
+    frame = matrix_from_quat_xyzw(np.asarray(solver.character_frame[3:]))
     up = np.array([0.0, 1.0, 0.0]) if solver.character.up == "y" else np.array([0.0, 0.0, 1.0])
     forward = frame[:, 2] - up * (frame[:, 2] @ up)
     forward /= np.linalg.norm(forward)
@@ -153,7 +143,7 @@ def gaze_error_deg(solver: Solver, motion: Motion, point: np.ndarray) -> np.ndar
     joint, axis = solver.gaze
     j = solver.character.joint(joint)
     at = motion.world_positions()[:, j]
-    forward = rotation_matrix(motion.world_rotations()[:, j]) @ np.asarray(axis, dtype=float)
+    forward = matrix_from_quat_xyzw(motion.world_rotations()[:, j]) @ np.asarray(axis, dtype=float)
     to = point - at
     cos = np.sum(forward * to, axis=1) / np.linalg.norm(to, axis=1)
     return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))

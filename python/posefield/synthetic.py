@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from posefield._core import Motion, PosefieldError, find_clips, load_motion
+from posefield.quaternions import quat_multiply
 
 #: Speed range of the retiming (a factor on the clip's speed).
 SPEEDS = (0.8, 1.25)
@@ -86,21 +87,6 @@ def _reflect(q: npt.NDArray[np.float64], signs: npt.NDArray[np.float64]) -> npt.
     return out
 
 
-def _qmul(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """Hamilton product of quaternions `x, y, z, w` (broadcasting)."""
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ],
-        axis=-1,
-    )
-
-
 def _rotation_of(signs: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """The quaternion of `diag(signs)` when that is a rotation: identity or a half turn."""
     q = np.zeros((len(signs), 4))
@@ -123,7 +109,7 @@ def mirror(motion: Motion) -> Motion:
     above = np.array([own[p] if p >= 0 else WORLD_MIRROR for p in parents])
     # Q'_j = M Q_j' L_j for every joint: locally R'_j = L_p R_j' L_j = (L_p R_j' L_p)(L_p L_j),
     # and t'_j = L_p t_j', with L_p the parent's reflection (M, the world's, for top joints).
-    rotations = _qmul(_reflect(motion.rotations[:, partners], above), _rotation_of(above * own))
+    rotations = quat_multiply(_reflect(motion.rotations[:, partners], above), _rotation_of(above * own))
     translations = motion.translations[:, partners] * above
     return Motion(skeleton, rotations, translations, motion.frame_time)
 
@@ -157,7 +143,7 @@ def perturb(motion: Motion, rng: np.random.Generator, degrees: float = NOISE_DEG
     axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
     half = np.radians(rng.normal(scale=degrees, size=shape))[..., None] / 2
     delta = np.concatenate([axis * np.sin(half), np.cos(half)], axis=-1)
-    return Motion(motion.skeleton, _qmul(motion.rotations, delta), motion.translations, motion.frame_time)
+    return Motion(motion.skeleton, quat_multiply(motion.rotations, delta), motion.translations, motion.frame_time)
 
 
 def variant(motion: Motion, k: int, rng: np.random.Generator) -> Motion:

@@ -14,7 +14,7 @@ Design:
 - **A loop per session.** A background thread steps the solver at `rate_hz` (120 by default,
   drift-free) and draws every second step (60 Hz); a frame that is still being sent when the next
   one is due is skipped, never queued.
-- **Every browser value is validated** (`session.as_position`, `as_number`, `as_choice`) before it
+- **Every browser value is validated** (`inputs.as_position`, `as_number`, `as_choice`) before it
   reaches the solver: wrong types and non-finite numbers are rejected and the control is put back;
   finite values out of range are clamped. Exceptions in callbacks and in the loop are logged and
   the server and the loop keep running.
@@ -32,13 +32,16 @@ Design:
   play, pause, a frame to look at, looping), the solved body beside the real one seen through,
   the figures of the frame and of the frames so far in its panel.
 
-Modules: `session` (solver state and validation, no viser), `scene` (the solid figure, ghosts,
-ground, a replay's real body and trackers), `panel` (one client's GUI and wiring), `crowd` (crowd
-mode's loop and drawing), `replay` (a replay's solve, figures and clock, no viser),
-`replay_view` (one replaying client's scene and panel), `app` (the server).
+Modules: `inputs` (validating a browser's values, the GUI callbacks' guard), `paced_loop` (the
+drift-free background loop that sessions, replays and the crowd run on), `session` (one client's
+solver state, no viser), `scene` (the solid figure, ghosts, ground, a replay's real body and
+trackers), `panel` (one client's GUI and wiring), `crowd` (crowd mode's loop and drawing),
+`replay` (a replay's solve, figures and clock, no viser), `replay_view` (one replaying client's
+scene and panel), `app` (the server), `wire` (a raw websocket client, for tests and benchmarks).
 """
 
 from posefield.viewer.app import Viewer
-from posefield.viewer.session import InvalidMessage, Session, as_choice, as_number, as_position, as_vector3
+from posefield.viewer.inputs import InvalidMessage, as_choice, as_number, as_position, as_vector3
+from posefield.viewer.session import Session
 
 __all__ = ["InvalidMessage", "Session", "Viewer", "as_choice", "as_number", "as_position", "as_vector3"]

@@ -8,7 +8,6 @@ frame is four array updates whatever the count (about 50 KB a frame for 100 char
 
 from __future__ import annotations
 
-import logging
 import threading
 import time
 from typing import Any
@@ -16,10 +15,8 @@ from typing import Any
 import numpy as np
 
 from posefield.crowd import Crowd
+from posefield.viewer.paced_loop import PacedLoop
 from posefield.viewer.scene import BODY_COLOUR, EFFECTOR_COLOUR, OUT_OF_REACH_COLOUR, REACHED_COLOUR, Rig
-from posefield.viewer.session import run_paced
-
-log = logging.getLogger("posefield.viewer")
 
 #: Line width of the bones, pixels.
 BONE_PIXELS = 2.5
@@ -64,14 +61,16 @@ class CrowdFigure:
         self.targets.colors = colours
 
 
-class CrowdView:
+class CrowdView(PacedLoop):
     """The crowd, its loop (stepping and drawing at `rate_hz`) and its status in the shared GUI."""
 
+    name = "crowd"
+
     def __init__(self, server: Any, crowd: Crowd, rig: Rig, rate_hz: float = 30.0) -> None:
+        PacedLoop.__init__(self)
         self.server = server
         self.crowd = crowd
         self.rate_hz = float(rate_hz)
-        self.errors = 0
         self.frames_drawn = 0
         skeleton = crowd.batch.character
         effector = skeleton.joint(crowd.batch.effectors[0])
@@ -80,21 +79,7 @@ class CrowdView:
         self.reset_button = server.gui.add_button("Reset crowd")
         self.reset_button.on_click(lambda _: self.reset())
         self._lock = threading.Lock()
-        self._stop = threading.Event()
         self._rate = (time.perf_counter(), 0, 0.0)
-        self._thread = threading.Thread(target=self._loop, name="posefield-crowd", daemon=True)
-
-    def start(self) -> None:
-        self._thread.start()
-
-    def stop(self, timeout: float = 2.0) -> None:
-        self._stop.set()
-        if self._thread.is_alive() and self._thread is not threading.current_thread():
-            self._thread.join(timeout)
-
-    @property
-    def running(self) -> bool:
-        return self._thread.is_alive()
 
     @property
     def steps(self) -> int:
@@ -109,8 +94,8 @@ class CrowdView:
         with self._lock:
             self.crowd.reset()
 
-    def _loop(self) -> None:
-        run_paced(self.rate_hz, self._stop, self._tick, self._failed)
+    def _hz(self) -> float:
+        return self.rate_hz
 
     def _tick(self) -> None:
         with self._lock:
@@ -136,7 +121,5 @@ class CrowdView:
             f"{reached:.0%} of the targets reached"
         )
 
-    def _failed(self) -> None:
-        self.errors += 1
-        if self.errors <= 5 or self.errors % 1000 == 0:
-            log.exception("crowd: step %d failed (%d errors so far); continuing", self.steps, self.errors)
+    def _doing(self) -> str:
+        return f"step {self.steps}"

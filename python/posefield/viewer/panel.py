@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from posefield.viewer.inputs import guarded_callback
 from posefield.viewer.scene import Figure
-from posefield.viewer.session import METHODS, PATHS, Frame, Session, guarded_callback
+from posefield.viewer.session import METHODS, PATHS, Frame, Session
 
 if TYPE_CHECKING:
     import viser

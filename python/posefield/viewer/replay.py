@@ -16,7 +16,6 @@ Nothing here knows viser.
 
 from __future__ import annotations
 
-import logging
 import math
 import threading
 from collections.abc import Callable, Sequence
@@ -28,9 +27,8 @@ import numpy as np
 from posefield._core import InvalidInputError, Motion, PoseDatabase, PosefieldError, read_library_clips, track_clip
 from posefield.clips import sample_clips
 from posefield.evaluate import THREE_POINT, check_methods, check_three_point, protocol_modes, solver_effectors
-from posefield.viewer.session import PacedLoop, as_number
-
-log = logging.getLogger("posefield.viewer")
+from posefield.viewer.inputs import as_number
+from posefield.viewer.paced_loop import PacedLoop
 
 #: A playback is drawn at most this often (a 120 fps clip shows every other frame while playing).
 MAX_DRAW_HZ = 60.0
@@ -291,7 +289,6 @@ class Playback(PacedLoop):
         self._at = 0.0  # where the clock is, in frames (fractional between two)
         self._playing, self._looping = True, True
         self._drawn: tuple[int, bool] | None = None
-        self.errors = 0
         PacedLoop.__init__(self)
 
     @property
@@ -348,7 +345,5 @@ class Playback(PacedLoop):
             self._drawn = shown
             self.on_frame(frame)
 
-    def _failed(self) -> None:
-        self.errors += 1
-        if self.errors <= 5 or self.errors % 1000 == 0:
-            log.exception("%s: drawing a frame failed (%d errors so far); continuing", self.name, self.errors)
+    def _doing(self) -> str:
+        return "drawing a frame"

@@ -16,9 +16,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from posefield.viewer.inputs import guarded_callback
 from posefield.viewer.replay import Playback, Replay, root_on_floor
 from posefield.viewer.scene import REAL_COLOUR, REAL_OPACITY, Body, Trackers, joint_colours
-from posefield.viewer.session import guarded_callback
 
 if TYPE_CHECKING:
     import viser

@@ -1,24 +1,20 @@
-"""One browser client's solver state, and the validation of every value that comes from a browser.
+"""One browser client's solver state: a `Session`.
 
 A `Session` owns a solver, the target (a point the user drags, or a path around it), an optional
-recording, and a background loop that steps the solver at `rate_hz` and hands every `draw_every`-th
-step to a draw callback. It knows nothing about viser: the app wires GUI callbacks to its setters
-and draws what it reports, and tests drive it directly.
+recording, and a background loop (a `PacedLoop`) that steps the solver at `rate_hz` and hands every
+`draw_every`-th step to a draw callback. It knows nothing about viser: the app wires GUI callbacks
+to its setters and draws what it reports, and tests drive it directly.
 
-Every setter validates its input first (`as_position`, `as_number`, `as_choice`): wrong types and
-non-finite numbers raise `InvalidMessage` and change nothing; finite numbers out of range are
-clamped. The loop catches and logs any error of a step and keeps running.
+Every setter validates its input first (`inputs.as_position`, `as_number`, `as_choice`): wrong
+types and non-finite numbers raise `InvalidMessage` and change nothing; finite numbers out of range
+are clamped. The loop catches and logs any error of a step and keeps running.
 """
 
 from __future__ import annotations
 
-import functools
-import logging
 import math
-import numbers
 import threading
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,9 +22,10 @@ import numpy as np
 
 from posefield import _core
 from posefield._core import Motion, PoseDatabase, PosefieldError, Skeleton, Solver
-from posefield.reach import frame_axes, rotation_matrix
-
-log = logging.getLogger("posefield.viewer")
+from posefield.quaternions import matrix_from_quat_xyzw
+from posefield.reach import frame_axes
+from posefield.viewer.inputs import InvalidMessage, as_choice, as_number, as_position, as_quaternion_wxyz, as_vector3
+from posefield.viewer.paced_loop import PacedLoop
 
 METHODS = tuple(_core.METHODS)
 PATHS = ("off", "circle", "figure8")
@@ -36,71 +33,8 @@ PATHS = ("off", "circle", "figure8")
 TARGET_BOX_CM = 300.0
 PERIOD_RANGE_S = (0.5, 60.0)
 SIZE_RANGE_CM = (2.0, 200.0)
-#: The loop catches up on steps it is late for, up to this much lateness.
-MAX_LAG_S = 0.1
 #: Recording stops by itself after this long.
 MAX_RECORD_S = 300.0
-
-
-class InvalidMessage(ValueError):
-    """A value from a browser that was rejected (wrong type, not finite, unknown choice)."""
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
-
-
-def as_number(value: Any, lo: float, hi: float) -> float:
-    """A finite real number clamped to [lo, hi]; anything else raises InvalidMessage."""
-    if not _is_number(value):
-        raise InvalidMessage(f"expected a number, got {type(value).__name__} {value!r:.40}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise InvalidMessage(f"expected a finite number, got {v}")
-    return min(max(v, lo), hi)
-
-
-def _numbers(value: Any, n: int, what: str) -> np.ndarray:
-    """`n` finite real numbers (any sequence or array); anything else raises InvalidMessage."""
-    if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray):
-        raise InvalidMessage(f"expected {what}, got {type(value).__name__} {value!r:.40}")
-    items = list(value.tolist() if isinstance(value, np.ndarray) else value)
-    if len(items) != n or not all(_is_number(v) for v in items):
-        raise InvalidMessage(f"expected {what}, got {value!r:.60}")
-    v = np.array(items, dtype=float)
-    if not np.all(np.isfinite(v)):
-        raise InvalidMessage(f"expected finite numbers, got {v.tolist()}")
-    return v
-
-
-def as_vector3(value: Any) -> np.ndarray:
-    """Three finite real numbers (any sequence or array); anything else raises InvalidMessage."""
-    return _numbers(value, 3, "three numbers")
-
-
-def as_quaternion_wxyz(value: Any) -> np.ndarray:
-    """A rotation from four finite numbers (w, x, y, z: viser's order), normalised, as
-    (x, y, z, w) (posefield's); a zero or non-finite one raises InvalidMessage."""
-    q = _numbers(value, 4, "four numbers (w, x, y, z)")
-    norm = float(np.linalg.norm(q))
-    if not norm > 1e-6:
-        raise InvalidMessage(f"expected a finite non-zero quaternion, got {q.tolist()}")
-    w, x, y, z = q / norm
-    return np.array([x, y, z, w])
-
-
-def as_position(value: Any, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, bool]:
-    """A point clamped to the box [lo, hi], and whether it had to be clamped."""
-    v = as_vector3(value)
-    clamped = np.clip(v, lo, hi)
-    return clamped, bool(np.any(clamped != v))
-
-
-def as_choice(value: Any, choices: Sequence[str]) -> str:
-    """One of `choices`; anything else raises InvalidMessage listing them."""
-    if not isinstance(value, str) or value not in choices:
-        raise InvalidMessage(f"{value!r:.40} is not a choice; choices are: {', '.join(choices)}")
-    return value
 
 
 def effector_labels(db: PoseDatabase, skeleton: Skeleton | None = None) -> dict[str, str]:
@@ -147,75 +81,6 @@ class Controls:
     orienting: bool
     #: The look-at point (world, rig units), if any.
     look_at: tuple[float, ...] | None
-
-
-def guarded_callback(
-    fn: Callable[[Any], Any],
-    client_id: int,
-    lock: Any,
-    syncing: Callable[[], bool],
-    restore: Callable[[], None],
-    rejected: Callable[[], None],
-) -> Callable[[Any], None]:
-    """A GUI callback that never raises: ignored while the controls are being synced, run under
-    `lock`; a rejected value (InvalidMessage) is logged, the controls `restore`d and `rejected`
-    counted, and anything else is logged and the controls restored (a callback must never take
-    the server down)."""
-
-    @functools.wraps(fn)
-    def callback(event: Any) -> None:
-        if syncing():
-            return
-        with lock:
-            try:
-                fn(event)
-            except InvalidMessage as e:
-                log.warning("client %s: rejected a value: %s", client_id, e)
-                restore()
-                rejected()  # counted once the controls are back
-            except Exception:
-                log.exception("client %s: callback %s failed", client_id, fn)
-                restore()
-
-    return callback
-
-
-class PacedLoop:
-    """A background thread calling `_tick` `_hz()` times a second ([`run_paced`]) until stopped;
-    an exception in a tick goes to `_failed`. The solver's session and a replay's clock."""
-
-    name: str
-
-    def __init__(self) -> None:
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-
-    def start(self) -> None:
-        """Starts the background loop (idempotent)."""
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, name=f"posefield-{self.name}", daemon=True)
-            self._thread.start()
-
-    def stop(self, timeout: float = 2.0) -> None:
-        self._stop.set()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout)
-
-    @property
-    def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
-
-    def _hz(self) -> float:
-        raise NotImplementedError
-
-    def _tick(self) -> None:
-        raise NotImplementedError
-
-    def _failed(self) -> None:
-        raise NotImplementedError
-
-    def _loop(self) -> None:
-        run_paced(self._hz(), self._stop, self._tick, self._failed)
 
 
 class Session(PacedLoop):
@@ -271,7 +136,6 @@ class Session(PacedLoop):
         self._rotations: list[np.ndarray] = []
         self._translations: list[np.ndarray] = []
         self.steps = 0
-        self.errors = 0
         self.rejected = 0
         self._last: Frame | None = None
         PacedLoop.__init__(self)
@@ -339,16 +203,16 @@ class Session(PacedLoop):
             j = self._solver.character.joint(joint)
             pose = self._solver.pose
             at, q = pose.positions("world")[j], pose.orientations("world")[j]
-        return at + rotation_matrix(q) @ np.asarray(axis) * (100.0 / self.cm_per_unit)
+        return at + matrix_from_quat_xyzw(q) @ np.asarray(axis) * (100.0 / self.cm_per_unit)
 
     def in_character_cm(self, world: np.ndarray) -> np.ndarray:
         """A world point (rig units) in the character's frame as it stood at the start, cm."""
-        t, r = self._frame[:3], rotation_matrix(self._frame[3:])
+        t, r = self._frame[:3], matrix_from_quat_xyzw(self._frame[3:])
         return (np.asarray(world, dtype=float) - t) @ r * self.cm_per_unit
 
     def from_character_cm(self, point_cm: np.ndarray) -> np.ndarray:
         """A point of the character's frame (cm) in the world (rig units)."""
-        t, r = self._frame[:3], rotation_matrix(self._frame[3:])
+        t, r = self._frame[:3], matrix_from_quat_xyzw(self._frame[3:])
         return t + r @ (np.clip(np.asarray(point_cm, dtype=float), -1e12, 1e12) / self.cm_per_unit)
 
     def set_method(self, value: Any) -> str:
@@ -504,10 +368,8 @@ class Session(PacedLoop):
         if self.on_frame is not None and frame.step % self.draw_every == 0:
             self.on_frame(frame)
 
-    def _failed(self) -> None:
-        self.errors += 1
-        if self.errors <= 5 or self.errors % 1000 == 0:
-            log.exception("%s: step %d failed (%d errors so far); continuing", self.name, self.steps, self.errors)
+    def _doing(self) -> str:
+        return f"step {self.steps}"
 
     # ---- internals ------------------------------------------------------------------------
 
@@ -547,34 +409,3 @@ class Session(PacedLoop):
         else:
             a, b = math.sin(phase), math.sin(2 * phase) / 2
         return self._centre + half * (a * self._side + b * self._up)
-
-
-def run_paced(rate_hz: float, stop: threading.Event, tick: Callable[[], None], failed: Callable[[], None]) -> None:
-    """Calls `tick` `rate_hz` times a second, drift-free, until `stop` is set. An exception in
-    `tick` goes to `failed` (called inside the `except`, for logging) and the loop goes on."""
-    period = 1.0 / rate_hz
-    next_tick = time.perf_counter()
-    while not stop.is_set():
-        try:
-            tick()
-        except Exception:  # the loop must survive anything one step does
-            failed()
-        next_tick += period
-        delay = next_tick - time.perf_counter()
-        if delay > 0:
-            stop.wait(delay)
-        elif delay < -MAX_LAG_S:
-            next_tick = time.perf_counter()  # fell far behind (a stall): do not try to catch up
-
-
-def root_to_world(root: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Points (n, 3) in the root's space -> world, for a root (x, y, z, qx, qy, qz, qw)."""
-    t, (x, y, z, w) = root[:3], root[3:7]
-    rotation = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    return t + points @ rotation.T
