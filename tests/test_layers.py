@@ -126,7 +126,7 @@ VIEWER_BOTTOM = {"inputs", "paced_loop"}
 
 def test_the_viewers_low_layers_stand_alone():
     graph = viewer_graph()
-    assert VISER_FREE | VIEWER_BOTTOM <= set(graph), "the measure reads them"
+    assert set(graph) >= VISER_FREE | VIEWER_BOTTOM, "the measure reads them"
     for module in VIEWER_BOTTOM:
         assert graph[module] == set(), module
     for module in VISER_FREE:
