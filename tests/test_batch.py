@@ -118,7 +118,9 @@ def test_bad_aims_name_the_character_and_move_nobody(db):
         ({"orientation": unit * [1, 1, 1, 2]}, "character 0: orientation 0 must be a finite unit quaternion"),
         ({"look_at": np.zeros((2, 3))}, r"look_at must have shape \(3, 3\) or \(3,\)"),
         ({"look_at": np.array([[0, 0, 500.0], head, [0, 0, 500.0]])}, "character 1: the look-at point"),
-        ({"orientation": unit, "orientation_weight": -1.0}, "character 0: orientation 0's weight"),
+        ({"orientation": unit, "orientation_weight": -1.0}, "orientation_weight must be finite and non-negative"),
+        ({"orientation_weight": float("nan")}, "orientation_weight must be finite and non-negative, got NaN"),
+        ({"orientation_weight": float("inf")}, "orientation_weight must be finite and non-negative, got inf"),
     ]
     for aims, message in cases:
         with pytest.raises(posefield.InvalidInputError, match=message):

@@ -100,7 +100,7 @@ def test_several_targets_api(five_db):
     assert max(solver.residuals_cm) < 0.01
     motion = solver.follow(np.repeat(start[None], 5, axis=0))
     assert motion.num_frames == 5
-    with pytest.raises(posefield.InvalidInputError, match=r"shape \(2, 3\)"):
+    with pytest.raises(posefield.InvalidInputError, match=r"targets: 3 given, 6 \(x, y, z for each of 2"):
         solver.step([0, 100, 0])
     with pytest.raises(posefield.InvalidInputError, match="not in this database"):
         posefield.Solver(db, effectors=["right_hand", "left_shin"])

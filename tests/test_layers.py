@@ -248,4 +248,35 @@ def test_architecture_md_cites_only_what_exists():
 
     missing += [n for n in sorted(names - FOREIGN) if not defined(n)]
     assert not missing, missing
-    assert {"step.rs", "solver/within_limits.rs"} <= paths and "StepFrame::begin" in names, "the measure reads them"
+    assert {"step.rs", "solver/within_limits.rs"} <= paths and "StepFrame::fill" in names, "the measure reads them"
+
+
+SOLVER = SRC / "solver"
+
+
+def solver_graph() -> dict[str, set[str]]:
+    """File of the core's `solver/` -> the files of `solver/` it uses (`super::file` paths, in `use`
+    lines and inline); `ik/` counts as one file. `mod.rs` (the owners and the re-exports) is left
+    out: a file that names something through it (`super::Name`) is an edge to `mod`."""
+    files = {p.stem for p in SOLVER.glob("*.rs")} - {"mod"} | {"ik"}
+    graph: dict[str, set[str]] = defaultdict(set)
+    for path in SOLVER.glob("*.rs"):
+        if path.stem == "mod":
+            continue
+        code = _code(path.read_text())
+        graph[path.stem]
+        used = re.findall(r"super::(\w+)", code)
+        for group in re.findall(r"super::\{([^}]*)\}", code):
+            used += re.findall(r"^\s*(\w+)", group, re.M) + re.findall(r",\s*(\w+)", group)
+        for name in used:
+            graph[path.stem].add(name if name in files else "mod")
+    return dict(graph)
+
+
+def test_the_solver_files_have_no_import_circle():
+    graph = solver_graph()
+    through_mod = sorted(f for f, deps in graph.items() if "mod" in deps)
+    assert not through_mod, f"name what they use by its file, not through solver/mod.rs: {through_mod}"
+    assert cycle(graph) is None, " -> ".join(cycle(graph) or [])
+    # The stages take their context from context.rs; only step.rs (and the owners) call them.
+    assert "step" not in set().union(*graph.values()) - graph.get("batch", set())

@@ -133,6 +133,10 @@ def test_bad_orientations_and_look_at_points_are_refused_clearly(db):
         ({"look_at": eye}, "no direction"),
         ({"look_at": [np.nan, 0, 0]}, "finite"),
         ({"orientation": [0, 0, 0, 1], "orientation_weight": -1}, "non-negative"),
+        # A weight that cannot be used is refused whether or not an orientation comes with it.
+        ({"orientation_weight": np.nan}, "orientation_weight must be finite and non-negative, got NaN"),
+        ({"orientation_weight": np.inf}, "orientation_weight must be finite and non-negative, got inf"),
+        ({"orientation": [0, 0, 0, 0]}, "unit quaternion"),
     ]
     for kwargs, says in cases:
         with pytest.raises(InvalidInputError, match=says.replace("(", r"\(").replace(")", r"\)")):

@@ -37,6 +37,7 @@ class _SettingInfo(TypedDict):
     unit: str
     doc: str
     range: str
+    owner: str
 
 def build_settings_info() -> list[_SettingInfo]: ...
 def solver_settings_info() -> list[_SettingInfo]: ...

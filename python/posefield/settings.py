@@ -26,10 +26,13 @@ def _shown(default: Any) -> str:
     return "none" if default is None else str(default).lower() if isinstance(default, bool) else str(default)
 
 
-def table(kind: str) -> str:
-    """A markdown table of the `kind` ("build" or "solver") settings."""
+def table(kind: str, owner: str | None = None) -> str:
+    """A markdown table of the `kind` ("build" or "solver") settings (those of `owner` only, when
+    given: "rig" or "character" for the solver's)."""
     rows = ["| setting | default | unit | range | meaning |", "|---|---|---|---|---|"]
     for i in KINDS[kind]():
+        if owner is not None and i["owner"] != owner:
+            continue
         rows.append(f"| `{i['name']}` | {_shown(i['default'])} | {i['unit']} | {i['range']} | {i['doc']} |")
     return "\n".join(rows)
 
@@ -46,6 +49,13 @@ def markdown() -> str:
         "`posefield.build_database(...)` and `posefield.Builder(...)`.\n\n"
         f"{table('build')}\n\n"
         "## Solver settings\n\n"
-        'Keywords of `posefield.Solver(db, method, ...)` (e.g. `Solver(db, "apf", radius_cm=12)`).\n\n'
-        f"{table('solver')}\n"
+        'Keywords of `posefield.Solver(db, method, ...)` (e.g. `Solver(db, "apf", radius_cm=12)`), the\n'
+        "C ABI's settings JSON, and one flat set of names across both kinds below.\n\n"
+        "### The rig's: every character of a rig shares them\n\n"
+        "They decide the rig (the database retargeted onto the character, its chains, gaze and\n"
+        "floor): a `SolverBatch` character, or a state made from a rig, cannot have its own.\n\n"
+        f"{table('solver', 'rig')}\n\n"
+        "### Each character's own\n\n"
+        "How a character steps: `SolverBatch.set_settings(index, ...)` changes them for one.\n\n"
+        f"{table('solver', 'character')}\n"
     )

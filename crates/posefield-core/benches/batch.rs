@@ -70,9 +70,9 @@ fn bench(c: &mut Criterion) {
         });
     }
     // The same characters as lone solvers, sharing one rig as a batch's do.
-    let rig = Arc::new(Rig::new(db.clone(), character.clone(), &settings).unwrap());
+    let rig = Arc::new(Rig::new(db.clone(), character.clone(), &settings.rig).unwrap());
     let mut lone: Vec<Solver> = (0..CHARACTERS)
-        .map(|_| Solver::on_rig(rig.clone(), settings.clone()).unwrap())
+        .map(|_| Solver::on_rig(rig.clone(), settings.step.clone()).unwrap())
         .collect();
     let mut f = 0;
     c.bench_function("lone_steps_1000_apf", |b| {

@@ -47,12 +47,10 @@ fn bench(c: &mut Criterion) {
     };
     let db = Arc::new(database(false, build));
     for free_root in [false, true] {
-        let settings = SolverSettings {
-            effectors: EFFECTORS.iter().map(|s| s.to_string()).collect(),
-            full_body: true,
-            free_root,
-            ..Default::default()
-        };
+        let mut settings = SolverSettings::default();
+        settings.rig.effectors = EFFECTORS.iter().map(|s| s.to_string()).collect();
+        settings.rig.full_body = true;
+        settings.step.free_root = free_root;
         let mut solver = Solver::new(db.clone(), settings).unwrap();
         let path = circle(&mut solver, 600);
         let mut n = 0;

@@ -46,10 +46,7 @@ fn bench(c: &mut Criterion) {
     for method in [Method::Apf, Method::Dls] {
         let mut group = c.benchmark_group(format!("step_{}_tracked", method.name()));
         for (rig, character) in [("own_rig", &own), ("retargeted_cmu", &cmu)] {
-            let settings = SolverSettings {
-                method,
-                ..Default::default()
-            };
+            let settings = SolverSettings::of(method);
             let scale = character.size() / own.size();
             let character = Arc::new(character.clone());
             let mut solver = Solver::with_character(db.clone(), character, settings).unwrap();

@@ -99,14 +99,12 @@ fn five_effectors(c: &mut Criterion) {
         ..Default::default()
     };
     let db = database(true, build);
-    let settings = SolverSettings {
-        effectors: names,
-        ..Default::default()
-    };
-    let field = Rig::field_data(&db, db.character(), &settings).unwrap();
+    let mut settings = SolverSettings::default();
+    settings.rig.effectors = names;
+    let field = Rig::field_data(&db, db.character(), &settings.rig).unwrap();
     let queries = held_out_effectors(&db);
     // The radius the solver uses for five effectors (see RADIUS_GROWTH in solver/rig.rs).
-    let radius = settings.radius_cm * 5f64.powf(0.25);
+    let radius = settings.step.radius_cm * 5f64.powf(0.25);
     let mut out = Vec::with_capacity(256);
     let mut n = 0;
     let mut found = 0;
@@ -115,7 +113,7 @@ fn five_effectors(c: &mut Criterion) {
             n = (n + 1) % queries.len();
             field
                 .index
-                .neighbourhood(&queries[n], radius, 4 * settings.top_k, &mut out);
+                .neighbourhood(&queries[n], radius, 4 * settings.step.top_k, &mut out);
             found += out.len();
         })
     });

@@ -27,10 +27,7 @@ fn figure8(solver: &mut Solver, frames: usize) -> Vec<DVec3> {
 
 /// A solver of `method` with the default settings (the learned limits on).
 fn solver_of(db: &Arc<posefield_core::PoseDatabase>, method: Method) -> Solver {
-    let settings = SolverSettings {
-        method,
-        ..Default::default()
-    };
+    let settings = SolverSettings::of(method);
     Solver::new(db.clone(), settings).unwrap()
 }
 

@@ -46,6 +46,10 @@ pub enum Error {
     /// A value passed in by the caller that cannot be used (NaN target, unknown effector, ...).
     #[error("{0}")]
     InvalidInput(String),
+    /// An array of the wrong length: what it is, how many values were given and how many are
+    /// needed.
+    #[error("{0}")]
+    WrongLength(String),
     /// Two inputs that must agree do not (a motion of another rig than the database, ...).
     #[error("{0}")]
     Mismatch(String),

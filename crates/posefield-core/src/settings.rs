@@ -126,6 +126,26 @@ pub trait Settings: Serialize + DeserializeOwned + Default {
     }
 }
 
+/// `a` followed by `b`, for a settings table made of two (`N` their lengths' sum).
+pub(crate) const fn concat<const N: usize>(
+    a: &[SettingInfo],
+    b: &[SettingInfo],
+) -> [SettingInfo; N] {
+    let blank = SettingInfo {
+        name: "",
+        unit: "",
+        doc: "",
+        range: Range::Any,
+    };
+    let mut out = [blank; N];
+    let mut k = 0;
+    while k < N {
+        out[k] = if k < a.len() { a[k] } else { b[k - a.len()] };
+        k += 1;
+    }
+    out
+}
+
 fn invalid(e: serde_json::Error) -> Error {
     Error::invalid(e.to_string())
 }

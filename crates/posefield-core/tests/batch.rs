@@ -110,10 +110,7 @@ fn a_batch_steps_every_character_as_a_lone_solver_does() {
         return;
     };
     for method in Method::ALL {
-        let settings = SolverSettings {
-            method,
-            ..Default::default()
-        };
+        let settings = SolverSettings::of(method);
         assert_same_as_lone_solvers(&db, settings, 7, Some(2), true);
     }
     assert_same_as_lone_solvers(&db, SolverSettings::default(), 40, Some(3), false);
@@ -125,15 +122,11 @@ fn several_effectors_and_full_body_batch_alike() {
     let Some(db) = library_db(24, &["right_hand", "left_hand"]) else {
         return;
     };
-    let both = SolverSettings {
-        effectors: vec!["right_hand".into(), "left_hand".into()],
-        ..Default::default()
-    };
+    let mut both = SolverSettings::default();
+    both.rig.effectors = vec!["right_hand".into(), "left_hand".into()];
     assert_same_as_lone_solvers(&db, both.clone(), 6, Some(2), true);
-    let full_body = SolverSettings {
-        full_body: true,
-        ..both
-    };
+    let mut full_body = both;
+    full_body.rig.full_body = true;
     assert_same_as_lone_solvers(&db, full_body, 6, Some(2), false);
 }
 
@@ -233,8 +226,8 @@ fn reset_one_or_all_and_settings_per_character() {
     assert_eq!(batch.settings(2).unwrap().method, Method::Dls);
     assert_eq!(batch.settings(1).unwrap().radius_cm, 8.0);
     let shared = serde_json::json!({"full_body": true, "frame_time_s": 0.01});
-    let settings = batch.with_settings(0, shared.as_object().unwrap()).unwrap();
-    let err = batch.set_settings(0, settings).unwrap_err().to_string();
+    let err = batch.with_settings(0, shared.as_object().unwrap());
+    let err = err.unwrap_err().to_string();
     assert!(
         err.contains("full_body, frame_time_s cannot change per character"),
         "{err}"

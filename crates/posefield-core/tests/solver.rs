@@ -17,10 +17,7 @@ fn data(name: &str) -> String {
 
 /// A solver of `method` on `db`, default settings otherwise.
 fn solver_of(db: &Arc<PoseDatabase>, method: Method) -> Solver {
-    let settings = SolverSettings {
-        method,
-        ..Default::default()
-    };
+    let settings = SolverSettings::of(method);
     Solver::new(db.clone(), settings).unwrap()
 }
 
@@ -122,14 +119,11 @@ fn tracks_reachable_targets_to_tolerance() {
     for method in [Method::Apf, Method::Dls] {
         // The arm clip shows little of an arm's range: the limits it teaches would (rightly)
         // keep the hand from some of these targets. This test is about the IK's accuracy.
-        let mut solver = Solver::new(
-            db.clone(),
-            SolverSettings {
-                method,
-                limits: false,
-                ..Default::default()
-            },
-        )
+        let mut solver = Solver::new(db.clone(), {
+            let mut settings = SolverSettings::of(method);
+            settings.step.limits = false;
+            settings
+        })
         .unwrap();
         let start = solver.effector_position();
         for f in 0..120 {
@@ -201,19 +195,15 @@ fn bad_input_is_an_error_and_changes_nothing() {
         Err(Error::InvalidInput(_))
     ));
     assert_eq!(solver.root_space_rotations(), &before[..]);
-    let unknown = SolverSettings {
-        effector: Some("left_hand".into()),
-        ..Default::default()
-    };
+    let mut unknown = SolverSettings::default();
+    unknown.rig.effector = Some("left_hand".into());
     let err = Solver::new(db.clone(), unknown).err().unwrap().to_string();
     assert!(
         err.contains("not in this database") && err.contains("effectors are: right_hand"),
         "{err}"
     );
-    let typo = SolverSettings {
-        effector: Some("Hnad".into()),
-        ..Default::default()
-    };
+    let mut typo = SolverSettings::default();
+    typo.rig.effector = Some("Hnad".into());
     assert!(Solver::new(db, typo)
         .err()
         .unwrap()
@@ -358,10 +348,8 @@ fn bad_orientations_are_errors_and_leave_the_pose_valid() {
         .unwrap_err();
     assert!(e.to_string().contains("no direction"), "{e}");
     // The look_at_joint setting picks another joint (a role name).
-    let no_head = SolverSettings {
-        look_at_joint: Some("left_toe".into()),
-        ..Default::default()
-    };
+    let mut no_head = SolverSettings::default();
+    no_head.rig.look_at_joint = Some("left_toe".into());
     let toe = Solver::new(db.clone(), no_head).unwrap();
     assert_ne!(toe.gaze().unwrap().joint, head);
     assert!(solver

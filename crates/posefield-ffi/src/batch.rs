@@ -4,9 +4,7 @@
 use std::ffi::c_char;
 use std::sync::Mutex;
 
-use glam::DVec3;
-use posefield_core::pose::Transform;
-use posefield_core::solver::{Aims, SolverBatch, SolverSettings};
+use posefield_core::solver::{FlatBatch, SolverBatch};
 
 use crate::args;
 use crate::character::PosefieldCharacter;
@@ -14,9 +12,7 @@ use crate::database::PosefieldDatabase;
 use crate::guard::call;
 use crate::handles::{self, Handle};
 use crate::solver::{character_of, json_object, settings};
-use crate::status::{Failure, Outcome, PosefieldStatus};
-use crate::step::{check_targets, look_point, orientations_into};
-use crate::values::{points_into, transform7};
+use crate::status::{Outcome, PosefieldStatus};
 
 /// A batch of characters (opaque), each its own solver, stepped together. Not for two threads
 /// at once (`POSEFIELD_STATUS_BUSY`): it runs its step on threads of its own.
@@ -26,9 +22,6 @@ pub struct PosefieldBatch {
 
 pub(crate) struct BatchState {
     pub batch: SolverBatch,
-    targets: Vec<DVec3>,
-    roots: Vec<Transform>,
-    aims: Vec<Aims>,
 }
 
 impl Handle for PosefieldBatch {
@@ -73,12 +66,7 @@ pub unsafe extern "C" fn posefield_batch_new(
         let character = character_of(&db, character)?;
         let threads = (threads > 0).then_some(threads);
         let batch = SolverBatch::new(db.db.clone(), character, settings, count, threads)?;
-        let state = BatchState {
-            batch,
-            targets: Vec::new(),
-            roots: Vec::new(),
-            aims: Vec::new(),
-        };
+        let state = BatchState { batch };
         out.write(handles::register(PosefieldBatch {
             state: Mutex::new(state),
         }));
@@ -183,80 +171,17 @@ fn step(
     targets: &[f64],
     roots: &[f64],
     orientations: &[f64],
-    weight: f64,
+    orientation_weight: f64,
     look_at: &[f64],
 ) -> Outcome {
-    let (n, e) = (s.batch.len(), s.batch.effectors());
-    check_targets(
+    let step = FlatBatch {
         targets,
-        3 * e * n,
-        &format!("for each of {e} effector(s) of {n} characters"),
-    )?;
-    points_into(targets, &mut s.targets);
-    let roots = match roots.len() {
-        0 => None,
-        len if len == 7 * n => {
-            s.roots.clear();
-            s.roots.extend(roots.chunks_exact(7).map(transform7));
-            Some(s.roots.as_slice())
-        }
-        len => {
-            return Err(Failure::length(
-                "roots",
-                len,
-                &format!("{} (7 per character) or 0", 7 * n),
-            ))
-        }
+        orientations,
+        orientation_weight,
+        look_at,
+        roots,
     };
-    aims_into(&mut s.aims, n, e, orientations, weight, look_at)?;
-    Ok(s.batch.step_aimed(&s.targets, &s.aims, roots)?)
-}
-
-/// Each character's aims (none at all when neither orientations nor a look-at point is given).
-fn aims_into(
-    out: &mut Vec<Aims>,
-    n: usize,
-    e: usize,
-    orientations: &[f64],
-    weight: f64,
-    look_at: &[f64],
-) -> Outcome {
-    out.clear();
-    if orientations.is_empty() && look_at.is_empty() {
-        return Ok(());
-    }
-    if !orientations.is_empty() && orientations.len() != 4 * e * n {
-        return Err(Failure::length(
-            "orientations",
-            orientations.len(),
-            &format!("{} (x, y, z, w per effector per character) or 0", 4 * e * n),
-        ));
-    }
-    let looks: Vec<Option<DVec3>> = match look_at.len() {
-        0 => vec![None; n],
-        3 => vec![look_point(look_at)?; n],
-        len if len == 3 * n => look_at
-            .chunks_exact(3)
-            .map(|p| Some(DVec3::from_slice(p)))
-            .collect(),
-        len => {
-            return Err(Failure::length(
-                "look_at",
-                len,
-                &format!("3 (one point for all), {} (one per character) or 0", 3 * n),
-            ))
-        }
-    };
-    for (k, look) in looks.into_iter().enumerate() {
-        let mut aims = Aims {
-            orientations: Vec::new(),
-            look_at: look,
-        };
-        let mine = orientations.get(4 * e * k..4 * e * (k + 1)).unwrap_or(&[]);
-        orientations_into(mine, weight, &mut aims.orientations);
-        out.push(aims);
-    }
-    Ok(())
+    Ok(s.batch.step_flat(&step)?)
 }
 
 /// Back to the neutral pose and the default root: every character (`index` = `SIZE_MAX`) or
@@ -289,7 +214,7 @@ pub unsafe extern "C" fn posefield_batch_set_settings(
         let json = unsafe { args::text(settings_json, "settings_json") }?;
         let given = json_object(json)?;
         with_batch(batch, |s| {
-            let settings: SolverSettings = s.batch.with_settings(index, &given)?;
+            let settings = s.batch.with_settings(index, &given)?;
             Ok(s.batch.set_settings(index, settings)?)
         })
     })

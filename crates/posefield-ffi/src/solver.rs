@@ -4,10 +4,9 @@
 use std::ffi::c_char;
 use std::sync::{Arc, Mutex};
 
-use glam::DVec3;
 use posefield_core::character::Character;
 use posefield_core::settings::Settings;
-use posefield_core::solver::{Aims, Method, Solver, SolverSettings};
+use posefield_core::solver::{Method, Solver, SolverSettings};
 
 use crate::args;
 use crate::character::PosefieldCharacter;
@@ -27,9 +26,6 @@ pub struct PosefieldSolver {
 /// What a solver's calls change, behind its lock.
 pub(crate) struct SolverState {
     pub solver: Solver,
-    /// The last step's targets and aims, as the core takes them (kept: no allocation per step).
-    pub targets: Vec<DVec3>,
-    pub aims: Aims,
 }
 
 impl Handle for PosefieldSolver {
@@ -49,7 +45,7 @@ pub(crate) fn settings(
         .unwrap_or_default();
     let mut settings = SolverSettings::merged(&given)?;
     if let Some(method) = method {
-        settings.method = Method::parse(method)?;
+        settings.step.method = Method::parse(method)?;
     }
     Ok(settings)
 }
@@ -106,11 +102,7 @@ pub unsafe extern "C" fn posefield_solver_new(
         let settings = settings(method, json)?;
         let character = character_of(&db, character)?;
         let solver = Solver::with_character(db.db.clone(), character, settings)?;
-        let state = SolverState {
-            solver,
-            targets: Vec::new(),
-            aims: Aims::default(),
-        };
+        let state = SolverState { solver };
         out.write(handles::register(PosefieldSolver {
             state: Mutex::new(state),
         }));
@@ -150,7 +142,7 @@ pub unsafe extern "C" fn posefield_solver_settings_json(
 ) -> PosefieldStatus {
     call("posefield_solver_settings_json", || {
         let text = with_solver(solver, |s| {
-            serde_json::to_string(s.solver.settings())
+            serde_json::to_string(&s.solver.settings())
                 .map_err(|e| Failure::invalid(format!("settings: {e}")))
         })?;
         // SAFETY: the contract above.

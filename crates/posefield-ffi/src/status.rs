@@ -122,6 +122,7 @@ impl From<Error> for Failure {
             Error::Rig(_) => PosefieldStatus::Rig,
             Error::Database { .. } => PosefieldStatus::Database,
             Error::InvalidInput(_) => PosefieldStatus::InvalidArgument,
+            Error::WrongLength(_) => PosefieldStatus::WrongLength,
             Error::Mismatch(_) => PosefieldStatus::Mismatch,
         };
         Failure::new(status, err.to_string())

@@ -4,14 +4,13 @@
 
 use std::mem::MaybeUninit;
 
-use glam::{DQuat, DVec3};
-use posefield_core::solver::RootInput;
+use posefield_core::solver::{FlatRoot, FlatStep};
 
 use crate::args;
 use crate::guard::call;
 use crate::solver::{with_solver, PosefieldSolver, SolverState};
 use crate::status::{Failure, Outcome, PosefieldStatus};
-use crate::values::{points_into, transform7, PosefieldStepReport};
+use crate::values::PosefieldStepReport;
 
 /// What a step does with the character's root (the `root_mode` of a step).
 #[repr(u32)]
@@ -27,95 +26,25 @@ pub enum PosefieldRoot {
     Ground = 2,
 }
 
-/// A step's arrays as the caller passed them (lengths not yet checked).
-pub(crate) struct StepArrays<'a> {
-    pub targets: &'a [f64],
-    pub orientations: &'a [f64],
-    pub orientation_weight: f64,
-    pub look_at: &'a [f64],
-}
-
-/// Checks `targets` holds 3 numbers for each of `effectors` per character.
-pub(crate) fn check_targets(targets: &[f64], expected: usize, per: &str) -> Outcome {
-    if targets.len() == expected {
-        return Ok(());
-    }
-    Err(Failure::length(
-        "targets",
-        targets.len(),
-        &format!("{expected} (x, y, z {per})"),
-    ))
-}
-
-/// Orientation goals from 4 numbers (x, y, z, w) per effector; an effector whose 4 are all 0 has
-/// none (as Python's None in the list).
-pub(crate) fn orientations_into(values: &[f64], weight: f64, out: &mut Vec<Option<(DQuat, f64)>>) {
-    out.clear();
-    out.extend(values.chunks_exact(4).map(|q| {
-        let none = q.iter().all(|&v| v == 0.0);
-        (!none).then(|| (DQuat::from_xyzw(q[0], q[1], q[2], q[3]), weight))
-    }));
-}
-
-/// A look-at point from 3 numbers, or none from 0.
-pub(crate) fn look_point(values: &[f64]) -> Outcome<Option<DVec3>> {
-    match values.len() {
-        0 => Ok(None),
-        3 => Ok(Some(DVec3::from_slice(values))),
-        n => Err(Failure::length("look_at", n, "3 (x, y, z) or 0 for none")),
-    }
-}
-
-/// What the root does: `mode` a `PosefieldRoot`, `root` its 7 numbers (none for `Keep`).
-pub(crate) fn root_input(mode: u32, root: &[f64]) -> Outcome<RootInput> {
-    let seven = || match root.len() {
-        7 => Ok(transform7(root)),
-        n => Err(Failure::length("root", n, "7 (x, y, z, qx, qy, qz, qw)")),
-    };
+/// What the root does: `mode` a `PosefieldRoot`, `root` its 7 numbers (none for `Keep`; the
+/// core's step checks the count of the others).
+pub(crate) fn root_input(mode: u32, root: &[f64]) -> Outcome<FlatRoot<'_>> {
     match mode {
         m if m == PosefieldRoot::Keep as u32 => match root.len() {
-            0 => Ok(RootInput::Keep),
+            0 => Ok(FlatRoot::Keep),
             n => Err(Failure::length("root", n, "0: root_mode is POSEFIELD_ROOT_KEEP")),
         },
-        m if m == PosefieldRoot::Given as u32 => Ok(RootInput::Given(seven()?)),
-        m if m == PosefieldRoot::Ground as u32 => Ok(RootInput::Ground(seven()?)),
+        m if m == PosefieldRoot::Given as u32 => Ok(FlatRoot::Given(root)),
+        m if m == PosefieldRoot::Ground as u32 => Ok(FlatRoot::Ground(root)),
         m => Err(Failure::invalid(format!(
             "root_mode {m} unknown; modes are: 0 (POSEFIELD_ROOT_KEEP), 1 (POSEFIELD_ROOT_GIVEN), 2 (POSEFIELD_ROOT_GROUND)"
         ))),
     }
 }
 
-/// One step of `state`'s solver.
-fn step(
-    state: &mut SolverState,
-    arrays: &StepArrays<'_>,
-    root: RootInput,
-) -> Outcome<PosefieldStepReport> {
-    let e = state.solver.effectors().len();
-    check_targets(
-        arrays.targets,
-        3 * e,
-        &format!("for each of {e} effector(s)"),
-    )?;
-    if !arrays.orientations.is_empty() && arrays.orientations.len() != 4 * e {
-        return Err(Failure::length(
-            "orientations",
-            arrays.orientations.len(),
-            &format!(
-                "{} (x, y, z, w for each of {e} effector(s)) or 0 for none",
-                4 * e
-            ),
-        ));
-    }
-    points_into(arrays.targets, &mut state.targets);
-    orientations_into(
-        arrays.orientations,
-        arrays.orientation_weight,
-        &mut state.aims.orientations,
-    );
-    state.aims.look_at = look_point(arrays.look_at)?;
-    let solution = state.solver.step_aimed(&state.targets, &state.aims, root)?;
-    Ok(solution.into())
+/// One step of `state`'s solver as `step` asks.
+fn step(state: &mut SolverState, step: &FlatStep) -> Outcome<PosefieldStepReport> {
+    Ok(state.solver.step_flat(step)?.into())
 }
 
 /// The report's out-parameter, checked before the step moves anything.
@@ -151,13 +80,11 @@ pub unsafe extern "C" fn posefield_solver_step(
         let report = unsafe { report_out(report) }?;
         // SAFETY: the contract above.
         let targets = unsafe { args::input(targets, targets_len, "targets") }?;
-        let arrays = StepArrays {
+        let flat = FlatStep {
             targets,
-            orientations: &[],
-            orientation_weight: 1.0,
-            look_at: &[],
+            ..FlatStep::default()
         };
-        let done = with_solver(solver, |s| step(s, &arrays, RootInput::Keep))?;
+        let done = with_solver(solver, |s| step(s, &flat))?;
         if let Some(report) = report {
             report.write(done);
         }
@@ -199,7 +126,9 @@ pub unsafe extern "C" fn posefield_solver_step_aimed(
     call("posefield_solver_step_aimed", || {
         // SAFETY: the contract above.
         let report = unsafe { report_out(report) }?;
-        let arrays = StepArrays {
+        // SAFETY: the contract above.
+        let root = root_input(root_mode, unsafe { args::input(root, root_len, "root") }?)?;
+        let flat = FlatStep {
             // SAFETY: the contract above.
             targets: unsafe { args::input(targets, targets_len, "targets") }?,
             // SAFETY: the contract above.
@@ -207,10 +136,9 @@ pub unsafe extern "C" fn posefield_solver_step_aimed(
             orientation_weight,
             // SAFETY: the contract above.
             look_at: unsafe { args::input(look_at, look_at_len, "look_at") }?,
+            root,
         };
-        // SAFETY: the contract above.
-        let root = root_input(root_mode, unsafe { args::input(root, root_len, "root") }?)?;
-        let done = with_solver(solver, |s| step(s, &arrays, root))?;
+        let done = with_solver(solver, |s| step(s, &flat))?;
         if let Some(report) = report {
             report.write(done);
         }
@@ -224,30 +152,16 @@ mod tests {
 
     #[test]
     fn root_modes_take_their_lengths() {
-        assert!(matches!(root_input(0, &[]), Ok(RootInput::Keep)));
-        assert!(matches!(
-            root_input(1, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
-            Ok(RootInput::Given(_))
-        ));
-        assert!(matches!(root_input(2, &[0.0; 7]), Ok(RootInput::Ground(_))));
+        assert!(matches!(root_input(0, &[]), Ok(FlatRoot::Keep)));
+        assert!(matches!(root_input(1, &[0.0; 7]), Ok(FlatRoot::Given(_))));
+        assert!(matches!(root_input(2, &[0.0; 7]), Ok(FlatRoot::Ground(_))));
         assert_eq!(
             root_input(0, &[0.0; 7]).unwrap_err().status,
-            PosefieldStatus::WrongLength
-        );
-        assert_eq!(
-            root_input(1, &[0.0; 6]).unwrap_err().status,
             PosefieldStatus::WrongLength
         );
         assert_eq!(
             root_input(9, &[]).unwrap_err().status,
             PosefieldStatus::InvalidArgument
         );
-    }
-
-    #[test]
-    fn four_zeros_are_no_orientation_goal() {
-        let mut out = Vec::new();
-        orientations_into(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], 0.5, &mut out);
-        assert_eq!(out, vec![None, Some((DQuat::IDENTITY, 0.5))]);
     }
 }

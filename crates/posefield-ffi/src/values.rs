@@ -16,12 +16,6 @@ pub(crate) fn transform7(c: &[f64]) -> Transform {
     )
 }
 
-/// `values` (3 per point) into `out`, replacing what it held.
-pub(crate) fn points_into(values: &[f64], out: &mut Vec<DVec3>) {
-    out.clear();
-    out.extend(values.chunks_exact(3).map(DVec3::from_slice));
-}
-
 /// Checks that the caller's buffer holds `expected` numbers (`per` per `unit`) and returns it.
 pub(crate) fn sized<'a>(
     out: &'a mut [f64],

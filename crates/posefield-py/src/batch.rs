@@ -4,7 +4,7 @@ use glam::{DQuat, DVec3};
 use numpy::{PyArray1, PyArrayMethods};
 use posefield_core::pose::Transform;
 use posefield_core::solver::{
-    Aims, SolverBatch, SolverSettings, MAX_CHARACTERS, MAX_THREADS, SHARED_SETTINGS,
+    FlatBatch, RigSettings, SolverBatch, SolverSettings, MAX_CHARACTERS, MAX_THREADS,
 };
 use posefield_core::Space;
 use pyo3::prelude::*;
@@ -15,7 +15,7 @@ use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::PySkeleton;
 use crate::settings::{kwargs_json, to_dict};
-use crate::solver::{settings, seven, shaped, transform7};
+use crate::solver::{settings, seven, shaped};
 
 /// Many characters on one database, stepped together on several threads (see `SolverBatch` in
 /// `posefield._core.pyi`).
@@ -78,7 +78,7 @@ impl PySolverBatch {
     #[classattr]
     #[allow(non_snake_case)]
     fn SHARED_SETTINGS() -> Vec<&'static str> {
-        SHARED_SETTINGS.to_vec()
+        RigSettings::INFO.iter().map(|f| f.name).collect()
     }
 
     fn __len__(&self) -> usize {
@@ -134,15 +134,20 @@ impl PySolverBatch {
         look_at: Option<&Bound<'_, PyAny>>,
         orientation_weight: f64,
     ) -> PyResult<()> {
-        let targets = self.targets_from(targets)?;
-        let roots = roots
-            .filter(|r| !r.is_none())
-            .map(|r| self.roots_from(r))
-            .transpose()?;
-        let aims = self.aims_from(orientation, look_at, orientation_weight)?;
+        let (targets, roots) = (self.targets_from(targets)?, self.roots_from(roots)?);
+        let (orientations, look_at) = (
+            self.orientations_from(orientation)?,
+            self.look_at_from(look_at)?,
+        );
+        let step = FlatBatch {
+            targets: &targets,
+            orientations: &orientations,
+            orientation_weight,
+            look_at: &look_at,
+            roots: &roots,
+        };
         let inner = &mut self.inner;
-        py.detach(|| inner.step_aimed(&targets, &aims, roots.as_deref()))
-            .py_err()
+        py.detach(|| inner.step_flat(&step)).py_err()
     }
 
     /// Every character (`index` None) or one back to the neutral pose and the default root.
@@ -154,8 +159,9 @@ impl PySolverBatch {
 
     /// Character `index`'s settings as a dict.
     fn settings<'py>(&self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyAny>> {
-        let settings = self.inner.settings(self.index(index)?).py_err()?;
-        to_dict(py, settings)
+        let step = self.inner.settings(self.index(index)?).py_err()?.clone();
+        let rig = self.inner.rig().settings().clone();
+        to_dict(py, &SolverSettings { rig, step })
     }
 
     /// Changes character `index`'s settings (keywords as for `Solver`), keeping its state; the
@@ -243,81 +249,65 @@ impl PySolverBatch {
         Ok((rotations, translations))
     }
 
-    /// Targets of shape (count, effectors, 3), or (count, 3) for one effector.
-    fn targets_from(&self, targets: &Bound<'_, PyAny>) -> PyResult<Vec<DVec3>> {
-        let (n, e) = (self.inner.len(), self.inner.effectors());
-        let (values, shape) = shaped(targets, "targets")?;
-        let one = e == 1 && shape == [n, 3];
-        if !(one || shape == [n, e, 3]) {
-            let expected = if e == 1 {
-                format!("({n}, 3) or ({n}, 1, 3)")
-            } else {
-                format!("({n}, {e}, 3)")
-            };
-            return Err(InvalidInputError::new_err(format!(
-                "targets must have shape {expected} (characters, effectors, xyz), got {}",
-                shape_text(&shape)
-            )));
+    /// `value`'s numbers if its shape is one of `shapes` (numpy's layout), else an error naming
+    /// `what`, the shapes and what it means (`meaning`).
+    fn numbers(
+        &self,
+        value: &Bound<'_, PyAny>,
+        what: &str,
+        shapes: &[Vec<usize>],
+        meaning: &str,
+    ) -> PyResult<Vec<f64>> {
+        let (values, shape) = shaped(value, what)?;
+        if shapes.contains(&shape) {
+            return Ok(values);
         }
-        Ok(crate::convert::points(&values))
+        let allowed: Vec<String> = shapes.iter().map(|s| shape_text(s)).collect();
+        Err(InvalidInputError::new_err(format!(
+            "{what} must have shape {} ({meaning}), got {}",
+            allowed.join(" or "),
+            shape_text(&shape)
+        )))
     }
 
-    /// Each character's aims: orientations (count, effectors, 4) or (count, 4) for one
-    /// effector, look-at points (count, 3) or one (3,) for all; none when neither is given.
-    fn aims_from(
-        &self,
-        orientation: Option<&Bound<'_, PyAny>>,
-        look_at: Option<&Bound<'_, PyAny>>,
-        weight: f64,
-    ) -> PyResult<Vec<Aims>> {
+    /// Targets of shape (count, effectors, 3), or (count, 3) for one effector.
+    fn targets_from(&self, targets: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         let (n, e) = (self.inner.len(), self.inner.effectors());
-        let orientation = orientation.filter(|v| !v.is_none());
-        let look_at = look_at.filter(|v| !v.is_none());
-        if orientation.is_none() && look_at.is_none() {
+        let mut shapes = vec![vec![n, e, 3]];
+        if e == 1 {
+            shapes.insert(0, vec![n, 3]);
+        }
+        self.numbers(targets, "targets", &shapes, "characters, effectors, xyz")
+    }
+
+    /// Orientations of shape (count, effectors, 4), or (count, 4) for one effector.
+    fn orientations_from(&self, orientation: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
+        let Some(o) = orientation.filter(|v| !v.is_none()) else {
             return Ok(Vec::new());
+        };
+        let (n, e) = (self.inner.len(), self.inner.effectors());
+        let mut shapes = vec![vec![n, e, 4]];
+        if e == 1 {
+            shapes.push(vec![n, 4]);
         }
-        let mut aims = vec![Aims::default(); n];
-        if let Some(o) = orientation {
-            let (values, shape) = shaped(o, "orientation")?;
-            if !(shape == [n, e, 4] || (e == 1 && shape == [n, 4])) {
-                return Err(InvalidInputError::new_err(format!(
-                    "orientation must have shape ({n}, {e}, 4) (characters, effectors, xyzw), got {}",
-                    shape_text(&shape)
-                )));
-            }
-            for (a, q) in aims.iter_mut().zip(values.chunks_exact(4 * e)) {
-                a.orientations = q
-                    .chunks_exact(4)
-                    .map(|q| Some((DQuat::from_xyzw(q[0], q[1], q[2], q[3]), weight)))
-                    .collect();
-            }
-        }
-        if let Some(p) = look_at {
-            let (values, shape) = shaped(p, "look_at")?;
-            if !(shape == [n, 3] || shape == [3]) {
-                return Err(InvalidInputError::new_err(format!(
-                    "look_at must have shape ({n}, 3) or (3,), got {}",
-                    shape_text(&shape)
-                )));
-            }
-            let points = crate::convert::points(&values);
-            for (k, a) in aims.iter_mut().enumerate() {
-                a.look_at = Some(points[k.min(points.len() - 1)]);
-            }
-        }
-        Ok(aims)
+        self.numbers(o, "orientation", &shapes, "characters, effectors, xyzw")
+    }
+
+    /// Look-at points of shape (count, 3), or one (3,) for all.
+    fn look_at_from(&self, look_at: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
+        let Some(p) = look_at.filter(|v| !v.is_none()) else {
+            return Ok(Vec::new());
+        };
+        let shapes = [vec![self.inner.len(), 3], vec![3]];
+        self.numbers(p, "look_at", &shapes, "characters, xyz")
     }
 
     /// Roots of shape (count, 7).
-    fn roots_from(&self, roots: &Bound<'_, PyAny>) -> PyResult<Vec<Transform>> {
-        let n = self.inner.len();
-        let (values, shape) = shaped(roots, "roots")?;
-        if shape != [n, 7] {
-            return Err(InvalidInputError::new_err(format!(
-                "roots must have shape ({n}, 7): x, y, z, qx, qy, qz, qw per character, got {}",
-                shape_text(&shape)
-            )));
-        }
-        Ok(values.chunks_exact(7).map(transform7).collect())
+    fn roots_from(&self, roots: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
+        let Some(r) = roots.filter(|v| !v.is_none()) else {
+            return Ok(Vec::new());
+        };
+        let shapes = [vec![self.inner.len(), 7]];
+        self.numbers(r, "roots", &shapes, "x, y, z, qx, qy, qz, qw per character")
     }
 }

@@ -390,7 +390,7 @@ fn error_class(e: &core::Error) -> &'static str {
         core::Error::Io { .. } => "FileError",
         core::Error::Rig(_) => "RigError",
         core::Error::Database { .. } => "DatabaseError",
-        core::Error::InvalidInput(_) => "InvalidInputError",
+        core::Error::InvalidInput(_) | core::Error::WrongLength(_) => "InvalidInputError",
         core::Error::Mismatch(_) => "MismatchError",
     }
 }

@@ -63,7 +63,7 @@ pub fn to_py(err: Error) -> PyErr {
         Error::Io { .. } => FileError::new_err(message),
         Error::Rig(_) => RigError::new_err(message),
         Error::Database { .. } => DatabaseError::new_err(message),
-        Error::InvalidInput(_) => InvalidInputError::new_err(message),
+        Error::InvalidInput(_) | Error::WrongLength(_) => InvalidInputError::new_err(message),
         Error::Mismatch(_) => MismatchError::new_err(message),
     }
 }

@@ -40,8 +40,8 @@ pub fn track_clip<'py>(
     };
     let mut s = settings(method, kwargs)?;
     let m = &motion.inner;
-    s.frame_time_s = m.frame_time();
-    s.floor_cm = eval::clip_floor(m) * m.skeleton().cm_per_unit();
+    s.rig.frame_time_s = m.frame_time();
+    s.rig.floor_cm = eval::clip_floor(m) * m.skeleton().cm_per_unit();
     let db = Arc::clone(&db.inner);
     let track = py
         .detach(|| {

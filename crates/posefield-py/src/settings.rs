@@ -4,7 +4,7 @@
 
 use posefield_core::format::BuildSettings;
 use posefield_core::settings::Settings;
-use posefield_core::solver::SolverSettings;
+use posefield_core::solver::{RigSettings, SolverSettings};
 use pyo3::prelude::*;
 use pyo3::types::{IntoPyDict, PyDict, PyList};
 
@@ -51,7 +51,12 @@ pub fn to_dict<'py, T: Settings>(py: Python<'py>, settings: &T) -> PyResult<Boun
     py.import("json")?.call_method1("loads", (text,))
 }
 
-fn describe<'py, T: Settings>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+/// `T`'s settings as a list of {name, default, unit, doc, range, owner}, `owner(name)` saying
+/// who owns each.
+fn describe<'py, T: Settings>(
+    py: Python<'py>,
+    owner: impl Fn(&str) -> &'static str,
+) -> PyResult<Bound<'py, PyList>> {
     let json = py.import("json")?;
     let out = PyList::empty(py);
     for (info, default) in T::defaults() {
@@ -64,19 +69,26 @@ fn describe<'py, T: Settings>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         d.set_item("unit", info.unit)?;
         d.set_item("doc", info.doc)?;
         d.set_item("range", info.range.describe())?;
+        d.set_item("owner", owner(info.name))?;
         out.append(d)?;
     }
     Ok(out)
 }
 
-/// The build settings: a list of {name, default, unit, doc, range}, in declaration order.
+/// The build settings: a list of {name, default, unit, doc, range, owner ("build")}, in
+/// declaration order.
 #[pyfunction]
 pub fn build_settings_info(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
-    describe::<BuildSettings>(py)
+    describe::<BuildSettings>(py, |_| "build")
 }
 
-/// The solver settings: a list of {name, default, unit, doc, range}, in declaration order.
+/// The solver settings: a list of {name, default, unit, doc, range, owner}, the rig's (`owner`
+/// "rig": every character of a rig shares them) then each character's own ("character").
 #[pyfunction]
 pub fn solver_settings_info(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
-    describe::<SolverSettings>(py)
+    let owner = |name: &str| match RigSettings::shares(name) {
+        true => "rig",
+        false => "character",
+    };
+    describe::<SolverSettings>(py, owner)
 }

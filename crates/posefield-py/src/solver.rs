@@ -5,7 +5,7 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3};
 use numpy::{PyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use posefield_core::pose::Transform;
-use posefield_core::solver::{Aims, Method, RootInput, Solver, SolverSettings};
+use posefield_core::solver::{Aims, FlatRoot, FlatStep, Method, RootInput, Solver, SolverSettings};
 use posefield_core::Motion;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -22,7 +22,7 @@ pub(crate) fn settings(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<SolverSettings> {
     let mut s: SolverSettings = from_kwargs(kwargs)?;
-    s.method = Method::parse(method).py_err()?;
+    s.step.method = Method::parse(method).py_err()?;
     Ok(s)
 }
 
@@ -82,42 +82,29 @@ pub(crate) fn transform7(c: &[f64]) -> Transform {
     )
 }
 
-fn target_from(target: &Bound<'_, PyAny>) -> PyResult<DVec3> {
+/// A step's targets as flat numbers (3 per effector: the step checks how many).
+fn targets_of(target: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     // Fast path for what a step is usually given: three numbers in a list, tuple or 1-D array.
     if let Ok(v) = target.extract::<[f64; 3]>() {
-        return Ok(DVec3::from_array(v));
+        return Ok(v.to_vec());
     }
-    let v = flat(target, "target")?;
-    if v.len() != 3 {
-        return Err(InvalidInputError::new_err(format!(
-            "target must be 3 numbers, got {}",
-            v.len()
-        )));
-    }
-    Ok(DVec3::new(v[0], v[1], v[2]))
+    flat(target, "target")
 }
 
-impl PySolver {
-    /// One target per effector from 3 numbers (one effector) or an (effectors, 3) array.
-    fn targets_from(&self, target: &Bound<'_, PyAny>) -> PyResult<Vec<DVec3>> {
-        let e = self.inner.effectors().len();
-        if e == 1 {
-            return Ok(vec![target_from(target)?]);
-        }
-        let v = flat(target, "target")?;
-        if v.len() != 3 * e {
-            return Err(InvalidInputError::new_err(format!(
-                "targets must have shape ({e}, 3), got {} numbers",
-                v.len()
-            )));
-        }
-        Ok(points(&v))
-    }
+/// Orientation goals as the core's flat step takes them: 4 numbers per effector, 4 zeros for
+/// an effector without a goal; none for no goals.
+fn flat_orientations(goals: &[Option<(DQuat, f64)>]) -> Vec<f64> {
+    let four = |g: &Option<(DQuat, f64)>| g.map_or([0.0; 4], |(q, _)| q.to_array());
+    goals.iter().flat_map(four).collect()
 }
 
 /// One orientation from 4 numbers (x, y, z, w) or a 3x3 rotation matrix (row-major).
 fn orientation_from(values: &[f64], what: &str) -> PyResult<DQuat> {
     match values.len() {
+        // Four zeros would read as no goal in the core's flat step: say what they are.
+        4 if values.iter().all(|&v| v == 0.0) => Err(InvalidInputError::new_err(format!(
+            "{what} must be a finite unit quaternion (x, y, z, w), got (0, 0, 0, 0)"
+        ))),
         4 => Ok(DQuat::from_xyzw(values[0], values[1], values[2], values[3])),
         9 => {
             let rows = glam::DMat3::from_cols_slice(values).transpose();
@@ -289,7 +276,7 @@ impl PySolver {
     /// The settings as a dict.
     #[getter]
     fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_dict(py, self.inner.settings())
+        to_dict(py, &self.inner.settings())
     }
 
     /// Back to the neutral pose (or `pose`'s joint rotations) at `root`, the root's world
@@ -325,25 +312,30 @@ impl PySolver {
         look_at: Option<&Bound<'_, PyAny>>,
         orientation_weight: f64,
     ) -> PyResult<PyPose> {
-        let targets = self.targets_from(target)?;
-        let aims = Aims {
-            orientations: orientations_from(orientation, targets.len(), orientation_weight)?,
-            look_at: match look_at.filter(|p| !p.is_none()) {
-                Some(p) => Some(target_from(p)?),
-                None => None,
-            },
+        let e = self.inner.effectors().len();
+        let targets = targets_of(target)?;
+        let orientations = flat_orientations(&orientations_from(orientation, e, 1.0)?);
+        let look_at = match look_at.filter(|p| !p.is_none()) {
+            Some(p) => flat(p, "look_at")?,
+            None => Vec::new(),
         };
-        let input = match (root_from(root)?, root_from(ground)?) {
+        let (root, ground) = (root_from(root)?.map(seven), root_from(ground)?.map(seven));
+        let root = match (&root, &ground) {
             (Some(_), Some(_)) => {
                 return Err(InvalidInputError::new_err("give root or ground, not both"))
             }
-            (Some(r), None) => RootInput::Given(r),
-            (None, Some(g)) => RootInput::Ground(g),
-            (None, None) => RootInput::Keep,
+            (Some(r), None) => FlatRoot::Given(r),
+            (None, Some(g)) => FlatRoot::Ground(g),
+            (None, None) => FlatRoot::Keep,
         };
-        let solution = py
-            .detach(|| self.inner.step_aimed(&targets, &aims, input))
-            .py_err()?;
+        let step = FlatStep {
+            targets: &targets,
+            orientations: &orientations,
+            orientation_weight,
+            look_at: &look_at,
+            root,
+        };
+        let solution = py.detach(|| self.inner.step_flat(&step)).py_err()?;
         self.last = Some(solution);
         Ok(PyPose {
             inner: self.inner.pose(),
@@ -386,7 +378,7 @@ impl PySolver {
             None => None,
         };
         let looks = look_points(look_at, frames)?;
-        let frame_time = frame_time.unwrap_or(self.inner.settings().frame_time_s);
+        let frame_time = frame_time.unwrap_or(self.inner.rig().settings().frame_time_s);
         let inner = &mut self.inner;
         let motion = py.detach(|| -> posefield_core::Result<Motion> {
             let mut poses = Vec::with_capacity(frames);

@@ -62,6 +62,9 @@ pub struct Character {
     /// The character's own pose, for the joints no pose database moves (fingers, face, what sits
     /// above the root): local rotations and translations.
     base: (Vec<DQuat>, Vec<DVec3>),
+    /// The world transform of the root's parent at the base pose (identity when the root is the
+    /// top joint): what the root's local transform is taken under.
+    above_root: Transform,
 }
 
 impl Character {
@@ -82,8 +85,10 @@ impl Character {
             vec![DQuat::IDENTITY; skeleton.len()],
             skeleton.offsets().to_vec(),
         );
+        let above_root = above_root(&skeleton, &base);
         Ok(Character {
             base,
+            above_root,
             skeleton,
             frame,
             slots,
@@ -122,6 +127,7 @@ impl Character {
             )));
         }
         self.base = (pose.rotations.clone(), pose.translations.clone());
+        self.above_root = above_root(&self.skeleton, &self.base);
         Ok(self)
     }
 
@@ -239,4 +245,15 @@ pub fn canonical_from_world(up: UpAxis) -> DQuat {
         UpAxis::Y => DQuat::IDENTITY,
         UpAxis::Z => DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2),
     }
+}
+
+/// The world transform of `skeleton`'s root's parent at the pose `base` (identity when the root
+/// is the top joint).
+fn above_root(skeleton: &Skeleton, base: &(Vec<DQuat>, Vec<DVec3>)) -> Transform {
+    let Some(parent) = skeleton.parent(skeleton.roles().root) else {
+        return Transform::IDENTITY;
+    };
+    let mut above = vec![Transform::IDENTITY; skeleton.len()];
+    crate::pose::world_from_joints(skeleton.parents(), &base.0, &base.1, &mut above);
+    above[parent]
 }

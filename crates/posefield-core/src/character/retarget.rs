@@ -14,7 +14,7 @@ use super::slot::{Slot, SLOTS};
 use super::{canonical_from_world, Character};
 use crate::error::{Error, Result};
 use crate::motion::Motion;
-use crate::pose::{world_from_joints, Transform};
+use crate::pose::Transform;
 use crate::roles::{LimbPart, Side};
 
 impl Character {
@@ -94,12 +94,7 @@ impl Character {
     /// The local rotation and translation of the root joint that put it at `world_from_root`
     /// under the joints above it, at their base pose.
     pub fn root_local(&self, world_from_root: Transform) -> Transform {
-        let s = &self.skeleton;
-        let root = s.roles().root;
-        let mut above = vec![Transform::IDENTITY; s.len()];
-        world_from_joints(s.parents(), &self.base.0, &self.base.1, &mut above);
-        let parent = s.parent(root).map_or(Transform::IDENTITY, |p| above[p]);
-        let local = parent.inverse().mul(&world_from_root);
+        let local = self.above_root.inverse().mul(&world_from_root);
         Transform::new(local.rotation.normalize(), local.translation)
     }
 
@@ -111,14 +106,26 @@ impl Character {
         body: &[DQuat],
         world_from_root: Transform,
     ) -> (Vec<DQuat>, Vec<DVec3>) {
-        let root = self.skeleton.roles().root;
-        let local = self.root_local(world_from_root);
-        let mut rotations = vec![DQuat::IDENTITY; self.skeleton.len()];
-        self.body
-            .to_full(body, local.rotation, &self.base.0, &mut rotations);
-        let mut translations = self.base.1.clone();
-        translations[root] = local.translation;
+        let joints = self.skeleton.len();
+        let (mut rotations, mut translations) =
+            (vec![DQuat::IDENTITY; joints], vec![DVec3::ZERO; joints]);
+        self.full_pose_into(body, world_from_root, &mut rotations, &mut translations);
         (rotations, translations)
+    }
+
+    /// [`Character::full_pose`] into `rotations` and `translations` (one per rig joint each).
+    pub fn full_pose_into(
+        &self,
+        body: &[DQuat],
+        world_from_root: Transform,
+        rotations: &mut [DQuat],
+        translations: &mut [DVec3],
+    ) {
+        let local = self.root_local(world_from_root);
+        self.body
+            .to_full(body, local.rotation, &self.base.0, rotations);
+        translations.copy_from_slice(&self.base.1);
+        translations[self.skeleton.roles().root] = local.translation;
     }
 
     /// `motion` (of rig `source`) on this character: every frame's canonical orientations and

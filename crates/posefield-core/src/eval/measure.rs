@@ -91,7 +91,7 @@ pub(super) fn measure(
     let root = skeleton.roles().root;
     let up = skeleton.up().vector();
     let cm = skeleton.cm_per_unit();
-    let full_body = solver.settings().full_body;
+    let full_body = solver.rig().settings().full_body;
     let mut translations = body.offsets().to_vec();
     translations[0] = DVec3::ZERO;
     let mut solved = vec![Transform::IDENTITY; b];

@@ -128,11 +128,11 @@ pub fn track_clip(
     }
     let skeleton = motion.skeleton();
     let effectors = solver.effector_joints();
-    let full_body = solver.settings().full_body;
+    let full_body = solver.rig().settings().full_body;
     // A free root is placed where the clip starts (as a user places a character), then solved.
-    let free_root = full_body && solver.settings().free_root;
+    let free_root = full_body && solver.step_settings().free_root;
     let (root, joints) = (skeleton.roles().root, skeleton.len());
-    let floor = solver.settings().floor_cm / skeleton.cm_per_unit();
+    let floor = solver.rig().settings().floor_cm / skeleton.cm_per_unit();
     let world = motion.transforms(Space::World);
     solver.reset(None)?;
     let mut track = ClipTrack::default();

@@ -31,7 +31,7 @@ pub fn track_path(solver: &mut Solver, targets: &[DVec3], roots: &[Transform]) -
         .filter(|&j| j != roles.root)
         .collect();
     let upper = roles.upper_body_joints();
-    let pop = POP_DEG_PER_S * solver.settings().frame_time_s;
+    let pop = POP_DEG_PER_S * solver.rig().settings().frame_time_s;
     solver.reset(None)?;
     let mut track = Track::default();
     let mut feet_before: Vec<(DVec3, bool)> = Vec::new();
@@ -64,11 +64,10 @@ pub fn track_path(solver: &mut Solver, targets: &[DVec3], roots: &[Transform]) -
 /// The step's root input for path root `root` at frame `f`: the whole root, its ground point and
 /// heading (full body), or, with a free root, those on the first frame only.
 fn root_input(solver: &Solver, root: Transform, f: usize) -> RootInput {
-    let settings = solver.settings();
-    if !settings.full_body {
+    if !solver.rig().settings().full_body {
         return RootInput::Given(root);
     }
-    if settings.free_root && f > 0 {
+    if solver.step_settings().free_root && f > 0 {
         return RootInput::Keep;
     }
     RootInput::Ground(solver.ground_under(root))

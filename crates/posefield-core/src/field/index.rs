@@ -1,7 +1,7 @@
 //! Nearest-neighbour retrieval over several effectors at once, instead of the paper's Cartesian
 //! product of grids (which grows as cells^effectors).
 //!
-//! A k-d tree (kiddo) indexes the stored poses by their concatenated root-space effector
+//! A k-d tree (`kdtree.rs`) indexes the stored poses by their concatenated root-space effector
 //! positions. Beyond two effectors (6 dimensions) a tree's queries degrade, so it indexes the
 //! poses' six principal components: a projection onto orthonormal axes never lengthens a
 //! distance, so a ball query in the projection returns a superset of the exact ball, which exact
@@ -10,15 +10,15 @@
 //! superset, and the part of the tree a ball visits, are smaller.)
 
 use glam::DVec3;
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
+use super::kdtree::KdTree;
 use crate::database::Candidate;
 
 /// Dimensions the tree indexes at most.
 const TREE_DIMS: usize = 6;
 
-/// Projected nearest neighbours whose exact distances bound the true nearest one's.
-const NEAR_FEW: usize = 1;
+/// Effectors a query holds on the stack (more take a heap buffer).
+const STACK_EFFECTORS: usize = 16;
 
 /// Stored poses indexed by their effectors' positions.
 pub struct EffectorIndex {
@@ -34,33 +34,9 @@ pub struct EffectorIndex {
 }
 
 enum Tree {
-    D3(ImmutableKdTree<f64, 3>),
-    D6(ImmutableKdTree<f64, 6>),
+    D3(KdTree<3>),
+    D6(KdTree<6>),
     Empty,
-}
-
-/// What a query of the tree asks for.
-#[derive(Clone, Copy)]
-enum Ask {
-    /// Every item within this squared distance, unsorted.
-    Within(f64),
-    /// The nearest few.
-    Nearest(std::num::NonZeroUsize),
-}
-
-impl Ask {
-    /// The items of `tree` that answer it at `point`.
-    fn of<const K: usize>(self, tree: &ImmutableKdTree<f64, K>, point: [f64; K]) -> Vec<u32> {
-        let query = tree.query(&point);
-        let found = match self {
-            Ask::Within(r2) => query
-                .within::<SquaredEuclidean<f64>>(r2)
-                .unsorted()
-                .execute(),
-            Ask::Nearest(few) => query.nearest_n::<SquaredEuclidean<f64>>(few).execute(),
-        };
-        found.into_iter().map(|r| r.item).collect()
-    }
 }
 
 impl std::fmt::Debug for EffectorIndex {
@@ -89,12 +65,13 @@ impl EffectorIndex {
                 .collect()
         };
         let tree = match tree_dims {
+            _ if points.is_empty() => Tree::Empty,
             0 => Tree::Empty,
             3 => {
                 let p3: Vec<[f64; 3]> = project(3).iter().map(|p| [p[0], p[1], p[2]]).collect();
-                ImmutableKdTree::new_from_slice(&p3).map_or(Tree::Empty, Tree::D3)
+                Tree::D3(KdTree::new(&p3))
             }
-            _ => ImmutableKdTree::new_from_slice(&project(TREE_DIMS)).map_or(Tree::Empty, Tree::D6),
+            _ => Tree::D6(KdTree::new(&project(TREE_DIMS))),
         };
         EffectorIndex {
             tree,
@@ -127,27 +104,30 @@ impl EffectorIndex {
             .sqrt()
     }
 
-    /// The tree's answer to `ask` at `q` projected onto its axes.
-    fn projected(&self, q: &[f64], ask: Ask) -> Vec<u32> {
+    /// Calls `found` for every pose within squared distance `r2` of `q` in the projection (a
+    /// superset of those within it exactly).
+    fn projected_within(&self, q: &[f64], r2: f64, found: &mut impl FnMut(u32)) {
         let pick = |i: usize| self.project(i, q);
         match &self.tree {
-            Tree::D3(t) => ask.of(t, std::array::from_fn(pick)),
-            Tree::D6(t) => ask.of(t, std::array::from_fn(pick)),
-            Tree::Empty => Vec::new(),
+            Tree::D3(t) => t.within(&std::array::from_fn(pick), r2, found),
+            Tree::D6(t) => t.within(&std::array::from_fn(pick), r2, found),
+            Tree::Empty => {}
         }
     }
 
-    /// A pose near the query, fast: the best, by exact distance, of the few nearest in the
-    /// projection (an upper bound on the true nearest distance, and usually the nearest itself).
+    /// A pose near the query, fast: the nearest in the projection, with its exact distance (an
+    /// upper bound on the true nearest distance, and usually the nearest itself).
     fn near(&self, q: &[f64]) -> Option<Candidate> {
-        let few = std::num::NonZeroUsize::new(NEAR_FEW).unwrap_or(std::num::NonZeroUsize::MIN);
-        self.projected(q, Ask::Nearest(few))
-            .into_iter()
-            .map(|p| Candidate {
-                pose: p,
-                distance: self.exact(p as usize, q),
-            })
-            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+        let pick = |i: usize| self.project(i, q);
+        let (pose, _) = match &self.tree {
+            Tree::D3(t) => t.nearest(&std::array::from_fn(pick)),
+            Tree::D6(t) => t.nearest(&std::array::from_fn(pick)),
+            Tree::Empty => None,
+        }?;
+        Some(Candidate {
+            pose,
+            distance: self.exact(pose as usize, q),
+        })
     }
 
     /// The stored pose nearest `query` (effector positions concatenated), exactly.
@@ -162,17 +142,30 @@ impl EffectorIndex {
     /// nearest candidate).
     pub fn neighbourhood(&self, query: &[DVec3], extra: f64, cap: usize, out: &mut Vec<Candidate>) {
         out.clear();
-        let q: Vec<f64> = query.iter().flat_map(|p| p.to_array()).collect();
-        let Some(near) = self.near(&q) else { return };
+        let mut stack = [0.0; 3 * STACK_EFFECTORS];
+        let mut heap = Vec::new();
+        let q = match query.len() <= STACK_EFFECTORS {
+            true => &mut stack[..3 * query.len()],
+            false => {
+                heap.resize(3 * query.len(), 0.0);
+                &mut heap[..]
+            }
+        };
+        for (c, p) in q.chunks_exact_mut(3).zip(query) {
+            c.copy_from_slice(&p.to_array());
+        }
+        let q = &*q;
+        let Some(near) = self.near(q) else { return };
         // The true nearest is no farther than `near`, so this ball holds it and all we want.
         // A hair wider: the tree sums the squares in its own order.
         let ball = (near.distance + extra) * (1.0 + 1e-9) + 1e-12;
         // The projection's ball holds the exact one.
-        let within = self.projected(&q, Ask::Within(ball * ball));
-        out.extend(within.into_iter().map(|p| Candidate {
-            pose: p,
-            distance: self.exact(p as usize, &q),
-        }));
+        self.projected_within(q, ball * ball, &mut |p| {
+            out.push(Candidate {
+                pose: p,
+                distance: self.exact(p as usize, q),
+            })
+        });
         if !out.iter().any(|c| c.pose == near.pose) {
             out.push(near);
         }

@@ -3,7 +3,7 @@
 
 use glam::{DQuat, DVec3};
 
-use super::check_vector;
+use super::checks::check_vector;
 use crate::error::{Error, Result};
 
 /// How far from 1 a given orientation quaternion's length may be.

@@ -4,9 +4,9 @@
 
 use glam::DQuat;
 
+use super::context::{Step, Work};
 use super::frame::StepFrame;
 use super::state::State;
-use super::step::{Step, Work};
 use crate::field::attraction::{blend_into, blended_root, pull, smooth, toward};
 use crate::pose::Transform;
 

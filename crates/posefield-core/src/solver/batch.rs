@@ -1,7 +1,8 @@
 //! A crowd: many characters on one database, stepped together.
 //!
 //! A batch is one [`Rig`] (the database retargeted onto the character, the chains, the neutral
-//! pose: everything a character only reads) and one [`State`] and settings per character. A
+//! pose: everything a character only reads) and one [`State`] and [`StepSettings`] per
+//! character, each stepped by [`step()`](super::step()). A
 //! step hands each character its targets (and root) and splits the characters between threads,
 //! each lending its own scratch; since no character reads another's state, a batch steps every
 //! character exactly as a lone [`Solver`](super::Solver) would, bit for bit, whatever the number
@@ -31,13 +32,18 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
+use super::aims::Aims;
+use super::checks::wrong_length;
+use super::context::{Scratch, Solution};
+use super::input::{check_weight, FlatRoot, FlatStep, StepInput};
 use super::rig::Rig;
+use super::root::RootInput;
+use super::settings::{SolverSettings, StepSettings};
 use super::state::State;
-use super::step::{self, Scratch};
-use super::{check_vector, checked_transform, look_at, Aims, RootInput, Solution, SolverSettings};
+use super::step;
 use crate::character::Character;
 use crate::database::PoseDatabase;
-use crate::error::{list_choices, Error, Result};
+use crate::error::{Error, Result};
 use crate::pose::{transforms_into, Pose, Space, Transform};
 use crate::settings::Settings;
 
@@ -51,30 +57,44 @@ pub const MAX_THREADS: usize = 1024;
 /// one, so chunks of this many keep rayon's overhead small while still balancing the threads.
 const MIN_CHUNK: usize = 16;
 
-/// The settings every character of a rig shares: they decide the rig ([`Rig`]): its field data
-/// (`effector`, `effectors`, `full_body`, `limit_margin_deg`), its chains' weights, its default
-/// root on the floor, the lags of the target history, the gaze.
-pub const SHARED_SETTINGS: [&str; 11] = [
-    "effector",
-    "effectors",
-    "effector_weights",
-    "full_body",
-    "clavicle_weight",
-    "spine_ik_weight",
-    "floor_cm",
-    "frame_time_s",
-    "limit_margin_deg",
-    "look_at_joint",
-    "look_at_axis",
-];
+/// Many characters' steps as flat arrays (world space, rig units), each character's in turn.
+#[derive(Clone, Copy, Debug)]
+pub struct FlatBatch<'a> {
+    /// 3 numbers (x, y, z) per effector per character.
+    pub targets: &'a [f64],
+    /// 4 numbers (x, y, z, w) per effector per character (an effector's 4 zeros: no goal for
+    /// it), or none.
+    pub orientations: &'a [f64],
+    /// How much meeting an orientation matters against the position (1: as much).
+    pub orientation_weight: f64,
+    /// The point every look-at joint faces (3 numbers), one per character, or none.
+    pub look_at: &'a [f64],
+    /// Each character's root world transform (7 numbers: x, y, z, qx, qy, qz, qw), or none:
+    /// each root stays where it is.
+    pub roots: &'a [f64],
+}
+
+impl Default for FlatBatch<'_> {
+    fn default() -> Self {
+        FlatBatch {
+            targets: &[],
+            orientations: &[],
+            orientation_weight: 1.0,
+            look_at: &[],
+            roots: &[],
+        }
+    }
+}
 
 /// Many characters on one rig, each with its own state and settings, stepped together on a
 /// thread pool.
 pub struct SolverBatch {
     rig: Arc<Rig>,
-    /// Each character's settings (shared until one is given its own) and state.
-    settings: Vec<Arc<SolverSettings>>,
+    /// Each character's settings (shared until one is given its own), state, input buffers and
+    /// last solution.
+    settings: Vec<Arc<StepSettings>>,
     states: Vec<State>,
+    inputs: Vec<StepInput>,
     solutions: Vec<Solution>,
     /// The batch's own threads; `None`: rayon's global pool.
     pool: Option<rayon::ThreadPool>,
@@ -91,18 +111,30 @@ impl SolverBatch {
         count: usize,
         threads: Option<usize>,
     ) -> Result<SolverBatch> {
-        if !(1..=MAX_CHARACTERS).contains(&count) {
-            return Err(Error::invalid(format!(
-                "a batch holds 1 to {MAX_CHARACTERS} characters, {count} asked for"
-            )));
-        }
+        check_count(count)?;
+        settings.validate()?;
+        let rig = Arc::new(Rig::new(db, character, &settings.rig)?);
+        SolverBatch::on_rig(rig, settings.step, count, threads)
+    }
+
+    /// `count` characters on `rig` (shared with others: no retargeting here), each at the
+    /// neutral pose and the default root, under `settings`.
+    pub fn on_rig(
+        rig: Arc<Rig>,
+        settings: StepSettings,
+        count: usize,
+        threads: Option<usize>,
+    ) -> Result<SolverBatch> {
+        check_count(count)?;
+        settings.validate()?;
+        settings.check_on(rig.settings())?;
         let pool = threads.map(thread_pool).transpose()?;
-        let rig = Arc::new(Rig::new(db, character, &settings)?);
         let state = State::new(&rig);
         let settings = Arc::new(settings);
         Ok(SolverBatch {
             settings: vec![settings; count],
             states: vec![state; count],
+            inputs: vec![StepInput::default(); count],
             solutions: vec![Solution::default(); count],
             rig,
             pool,
@@ -146,6 +178,11 @@ impl SolverBatch {
         &self.solutions
     }
 
+    /// Character `index`'s state.
+    pub fn state(&self, index: usize) -> Result<&State> {
+        Ok(&self.states[self.checked(index)?])
+    }
+
     /// One time step of every character: `targets` holds each character's targets in turn
     /// (`len() × effectors()`, world, rig units); `roots`, when given, each character's
     /// `world_from_root` (else each root stays where it is, as [`Solver::step`](super::Solver::step) with `None`).
@@ -162,31 +199,6 @@ impl SolverBatch {
         aims: &[Aims],
         roots: Option<&[Transform]>,
     ) -> Result<()> {
-        self.check_inputs(targets, roots)?;
-        self.check_aims(aims)?;
-        let none = Aims::default();
-        let e = self.effectors();
-        let rig = &self.rig;
-        let work = self
-            .states
-            .par_iter_mut()
-            .zip(self.settings.par_iter())
-            .zip(self.solutions.par_iter_mut())
-            .zip(targets.par_chunks(e))
-            .enumerate()
-            .with_min_len(MIN_CHUNK);
-        let step = |(k, (((state, settings), solution), targets)): StepItem<'_>| -> Result<()> {
-            let root = roots.map_or(RootInput::Keep, |r| RootInput::Given(r[k]));
-            let aims = aims.get(k).unwrap_or(&none);
-            *solution = step_on_lent_scratch(rig, settings, state, targets, aims, root)
-                .map_err(|err| Error::invalid(format!("character {k}: {err}")))?;
-            Ok(())
-        };
-        on(self.pool.as_ref(), || work.try_for_each(step))
-    }
-
-    /// The checks [`Solver::step`](super::Solver::step) makes, for every character, before any of them moves.
-    fn check_inputs(&self, targets: &[DVec3], roots: Option<&[Transform]>) -> Result<()> {
         let (n, e) = (self.len(), self.effectors());
         if targets.len() != n * e {
             return Err(Error::invalid(format!(
@@ -195,41 +207,98 @@ impl SolverBatch {
                 n * e
             )));
         }
-        if let Some((k, err)) = first_error(targets, |t| check_vector(*t, "target")) {
-            return Err(Error::invalid(format!("character {}: {err}", k / e)));
-        }
-        let Some(roots) = roots else {
-            return Ok(());
-        };
-        if roots.len() != n {
+        if roots.is_some_and(|r| r.len() != n) {
+            let given = roots.map_or(0, <[Transform]>::len);
             return Err(Error::invalid(format!(
-                "{} roots given for {n} characters",
-                roots.len()
+                "{given} roots given for {n} characters"
             )));
         }
-        match first_error(roots, |r| checked_transform(*r, "root").map(|_| ())) {
-            Some((k, err)) => Err(Error::invalid(format!("character {k}: {err}"))),
-            None => Ok(()),
-        }
-    }
-
-    /// The checks [`Solver::step_aimed`](super::Solver::step_aimed) makes of the aims, for every character (a look-at
-    /// point at a character's head included).
-    fn check_aims(&self, aims: &[Aims]) -> Result<()> {
-        let (n, e) = (self.len(), self.effectors());
         if !aims.is_empty() && aims.len() != n {
             return Err(Error::invalid(format!(
                 "{} aims given for {n} characters: give one per character, or none",
                 aims.len()
             )));
         }
-        for (k, (state, a)) in self.states.iter().zip(aims).enumerate() {
-            let looks = |p| look_at::error_deg(&self.rig, state, p).map(|_| ());
-            a.check(e)
-                .and_then(|()| a.look_at.map_or(Ok(()), looks))
-                .map_err(|err| Error::invalid(format!("character {k}: {err}")))?;
+        let none = Aims::default();
+        for (k, input) in self.inputs.iter_mut().enumerate() {
+            let root = roots.map_or(RootInput::Keep, |r| RootInput::Given(r[k]));
+            let targets = &targets[k * e..(k + 1) * e];
+            input
+                .set(e, targets, aims.get(k).unwrap_or(&none), root)
+                .map_err(|err| of_character(k, err))?;
         }
-        Ok(())
+        self.step_inputs()
+    }
+
+    /// One time step of every character as `flat` asks (see [`FlatBatch`]); every length and
+    /// value is checked before any character moves: an error changes nothing.
+    pub fn step_flat<'a>(&mut self, flat: &FlatBatch<'a>) -> Result<()> {
+        let (n, e) = (self.len(), self.effectors());
+        check_weight(flat.orientation_weight)?;
+        let per = format!("for each of {e} effector(s) of {n} characters");
+        expect_len(
+            "targets",
+            flat.targets,
+            &[3 * e * n],
+            &format!("{} (x, y, z {per})", 3 * e * n),
+        )?;
+        let four = format!("{} (x, y, z, w {per}) or 0 for none", 4 * e * n);
+        expect_len("orientations", flat.orientations, &[0, 4 * e * n], &four)?;
+        let look = format!(
+            "3 (one point for every character), {} (one per character) or 0",
+            3 * n
+        );
+        expect_len("look_at", flat.look_at, &[0, 3, 3 * n], &look)?;
+        let seven = format!(
+            "{} (x, y, z, qx, qy, qz, qw for each of {n} characters) or 0",
+            7 * n
+        );
+        expect_len("roots", flat.roots, &[0, 7 * n], &seven)?;
+        let slice = |v: &'a [f64], k: usize, m: usize| -> &'a [f64] {
+            if v.len() == m * n {
+                &v[k * m..(k + 1) * m]
+            } else {
+                v
+            }
+        };
+        for (k, input) in self.inputs.iter_mut().enumerate() {
+            let root = match flat.roots.len() {
+                0 => FlatRoot::Keep,
+                _ => FlatRoot::Given(&flat.roots[7 * k..7 * k + 7]),
+            };
+            let one = FlatStep {
+                targets: &flat.targets[3 * e * k..3 * e * (k + 1)],
+                orientations: slice(flat.orientations, k, 4 * e),
+                orientation_weight: flat.orientation_weight,
+                look_at: slice(flat.look_at, k, 3),
+                root,
+            };
+            input.read(e, &one).map_err(|err| of_character(k, err))?;
+        }
+        self.step_inputs()
+    }
+
+    /// Steps every character on its input (checked), after checking what depends on each
+    /// character's state, before any moves.
+    fn step_inputs(&mut self) -> Result<()> {
+        let rig = &self.rig;
+        for (k, (state, input)) in self.states.iter().zip(&self.inputs).enumerate() {
+            step::check(rig, state, input).map_err(|err| of_character(k, err))?;
+        }
+        let work = self
+            .states
+            .par_iter_mut()
+            .zip(self.settings.par_iter())
+            .zip(self.solutions.par_iter_mut())
+            .zip(self.inputs.par_iter())
+            .enumerate()
+            .with_min_len(MIN_CHUNK);
+        let one = |(k, (((state, settings), solution), input)): StepItem<'_>| -> Result<()> {
+            *solution = step_on_lent_scratch(rig, settings, state, input)
+                .map_err(|err| of_character(k, err))?;
+            Ok(())
+        };
+        on(self.pool.as_ref(), || work.try_for_each(one))
     }
 
     /// Every character (`None`) or one back to the neutral pose and the default root.
@@ -239,35 +308,49 @@ impl SolverBatch {
             None => 0..self.len(),
         };
         for k in range {
-            self.states[k].reset(&self.rig);
+            self.states[k].restart(&self.rig);
             self.solutions[k] = Solution::default();
         }
         Ok(())
     }
 
+    /// Character `index` back to the neutral pose (or `pose`) at `root`, as [`State::reset`]
+    /// says.
+    pub fn reset_at(
+        &mut self,
+        index: usize,
+        pose: Option<&Pose>,
+        root: Option<Transform>,
+    ) -> Result<()> {
+        let k = self.checked(index)?;
+        self.states[k].reset(&self.rig, pose, root)?;
+        self.solutions[k] = Solution::default();
+        Ok(())
+    }
+
     /// Character `index`'s settings.
-    pub fn settings(&self, index: usize) -> Result<&SolverSettings> {
+    pub fn settings(&self, index: usize) -> Result<&StepSettings> {
         Ok(&self.settings[self.checked(index)?])
     }
 
-    /// New settings for character `index`, its state kept: any setting but the
-    /// [`SHARED_SETTINGS`], which must stay as the batch was made with.
-    pub fn set_settings(&mut self, index: usize, settings: SolverSettings) -> Result<()> {
+    /// New step settings for character `index`, its state kept.
+    pub fn set_settings(&mut self, index: usize, settings: StepSettings) -> Result<()> {
         let k = self.checked(index)?;
         settings.validate()?;
-        check_shared(self.rig.settings(), &settings)?;
+        settings.check_on(self.rig.settings())?;
         self.settings[k] = Arc::new(settings);
         Ok(())
     }
 
     /// Character `index`'s settings with `given` (a JSON object of setting names to values)
-    /// merged in, as [`SolverBatch::set_settings`] takes them.
+    /// merged in, as [`SolverBatch::set_settings`] takes them; a setting every character of the
+    /// rig shares is refused.
     pub fn with_settings(
         &self,
         index: usize,
         given: &serde_json::Map<String, serde_json::Value>,
-    ) -> Result<SolverSettings> {
-        SolverSettings::merged_onto(self.settings(index)?, given)
+    ) -> Result<StepSettings> {
+        self.settings(index)?.merged_for(self.rig.settings(), given)
     }
 
     fn checked(&self, index: usize) -> Result<usize> {
@@ -286,13 +369,40 @@ impl SolverBatch {
         self.states.iter().map(State::world_from_root).collect()
     }
 
+    /// Every character's root (`world_from_root`) now into `out` (one per character).
+    pub fn roots_into(&self, out: &mut [Transform]) -> Result<()> {
+        if out.len() != self.len() {
+            return Err(wrong_length(
+                "roots",
+                out.len(),
+                &format!("{} (one per character)", self.len()),
+            ));
+        }
+        for (o, s) in out.iter_mut().zip(&self.states) {
+            *o = s.world_from_root();
+        }
+        Ok(())
+    }
+
     /// Every character's effector distances to their targets after the last step, cm
     /// (`len() × effectors()`).
     pub fn residuals_cm(&self) -> Vec<f64> {
-        self.states
-            .iter()
-            .flat_map(|s| s.residuals_cm.iter().copied())
-            .collect()
+        let mut out = vec![0.0; self.len() * self.effectors()];
+        self.residuals_into(&mut out)
+            .map_or_else(|_| Vec::new(), |()| out)
+    }
+
+    /// [`SolverBatch::residuals_cm`] into `out` (`len() × effectors()`).
+    pub fn residuals_into(&self, out: &mut [f64]) -> Result<()> {
+        let e = self.effectors();
+        if out.len() != self.len() * e {
+            let expected = format!("{} ({e} per character)", self.len() * e);
+            return Err(wrong_length("residuals", out.len(), &expected));
+        }
+        for (o, s) in out.chunks_exact_mut(e.max(1)).zip(&self.states) {
+            o.copy_from_slice(s.residuals_cm());
+        }
+        Ok(())
     }
 
     /// Character `index`'s pose of the whole rig, as [`Solver::pose`](super::Solver::pose) gives
@@ -315,13 +425,8 @@ impl SolverBatch {
             .zip(translations.par_chunks_mut(joints))
             .with_min_len(MIN_CHUNK);
         on(self.pool.as_ref(), || {
-            work.for_each(|((state, r), t)| {
-                let pose = state.pose(rig);
-                r.copy_from_slice(&pose.rotations);
-                t.copy_from_slice(&pose.translations);
-            })
-        });
-        Ok(())
+            work.try_for_each(|((state, r), t)| state.pose_into(rig, r, t))
+        })
     }
 
     /// Every character's joint transforms of the whole rig in `space` (as
@@ -361,6 +466,32 @@ impl SolverBatch {
     }
 }
 
+/// `err` of character `k`.
+fn of_character(k: usize, err: Error) -> Error {
+    let message = format!("character {k}: {err}");
+    match err {
+        Error::WrongLength(_) => Error::WrongLength(message),
+        _ => Error::invalid(message),
+    }
+}
+
+/// Checks `values` has one of the lengths `allowed`.
+fn expect_len(what: &str, values: &[f64], allowed: &[usize], expected: &str) -> Result<()> {
+    match allowed.contains(&values.len()) {
+        true => Ok(()),
+        false => Err(wrong_length(what, values.len(), expected)),
+    }
+}
+
+fn check_count(count: usize) -> Result<()> {
+    if (1..=MAX_CHARACTERS).contains(&count) {
+        return Ok(());
+    }
+    Err(Error::invalid(format!(
+        "a batch holds 1 to {MAX_CHARACTERS} characters, {count} asked for"
+    )))
+}
+
 thread_local! {
     /// Each thread's step scratch (candidates, their weights, forward kinematics, the IK's
     /// matrices): what a step fills and reads within itself, grown to the worst step once per
@@ -374,24 +505,22 @@ thread_local! {
 /// solver's own would (the identity tests hold it to that).
 fn step_on_lent_scratch(
     rig: &Rig,
-    settings: &SolverSettings,
+    settings: &StepSettings,
     state: &mut State,
-    targets: &[DVec3],
-    aims: &Aims,
-    root: RootInput,
+    input: &StepInput,
 ) -> Result<Solution> {
-    let mut lent = SCRATCH.take();
-    let solution = step::step(rig, settings, state, &mut lent, targets, aims, root);
+    let mut lent: Scratch = SCRATCH.take();
+    let solution = step::step(rig, settings, state, &mut lent, input);
     SCRATCH.set(lent);
     solution
 }
 
-/// One character's part of a step: its index, state, settings, solution and targets.
+/// One character's part of a step: its index, state, settings, solution and input.
 type StepItem<'a> = (
     usize,
     (
-        ((&'a mut State, &'a Arc<SolverSettings>), &'a mut Solution),
-        &'a [DVec3],
+        ((&'a mut State, &'a Arc<StepSettings>), &'a mut Solution),
+        &'a StepInput,
     ),
 );
 
@@ -415,43 +544,4 @@ fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
         .thread_name(|k| format!("posefield-batch-{k}"))
         .build()
         .map_err(|e| Error::invalid(format!("could not start {threads} threads: {e}")))
-}
-
-/// The first item `check` rejects, with its index.
-fn first_error<T>(items: &[T], check: impl Fn(&T) -> Result<()>) -> Option<(usize, Error)> {
-    items
-        .iter()
-        .enumerate()
-        .find_map(|(k, item)| check(item).err().map(|e| (k, e)))
-}
-
-/// An error naming the [`SHARED_SETTINGS`] in which `settings` differ from the rig's `shared`
-/// ones.
-pub(super) fn check_shared(shared: &SolverSettings, settings: &SolverSettings) -> Result<()> {
-    let changed: Vec<&str> = changed_settings(shared, settings)?
-        .into_iter()
-        .filter(|name| SHARED_SETTINGS.contains(name))
-        .collect();
-    if changed.is_empty() {
-        return Ok(());
-    }
-    Err(Error::invalid(format!(
-        "{} cannot change per character (every character of a rig shares {}); make another \
-         rig for other values",
-        list_choices(changed),
-        list_choices(SHARED_SETTINGS)
-    )))
-}
-
-/// The names of the settings whose values differ.
-fn changed_settings(old: &SolverSettings, new: &SolverSettings) -> Result<Vec<&'static str>> {
-    let json = |s: &SolverSettings| {
-        serde_json::to_value(s).map_err(|e| Error::invalid(format!("settings: {e}")))
-    };
-    let (old, new) = (json(old)?, json(new)?);
-    Ok(SolverSettings::FIELDS
-        .iter()
-        .map(|f| f.name)
-        .filter(|&name| old.get(name) != new.get(name))
-        .collect())
 }

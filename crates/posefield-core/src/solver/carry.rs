@@ -3,13 +3,15 @@
 //! upper body then reaches again with the root's height settled), the legs are placed on their
 //! footings, and nothing of the body stays below the floor.
 
+use super::context::{Step, Work};
 use super::frame::StepFrame;
 use super::ik::tasks::Task;
 use super::ik::IkReport;
-use super::legs::{footings, keep_feet_in_reach, keep_knees_above_floor, place_legs};
+use super::legs::{
+    footings as legs_footings, keep_feet_in_reach, keep_knees_above_floor, place_legs,
+};
 use super::reach::{reach, stack_tasks, Reach, RootMode, FLOOR_MARGIN_CM};
 use super::state::State;
-use super::step::{Step, Work};
 
 /// Carries the body on its legs after the reach that gave `report`; returns the last reach's.
 pub(super) fn carry(
@@ -21,7 +23,8 @@ pub(super) fn carry(
 ) -> IkReport {
     let hard = step.budget.hard;
     let tilt_only = Reach::Stacked(RootMode::Tilt);
-    let mut footings = footings(step, state, work);
+    let mut footings = std::mem::take(&mut work.footings);
+    legs_footings(step, state, work, &mut footings);
     let mut report = report;
     let lowered = keep_feet_in_reach(step, state, work, &mut footings);
     let lifted = keep_root_above_crouch(step, state);
@@ -47,6 +50,7 @@ pub(super) fn carry(
         state.root_in_anchor.translation += step.rig.up() * lift;
         place_legs(step, state, frame, work, &footings, hard);
     }
+    work.footings = footings;
     report
 }
 

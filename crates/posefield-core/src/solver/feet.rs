@@ -194,15 +194,16 @@ impl Foot {
 
 /// Which free feet start a step this frame: a foot that cannot reach always; otherwise the one
 /// that most wants to, while no other is stepping (feet alternate).
-pub fn choose_steps(legs: &[Leg], feet: &[Foot], contexts: &[FootContext]) -> Vec<bool> {
-    let mut start: Vec<bool> = feet
-        .iter()
-        .zip(legs)
-        .zip(contexts)
-        .map(|((f, leg), c)| f.cannot_reach(leg, c) && !f.stepping())
-        .collect();
+pub fn choose_steps(legs: &[Leg], feet: &[Foot], contexts: &[FootContext], start: &mut Vec<bool>) {
+    start.clear();
+    start.extend(
+        feet.iter()
+            .zip(legs)
+            .zip(contexts)
+            .map(|((f, leg), c)| f.cannot_reach(leg, c) && !f.stepping()),
+    );
     if feet.iter().any(Foot::stepping) || start.iter().any(|&s| s) {
-        return start;
+        return;
     }
     let distance = |f: &Foot, c: &FootContext| {
         f.planted.map_or(0.0, |p| {
@@ -218,5 +219,4 @@ pub fn choose_steps(legs: &[Leg], feet: &[Foot], contexts: &[FootContext]) -> Ve
     if let Some((k, _)) = wanting {
         start[k] = true;
     }
-    start
 }

@@ -1,9 +1,7 @@
 //! The step frame: what a step is asked, in every space its stages read, built once at the
-//! step's start. The root input is applied to the character's state here (the only stage
-//! before retrieval that moves it: a given root, a ground frame, or the free root carried by the
-//! head), then the targets, orientation goals and look-at point go into the anchor's space, the
-//! targets into the root's too, and the targets' recent paths are read from the character's
-//! history.
+//! step's start (after the root input is applied, see `settle.rs`): the targets, orientation
+//! goals and look-at point in the anchor's space, the targets in the root's too, the pose at the
+//! step's start.
 
 use glam::{DQuat, DVec3};
 
@@ -11,10 +9,8 @@ use super::aims::Aims;
 use super::ik::tasks::TaskJoints;
 use super::ik::OrientationGoal;
 use super::rig::Rig;
-use super::root::RootInput;
+use super::settings::{Method, StepSettings};
 use super::state::State;
-use super::{checked_transform, free_root, Method, SolverSettings};
-use crate::error::Result;
 use crate::pose::Transform;
 
 /// One step's inputs in the spaces the stages read (buffers reused from step to step).
@@ -45,22 +41,19 @@ pub struct StepFrame {
 }
 
 impl StepFrame {
-    /// Applies `root` to `state` and fills the frame for a step toward `targets` (world) with
-    /// `aims`. The inputs are checked already.
-    pub(super) fn begin(
+    /// Fills the frame for a step toward `targets` (world) with `aims`, `state` placed by the
+    /// step's root input already (`solve_root`, `free_anchor`: what of the root this step
+    /// solves). The inputs are checked already.
+    pub(super) fn fill(
         &mut self,
         rig: &Rig,
-        settings: &SolverSettings,
-        state: &mut State,
-        targets: &[DVec3],
-        aims: &Aims,
-        root: RootInput,
-    ) -> Result<()> {
-        self.settle_root(rig, settings, state, root)?;
-        remember(rig, settings, state, targets, &mut self.history);
-        if self.free_anchor {
-            free_root::carry_anchor(rig, settings, state);
-        }
+        settings: &StepSettings,
+        state: &State,
+        (targets, aims): (&[DVec3], &Aims),
+        (solve_root, free_anchor): (bool, bool),
+    ) {
+        self.solve_root = solve_root;
+        self.free_anchor = free_anchor;
         let anchor_from_world = state.anchor.inverse();
         self.targets.clear();
         self.targets
@@ -73,46 +66,11 @@ impl StepFrame {
         self.root_targets.clear();
         self.root_targets
             .extend(self.targets.iter().map(|&t| root_from_anchor.point(t)));
-        Ok(())
-    }
-
-    /// Applies the step's root input to `state`; sets whether the root (and the anchor) is
-    /// solved this step.
-    fn settle_root(
-        &mut self,
-        rig: &Rig,
-        settings: &SolverSettings,
-        state: &mut State,
-        root: RootInput,
-    ) -> Result<()> {
-        self.free_anchor =
-            matches!(root, RootInput::Keep) && settings.free_root && settings.full_body;
-        self.solve_root = match root {
-            RootInput::Keep => settings.full_body,
-            RootInput::Given(world_from_root) => {
-                state.anchor = checked_transform(world_from_root, "root")?;
-                state.root_in_anchor = Transform::IDENTITY;
-                false
-            }
-            RootInput::Ground(world_from_ground) => {
-                let ground = checked_transform(world_from_ground, "ground")?;
-                if settings.full_body {
-                    state.track_ground(ground.translation, settings.frame_time_s);
-                    state.anchor = ground;
-                    true
-                } else {
-                    state.anchor = ground.mul(&rig.standing);
-                    state.root_in_anchor = Transform::IDENTITY;
-                    false
-                }
-            }
-        };
-        Ok(())
     }
 
     /// The orientation goals in the anchor's space, the effectors that turn for them and the
     /// stacked solve's joints with them.
-    fn settle_goals(&mut self, rig: &Rig, settings: &SolverSettings, state: &State, aims: &Aims) {
+    fn settle_goals(&mut self, rig: &Rig, settings: &StepSettings, state: &State, aims: &Aims) {
         let anchor_from_world = state.anchor.rotation.conjugate();
         self.goals.clear();
         self.goals.extend(aims.orientations.iter().map(|o| {
@@ -155,47 +113,12 @@ impl StepFrame {
         self.turning.iter().copied().filter(|e| !joints.contains(e))
     }
 
-    /// The goals in the root's space, as the importance reads them (empty for none).
-    pub(super) fn root_space_goals(&self, state: &State) -> Vec<Option<(DQuat, f64)>> {
+    /// The goals in the root's space, as the importance reads them (empty for none), into
+    /// `out`.
+    pub(super) fn root_space_goals(&self, state: &State, out: &mut Vec<Option<(DQuat, f64)>>) {
         let root_from_anchor = state.root_in_anchor.rotation.conjugate();
-        self.goals
-            .iter()
-            .map(|g| g.map(|g| (root_from_anchor * g.rotation, g.weight)))
-            .collect()
-    }
-}
-
-/// Keeps the world targets in the character's history and, for apf, their recent paths seen
-/// from the current root into `history`.
-fn remember(
-    rig: &Rig,
-    settings: &SolverSettings,
-    state: &mut State,
-    targets: &[DVec3],
-    history: &mut Vec<DVec3>,
-) {
-    let keep = rig.lags.iter().copied().max().unwrap_or(0) + 1;
-    let n = targets.len().max(1);
-    let world_from_root = state.world_from_root();
-    let past = &mut state.past_targets;
-    if past.is_empty() {
-        past.reserve_exact(keep * n);
-    }
-    while past.len() >= keep * n {
-        past.drain(..n);
-    }
-    past.extend(targets);
-    history.clear();
-    if !matches!(settings.method, Method::Apf) {
-        // Only apf's importance reads the paths (the targets themselves are kept for all).
-        return;
-    }
-    let root_from_world = world_from_root.inverse();
-    let newest = (past.len() / n).saturating_sub(1);
-    for e in 0..targets.len() {
-        for &lag in &rig.lags {
-            let p = past[newest.saturating_sub(lag) * n + e];
-            history.push(root_from_world.point(p));
-        }
+        out.clear();
+        let goals = self.goals.iter();
+        out.extend(goals.map(|g| g.map(|g| (root_from_anchor * g.rotation, g.weight))));
     }
 }

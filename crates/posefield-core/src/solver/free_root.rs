@@ -25,9 +25,7 @@ use super::frame::StepFrame;
 use super::rig::Rig;
 use super::root::root_in_ground;
 use super::state::State;
-use super::SolverSettings;
 use crate::field::importance::Weighted;
-use crate::field::FieldData;
 use crate::math;
 use crate::pose::Transform;
 
@@ -149,22 +147,13 @@ pub fn with_hysteresis(turn: f64, last: f64) -> f64 {
     }
 }
 
-/// Each effector's mean position over the stored poses (root space).
-pub fn reach_centre(field: &FieldData) -> Vec<DVec3> {
-    let all = field.positions.flat();
-    let m = field.effectors.len().max(1);
-    let poses = (all.len() / m).max(1) as f64;
-    (0..field.effectors.len())
-        .map(|e| all.iter().skip(e).step_by(m).sum::<DVec3>() / poses)
-        .collect()
-}
-
 /// Carries the anchor along the floor with the head's motion since the last step (the targets'
 /// centroid's without a head effector), as far as the head stays about its standing height: a
 /// head moving along the floor upright is a body walking, where the candidates alone cannot
 /// tell a step from a reach (any root where some stored pose meets the targets fits them).
 /// Before retrieval, so the candidates are sought from the carried root.
-pub(super) fn carry_anchor(rig: &Rig, settings: &SolverSettings, state: &mut State) {
+pub(super) fn carry_anchor(rig: &Rig, state: &mut State) {
+    let dt = rig.settings.frame_time_s;
     // The recent targets, frame-major (`frames × effectors`), oldest first.
     let m = rig.effectors.joints.len().max(1);
     let n = state.past_targets.len() / m;
@@ -191,23 +180,17 @@ pub(super) fn carry_anchor(rig: &Rig, settings: &SolverSettings, state: &mut Sta
     };
     let mut moved = (now - before) * gate;
     moved -= up * moved.dot(up);
-    let most = WALK_SPEED_CM_S * settings.frame_time_s / rig.cm();
-    let back = ((VELOCITY_WINDOW_S / settings.frame_time_s).round() as usize).clamp(1, n - 1);
+    let most = WALK_SPEED_CM_S * dt / rig.cm();
+    let back = ((VELOCITY_WINDOW_S / dt).round() as usize).clamp(1, n - 1);
     let oldest = at(n - 1 - back);
-    let seconds = back as f64 * settings.frame_time_s;
+    let seconds = back as f64 * dt;
     state.anchor.translation += math::clamp_length(moved, most);
-    head_where_walking(rig, settings, state, (now - oldest) / seconds, gate);
+    head_where_walking(rig, state, (now - oldest) / seconds, gate);
 }
 
 /// Turns the anchor toward `velocity` (world, along the floor) where the body walks that way:
 /// fast enough, upright (`gate`), about forward.
-fn head_where_walking(
-    rig: &Rig,
-    settings: &SolverSettings,
-    state: &mut State,
-    velocity: DVec3,
-    gate: f64,
-) {
+fn head_where_walking(rig: &Rig, state: &mut State, velocity: DVec3, gate: f64) {
     let up = rig.up();
     let flat = velocity - up * velocity.dot(up);
     let speed = flat.length() * rig.cm();
@@ -225,7 +208,7 @@ fn head_where_walking(
     if angle.abs() > WALK_HEADS_WITHIN_DEG.to_radians() {
         return;
     }
-    let dt = settings.frame_time_s;
+    let dt = rig.settings.frame_time_s;
     let turn = angle * weight * (1.0 - (-dt / WALK_TURN_S).exp());
     state.anchor.rotation = (DQuat::from_axis_angle(up, turn) * state.anchor.rotation).normalize();
 }
@@ -275,12 +258,11 @@ pub(super) fn anchor_fit(rig: &Rig, frame: &StepFrame, weights: &[Weighted]) -> 
 /// walking speed, and the step's anchor-space targets with it.
 pub(super) fn follow_anchor(
     rig: &Rig,
-    settings: &SolverSettings,
     state: &mut State,
     frame: &mut StepFrame,
     weights: &[Weighted],
 ) {
-    let dt = settings.frame_time_s;
+    let dt = rig.settings.frame_time_s;
     let Some(fit) = anchor_fit(rig, frame, weights) else {
         state.track_ground(state.anchor.translation, dt);
         return;

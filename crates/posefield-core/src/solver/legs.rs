@@ -6,12 +6,12 @@
 
 use glam::{DQuat, DVec3};
 
+use super::context::{Step, Work};
 use super::feet::{choose_steps, FootContext, Footing};
 use super::frame::StepFrame;
 use super::rig::Rig;
 use super::speed::hold_travel;
 use super::state::State;
-use super::step::{Step, Work};
 use crate::pose::Transform;
 
 /// How close to straight a leg may get (a fully straight leg has no knee direction).
@@ -66,47 +66,36 @@ pub fn knee_position(hip: DVec3, ankle: DVec3, upper: f64, lower: f64, toward: D
     hip + u * a + v * h
 }
 
-/// Each free foot now (full-body mode): its ankle's world position, and whether it is planted
-/// (not stepping).
-pub(super) fn feet_now(rig: &Rig, state: &State) -> Vec<(DVec3, bool)> {
-    let mut frames = vec![Transform::IDENTITY; rig.skeleton().len()];
-    state.forward(rig, state.world_from_root(), &mut frames);
-    rig.legs
-        .iter()
-        .zip(&state.feet)
-        .map(|(leg, foot)| {
-            (
-                frames[leg.chain.effector].translation,
-                foot.planted_at().is_some(),
-            )
-        })
-        .collect()
-}
-
 /// The free feet's footings this step (anchor space): each foot's controller advanced, steps
 /// started where the body has moved away.
-pub(super) fn footings(step: &Step, state: &mut State, work: &mut Work) -> Vec<Footing> {
+/// Into `out` (the contexts and the steps started in `work`'s buffers).
+pub(super) fn footings(step: &Step, state: &mut State, work: &mut Work, out: &mut Vec<Footing>) {
     let rig = step.rig;
     state.forward(rig, state.root_in_anchor, &mut work.frames);
     let anchor = state.anchor;
-    let contexts: Vec<FootContext> = (0..rig.legs.len())
-        .map(|k| foot_context(step, state, &work.frames, k, anchor))
-        .collect();
-    let starts = choose_steps(&rig.legs, &state.feet, &contexts);
-    let mut world = Vec::with_capacity(rig.legs.len());
-    for (((foot, leg), c), start) in state
+    let Work {
+        frames,
+        feet: contexts,
+        steps: starts,
+        ..
+    } = work;
+    contexts.clear();
+    contexts.extend((0..rig.legs.len()).map(|k| foot_context(step, state, frames, k, anchor)));
+    choose_steps(&rig.legs, &state.feet, contexts, starts);
+    out.clear();
+    let feet = state
         .feet
         .iter_mut()
-        .zip(&rig.legs)
-        .zip(&contexts)
-        .zip(starts)
-    {
-        if start {
-            foot.start_step(c);
-        }
-        world.push(foot.footing(leg, c));
+        .zip(contexts.iter())
+        .zip(starts.iter());
+    for ((foot, c), _) in feet.filter(|(_, &start)| start) {
+        foot.start_step(c);
     }
-    world.into_iter().map(|w| to_anchor(state, w)).collect()
+    let feet = state.feet.iter_mut().zip(&rig.legs).zip(contexts.iter());
+    out.extend(feet.map(|((foot, leg), c)| foot.footing(leg, c)));
+    for footing in out.iter_mut() {
+        *footing = to_anchor(state, *footing);
+    }
 }
 
 /// What foot `k`'s controller needs (world space), from the current state's anchor-space
@@ -133,7 +122,7 @@ fn foot_context(
         up: rig.up(),
         step_distance: settings.step_distance_cm / cm,
         speed: settings.step_speed_cm_s / cm,
-        dt: settings.frame_time_s,
+        dt: rig.settings.frame_time_s,
     }
 }
 
@@ -314,7 +303,8 @@ pub(super) fn keep_feet_in_reach(
     state.forward(rig, state.root_in_anchor, &mut work.frames);
     let up = rig.up();
     let mut lower: f64 = 0.0;
-    let mut release = Vec::new();
+    // The legs that let go (a body has few: a bit each).
+    let mut release: u64 = 0;
     for (k, ((foot, leg), footing)) in state
         .feet
         .iter()
@@ -335,13 +325,13 @@ pub(super) fn keep_feet_in_reach(
         } else {
             f64::INFINITY
         };
-        if needed > MAX_DROP * leg.chain.reach {
-            release.push(k);
+        if needed > MAX_DROP * leg.chain.reach && k < 64 {
+            release |= 1 << k;
         } else {
             lower = lower.max(needed);
         }
     }
-    for k in release {
+    for k in (0..rig.legs.len()).filter(|&k| k < 64 && release & (1 << k) != 0) {
         let context = foot_context(step, state, &work.frames, k, state.anchor);
         state.feet[k].start_step(&context);
         let world = state.feet[k].footing(&rig.legs[k], &context);

@@ -18,20 +18,26 @@
 //! ```
 //!
 //! A solver is a [`Rig`] (what every character of a database and character shares, read
-//! only), one character's [`State`] and its settings; a step is a pipeline of stages over them,
-//! read top to bottom in `step.rs`: retrieve the candidates near the targets, weigh them
-//! ([`Weighted`]), attract every joint (and, in full-body mode, the root's height and tilt)
-//! toward their blend, reach (DLS makes the effectors meet their targets within the learned
-//! limits, the spine helping a little), carry the body on its legs.
+//! only, made under the [`RigSettings`]), one character's [`State`] and its [`StepSettings`];
+//! a step ([`step()`]) is a pipeline of stages over them, read top to bottom in `step.rs`:
+//! retrieve the candidates near the targets, weigh them ([`Weighted`]), attract every joint
+//! (and, in full-body mode, the root's height and tilt) toward their blend, reach (DLS makes
+//! the effectors meet their targets within the learned limits, the spine helping a little),
+//! carry the body on its legs. [`Solver`] and [`SolverBatch`] own a rig and one or many states
+//! and step them through [`step()`]; any caller may do the same (the bindings do).
 
 mod aims;
 mod attract;
 mod batch;
 mod carry;
+mod checks;
+mod context;
 mod feet;
 mod frame;
 mod free_root;
+mod gaze;
 pub mod ik;
+mod input;
 mod legs;
 mod look_at;
 mod reach;
@@ -39,6 +45,7 @@ mod retrieve;
 mod rig;
 mod root;
 mod settings;
+mod settle;
 mod setup;
 mod speed;
 mod state;
@@ -50,56 +57,36 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3};
 
 pub use aims::Aims;
-pub use batch::{SolverBatch, MAX_CHARACTERS, MAX_THREADS, SHARED_SETTINGS};
+pub use batch::{FlatBatch, SolverBatch, MAX_CHARACTERS, MAX_THREADS};
+pub use context::{Scratch, Solution};
+pub use gaze::{no_gaze, Gaze};
 pub use ik::chain::Chain;
 pub use ik::{IkParams, IkReport, OrientationGoal};
-pub use look_at::{no_gaze, Gaze};
+pub use input::{FlatRoot, FlatStep, StepInput};
 pub use rig::Rig;
+pub use root::RootInput;
+pub use settings::{Method, RigSettings, SolverSettings, StepSettings};
 pub use state::State;
+pub use step::step;
 
 pub use crate::field::importance::Weighted;
 pub use crate::field::FieldData;
-pub use root::RootInput;
-pub use settings::{Method, SolverSettings};
 
 use crate::character::Character;
 use crate::database::PoseDatabase;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::pose::{Pose, Transform};
 use crate::settings::Settings;
 use crate::skeleton::Skeleton;
-use step::Scratch;
-
-/// Largest coordinate accepted for targets and roots (rig units): far beyond any scene, small
-/// enough that squares stay finite.
-const HUGE: f64 = 1e7;
-
-/// What one step did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Solution {
-    /// IK iterations run.
-    pub iterations: usize,
-    /// Largest distance from an effector to its target after the step, cm.
-    pub residual_cm: f64,
-    /// Every target was met (within 0.5 cm): false means valid but out of reach.
-    pub reached: bool,
-    /// Candidates that attracted the pose this step.
-    pub candidates: usize,
-    /// Largest angle between an effector's rotation and its orientation goal after the step,
-    /// degrees (0 without goals).
-    pub orientation_error_deg: f64,
-    /// Angle between the look-at joint's forward axis and the direction to the look-at point
-    /// after the step, degrees (0 without one).
-    pub look_at_error_deg: f64,
-}
 
 /// Keeps one character's pose between steps and moves it toward targets: a [`Rig`], the
-/// character's [`State`] and settings, and its step's scratch.
+/// character's [`State`] and settings, and its step's scratch and input buffers.
 pub struct Solver {
     rig: Arc<Rig>,
-    settings: SolverSettings,
+    settings: StepSettings,
     state: State,
     scratch: Scratch,
+    input: StepInput,
 }
 
 impl Solver {
@@ -116,20 +103,21 @@ impl Solver {
         character: Arc<Character>,
         settings: SolverSettings,
     ) -> Result<Solver> {
-        let rig = Arc::new(Rig::new(db, character, &settings)?);
-        Solver::on_rig(rig, settings)
+        settings.validate()?;
+        let rig = Arc::new(Rig::new(db, character, &settings.rig)?);
+        Solver::on_rig(rig, settings.step)
     }
 
-    /// A solver on a rig shared with others; `settings` must agree with the rig's on the
-    /// [`SHARED_SETTINGS`].
-    pub fn on_rig(rig: Arc<Rig>, settings: SolverSettings) -> Result<Solver> {
+    /// A solver on a rig shared with others, with its own step settings.
+    pub fn on_rig(rig: Arc<Rig>, settings: StepSettings) -> Result<Solver> {
         settings.validate()?;
-        batch::check_shared(rig.settings(), &settings)?;
+        settings.check_on(rig.settings())?;
         Ok(Solver {
             state: State::new(&rig),
             rig,
             settings,
             scratch: Scratch::default(),
+            input: StepInput::default(),
         })
     }
 
@@ -138,9 +126,22 @@ impl Solver {
         &self.rig
     }
 
-    /// The settings.
-    pub fn settings(&self) -> &SolverSettings {
+    /// The character's state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The step settings (the character's own).
+    pub fn step_settings(&self) -> &StepSettings {
         &self.settings
+    }
+
+    /// Every setting: the rig's and the character's.
+    pub fn settings(&self) -> SolverSettings {
+        SolverSettings {
+            rig: self.rig.settings().clone(),
+            step: self.settings.clone(),
+        }
     }
 
     /// The database.
@@ -189,43 +190,15 @@ impl Solver {
         self.rig.limits_on(&self.settings)
     }
 
-    /// Back to the neutral pose (or `pose`, a pose of the character's rig) at `root`
-    /// (`world_from_root`; `None`: the default root): as if the last step had left it there, so
-    /// that a step keeping the root keeps this one. In full-body mode the root's point on the
-    /// floor and heading become the ground frame, its height and tilt the root above it.
+    /// Back to the neutral pose (or `pose`, a pose of the character's rig) at `root`, as
+    /// [`State::reset`] says.
     pub fn reset_at(&mut self, pose: Option<&Pose>, root: Option<Transform>) -> Result<()> {
-        let root = root.map(|r| checked_transform(r, "root")).transpose()?;
-        self.reset(pose)?;
-        let Some(root) = root else {
-            return Ok(());
-        };
-        if !self.settings.full_body {
-            self.state.anchor = root;
-            return Ok(());
-        }
-        self.state.anchor = self.rig.ground_under(root);
-        self.state.root_in_anchor = self.state.anchor.inverse().mul(&root);
-        Ok(())
+        self.state.reset(&self.rig, pose, root)
     }
 
     /// Back to the neutral pose (or `pose`, a pose of the character's rig) and the default root.
     pub fn reset(&mut self, pose: Option<&Pose>) -> Result<()> {
-        let joints = self.character().skeleton().len();
-        if let Some(pose) = pose {
-            if pose.len() != joints || !pose.is_valid() {
-                return Err(Error::invalid(format!(
-                    "reset pose must have {joints} joints of unit rotations and finite values"
-                )));
-            }
-        }
-        self.state.reset(&self.rig);
-        if let Some(pose) = pose {
-            let full = self.rig.character.body().full_joints();
-            for &j in &self.rig.field.moved {
-                self.state.rotations[j] = pose.rotations[full[j]].normalize();
-            }
-        }
-        Ok(())
+        self.state.reset(&self.rig, pose, None)
     }
 
     /// One time step toward `target` (the first effector's, world space, rig units); `root`
@@ -247,21 +220,42 @@ impl Solver {
         aims: &Aims,
         root: RootInput,
     ) -> Result<Solution> {
+        let effectors = self.rig.effectors().len();
+        self.input.set(effectors, targets, aims, root)?;
+        self.step_input()
+    }
+
+    /// One time step as `flat` asks (see [`FlatStep`]). An error changes nothing.
+    pub fn step_flat(&mut self, flat: &FlatStep) -> Result<Solution> {
+        self.input.read(self.rig.effectors().len(), flat)?;
+        self.step_input()
+    }
+
+    /// One time step as `input` asks.
+    pub fn step_with(&mut self, input: &StepInput) -> Result<Solution> {
+        step(
+            &self.rig,
+            &self.settings,
+            &mut self.state,
+            &mut self.scratch,
+            input,
+        )
+    }
+
+    fn step_input(&mut self) -> Result<Solution> {
         let (rig, settings) = (&self.rig, &self.settings);
-        step::step(
+        step(
             rig,
             settings,
             &mut self.state,
             &mut self.scratch,
-            targets,
-            aims,
-            root,
+            &self.input,
         )
     }
 
     /// Every effector's distance to its target after the last step, cm.
     pub fn residuals_cm(&self) -> &[f64] {
-        &self.state.residuals_cm
+        self.state.residuals_cm()
     }
 
     /// The first effector's world position now.
@@ -271,14 +265,12 @@ impl Solver {
 
     /// Every effector's world position now.
     pub fn effector_positions(&self) -> Vec<DVec3> {
-        let all = self.state.effector_transforms(&self.rig);
-        all.iter().map(|t| t.translation).collect()
+        self.state.effector_positions(&self.rig)
     }
 
     /// Every effector's world rotation now (what an orientation goal asks of it).
     pub fn effector_rotations(&self) -> Vec<DQuat> {
-        let all = self.state.effector_transforms(&self.rig);
-        all.iter().map(|t| t.rotation).collect()
+        self.state.effector_rotations(&self.rig)
     }
 
     /// The root's world transform now.
@@ -317,12 +309,12 @@ impl Solver {
 
     /// The candidates that attracted the pose in the last step, with their importance.
     pub fn weights(&self) -> &[Weighted] {
-        &self.scratch.work.weights
+        self.scratch.weights()
     }
 
     /// The body's local rotations (the root, joint 0, at identity): the pose in the root's space.
     pub fn root_space_rotations(&self) -> &[DQuat] {
-        &self.state.rotations
+        self.state.rotations()
     }
 
     /// The current pose of the character's whole rig: the body's joints as solved, the root at
@@ -335,40 +327,12 @@ impl Solver {
     /// Each free foot now (full-body mode): its ankle's world position, and whether it is planted
     /// (not stepping).
     pub fn feet_now(&self) -> Vec<(DVec3, bool)> {
-        legs::feet_now(&self.rig, &self.state)
+        self.state.feet_now(&self.rig)
     }
 
     /// How far (degrees) the worst body joint lies outside its learned limits now (0 inside),
     /// whether the limits are on or not.
     pub fn limit_excess_deg(&self) -> f64 {
-        self.rig
-            .field
-            .limits
-            .excess(&self.state.rotations)
-            .to_degrees()
+        self.state.limit_excess_deg(&self.rig)
     }
-}
-
-fn check_vector(v: DVec3, what: &str) -> Result<()> {
-    if !v.is_finite() {
-        return Err(Error::invalid(format!("{what} must be finite, got {v}")));
-    }
-    if v.abs().max_element() > HUGE {
-        return Err(Error::invalid(format!(
-            "{what} is too far from the origin ({v}); coordinates must stay within {HUGE:e}"
-        )));
-    }
-    Ok(())
-}
-
-fn checked_transform(t: Transform, what: &str) -> Result<Transform> {
-    check_vector(t.translation, &format!("{what} translation"))?;
-    let n = t.rotation.length();
-    if !(t.rotation.is_finite() && n > 1e-6) {
-        return Err(Error::invalid(format!(
-            "{what} rotation must be a finite non-zero quaternion, got {}",
-            t.rotation
-        )));
-    }
-    Ok(Transform::new(t.rotation / n, t.translation))
 }

@@ -6,6 +6,7 @@
 
 use glam::DVec3;
 
+use super::context::{Step, Work};
 use super::frame::StepFrame;
 use super::ik::chain::ChainGoal;
 use super::ik::tasks::{self, Body, Problem, RootFreedom, Task, TaskJoints, TaskScratch};
@@ -13,7 +14,6 @@ use super::ik::{IkParams, IkReport};
 use super::rig::Rig;
 use super::speed::SpeedBudget;
 use super::state::State;
-use super::step::{Step, Work};
 use super::within_limits::Moved;
 use crate::math::angle_between;
 
@@ -92,6 +92,7 @@ fn solve_limited(
         travel,
         stack,
         tasks,
+        kept,
         ..
     } = work;
     let limits = step.limits();
@@ -105,7 +106,7 @@ fn solve_limited(
         turning: &frame.turning,
         others: true,
     };
-    limits.solve(state, iterations, moved, |state, n| {
+    limits.solve(state, (iterations, moved), kept, |state, n| {
         fill_travel(step, state, frame, (how, hard), travel);
         match how {
             Reach::Single => solve_single(step, state, frame, travel, n),
@@ -279,7 +280,7 @@ fn limit_root_speed(step: &Step, state: &mut State, frame: &StepFrame) {
     if state.fresh {
         return;
     }
-    let dt = step.settings.frame_time_s;
+    let dt = step.dt();
     let (from, to) = (frame.previous_root, state.root_in_anchor);
     let moved = to.translation - from.translation;
     let most = ROOT_SPEED_CM_S * dt / step.rig.cm();
@@ -290,26 +291,21 @@ fn limit_root_speed(step: &Step, state: &mut State, frame: &StepFrame) {
     state.root_in_anchor.rotation = crate::math::turn_at_most(from.rotation, to.rotation, turn);
 }
 
-/// The effectors' tasks, with this step's orientation goals.
-pub(super) fn effector_tasks(rig: &Rig, frame: &StepFrame) -> Vec<Task> {
-    rig.effectors
-        .joints
-        .iter()
-        .zip(&rig.effectors.weights)
-        .enumerate()
-        .map(|(k, (&effector, &weight))| Task {
-            orientation: frame.goal(k),
-            ..Task::at(effector, weight)
-        })
-        .collect()
+/// The effectors' tasks, with this step's orientation goals, into `tasks`.
+pub(super) fn effector_tasks(rig: &Rig, frame: &StepFrame, tasks: &mut Vec<Task>) {
+    tasks.clear();
+    let effectors = rig.effectors.joints.iter().zip(&rig.effectors.weights);
+    tasks.extend(effectors.enumerate().map(|(k, (&effector, &weight))| Task {
+        orientation: frame.goal(k),
+        ..Task::at(effector, weight)
+    }));
 }
 
 /// The step's stacked tasks and targets into `work.stack`: the effectors' (in full-body mode,
 /// no effector below the floor).
 pub(super) fn stack_tasks(rig: &Rig, frame: &StepFrame, work: &mut Work) {
     let (tasks, targets) = &mut work.stack;
-    tasks.clear();
-    tasks.extend(effector_tasks(rig, frame));
+    effector_tasks(rig, frame, tasks);
     targets.clear();
     targets.extend_from_slice(&frame.targets);
     if rig.settings.full_body {

@@ -2,9 +2,9 @@
 //! effector, a k-d tree over all of them for several), and their importance from where the body
 //! is now.
 
+use super::context::{Step, Work};
 use super::frame::StepFrame;
 use super::state::State;
-use super::step::{Step, Work};
 use crate::database::Candidate;
 use crate::field::importance::{arm_singularity, importance, ImportanceParams};
 use crate::pose::Transform;
@@ -78,13 +78,13 @@ pub(super) fn weigh(step: &Step, state: &State, frame: &StepFrame, work: &mut Wo
         orientation_sigma: settings.orientation_sigma_deg.to_radians(),
         top_k: settings.top_k,
     };
-    let goals = frame.root_space_goals(state);
+    frame.root_space_goals(state, &mut work.goals);
     importance(
         &work.candidates,
         &rig.field,
         &work.shape,
         Some(frame.history.as_slice()),
-        &goals,
+        &work.goals,
         &params,
         &mut work.weights,
     );

@@ -9,12 +9,13 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3};
 
 use super::feet::{Footing, Leg};
+use super::gaze::Gaze;
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
 use super::ik::IkParams;
-use super::look_at::Gaze;
+use super::root;
+use super::settings::{RigSettings, StepSettings};
 use super::setup::{self, ApfJoints, ArmReach, Effectors, SingleChain};
-use super::{root, SolverSettings};
 use crate::character::{Character, Slot};
 use crate::database::PoseDatabase;
 use crate::error::{Error, Result};
@@ -39,9 +40,8 @@ pub struct Rig {
     pub(super) db: Arc<PoseDatabase>,
     pub(super) character: Arc<Character>,
     pub(super) field: Arc<FieldData>,
-    /// The settings the rig was made with: their shared ones ([`super::SHARED_SETTINGS`])
-    /// decided it.
-    pub(super) settings: SolverSettings,
+    /// The settings the rig was made with (what decided it).
+    pub(super) settings: RigSettings,
     pub(super) effectors: Effectors,
     /// One effector, root not solved: the fast path (arm chain, and the spine-extended one).
     pub(super) single: Option<SingleChain>,
@@ -88,7 +88,7 @@ impl Rig {
     pub fn new(
         db: Arc<PoseDatabase>,
         character: Arc<Character>,
-        settings: &SolverSettings,
+        settings: &RigSettings,
     ) -> Result<Rig> {
         let field = Arc::new(Rig::field_data(&db, &character, settings)?);
         Rig::with_field(db, character, field, settings)
@@ -98,7 +98,7 @@ impl Rig {
     pub fn field_data(
         db: &PoseDatabase,
         character: &Character,
-        settings: &SolverSettings,
+        settings: &RigSettings,
     ) -> Result<FieldData> {
         settings.validate()?;
         let effectors = setup::effectors(db, character, settings)?;
@@ -126,7 +126,7 @@ impl Rig {
         db: Arc<PoseDatabase>,
         character: Arc<Character>,
         field: Arc<FieldData>,
-        settings: &SolverSettings,
+        settings: &RigSettings,
     ) -> Result<Rig> {
         settings.validate()?;
         let effectors = setup::effectors(&db, &character, settings)?;
@@ -161,7 +161,7 @@ impl Rig {
                 .copied()
                 .fold(f64::INFINITY, f64::min),
             reach_centre: match settings.full_body {
-                true => super::free_root::reach_centre(&field),
+                true => reach_centre(&field),
                 false => Vec::new(),
             },
             lags: lags(&field, settings.frame_time_s),
@@ -207,7 +207,7 @@ impl Rig {
     }
 
     /// The settings the rig was made with.
-    pub fn settings(&self) -> &SolverSettings {
+    pub fn settings(&self) -> &RigSettings {
         &self.settings
     }
 
@@ -220,6 +220,16 @@ impl Rig {
     pub fn effector_joints(&self) -> Vec<usize> {
         let full = self.character.body().full_joints();
         self.effectors.joints.iter().map(|&j| full[j]).collect()
+    }
+
+    /// The heading frame under `world_from_root` (what [`RootInput::Ground`] takes): its point
+    /// dropped onto this rig's floor, turned to the character's heading.
+    pub fn ground_under(&self, world_from_root: Transform) -> Transform {
+        let up = self.up();
+        let floor = self.settings.floor_cm / self.cm();
+        let p = world_from_root.translation;
+        let heading = self.character.heading(world_from_root.rotation);
+        Transform::new(heading, p - up * (p.dot(up) - floor))
     }
 
     /// The look-at joint and its forward axis (None when the body has no head).
@@ -239,7 +249,7 @@ impl Rig {
 
     /// The IK's parameters under `settings`, in rig units; the largest correction per iteration
     /// a tenth of the longest effector chain's reach.
-    pub(super) fn ik_params(&self, settings: &SolverSettings) -> IkParams {
+    pub(super) fn ik_params(&self, settings: &StepSettings) -> IkParams {
         let cm = self.cm();
         IkParams {
             damping: settings.damping_cm / cm,
@@ -252,13 +262,13 @@ impl Rig {
     }
 
     /// The importance kernel's radius (rig units) for `effectors` targets.
-    pub(super) fn kernel_radius(&self, settings: &SolverSettings, effectors: usize) -> f64 {
+    pub(super) fn kernel_radius(&self, settings: &StepSettings, effectors: usize) -> f64 {
         settings.radius_cm / self.cm() * (effectors as f64).powf(RADIUS_GROWTH)
     }
 
     /// Whether a character under `settings` keeps its body within the learned limits: the
     /// `limits` setting, on a character of a rig the library showed.
-    pub fn limits_on(&self, settings: &SolverSettings) -> bool {
+    pub fn limits_on(&self, settings: &StepSettings) -> bool {
         settings.limits && self.field.limits_learned
     }
 
@@ -276,6 +286,16 @@ impl Rig {
                 .expect("checked at construction")
             })
     }
+}
+
+/// Each effector's mean position over the stored poses (root space).
+fn reach_centre(field: &FieldData) -> Vec<DVec3> {
+    let all = field.positions.flat();
+    let m = field.effectors.len().max(1);
+    let poses = (all.len() / m).max(1) as f64;
+    (0..field.effectors.len())
+        .map(|e| all.iter().skip(e).step_by(m).sum::<DVec3>() / poses)
+        .collect()
 }
 
 /// The history lags of `field` in steps of `frame_time_s`.
@@ -298,11 +318,7 @@ struct IkSetup {
 }
 
 impl IkSetup {
-    fn new(
-        skeleton: &Skeleton,
-        effectors: &Effectors,
-        settings: &SolverSettings,
-    ) -> Result<IkSetup> {
+    fn new(skeleton: &Skeleton, effectors: &Effectors, settings: &RigSettings) -> Result<IkSetup> {
         let chains: Vec<Chain> = effectors
             .joints
             .iter()
@@ -382,7 +398,7 @@ fn stance(
 fn default_root(
     standing: Transform,
     skeleton: &Skeleton,
-    settings: &SolverSettings,
+    settings: &RigSettings,
 ) -> (Transform, Transform) {
     let up = skeleton.up().vector();
     let floor = Transform::new(

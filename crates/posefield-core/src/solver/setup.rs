@@ -3,7 +3,7 @@
 
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
-use super::settings::SolverSettings;
+use super::settings::RigSettings;
 use crate::character::Character;
 use crate::database::PoseDatabase;
 use crate::error::{Error, Result};
@@ -75,7 +75,7 @@ pub struct Effectors {
 pub fn effectors(
     db: &PoseDatabase,
     character: &Character,
-    settings: &SolverSettings,
+    settings: &RigSettings,
 ) -> Result<Effectors> {
     let names: Vec<String> = if !settings.effectors.is_empty() {
         settings.effectors.clone()

@@ -4,7 +4,7 @@
 
 use glam::DQuat;
 
-use super::SolverSettings;
+use super::settings::StepSettings;
 use crate::math::{angle_between, turn_at_most};
 
 /// How far joints may turn during one step, radians (the settings' speeds times the frame
@@ -32,9 +32,8 @@ pub struct SpeedBudget {
 }
 
 impl SpeedBudget {
-    /// The budget of a step `settings.frame_time_s` long (`fresh`: the first after a reset).
-    pub fn new(settings: &SolverSettings, fresh: bool) -> SpeedBudget {
-        let dt = settings.frame_time_s;
+    /// The budget of a step `dt` seconds long (`fresh`: the first after a reset).
+    pub fn new(settings: &StepSettings, dt: f64, fresh: bool) -> SpeedBudget {
         if fresh {
             return SpeedBudget {
                 rate: 1.0,

@@ -6,14 +6,17 @@ use std::collections::VecDeque;
 
 use glam::{DQuat, DVec3};
 
+use super::checks::{checked_transform, wrong_length};
 use super::feet::Foot;
 use super::rig::Rig;
-use crate::pose::{transform_below, Pose, Transform};
+use crate::error::{Error, Result};
+use crate::pose::{transform_below, transforms_into, Pose, Space, Transform};
 
 /// Time constant of the ground point's smoothed velocity, seconds.
 const GROUND_VELOCITY_S: f64 = 0.1;
 
-/// One character's state between steps.
+/// One character's state between steps: made from a [`Rig`] and stepped on it (see
+/// [`step`](super::step)); everything here reads the rig it was made from.
 #[derive(Clone, Debug)]
 pub struct State {
     /// The body's local rotations; the root (joint 0) at identity.
@@ -45,7 +48,7 @@ pub struct State {
 
 impl State {
     /// A character of `rig` at its neutral pose and default root.
-    pub(super) fn new(rig: &Rig) -> State {
+    pub fn new(rig: &Rig) -> State {
         State {
             rotations: rig.neutral.clone(),
             anchor: rig.default_anchor,
@@ -62,9 +65,43 @@ impl State {
         }
     }
 
+    /// Back to the neutral pose (or `pose`, a pose of the character's rig) at `root`
+    /// (`world_from_root`; `None`: the default root): as if the last step had left it there, so
+    /// that a step keeping the root keeps this one. In full-body mode the root's point on the
+    /// floor and heading become the ground frame, its height and tilt the root above it. An
+    /// error changes nothing.
+    pub fn reset(&mut self, rig: &Rig, pose: Option<&Pose>, root: Option<Transform>) -> Result<()> {
+        let root = root.map(|r| checked_transform(r, "root")).transpose()?;
+        let joints = rig.character.skeleton().len();
+        if let Some(pose) = pose {
+            if pose.len() != joints || !pose.is_valid() {
+                return Err(Error::invalid(format!(
+                    "reset pose must have {joints} joints of unit rotations and finite values"
+                )));
+            }
+        }
+        self.restart(rig);
+        if let Some(pose) = pose {
+            let full = rig.character.body().full_joints();
+            for &j in &rig.field.moved {
+                self.rotations[j] = pose.rotations[full[j]].normalize();
+            }
+        }
+        let Some(root) = root else {
+            return Ok(());
+        };
+        if !rig.settings.full_body {
+            self.anchor = root;
+            return Ok(());
+        }
+        self.anchor = rig.ground_under(root);
+        self.root_in_anchor = self.anchor.inverse().mul(&root);
+        Ok(())
+    }
+
     /// Back to the neutral pose and the default root, as if no step had been taken (the
     /// residuals of the last step kept).
-    pub(super) fn reset(&mut self, rig: &Rig) {
+    pub(super) fn restart(&mut self, rig: &Rig) {
         self.anchor = rig.default_anchor;
         self.root_in_anchor = rig.default_root_in_anchor;
         self.past_targets.clear();
@@ -77,8 +114,52 @@ impl State {
         self.turn_sign = 0.0;
     }
 
+    /// The body's local rotations (the root, joint 0, at identity): the pose in the root's
+    /// space.
+    pub fn rotations(&self) -> &[DQuat] {
+        &self.rotations
+    }
+
+    /// Every effector's distance to its target after the last step, cm.
+    pub fn residuals_cm(&self) -> &[f64] {
+        &self.residuals_cm
+    }
+
+    /// Every effector's world position now.
+    pub fn effector_positions(&self, rig: &Rig) -> Vec<DVec3> {
+        let all = self.effector_transforms(rig);
+        all.iter().map(|t| t.translation).collect()
+    }
+
+    /// Every effector's world rotation now (what an orientation goal asks of it).
+    pub fn effector_rotations(&self, rig: &Rig) -> Vec<DQuat> {
+        let all = self.effector_transforms(rig);
+        all.iter().map(|t| t.rotation).collect()
+    }
+
+    /// Each free foot now (full-body mode): its ankle's world position, and whether it is
+    /// planted (not stepping).
+    pub fn feet_now(&self, rig: &Rig) -> Vec<(DVec3, bool)> {
+        let mut frames = vec![Transform::IDENTITY; rig.skeleton().len()];
+        self.forward(rig, self.world_from_root(), &mut frames);
+        let feet = rig.legs.iter().zip(&self.feet);
+        feet.map(|(leg, foot)| {
+            (
+                frames[leg.chain.effector].translation,
+                foot.planted_at().is_some(),
+            )
+        })
+        .collect()
+    }
+
+    /// How far (degrees) the worst body joint lies outside its learned limits now (0 inside),
+    /// whether the limits are on or not.
+    pub fn limit_excess_deg(&self, rig: &Rig) -> f64 {
+        rig.field.limits.excess(&self.rotations).to_degrees()
+    }
+
     /// The root's world transform.
-    pub(super) fn world_from_root(&self) -> Transform {
+    pub fn world_from_root(&self) -> Transform {
         self.anchor.mul(&self.root_in_anchor)
     }
 
@@ -127,7 +208,7 @@ impl State {
     }
 
     /// Every effector's world transform now.
-    pub(super) fn effector_transforms(&self, rig: &Rig) -> Vec<Transform> {
+    pub fn effector_transforms(&self, rig: &Rig) -> Vec<Transform> {
         let world_from_root = self.world_from_root();
         rig.effectors
             .joints
@@ -139,7 +220,7 @@ impl State {
     /// The pose of the character's whole rig: the body's joints as solved, the root at its
     /// place in the world, fingers and the like at the character's own pose, twist helpers a
     /// share of their limb's twist.
-    pub(super) fn pose(&self, rig: &Rig) -> Pose {
+    pub fn pose(&self, rig: &Rig) -> Pose {
         let (rotations, translations) = rig
             .character
             .full_pose(&self.rotations, self.world_from_root());
@@ -147,5 +228,65 @@ impl State {
             rotations,
             translations,
         }
+    }
+
+    /// [`State::pose`] into the caller's buffers: local rotations and translations, one per
+    /// joint of the character's rig each (no allocation).
+    pub fn pose_into(
+        &self,
+        rig: &Rig,
+        rotations: &mut [DQuat],
+        translations: &mut [DVec3],
+    ) -> Result<()> {
+        let joints = rig.character.skeleton().len();
+        for (what, len) in [
+            ("rotations", rotations.len()),
+            ("translations", translations.len()),
+        ] {
+            if len != joints {
+                return Err(wrong_length(
+                    what,
+                    len,
+                    &format!("{joints} (one per joint)"),
+                ));
+            }
+        }
+        rig.character.full_pose_into(
+            &self.rotations,
+            self.world_from_root(),
+            rotations,
+            translations,
+        );
+        Ok(())
+    }
+
+    /// The joint transforms of the character's whole rig in `space` (as
+    /// [`Pose::transforms`] of [`State::pose`]) into `out` (one per joint), with the pose's
+    /// rotations and translations in `pose` (one per joint each): no allocation.
+    pub fn transforms_into(
+        &self,
+        rig: &Rig,
+        space: Space,
+        pose: (&mut [DQuat], &mut [DVec3]),
+        out: &mut [Transform],
+    ) -> Result<()> {
+        let joints = rig.character.skeleton().len();
+        if out.len() != joints {
+            return Err(wrong_length(
+                "transforms",
+                out.len(),
+                &format!("{joints} (one per joint)"),
+            ));
+        }
+        let (rotations, translations) = pose;
+        self.pose_into(rig, rotations, translations)?;
+        transforms_into(
+            rig.character.skeleton(),
+            rotations,
+            translations,
+            space,
+            out,
+        );
+        Ok(())
     }
 }

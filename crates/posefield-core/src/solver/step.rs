@@ -6,111 +6,92 @@
 //! - the [`StepFrame`] (the step's targets, goals and look-at point in every space, built once
 //!   at its start);
 //! - [`Work`], the scratch a stage fills and reads within the step (candidates, weights,
-//!   forward kinematics, the IK's matrices), lent by the thread in a crowd.
+//!   forward kinematics, the IK's matrices), lent by the caller (a thread in a crowd).
 //!
-//! `apf`: **retrieve** the stored poses near the targets, **weigh** them (their importance),
-//! in a free root's step fit the anchor to them, **attract** every joint toward their blend,
-//! **reach** (the IK makes the effectors meet the targets under the joint speed limits, given
-//! the learned limits as a projector), and in full-body mode **carry** the body on its legs.
-//! `dls` only reaches; `nearest` takes the nearest stored pose. The look-at turns the chest
-//! before the reach and the neck and head after it.
+//! `apf`: **settle** the root input and remember the targets, in a free root's step carry the
+//! anchor with the head, **retrieve** the stored poses near the targets, **weigh** them (their
+//! importance), in a free root's step fit the anchor to them, **attract** every joint toward
+//! their blend, **reach** (the IK makes the effectors meet the targets under the joint speed
+//! limits, given the learned limits as a projector), and in full-body mode **carry** the body
+//! on its legs. `dls` only reaches; `nearest` takes the nearest stored pose. The look-at turns
+//! the chest before the reach and the neck and head after it.
 
 use glam::DVec3;
 
-use super::aims::Aims;
+use super::context::{Scratch, Solution, Step, Work};
 use super::frame::StepFrame;
 use super::ik::chain::ChainGoal;
-use super::ik::tasks::{RootFreedom, Task, TaskScratch};
+use super::ik::tasks::RootFreedom;
 use super::ik::IkParams;
+use super::input::StepInput;
 use super::rig::Rig;
-use super::root::RootInput;
+use super::settings::{Method, StepSettings};
 use super::speed::SpeedBudget;
 use super::state::State;
-use super::within_limits::{Moved, Projector};
-use super::{attract, carry, free_root, look_at, reach, retrieve};
-use super::{check_vector, Method, Solution, SolverSettings};
-use crate::database::Candidate;
-use crate::error::{Error, Result};
-use crate::field::importance::Weighted;
+use super::within_limits::Moved;
+use super::{attract, carry, free_root, look_at, reach, retrieve, settle};
+use crate::error::Result;
 use crate::pose::Transform;
 
-/// What every stage of a step reads and none changes: the rig, the character's settings and
-/// the step's speed budget.
-#[derive(Clone, Copy)]
-pub(super) struct Step<'a> {
-    pub(super) rig: &'a Rig,
-    pub(super) settings: &'a SolverSettings,
-    pub(super) budget: SpeedBudget,
-}
-
-impl<'a> Step<'a> {
-    /// The learned limits as this step holds them.
-    pub(super) fn limits(&self) -> Projector<'a> {
-        Projector::of(self.rig, self.settings)
-    }
-
-    /// The IK's parameters.
-    pub(super) fn ik_params(&self) -> IkParams {
-        self.rig.ik_params(self.settings)
-    }
-}
-
-/// What a stage fills and reads within one step (never read before it is written, so a thread
-/// can lend its own to every character it steps).
-#[derive(Default)]
-pub(super) struct Work {
-    /// Forward kinematics: one transform per body joint.
-    pub(super) frames: Vec<Transform>,
-    pub(super) candidates: Vec<Candidate>,
-    /// The candidates' importance.
-    pub(super) weights: Vec<Weighted>,
-    /// The body's shape-joint positions now (what the importance compares).
-    pub(super) shape: Vec<DVec3>,
-    /// How far each IK joint may still turn this step.
-    pub(super) travel: Vec<f64>,
-    /// The step's stacked tasks and their targets (anchor space).
-    pub(super) stack: (Vec<Task>, Vec<DVec3>),
-    pub(super) tasks: TaskScratch,
-    /// The candidates' blend per joint.
-    pub(super) blend: Vec<glam::DQuat>,
-    /// The body joints' root-space rotations (the limits' scratch).
-    pub(super) model: Vec<glam::DQuat>,
-}
-
-/// A step's scratch: its frame and its work.
-#[derive(Default)]
-pub(super) struct Scratch {
-    pub(super) frame: StepFrame,
-    pub(super) work: Work,
-}
-
-/// One time step of a character of `rig` under `settings` toward one target per effector
-/// (world space, rig units), meeting `aims` too. Every input is checked before the state moves:
-/// an error leaves it as it was.
-pub(super) fn step(
+/// One time step of a character of `rig` (its `state`) under `settings`, as `input` asks (one
+/// target per effector, world space, rig units; the aims; what the root does), on `scratch`
+/// (any, lent: a step reads none of it before writing it). The input's lengths and values are
+/// checked already ([`StepInput`]); what depends on the character (a look-at point at its head)
+/// is checked here, before the state moves: an error leaves it as it was.
+///
+/// ```
+/// # use std::sync::Arc;
+/// # use glam::DVec3;
+/// # use posefield_core::{io::bvh, offline::{Builder, BuildSettings, SourceClip}};
+/// # use posefield_core::solver::{self, Aims, Rig, RootInput, Scratch, SolverSettings, State, StepInput};
+/// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/arm_yup_cm.bvh");
+/// # let motion = bvh::read(path, &Default::default()).unwrap();
+/// # let mut builder = Builder::new(BuildSettings::default(), motion.skeleton()).unwrap();
+/// # builder.add(0, &motion, SourceClip::of("a.bvh", "00".repeat(32), &motion)).unwrap();
+/// let db = Arc::new(builder.finish().unwrap());
+/// let settings = SolverSettings::default();
+/// let character = Arc::new(db.character().clone());
+/// let rig = Rig::new(db, character, &settings.rig).unwrap();
+/// let (mut state, mut scratch) = (State::new(&rig), Scratch::default());
+/// let hand = state.effector_positions(&rig)[0];
+/// let input = StepInput::new(1, &[hand + DVec3::new(0.0, 10.0, 5.0)], &Aims::default(), RootInput::Keep).unwrap();
+/// let solution = solver::step(&rig, &settings.step, &mut state, &mut scratch, &input).unwrap();
+/// assert!(solution.residual_cm < 0.01);
+/// ```
+pub fn step(
     rig: &Rig,
-    settings: &SolverSettings,
+    settings: &StepSettings,
     state: &mut State,
     scratch: &mut Scratch,
-    targets: &[DVec3],
-    aims: &Aims,
-    root: RootInput,
+    input: &StepInput,
 ) -> Result<Solution> {
-    check(rig, state, targets, aims)?;
+    check(rig, state, input)?;
+    let (targets, aims) = (input.targets(), input.aims());
     let Scratch { frame, work } = scratch;
     work.frames
         .resize(rig.skeleton().len(), Transform::IDENTITY);
-    frame.begin(rig, settings, state, targets, aims, root)?;
+    let placed = settle::place_root(rig, settings, state, input.root());
+    settle::remember(rig, settings, state, targets, &mut frame.history);
+    if placed.free_anchor {
+        free_root::carry_anchor(rig, state);
+    }
+    frame.fill(
+        rig,
+        settings,
+        state,
+        (targets, aims),
+        (placed.solve_root, placed.free_anchor),
+    );
     let step = Step {
         rig,
         settings,
-        budget: SpeedBudget::new(settings, state.fresh),
+        budget: SpeedBudget::new(settings, rig.settings.frame_time_s, state.fresh),
     };
     if let (Some(point), Method::Dls) = (frame.look, settings.method) {
         look_at::with_chest(&step, state, frame, point);
     }
     let mut solution = match settings.method {
-        Method::Nearest => nearest(&step, state, frame),
+        Method::Nearest => nearest(&step, state, frame, work),
         Method::Dls => dls(&step, state, frame, work),
         Method::Apf => apf(&step, state, frame, work),
     };
@@ -134,7 +115,7 @@ fn apf(step: &Step, state: &mut State, frame: &mut StepFrame, work: &mut Work) -
     let radius = retrieve::retrieve(step, frame, work, radius);
     retrieve::weigh(step, state, frame, work, radius);
     if frame.free_anchor {
-        free_root::follow_anchor(step.rig, step.settings, state, frame, &work.weights);
+        free_root::follow_anchor(step.rig, state, frame, &work.weights);
     }
     attract::attract(step, state, frame, work);
     if let Some(point) = frame.look {
@@ -188,22 +169,29 @@ fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> So
                 position: frame.targets[0],
                 orientation: frame.goal(0),
             };
-            limits.solve(state, iterations, moved, |s, n| {
+            limits.solve(state, (iterations, moved), &mut work.kept, |s, n| {
                 let params = params.with_iterations(n);
                 arm.solve(&base, &mut s.rotations, goal, &params, &[], |_| 1.0)
             })
         }
         None => {
-            let tasks = reach::effector_tasks(rig, frame);
+            let Work {
+                stack: (tasks, _),
+                travel: unlimited,
+                tasks: tasks_scratch,
+                kept,
+                ..
+            } = work;
+            reach::effector_tasks(rig, frame, tasks);
             let joints = task_joints;
-            let unlimited = vec![f64::INFINITY; joints.joints.len()];
+            unlimited.clear();
+            unlimited.resize(joints.joints.len(), f64::INFINITY);
             let freedom = RootFreedom::default();
-            let tasks_scratch = &mut work.tasks;
             let targets = &frame.targets;
-            limits.solve(state, iterations, moved, |s, n| {
+            limits.solve(state, (iterations, moved), kept, |s, n| {
                 let params = params.with_iterations(n);
                 let problem =
-                    reach::problem(rig, &tasks, targets, joints, &unlimited, freedom, &params);
+                    reach::problem(rig, tasks, targets, joints, unlimited, freedom, &params);
                 reach::solve_tasks(rig, s, problem, tasks_scratch)
             })
         }
@@ -215,9 +203,11 @@ fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> So
 }
 
 /// The stored pose whose effectors are nearest the targets; no IK.
-fn nearest(step: &Step, state: &mut State, frame: &StepFrame) -> Solution {
+fn nearest(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> Solution {
     let field = &step.rig.field;
-    let Some(best) = field.index.nearest(&frame.root_targets) else {
+    let out = &mut work.candidates;
+    field.index.neighbourhood(&frame.root_targets, 0.0, 1, out);
+    let Some(&best) = out.first() else {
         return Solution::default();
     };
     let stored = field.stored.row(best.pose as usize);
@@ -232,21 +222,18 @@ fn nearest(step: &Step, state: &mut State, frame: &StepFrame) -> Solution {
     }
 }
 
-/// The inputs' checks, before anything moves: one finite target per effector, well-formed
-/// aims, a look-at point away from the head.
-fn check(rig: &Rig, state: &State, targets: &[DVec3], aims: &Aims) -> Result<()> {
+/// The checks that depend on the character, before anything moves: the input is for this
+/// rig's effectors, its look-at point away from the head.
+pub(super) fn check(rig: &Rig, state: &State, input: &StepInput) -> Result<()> {
     let effectors = rig.effectors.joints.len();
-    if targets.len() != effectors {
-        return Err(Error::invalid(format!(
+    if input.targets().len() != effectors {
+        return Err(crate::error::Error::invalid(format!(
             "{} targets given for {effectors} effectors",
-            targets.len(),
+            input.targets().len(),
         )));
     }
-    for t in targets {
-        check_vector(*t, "target")?;
-    }
-    aims.check(effectors)?;
-    if let Some(point) = aims.look_at {
+    input.aims().check(effectors)?;
+    if let Some(point) = input.aims().look_at {
         look_at::error_deg(rig, state, point)?;
     }
     Ok(())

@@ -8,8 +8,8 @@ use glam::DQuat;
 use super::feet::Leg;
 use super::ik::IkReport;
 use super::rig::Rig;
+use super::settings::StepSettings;
 use super::state::State;
-use super::SolverSettings;
 use crate::limits::BodyLimits;
 
 /// The limits a step holds the body within (none when they are off).
@@ -24,7 +24,7 @@ pub(super) struct Projector<'a> {
 
 impl<'a> Projector<'a> {
     /// The limits of `rig` under `settings` (see [`Rig::limits_on`]).
-    pub(super) fn of(rig: &'a Rig, settings: &SolverSettings) -> Projector<'a> {
+    pub(super) fn of(rig: &'a Rig, settings: &StepSettings) -> Projector<'a> {
         Projector {
             limits: rig.limits_on(settings).then_some(&rig.field.limits),
             legs: &rig.legs,
@@ -80,12 +80,13 @@ impl<'a> Projector<'a> {
     /// least the IK needs); beyond a chain's reach, or where the free IK misses too, they hold,
     /// and the body stretches as it would.
     /// `solve(state, n)` runs `n` iterations on the character's pose, moving the joints of
-    /// `moved` (the only ones projected but on the first round when others moved too).
+    /// `moved` (the only ones projected but on the first round when others moved too); `kept`
+    /// holds the pose while the free IK tries.
     pub(super) fn solve(
         &self,
         state: &mut State,
-        iterations: usize,
-        moved: Moved,
+        (iterations, moved): (usize, Moved),
+        kept: &mut Vec<DQuat>,
         mut solve: impl FnMut(&mut State, usize) -> IkReport,
     ) -> IkReport {
         let mut report = solve(state, iterations);
@@ -111,7 +112,8 @@ impl<'a> Projector<'a> {
         if !missed || report.beyond_reach {
             return report;
         }
-        let kept = (state.rotations.clone(), state.root_in_anchor);
+        kept.clone_from(&state.rotations);
+        let kept_root = state.root_in_anchor;
         let free = solve(state, iterations);
         // Only to meet it: a goal the free IK misses too (a target inside the body, an
         // orientation no arm turns to) is no reach a body makes.
@@ -120,7 +122,8 @@ impl<'a> Projector<'a> {
             state.yielded = true;
             return report.then(free);
         }
-        (state.rotations, state.root_in_anchor) = kept;
+        state.rotations.clone_from(kept);
+        state.root_in_anchor = kept_root;
         report
     }
 }

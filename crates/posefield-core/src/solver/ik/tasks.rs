@@ -56,12 +56,27 @@ pub struct RootFreedom {
 }
 
 /// The joints moved for a set of tasks, with their weights.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub struct TaskJoints {
     /// Joints the IK may rotate, parents first.
     pub joints: Vec<usize>,
     /// Weight of each (higher moves more).
     pub weights: Vec<f64>,
+}
+
+/// Cloned field by field, so that `clone_from` reuses the buffers (a step sets them each time).
+impl Clone for TaskJoints {
+    fn clone(&self) -> Self {
+        TaskJoints {
+            joints: self.joints.clone(),
+            weights: self.weights.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.joints.clone_from(&source.joints);
+        self.weights.clone_from(&source.weights);
+    }
 }
 
 /// The pose a solve moves: local rotations and translations, and the root's transform in the
@@ -98,9 +113,19 @@ pub struct TaskScratch {
     frames: Vec<Transform>,
     a: Vec<f64>,
     e: Vec<f64>,
+    /// The solve's solution of an iteration.
+    y: Vec<f64>,
     start: Vec<DQuat>,
     /// Each joint's weight this iteration (0 once its travel is spent).
     weights: Vec<f64>,
+    /// Which joints move which task's effector (task-major: `tasks × joints`).
+    affects: Vec<bool>,
+    /// The orientation goals (task, goal).
+    turns: Vec<(usize, OrientationGoal)>,
+    /// A ball joint's weighted levers per task (None for the tasks it does not move).
+    levers: Vec<Option<DVec3>>,
+    /// The solved task forces of an iteration, row-weighted.
+    forces: Vec<DVec3>,
 }
 
 /// What a stacked solve is asked: the tasks and their targets (the solve's space), the joints
@@ -127,80 +152,80 @@ pub struct Problem<'a> {
 /// Solves `problem` on `body`. Each iteration: the effectors' errors, the normal matrix
 /// `J W Jᵀ + λ² I`, one Cholesky solve, the joints' and the root's updates.
 pub fn solve(body: &mut Body, problem: Problem, scratch: &mut TaskScratch) -> IkReport {
+    scratch.prepare(body, problem);
+    let TaskScratch {
+        frames,
+        a,
+        e,
+        y,
+        start,
+        weights,
+        affects,
+        turns,
+        levers,
+        forces,
+    } = scratch;
     let solve = Stacked {
         p: problem,
-        affects: affects(body.skeleton, problem.tasks, problem.joints),
-        turns: turns(problem.tasks),
+        affects,
+        joints: problem.joints.joints.len(),
+        turns,
         lever: problem.params.orientation_lever(),
     };
     let params = problem.params;
     let n = solve.rows();
-    scratch.prepare(body, problem.joints, n);
+    a.resize(n * n, 0.0);
+    e.resize(n, 0.0);
     let mut report = IkReport::default();
     loop {
-        body.forward(&mut scratch.frames);
-        report.residual = solve.errors(&scratch.frames, &mut scratch.e);
-        report.angle = solve.turn_errors(&scratch.frames, &mut scratch.e);
+        body.forward(frames);
+        report.residual = solve.errors(frames, e);
+        report.angle = solve.turn_errors(frames, e);
         let met = report.residual <= params.tolerance && report.angle <= ORIENTATION_TOLERANCE;
         if met || report.iterations >= params.max_iterations {
             return report;
         }
         report.iterations += 1;
-        solve.free_weights(body, &scratch.start, &mut scratch.weights);
-        solve.normal_matrix(
-            &scratch.frames,
-            body.skeleton.roles().root,
-            &scratch.weights,
-            &mut scratch.a,
-        );
-        let mut y = scratch.e.clone();
-        if !cholesky_solve(&mut scratch.a, n, &mut y) {
+        solve.free_weights(body, start, weights);
+        let root = body.skeleton.roles().root;
+        solve.normal_matrix(frames, root, weights, levers, a);
+        y.clone_from(e);
+        if !cholesky_solve(a, n, y) {
             return report;
         }
-        solve.update(body, &scratch.frames, &scratch.start, &scratch.weights, &y);
+        solve.update(body, frames, (start, weights), y, forces);
     }
 }
 
-/// For each task, which of `joints` move its effector.
-fn affects(skeleton: &Skeleton, tasks: &[Task], joints: &TaskJoints) -> Vec<Vec<bool>> {
-    tasks
-        .iter()
-        .map(|t| {
-            joints
-                .joints
-                .iter()
-                .map(|&j| skeleton.is_ancestor(j, t.effector))
-                .collect()
-        })
-        .collect()
-}
-
-/// The tasks with an orientation goal: (task, goal).
-fn turns(tasks: &[Task]) -> Vec<(usize, OrientationGoal)> {
-    tasks
-        .iter()
-        .enumerate()
-        .filter_map(|(t, task)| task.orientation.map(|o| (t, o)))
-        .collect()
-}
-
 impl TaskScratch {
-    fn prepare(&mut self, body: &Body, joints: &TaskJoints, n3: usize) {
+    /// The buffers for `problem` on `body`: the frames, the joints' rotations at the start,
+    /// which joints move which task, the orientation goals.
+    fn prepare(&mut self, body: &Body, problem: Problem) {
+        let (tasks, joints) = (problem.tasks, &problem.joints.joints);
         self.frames.resize(body.skeleton.len(), Transform::IDENTITY);
-        self.a.resize(n3 * n3, 0.0);
-        self.e.resize(n3, 0.0);
         self.start.clear();
-        self.start
-            .extend(joints.joints.iter().map(|&j| body.rotations[j]));
+        self.start.extend(joints.iter().map(|&j| body.rotations[j]));
+        self.affects.clear();
+        for t in tasks {
+            let moves = |&j: &usize| body.skeleton.is_ancestor(j, t.effector);
+            self.affects.extend(joints.iter().map(moves));
+        }
+        self.turns.clear();
+        let goals = tasks.iter().enumerate();
+        self.turns
+            .extend(goals.filter_map(|(t, task)| task.orientation.map(|o| (t, o))));
     }
 }
 
 /// One stacked solve: its problem and what is derived from it once.
 struct Stacked<'a> {
     p: Problem<'a>,
-    affects: Vec<Vec<bool>>,
+    /// Which joints move which task (task-major: `tasks × joints`).
+    affects: &'a [bool],
+    /// How many joints.
+    joints: usize,
     /// The orientation goals (task, goal): their rows follow the positions', in this order.
-    turns: Vec<(usize, OrientationGoal)>,
+    turns: &'a [(usize, OrientationGoal)],
     /// The orientation lever (see [`IkParams::orientation_lever`]).
     lever: f64,
 }
@@ -266,7 +291,14 @@ impl Stacked<'_> {
     }
 
     /// `J W Jᵀ + λ² I` into `a`, task-weighted: rows of task t scaled by sqrt(weight_t).
-    fn normal_matrix(&self, frames: &[Transform], root: usize, weights: &[f64], a: &mut [f64]) {
+    fn normal_matrix(
+        &self,
+        frames: &[Transform],
+        root: usize,
+        weights: &[f64],
+        levers: &mut Vec<Option<DVec3>>,
+        a: &mut [f64],
+    ) {
         let n3 = self.rows();
         a.fill(0.0);
         let lambda2 = self.p.params.damping * self.p.params.damping;
@@ -275,44 +307,39 @@ impl Stacked<'_> {
         }
         for (k, &j) in self.p.joints.joints.iter().enumerate() {
             let weight = weights[k];
-            self.add_ball(
-                frames,
-                frames[j].translation,
-                weight,
-                &|t| self.affects[t][k],
-                a,
-            );
+            let moves = |t| self.moves(t, k);
+            self.add_ball(frames, frames[j].translation, weight, &moves, (levers, a));
         }
         if self.p.freedom.tilt > 0.0 {
-            self.add_ball(
-                frames,
-                frames[root].translation,
-                self.p.freedom.tilt,
-                &|_| true,
-                a,
-            );
+            let origin = frames[root].translation;
+            self.add_ball(frames, origin, self.p.freedom.tilt, &|_| true, (levers, a));
         }
         if self.p.freedom.height > 0.0 {
             self.add_slide(a);
         }
     }
 
-    /// A ball joint at `origin` moving the tasks `affects_t` selects.
+    /// Whether joint `k` moves task `t`'s effector.
+    fn moves(&self, t: usize, k: usize) -> bool {
+        self.affects[t * self.joints + k]
+    }
+
+    /// A ball joint at `origin` moving the tasks `affects_t` selects (its weighted levers into
+    /// `r`, the matrix `a`).
     fn add_ball(
         &self,
         frames: &[Transform],
         origin: DVec3,
         weight: f64,
         affects_t: &dyn Fn(usize) -> bool,
-        a: &mut [f64],
+        (r, a): (&mut Vec<Option<DVec3>>, &mut [f64]),
     ) {
         let n3 = self.rows();
         // Weighted levers of the tasks the joint moves (None for the others).
-        let r: Vec<Option<DVec3>> = (0..self.p.tasks.len())
-            .map(|t| {
-                affects_t(t).then(|| self.lever(frames, t, origin) * self.p.tasks[t].weight.sqrt())
-            })
-            .collect();
+        r.clear();
+        r.extend((0..self.p.tasks.len()).map(|t| {
+            affects_t(t).then(|| self.lever(frames, t, origin) * self.p.tasks[t].weight.sqrt())
+        }));
         for (t, rt) in r.iter().enumerate() {
             for (s, rs) in r.iter().enumerate() {
                 if let (Some(rt), Some(rs)) = (rt, rs) {
@@ -321,7 +348,7 @@ impl Stacked<'_> {
             }
         }
         if !self.turns.is_empty() {
-            self.add_turn_blocks(&r, weight, affects_t, a);
+            self.add_turn_blocks(r, weight, affects_t, a);
         }
     }
 
@@ -406,19 +433,18 @@ impl Stacked<'_> {
         &self,
         body: &mut Body,
         frames: &[Transform],
-        start: &[DQuat],
-        weights: &[f64],
+        (start, weights): (&[DQuat], &[f64]),
         y: &[f64],
+        ys: &mut Vec<DVec3>,
     ) {
         let m = self.p.tasks.len();
         let row = |i: usize| DVec3::new(y[3 * i], y[3 * i + 1], y[3 * i + 2]);
-        let ys: Vec<DVec3> = (0..m)
-            .map(|t| row(t) * self.p.tasks[t].weight.sqrt())
-            .chain((0..self.turns.len()).map(|i| row(m + i) * self.turn_scale(i)))
-            .collect();
-        let new_root = self.moved_root(body, frames, &ys);
+        ys.clear();
+        ys.extend((0..m).map(|t| row(t) * self.p.tasks[t].weight.sqrt()));
+        ys.extend((0..self.turns.len()).map(|i| row(m + i) * self.turn_scale(i)));
+        let new_root = self.moved_root(body, frames, ys);
         for (k, &j) in self.p.joints.joints.iter().enumerate() {
-            let omega = self.omega_at(frames, &ys, frames[j].translation, &|t| self.affects[t][k]);
+            let omega = self.omega_at(frames, ys, frames[j].translation, &|t| self.moves(t, k));
             let omega = self.p.params.clamp_turn(omega * weights[k]);
             let parent = body
                 .skeleton
