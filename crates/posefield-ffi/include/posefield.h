@@ -10,9 +10,25 @@
 
 #include <stddef.h>
 #include <stdint.h>
+/* Marks a deprecated function: compilers warn where a program calls it. */
+#if defined(__GNUC__) || defined(__clang__)
+#define POSEFIELD_DEPRECATED(note) __attribute__((deprecated(note)))
+#elif defined(_MSC_VER)
+#define POSEFIELD_DEPRECATED(note) __declspec(deprecated(note))
+#else
+#define POSEFIELD_DEPRECATED(note)
+#endif
+
+/* Every state of a handle, in place of one state's index: results of each in turn, a reset or
+ * new settings of all (the crate's POSEFIELD_ALL_STATES). */
+#define POSEFIELD_ALL_STATES SIZE_MAX
 
 // The ABI's version: a library and a header of different versions do not fit together.
+// Version 1 gained the rig and states family; its solver and batch functions, deprecated, go
+// in version 2.
 #define POSEFIELD_ABI_VERSION 1
+
+
 
 // What a call did: `POSEFIELD_STATUS_OK`, or why it did nothing. Where it is not OK,
 // `posefield_last_error_message` gives the reason in one line, on the thread that made the call.
@@ -44,11 +60,11 @@ enum PosefieldStatus
   POSEFIELD_STATUS_DATABASE = 9,
   // Two inputs that must agree do not.
   POSEFIELD_STATUS_MISMATCH = 10,
-  // The handle is in use on another thread right now: a solver or a batch is used by one
+  // The handle is in use on another thread right now: a states handle is used by one
   // thread at a time.
   POSEFIELD_STATUS_BUSY = 11,
   // posefield panicked (a bug, caught at the boundary: nothing unwinds into the caller). A
-  // solver or batch that panicked answers this from then on: free it and make another.
+  // states handle that panicked answers this from then on: free it and make another.
   POSEFIELD_STATUS_PANIC = 12,
 };
 #ifndef __cplusplus
@@ -59,19 +75,19 @@ typedef int32_t PosefieldStatus;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-// What a step does with the character's root (the `root_mode` of a step).
+// What a step does with the characters' roots (the `root_mode` of a step).
 enum PosefieldRoot
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-  // The root stays where it is (full body: it is solved; with `free_root`, its heading and
+  // Each root stays where it is (full body: it is solved; with `free_root`, its heading and
   // place on the floor too).
   POSEFIELD_ROOT_KEEP = 0,
-  // `root` is the root's world transform (x, y, z, qx, qy, qz, qw).
+  // `roots` holds each root's world transform (x, y, z, qx, qy, qz, qw).
   POSEFIELD_ROOT_GIVEN = 1,
-  // Full body: `root` is the root's point on the floor and its heading (x, y, z, qx, qy, qz,
-  // qw); its height and tilt are solved. Otherwise the body stands there.
+  // Full body: `roots` holds each root's point on the floor and its heading (x, y, z, qx, qy,
+  // qz, qw); its height and tilt are solved. Otherwise the body stands there.
   POSEFIELD_ROOT_GROUND = 2,
 };
 #ifndef __cplusplus
@@ -82,7 +98,7 @@ typedef uint32_t PosefieldRoot;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-// A space results are given in (the `space` of `posefield_solver_transforms`).
+// A space results are given in (the `space` of `posefield_states_transforms`).
 enum PosefieldSpace
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
@@ -122,23 +138,31 @@ typedef uint32_t PosefieldUpAxis;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-// A batch of characters (opaque), each its own solver, stepped together. Not for two threads
-// at once (`POSEFIELD_STATUS_BUSY`): it runs its step on threads of its own.
-typedef struct PosefieldBatch PosefieldBatch;
-
 // A character: a rig seen as a human body (opaque). Thread-safe: read only, it may be used from
-// any number of threads at once, and freed once solvers are made from it (they keep it alive).
+// any number of threads at once, and freed once rigs are made from it (they keep it alive).
 typedef struct PosefieldCharacter PosefieldCharacter;
 
 // A pose database (opaque). Thread-safe: read only, it may be used from any number of threads
-// at once, and freed once every solver made from it is (a solver keeps what it needs alive).
+// at once, and freed once the rigs made from it are (a rig keeps what it needs alive).
 typedef struct PosefieldDatabase PosefieldDatabase;
 
-// A solver (opaque): one character's pose, root and recent targets, moved by each step. Not
-// for two threads at once: a call while another thread's call on the same solver runs returns
-// `POSEFIELD_STATUS_BUSY`. Any number of solvers step on as many threads at once, sharing one
-// database.
-typedef struct PosefieldSolver PosefieldSolver;
+// A rig (opaque): a database retargeted onto a character, with the settings every character
+// of it shares (the effectors, full body, the chains' weights, the floor, the gaze). Read only:
+// use it from any number of threads at once; it may be freed while states made from it live
+// (they keep what they need).
+typedef struct PosefieldRig PosefieldRig;
+
+// Character states on one rig (opaque), each a character's pose, root, recent targets and
+// settings, stepped together. Not for two threads at once: a call while another thread's call
+// on the same handle runs returns `POSEFIELD_STATUS_BUSY`. Any number of states handles step
+// on as many threads at once, sharing one rig.
+typedef struct PosefieldStates PosefieldStates;
+
+// A solver (deprecated): a states handle of one character, on a rig of its own.
+typedef struct PosefieldStates PosefieldSolver;
+
+// A batch (deprecated): a states handle of many characters, on a rig of their own.
+typedef struct PosefieldStates PosefieldBatch;
 
 // What one step did, as the Python `StepReport` holds it.
 typedef struct PosefieldStepReport {
@@ -167,118 +191,6 @@ extern "C" {
 // # Safety
 // `version` is null or points to a writable `uint32_t`.
 PosefieldStatus posefield_abi_version(uint32_t *version);
-
-// `count` characters animating `character` (null: the database's own) on `db`, each at the
-// neutral pose and the default root; `method` and `settings_json` as for
-// `posefield_solver_new`. `threads`: a pool of that many threads of the batch's own (0: one
-// thread per core, shared with other batches). Each character steps exactly as a lone solver
-// would, bit for bit. `*out` is the new batch.
-//
-// # Safety
-// `method` and `settings_json` are null or NUL-terminated strings; `out` is null or points to
-// a writable `PosefieldBatch*`.
-PosefieldStatus posefield_batch_new(const struct PosefieldDatabase *db,
-                                    const struct PosefieldCharacter *character,
-                                    const char *method,
-                                    const char *settings_json,
-                                    size_t count,
-                                    size_t threads,
-                                    struct PosefieldBatch **out);
-
-// Frees a batch (null: nothing to do). The handle is looked up, never dereferenced.
-PosefieldStatus posefield_batch_free(struct PosefieldBatch *batch);
-
-// The batch's sizes into `*characters`, `*joints` (of the rig, per character) and
-// `*effectors` (per character); each pointer may be null.
-//
-// # Safety
-// Each pointer is null or points to a writable `size_t`.
-PosefieldStatus posefield_batch_sizes(const struct PosefieldBatch *batch,
-                                      size_t *characters,
-                                      size_t *joints,
-                                      size_t *effectors);
-
-// One time step of every character, the roots given or kept: `targets` holds each character's
-// targets in turn (`targets_len` = 3 × effectors × characters, world, rig units); `roots` each
-// character's root world transform (7 numbers each, `roots_len` = 7 × characters), or null and
-// 0 to keep every root. Every input is checked before any character moves.
-//
-// # Safety
-// `targets` and `roots` are null or point to as many doubles as their lengths say.
-PosefieldStatus posefield_batch_step(struct PosefieldBatch *batch,
-                                     const double *targets,
-                                     size_t targets_len,
-                                     const double *roots,
-                                     size_t roots_len);
-
-// `posefield_batch_step` with each character's aims: `orientations` 4 numbers (x, y, z, w) per
-// effector per character (4 zeros: no goal for that effector; null and 0: none), met with
-// `orientation_weight`; `look_at` one point every head faces (3 numbers), one per character
-// (3 × characters), or null and 0.
-//
-// # Safety
-// Each array is null or points to as many doubles as its length says.
-PosefieldStatus posefield_batch_step_aimed(struct PosefieldBatch *batch,
-                                           const double *targets,
-                                           size_t targets_len,
-                                           const double *orientations,
-                                           size_t orientations_len,
-                                           double orientation_weight,
-                                           const double *look_at,
-                                           size_t look_at_len,
-                                           const double *roots,
-                                           size_t roots_len);
-
-// Back to the neutral pose and the default root: every character (`index` = `SIZE_MAX`) or
-// character `index`.
-PosefieldStatus posefield_batch_reset(struct PosefieldBatch *batch, size_t index);
-
-// Character `index`'s settings with `settings_json` (a JSON object of setting names to values)
-// merged in, its state kept; the settings every character shares (`effectors`, `full_body`,
-// ...: the message lists them) cannot change.
-//
-// # Safety
-// `settings_json` is null or a NUL-terminated string.
-PosefieldStatus posefield_batch_set_settings(struct PosefieldBatch *batch,
-                                             size_t index,
-                                             const char *settings_json);
-
-// Every character's local joint rotations (x, y, z, w), character after character, into `out`
-// (`len` = 4 × joints × characters).
-//
-// # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_batch_rotations(const struct PosefieldBatch *batch,
-                                          double *out,
-                                          size_t len);
-
-// Every character's joint transforms in `space` (a `PosefieldSpace`), 7 numbers each (x, y, z,
-// qx, qy, qz, qw), character after character, into `out` (`len` = 7 × joints × characters).
-//
-// # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_batch_transforms(const struct PosefieldBatch *batch,
-                                           uint32_t space,
-                                           double *out,
-                                           size_t len);
-
-// Every character's effector distances to their targets after the last step, cm, into `out`
-// (`len` = effectors × characters).
-//
-// # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_batch_residuals(const struct PosefieldBatch *batch,
-                                          double *out,
-                                          size_t len);
-
-// What each character's last step did into `out` (`len` = characters reports; zeros before any
-// step and after a reset).
-//
-// # Safety
-// `out` is null or points to `len` writable `PosefieldStepReport`s.
-PosefieldStatus posefield_batch_reports(const struct PosefieldBatch *batch,
-                                        struct PosefieldStepReport *out,
-                                        size_t len);
 
 // Reads the character of a BVH or glTF file at `path` (UTF-8; `.glb`/`.gltf` are glTF, anything
 // else BVH): its skeleton, units, up axis and roles, detected as `posefield info` shows them, or
@@ -413,6 +325,267 @@ PosefieldStatus posefield_database_effector_name(const struct PosefieldDatabase 
                                                  size_t len,
                                                  size_t *needed);
 
+// Deprecated: `posefield_rig_new` and `posefield_states_new` of one state, from one settings
+// object (the rig's and the character's settings together). A solver on `db` animating
+// `character` (null: the database's own), retargeted here.
+//
+// # Safety
+// `method` and `settings_json` are null or NUL-terminated strings; `out` is null or points to
+// a writable `PosefieldSolver*`.
+POSEFIELD_DEPRECATED("posefield_rig_new, then posefield_states_new with count 1")
+PosefieldStatus posefield_solver_new(const struct PosefieldDatabase *db,
+                                     const struct PosefieldCharacter *character,
+                                     const char *method,
+                                     const char *settings_json,
+                                     PosefieldSolver **out);
+
+// Deprecated: `posefield_rig_new` and `posefield_states_new` of `count` states, from one
+// settings object; `threads` as for `posefield_states_new`.
+//
+// # Safety
+// As for `posefield_solver_new`, `out` a writable `PosefieldBatch*`.
+POSEFIELD_DEPRECATED("posefield_rig_new, then posefield_states_new")
+PosefieldStatus posefield_batch_new(const struct PosefieldDatabase *db,
+                                    const struct PosefieldCharacter *character,
+                                    const char *method,
+                                    const char *settings_json,
+                                    size_t count,
+                                    size_t threads,
+                                    PosefieldBatch **out);
+
+// Deprecated: `posefield_states_free`.
+POSEFIELD_DEPRECATED("posefield_states_free")
+PosefieldStatus posefield_solver_free(PosefieldSolver *solver);
+
+// Deprecated: `posefield_states_free`.
+POSEFIELD_DEPRECATED("posefield_states_free")
+PosefieldStatus posefield_batch_free(PosefieldBatch *batch);
+
+// Deprecated: `posefield_states_step` of one state toward `targets`, the root kept, then
+// `posefield_states_reports` of state 0 into `*report` (when not null).
+//
+// # Safety
+// `targets` is null or points to `targets_len` doubles; `report` is null or points to a
+// writable `PosefieldStepReport`.
+POSEFIELD_DEPRECATED("posefield_states_step, then posefield_states_reports")
+PosefieldStatus posefield_solver_step(PosefieldSolver *solver,
+                                      const double *targets,
+                                      size_t targets_len,
+                                      struct PosefieldStepReport *report);
+
+// Deprecated: `posefield_states_step` of one state (its arguments in its order, `root` the
+// one state's), then `posefield_states_reports` of state 0 into `*report` (when not null).
+//
+// # Safety
+// Each array is null or points to as many doubles as its length says; `report` is null or
+// points to a writable `PosefieldStepReport`.
+POSEFIELD_DEPRECATED("posefield_states_step, then posefield_states_reports")
+PosefieldStatus posefield_solver_step_aimed(PosefieldSolver *solver,
+                                            const double *targets,
+                                            size_t targets_len,
+                                            const double *orientations,
+                                            size_t orientations_len,
+                                            double orientation_weight,
+                                            const double *look_at,
+                                            size_t look_at_len,
+                                            uint32_t root_mode,
+                                            const double *root,
+                                            size_t root_len,
+                                            struct PosefieldStepReport *report);
+
+// Deprecated: `posefield_states_step` of every state, the roots given (7 numbers each) or
+// kept (`roots` null, `roots_len` 0).
+//
+// # Safety
+// `targets` and `roots` are null or point to as many doubles as their lengths say.
+POSEFIELD_DEPRECATED("posefield_states_step")
+PosefieldStatus posefield_batch_step(PosefieldBatch *batch,
+                                     const double *targets,
+                                     size_t targets_len,
+                                     const double *roots,
+                                     size_t roots_len);
+
+// Deprecated: `posefield_states_step` of every state with each one's aims, the roots given (7
+// numbers each) or kept (`roots` null, `roots_len` 0).
+//
+// # Safety
+// Each array is null or points to as many doubles as its length says.
+POSEFIELD_DEPRECATED("posefield_states_step")
+PosefieldStatus posefield_batch_step_aimed(PosefieldBatch *batch,
+                                           const double *targets,
+                                           size_t targets_len,
+                                           const double *orientations,
+                                           size_t orientations_len,
+                                           double orientation_weight,
+                                           const double *look_at,
+                                           size_t look_at_len,
+                                           const double *roots,
+                                           size_t roots_len);
+
+// Deprecated: `posefield_states_reset` of state 0.
+//
+// # Safety
+// `root` is null or points to `root_len` doubles.
+POSEFIELD_DEPRECATED("posefield_states_reset")
+PosefieldStatus posefield_solver_reset(PosefieldSolver *solver,
+                                       const double *root,
+                                       size_t root_len);
+
+// Deprecated: `posefield_states_reset` at the default root.
+POSEFIELD_DEPRECATED("posefield_states_reset")
+PosefieldStatus posefield_batch_reset(PosefieldBatch *batch,
+                                      size_t index);
+
+// Deprecated: `posefield_states_set_settings`.
+//
+// # Safety
+// `settings_json` is null or a NUL-terminated string.
+POSEFIELD_DEPRECATED("posefield_states_set_settings")
+PosefieldStatus posefield_batch_set_settings(PosefieldBatch *batch,
+                                             size_t index,
+                                             const char *settings_json);
+
+// Deprecated: `posefield_states_settings_json` of state 0.
+//
+// # Safety
+// `buf` is null or points to `len` writable bytes; `needed` is null or points to a writable
+// `size_t`.
+POSEFIELD_DEPRECATED("posefield_states_settings_json")
+PosefieldStatus posefield_solver_settings_json(const PosefieldSolver *solver,
+                                               char *buf,
+                                               size_t len,
+                                               size_t *needed);
+
+// Deprecated: `posefield_states_sizes`.
+//
+// # Safety
+// Each pointer is null or points to a writable `size_t`.
+POSEFIELD_DEPRECATED("posefield_states_sizes")
+PosefieldStatus posefield_batch_sizes(const PosefieldBatch *batch,
+                                      size_t *characters,
+                                      size_t *joints,
+                                      size_t *effectors);
+
+// Deprecated: the joints of `posefield_states_sizes` (or `posefield_rig_sizes`).
+//
+// # Safety
+// `count` is null or points to a writable `size_t`.
+POSEFIELD_DEPRECATED("posefield_states_sizes")
+PosefieldStatus posefield_solver_joint_count(const PosefieldSolver *solver,
+                                             size_t *count);
+
+// Deprecated: the effectors of `posefield_states_sizes` (or `posefield_rig_sizes`).
+//
+// # Safety
+// `count` is null or points to a writable `size_t`.
+POSEFIELD_DEPRECATED("posefield_states_sizes")
+PosefieldStatus posefield_solver_effector_count(const PosefieldSolver *solver,
+                                                size_t *count);
+
+// Deprecated: `posefield_rig_effector_name` of the solver's rig.
+//
+// # Safety
+// `buf` is null or points to `len` writable bytes; `needed` is null or points to a writable
+// `size_t`.
+POSEFIELD_DEPRECATED("posefield_rig_effector_name")
+PosefieldStatus posefield_solver_effector_name(const PosefieldSolver *solver,
+                                               size_t index,
+                                               char *buf,
+                                               size_t len,
+                                               size_t *needed);
+
+// Deprecated: `posefield_states_rotations` of state 0.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_rotations")
+PosefieldStatus posefield_solver_rotations(const PosefieldSolver *solver,
+                                           double *out,
+                                           size_t len);
+
+// Deprecated: `posefield_states_translations` of state 0.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_translations")
+PosefieldStatus posefield_solver_translations(const PosefieldSolver *solver,
+                                              double *out,
+                                              size_t len);
+
+// Deprecated: `posefield_states_transforms` of state 0.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_transforms")
+PosefieldStatus posefield_solver_transforms(const PosefieldSolver *solver,
+                                            uint32_t space,
+                                            double *out,
+                                            size_t len);
+
+// Deprecated: `posefield_states_residuals` of state 0.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_residuals")
+PosefieldStatus posefield_solver_residuals(const PosefieldSolver *solver,
+                                           double *out,
+                                           size_t len);
+
+// Deprecated: `posefield_states_effector_positions` of state 0.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_effector_positions")
+PosefieldStatus posefield_solver_effector_positions(const PosefieldSolver *solver,
+                                                    double *out,
+                                                    size_t len);
+
+// Deprecated: `posefield_states_roots` of state 0.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_roots")
+PosefieldStatus posefield_solver_root(const PosefieldSolver *solver,
+                                      double *out,
+                                      size_t len);
+
+// Deprecated: `posefield_states_rotations` of every state.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_rotations")
+PosefieldStatus posefield_batch_rotations(const PosefieldBatch *batch,
+                                          double *out,
+                                          size_t len);
+
+// Deprecated: `posefield_states_transforms` of every state.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_transforms")
+PosefieldStatus posefield_batch_transforms(const PosefieldBatch *batch,
+                                           uint32_t space,
+                                           double *out,
+                                           size_t len);
+
+// Deprecated: `posefield_states_residuals` of every state.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+POSEFIELD_DEPRECATED("posefield_states_residuals")
+PosefieldStatus posefield_batch_residuals(const PosefieldBatch *batch,
+                                          double *out,
+                                          size_t len);
+
+// Deprecated: `posefield_states_reports` of every state.
+//
+// # Safety
+// `out` is null or points to `len` writable `PosefieldStepReport`s.
+POSEFIELD_DEPRECATED("posefield_states_reports")
+PosefieldStatus posefield_batch_reports(const PosefieldBatch *batch,
+                                        struct PosefieldStepReport *out,
+                                        size_t len);
+
 // The calling thread's last error: the message of its last call that returned a status other
 // than `POSEFIELD_STATUS_OK` ("" when its last call succeeded), as UTF-8 with a NUL.
 //
@@ -426,7 +599,7 @@ PosefieldStatus posefield_database_effector_name(const struct PosefieldDatabase 
 // `size_t`.
 PosefieldStatus posefield_last_error_message(char *buf, size_t len, size_t *needed);
 
-// How many handles (databases, characters, solvers, batches) are live now, into `*count`: a
+// How many handles (databases, characters, rigs, states) are live now, into `*count`: a
 // program that freed everything it made sees 0.
 //
 // # Safety
@@ -466,19 +639,111 @@ PosefieldStatus posefield_character_from_joints(const char *const *names,
                                                 const char *mapping_json,
                                                 struct PosefieldCharacter **out);
 
-// The number of joints of the character's whole rig, into `*count`: every pose result holds
-// this many, in the character's joint order.
+// The local rotations of every joint of the character's rig as quaternions (x, y, z, w), of
+// state `index` or of every state in turn (`POSEFIELD_ALL_STATES`), into `out` (`len` = 4 ×
+// joints × the states read): the bits the Python `Solver.pose.rotations` holds.
 //
 // # Safety
-// `count` is null or points to a writable `size_t`.
-PosefieldStatus posefield_solver_joint_count(const struct PosefieldSolver *solver, size_t *count);
+// `out` is null or points to `len` writable doubles.
+PosefieldStatus posefield_states_rotations(const struct PosefieldStates *states,
+                                           size_t index,
+                                           double *out,
+                                           size_t len);
 
-// The number of effectors, into `*count`: a step takes 3 numbers for each.
+// The local translations of every joint (x, y, z, rig units), of state `index` or of every
+// state (`POSEFIELD_ALL_STATES`), into `out` (`len` = 3 × joints × the states read): the root's
+// is its place in the world, the others their offsets.
 //
 // # Safety
-// `count` is null or points to a writable `size_t`.
-PosefieldStatus posefield_solver_effector_count(const struct PosefieldSolver *solver,
-                                                size_t *count);
+// `out` is null or points to `len` writable doubles.
+PosefieldStatus posefield_states_translations(const struct PosefieldStates *states,
+                                              size_t index,
+                                              double *out,
+                                              size_t len);
+
+// Every joint's transform in `space` (a `PosefieldSpace`) as 7 numbers (x, y, z, qx, qy, qz,
+// qw), of state `index` or of every state (`POSEFIELD_ALL_STATES`), into `out` (`len` = 7 ×
+// joints × the states read): in world space, where an engine puts its bones.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+PosefieldStatus posefield_states_transforms(const struct PosefieldStates *states,
+                                            size_t index,
+                                            uint32_t space,
+                                            double *out,
+                                            size_t len);
+
+// Every effector's distance to its target after the last step, cm, of state `index` or of
+// every state (`POSEFIELD_ALL_STATES`), into `out` (`len` = effectors × the states read; 0
+// before any step).
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+PosefieldStatus posefield_states_residuals(const struct PosefieldStates *states,
+                                           size_t index,
+                                           double *out,
+                                           size_t len);
+
+// Every effector's world position now (x, y, z, rig units), of state `index` or of every state
+// (`POSEFIELD_ALL_STATES`), into `out` (`len` = 3 × effectors × the states read): where targets
+// that hold the pose would be.
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+PosefieldStatus posefield_states_effector_positions(const struct PosefieldStates *states,
+                                                    size_t index,
+                                                    double *out,
+                                                    size_t len);
+
+// The root's world transform now (x, y, z, qx, qy, qz, qw), of state `index` or of every state
+// (`POSEFIELD_ALL_STATES`), into `out` (`len` = 7 × the states read).
+//
+// # Safety
+// `out` is null or points to `len` writable doubles.
+PosefieldStatus posefield_states_roots(const struct PosefieldStates *states,
+                                       size_t index,
+                                       double *out,
+                                       size_t len);
+
+// What the last step did, of state `index` or of every state (`POSEFIELD_ALL_STATES`), into
+// `out` (`len` = the states read; zeros before any step and after a reset).
+//
+// # Safety
+// `out` is null or points to `len` writable `PosefieldStepReport`s.
+PosefieldStatus posefield_states_reports(const struct PosefieldStates *states,
+                                         size_t index,
+                                         struct PosefieldStepReport *out,
+                                         size_t len);
+
+// The rig of `db` on `character` (null: the database's own): the database is retargeted onto
+// the character here, once, however many character states are then made from it.
+// `settings_json` holds the rig's settings by name as a JSON object (null: the defaults), e.g.
+// `{"effectors": ["right_hand", "left_hand", "head"], "full_body": true}`; a character's own
+// setting (`max_iterations`, `free_root`, ...: those go to `posefield_states_new`) is
+// `POSEFIELD_STATUS_INVALID_ARGUMENT`, its message listing the rig's (`posefield settings`
+// lists them all). `*out` is the new rig.
+//
+// # Safety
+// `settings_json` is null or a NUL-terminated string; `out` is null or points to a writable
+// `PosefieldRig*`.
+PosefieldStatus posefield_rig_new(const struct PosefieldDatabase *db,
+                                  const struct PosefieldCharacter *character,
+                                  const char *settings_json,
+                                  struct PosefieldRig **out);
+
+// Frees a rig (null: nothing to do); states made from it keep working. The handle is looked
+// up, never dereferenced.
+PosefieldStatus posefield_rig_free(struct PosefieldRig *rig);
+
+// The rig's sizes into `*joints` (of the character's whole rig: every pose result holds this
+// many per state, in the character's joint order) and `*effectors` (a step takes 3 numbers
+// for each, per state); either pointer may be null.
+//
+// # Safety
+// Each pointer is null or points to a writable `size_t`.
+PosefieldStatus posefield_rig_sizes(const struct PosefieldRig *rig,
+                                    size_t *joints,
+                                    size_t *effectors);
 
 // Effector `index`'s joint name (of the character's rig, in target order) into `buf`, as
 // `posefield_last_error_message` writes text.
@@ -486,152 +751,137 @@ PosefieldStatus posefield_solver_effector_count(const struct PosefieldSolver *so
 // # Safety
 // `buf` is null or points to `len` writable bytes; `needed` is null or points to a writable
 // `size_t`.
-PosefieldStatus posefield_solver_effector_name(const struct PosefieldSolver *solver,
-                                               size_t index,
-                                               char *buf,
-                                               size_t len,
-                                               size_t *needed);
+PosefieldStatus posefield_rig_effector_name(const struct PosefieldRig *rig,
+                                            size_t index,
+                                            char *buf,
+                                            size_t len,
+                                            size_t *needed);
 
-// The current pose's local rotations of every joint of the rig, as quaternions (x, y, z, w)
-// into `out` (`len` = 4 × joints): the bits the Python `Solver.pose.rotations` holds.
+// The character the rig animates, as a handle of its own into `*out` (its joints' names,
+// parents and roles, its units and up axis: the `posefield_character_*` queries); free it
+// with `posefield_character_free`.
 //
 // # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_solver_rotations(const struct PosefieldSolver *solver,
-                                           double *out,
-                                           size_t len);
+// `out` is null or points to a writable `PosefieldCharacter*`.
+PosefieldStatus posefield_rig_character(const struct PosefieldRig *rig,
+                                        struct PosefieldCharacter **out);
 
-// The current pose's local translations of every joint (x, y, z, rig units) into `out` (`len`
-// = 3 × joints): the root's is its place in the world, the others their offsets.
-//
-// # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_solver_translations(const struct PosefieldSolver *solver,
-                                              double *out,
-                                              size_t len);
-
-// Every joint's transform in `space` (a `PosefieldSpace`) as 7 numbers (x, y, z, qx, qy, qz,
-// qw) into `out` (`len` = 7 × joints): in world space, where an engine puts its bones.
-//
-// # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_solver_transforms(const struct PosefieldSolver *solver,
-                                            uint32_t space,
-                                            double *out,
-                                            size_t len);
-
-// Every effector's distance to its target after the last step, cm, into `out` (`len` =
-// effectors; 0 before any step).
-//
-// # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_solver_residuals(const struct PosefieldSolver *solver,
-                                           double *out,
-                                           size_t len);
-
-// Every effector's world position now (x, y, z, rig units) into `out` (`len` = 3 ×
-// effectors): where targets that hold the pose would be.
-//
-// # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_solver_effector_positions(const struct PosefieldSolver *solver,
-                                                    double *out,
-                                                    size_t len);
-
-// The root's world transform now (x, y, z, qx, qy, qz, qw) into `out` (`len` = 7).
-//
-// # Safety
-// `out` is null or points to `len` writable doubles.
-PosefieldStatus posefield_solver_root(const struct PosefieldSolver *solver,
-                                      double *out,
-                                      size_t len);
-
-// A solver on `db` animating `character` (null: the database's own): the database is
-// retargeted onto it here, once. `method` is `"apf"`, `"dls"` or `"nearest"` (null: the
-// settings' method, `"apf"` by default); `settings_json` the settings by name as a JSON object
-// (null: the defaults), as Python's keyword settings: e.g. `{"effectors": ["right_hand",
-// "left_hand", "head"], "full_body": true, "free_root": true}` (`posefield settings` lists
-// them). `*out` is the new solver, at the neutral pose and the default root.
-//
-// # Safety
-// `method` and `settings_json` are null or NUL-terminated strings; `out` is null or points to
-// a writable `PosefieldSolver*`.
-PosefieldStatus posefield_solver_new(const struct PosefieldDatabase *db,
-                                     const struct PosefieldCharacter *character,
-                                     const char *method,
-                                     const char *settings_json,
-                                     struct PosefieldSolver **out);
-
-// Frees a solver (null: nothing to do). A call on another thread still running on it finishes
-// first. The handle is looked up, never dereferenced.
-PosefieldStatus posefield_solver_free(struct PosefieldSolver *solver);
-
-// The solver's settings as a JSON object (every setting by name) into `buf`, as
+// The rig's settings as a JSON object (each of the rig's settings by name) into `buf`, as
 // `posefield_last_error_message` writes text.
 //
 // # Safety
 // `buf` is null or points to `len` writable bytes; `needed` is null or points to a writable
 // `size_t`.
-PosefieldStatus posefield_solver_settings_json(const struct PosefieldSolver *solver,
-                                               char *buf,
-                                               size_t len,
-                                               size_t *needed);
+PosefieldStatus posefield_rig_settings_json(const struct PosefieldRig *rig,
+                                            char *buf,
+                                            size_t len,
+                                            size_t *needed);
 
-// Back to the neutral pose at `root` (7 numbers, `root_len` 7: the root's world transform as
-// x, y, z, qx, qy, qz, qw), or at the default root (`root` null, `root_len` 0): a step that keeps
-// the root keeps this one. In full-body mode the root's point on the floor and heading become
-// its ground. A bad root changes nothing.
+// `count` character states on `rig`, each at the neutral pose and the default root (no
+// retargeting here: the rig did it). `method` is `"apf"`, `"dls"` or `"nearest"` (null: the
+// settings', `"apf"` by default); `settings_json` each character's own settings by name as a
+// JSON object (null: the defaults), e.g. `{"free_root": true, "max_iterations": 10}`; a
+// setting of the rig (`effectors`, `full_body`, ...) is `POSEFIELD_STATUS_INVALID_ARGUMENT`
+// ("cannot change per character"). `threads`: a pool of that many threads of the handle's own
+// (0: one thread per core, shared with other handles); with 1, or fewer than 32 states, a step
+// runs on the calling thread. Each state steps exactly as a lone one would, bit for bit, on any
+// number of threads. `*out` is the new handle.
+//
+// # Safety
+// `method` and `settings_json` are null or NUL-terminated strings; `out` is null or points to
+// a writable `PosefieldStates*`.
+PosefieldStatus posefield_states_new(const struct PosefieldRig *rig,
+                                     const char *method,
+                                     const char *settings_json,
+                                     size_t count,
+                                     size_t threads,
+                                     struct PosefieldStates **out);
+
+// Frees a states handle (null: nothing to do). A call on another thread still running on it
+// finishes first. The handle is looked up, never dereferenced.
+PosefieldStatus posefield_states_free(struct PosefieldStates *states);
+
+// The handle's sizes into `*count` (its states), `*joints` (of the character's whole rig, per
+// state) and `*effectors` (per state); each pointer may be null.
+//
+// # Safety
+// Each pointer is null or points to a writable `size_t`.
+PosefieldStatus posefield_states_sizes(const struct PosefieldStates *states,
+                                       size_t *count,
+                                       size_t *joints,
+                                       size_t *effectors);
+
+// State `index` (or every state: `POSEFIELD_ALL_STATES`) back to the neutral pose, at `root`
+// (7 numbers, `root_len` 7: the root's world transform x, y, z, qx, qy, qz, qw, the same for
+// each state reset) or at the default root (`root` null, `root_len` 0): a step that keeps the
+// root keeps this one. In full-body mode the root's point on the floor and heading become its
+// ground. A bad root or index changes nothing.
 //
 // # Safety
 // `root` is null or points to `root_len` doubles.
-PosefieldStatus posefield_solver_reset(struct PosefieldSolver *solver,
+PosefieldStatus posefield_states_reset(struct PosefieldStates *states,
+                                       size_t index,
                                        const double *root,
                                        size_t root_len);
+
+// The settings of state `index` (or of every state: `POSEFIELD_ALL_STATES`) with
+// `settings_json` (a JSON object of setting names to values) merged in, each state's pose
+// kept; a setting of the rig (`effectors`, `full_body`, ...: the message lists them) cannot
+// change. Every state's new settings are checked before any changes.
+//
+// # Safety
+// `settings_json` is null or a NUL-terminated string.
+PosefieldStatus posefield_states_set_settings(struct PosefieldStates *states,
+                                              size_t index,
+                                              const char *settings_json);
+
+// State `index`'s settings as a JSON object (every setting by name: the rig's and its own)
+// into `buf`, as `posefield_last_error_message` writes text.
+//
+// # Safety
+// `buf` is null or points to `len` writable bytes; `needed` is null or points to a writable
+// `size_t`.
+PosefieldStatus posefield_states_settings_json(const struct PosefieldStates *states,
+                                               size_t index,
+                                               char *buf,
+                                               size_t len,
+                                               size_t *needed);
 
 // The name of `status` as the header spells it (`"POSEFIELD_STATUS_WRONG_LENGTH"`), a static
 // NUL-terminated string; `"POSEFIELD_STATUS_UNKNOWN"` for a code that is none of them. Never
 // fails and leaves the thread's last error as it was.
 const char *posefield_status_name(int32_t status);
 
-// One time step toward `targets` (3 numbers per effector, world, rig units: `targets_len` =
-// 3 × effectors), the root kept: the common case of `posefield_solver_step_aimed`. `*report`
-// (when not null) gets what the step did.
+// One time step of every state of the handle, each state's inputs in turn (world space, rig
+// units), as the Python `Solver.step` and `SolverBatch.step` take them:
+// - `targets`: 3 numbers per effector per state (`targets_len` = 3 × effectors × states);
+// - `orientations`: 4 numbers per effector per state (`orientations_len` = 4 × effectors ×
+//   states), each the effector's world rotation as a quaternion (x, y, z, w), met with
+//   `orientation_weight` (1: as much as the position; it must be finite and non-negative, goals
+//   or not); an effector's 4 zeros mean no goal for it; null and 0: no goals;
+// - `look_at`: a world point the heads face: 3 numbers (every state's), 3 per state, or null
+//   and 0;
+// - `root_mode`, a `PosefieldRoot`: keep every root (`roots` null, `roots_len` 0), or give
+//   them, or their ground (`roots`: 7 numbers x, y, z, qx, qy, qz, qw per state).
+//
+// The states step on the handle's threads; a wrong length, a NaN or an unusable value is a
+// status and no state moves. `posefield_states_reports` gives what each step did. No
+// allocation once the handle has stepped (its buffers grown) where the step runs on the
+// calling thread (see `posefield_states_new`).
 //
 // # Safety
-// `targets` is null or points to `targets_len` doubles; `report` is null or points to a
-// writable `PosefieldStepReport`.
-PosefieldStatus posefield_solver_step(struct PosefieldSolver *solver,
+// Each array is null or points to as many doubles as its length says.
+PosefieldStatus posefield_states_step(struct PosefieldStates *states,
                                       const double *targets,
                                       size_t targets_len,
-                                      struct PosefieldStepReport *report);
-
-// One time step toward `targets` (3 numbers per effector, world, rig units), meeting the aims
-// too, as the Python `Solver.step` takes them:
-// - `orientations`: 4 numbers per effector (`orientations_len` = 4 × effectors), each the
-//   effector's world rotation as a quaternion (x, y, z, w), met with `orientation_weight` (1: as
-//   much as the position); an effector's 4 zeros mean no goal for it; null and 0: no goals;
-// - `look_at`: a world point the head faces (3 numbers), or null and 0;
-// - `root_mode`, a `PosefieldRoot`: keep the root (`root` null, `root_len` 0), or give it, or
-//   its ground (`root`: 7 numbers x, y, z, qx, qy, qz, qw).
-//
-// A wrong length, a NaN or an unusable value is a status and changes nothing. `*report` (when
-// not null) gets what the step did.
-//
-// # Safety
-// Each array is null or points to as many doubles as its length says; `report` is null or
-// points to a writable `PosefieldStepReport`.
-PosefieldStatus posefield_solver_step_aimed(struct PosefieldSolver *solver,
-                                            const double *targets,
-                                            size_t targets_len,
-                                            const double *orientations,
-                                            size_t orientations_len,
-                                            double orientation_weight,
-                                            const double *look_at,
-                                            size_t look_at_len,
-                                            uint32_t root_mode,
-                                            const double *root,
-                                            size_t root_len,
-                                            struct PosefieldStepReport *report);
+                                      const double *orientations,
+                                      size_t orientations_len,
+                                      double orientation_weight,
+                                      const double *look_at,
+                                      size_t look_at_len,
+                                      uint32_t root_mode,
+                                      const double *roots,
+                                      size_t roots_len);
 
 #ifdef __cplusplus
 }  // extern "C"

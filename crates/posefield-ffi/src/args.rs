@@ -156,3 +156,18 @@ pub(crate) unsafe fn write_text(
     buf[text.len()] = 0;
     Ok(())
 }
+
+/// Each of `values` into the out-parameter beside it in `outs`, where that is not null (a call
+/// asks for the sizes it wants).
+///
+/// # Safety
+/// Each of `outs` is null or points to a writable `size_t`.
+pub(crate) unsafe fn write_sizes(outs: &[*mut usize], values: &[usize]) -> Outcome {
+    for (&ptr, &value) in outs.iter().zip(values) {
+        if !ptr.is_null() {
+            // SAFETY: the contract above.
+            unsafe { out(ptr, "size") }?.write(value);
+        }
+    }
+    Ok(())
+}

@@ -15,7 +15,7 @@ use crate::handles::{self, Handle};
 use crate::status::{Failure, Outcome, PosefieldStatus};
 
 /// A character: a rig seen as a human body (opaque). Thread-safe: read only, it may be used from
-/// any number of threads at once, and freed once solvers are made from it (they keep it alive).
+/// any number of threads at once, and freed once rigs are made from it (they keep it alive).
 pub struct PosefieldCharacter {
     pub(crate) character: Arc<Character>,
 }

@@ -13,7 +13,7 @@ use crate::handles::{self, Handle};
 use crate::status::{Failure, PosefieldStatus};
 
 /// A pose database (opaque). Thread-safe: read only, it may be used from any number of threads
-/// at once, and freed once every solver made from it is (a solver keeps what it needs alive).
+/// at once, and freed once the rigs made from it are (a rig keeps what it needs alive).
 pub struct PosefieldDatabase {
     pub(crate) db: Arc<PoseDatabase>,
 }

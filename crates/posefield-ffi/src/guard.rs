@@ -16,7 +16,7 @@ thread_local! {
 /// Runs `body`, the whole of the C function `name`, and turns what it did into a status; the
 /// message is prefixed with `name` so that it says where it came from.
 pub(crate) fn call(name: &str, body: impl FnOnce() -> Outcome) -> PosefieldStatus {
-    // Unwind safety: a solver whose step panicked is poisoned (its lock) and refuses later
+    // Unwind safety: a states handle whose step panicked is poisoned (its lock) and refuses later
     // calls, so no half-updated state is observed after a caught panic.
     let outcome = catch_unwind(AssertUnwindSafe(body));
     let (status, message) = match outcome {

@@ -89,7 +89,7 @@ pub(crate) fn release<T: Handle>(ptr: *mut T, what: &str) -> Outcome {
             Some(_) => map.remove(&(ptr as usize)),
         }
     };
-    // Dropped outside the lock: freeing a solver or a batch (its threads) takes a while.
+    // Dropped outside the lock: freeing states (their threads) takes a while.
     drop(removed);
     Ok(())
 }
@@ -110,7 +110,7 @@ fn not_live<T: Handle>(what: &str) -> Failure {
 }
 
 /// Runs `f` on the state behind the lock of handle `ptr` (`what` names it in messages; see
-/// [`lock`]): a solver's or a batch's call.
+/// [`lock`]): a states handle's call.
 pub(crate) fn with_locked<T: Handle, S, R>(
     ptr: *const T,
     what: &str,
@@ -122,15 +122,15 @@ pub(crate) fn with_locked<T: Handle, S, R>(
     f(&mut guard)
 }
 
-/// The state behind a solver's or a batch's lock, for one call. Another thread's call in progress
-/// is `POSEFIELD_STATUS_BUSY` (a solver steps on one thread at a time, and this says so rather
+/// The state behind a states handle's lock, for one call. Another thread's call in progress
+/// is `POSEFIELD_STATUS_BUSY` (states step on one thread at a time, and this says so rather
 /// than racing); a lock poisoned by a panic mid-step refuses every later call.
 pub(crate) fn lock<'a, T>(state: &'a Mutex<T>, what: &str) -> Outcome<MutexGuard<'a, T>> {
     match state.try_lock() {
         Ok(guard) => Ok(guard),
         Err(TryLockError::WouldBlock) => Err(Failure::new(
             PosefieldStatus::Busy,
-            format!("{what} is in use on another thread: use each solver or batch from one thread at a time"),
+            format!("{what} is in use on another thread: use each states handle from one thread at a time"),
         )),
         Err(TryLockError::Poisoned(_)) => Err(Failure::new(
             PosefieldStatus::Panic,
@@ -139,7 +139,7 @@ pub(crate) fn lock<'a, T>(state: &'a Mutex<T>, what: &str) -> Outcome<MutexGuard
     }
 }
 
-/// How many handles (databases, characters, solvers, batches) are live now, into `*count`: a
+/// How many handles (databases, characters, rigs, states) are live now, into `*count`: a
 /// program that freed everything it made sees 0.
 ///
 /// # Safety

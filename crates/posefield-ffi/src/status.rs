@@ -32,11 +32,11 @@ pub enum PosefieldStatus {
     Database = 9,
     /// Two inputs that must agree do not.
     Mismatch = 10,
-    /// The handle is in use on another thread right now: a solver or a batch is used by one
+    /// The handle is in use on another thread right now: a states handle is used by one
     /// thread at a time.
     Busy = 11,
     /// posefield panicked (a bug, caught at the boundary: nothing unwinds into the caller). A
-    /// solver or batch that panicked answers this from then on: free it and make another.
+    /// states handle that panicked answers this from then on: free it and make another.
     Panic = 12,
 }
 

@@ -5,8 +5,6 @@ use glam::{DQuat, DVec3};
 use posefield_core::pose::Transform;
 use posefield_core::solver::Solution;
 
-use crate::status::{Failure, Outcome};
-
 /// A transform from 7 numbers: translation x, y, z, then the rotation qx, qy, qz, qw (as the
 /// Python `root=` argument takes it).
 pub(crate) fn transform7(c: &[f64]) -> Transform {
@@ -14,23 +12,6 @@ pub(crate) fn transform7(c: &[f64]) -> Transform {
         DQuat::from_xyzw(c[3], c[4], c[5], c[6]),
         DVec3::new(c[0], c[1], c[2]),
     )
-}
-
-/// Checks that the caller's buffer holds `expected` numbers (`per` per `unit`) and returns it.
-pub(crate) fn sized<'a>(
-    out: &'a mut [f64],
-    expected: usize,
-    what: &str,
-    per: &str,
-) -> Outcome<&'a mut [f64]> {
-    if out.len() != expected {
-        return Err(Failure::length(
-            what,
-            out.len(),
-            &format!("{expected} ({per})"),
-        ));
-    }
-    Ok(out)
 }
 
 pub(crate) fn put_quats(quats: impl Iterator<Item = DQuat>, out: &mut [f64]) {

@@ -17,14 +17,19 @@ fn null_handles_and_out_parameters_are_a_status() {
     // SAFETY: every pointer is null or a local.
     unsafe {
         fails(
-            posefield_solver_joint_count(null(), &mut n),
+            posefield_states_sizes(null(), &mut n, null_mut(), null_mut()),
             PosefieldStatus::NullPointer,
-            "solver is null",
+            "states is null",
         );
         fails(
-            posefield_solver_step(null_mut(), [0.0; 3].as_ptr(), 3, null_mut()),
+            step_aimed(null_mut(), &[0.0; 3], (&[], 1.0), &[], KEEP, &[]),
             PosefieldStatus::NullPointer,
-            "solver is null",
+            "states is null",
+        );
+        fails(
+            posefield_rig_sizes(null(), &mut n, null_mut()),
+            PosefieldStatus::NullPointer,
+            "rig is null",
         );
         fails(
             posefield_database_pose_count(null(), &mut n),
@@ -42,49 +47,58 @@ fn null_handles_and_out_parameters_are_a_status() {
             "out is null",
         );
         fails(
-            posefield_solver_new(null(), null(), null(), null(), &mut null_mut()),
+            posefield_rig_new(null(), null(), null(), &mut null_mut()),
             PosefieldStatus::NullPointer,
             "db is null",
         );
         fails(
-            posefield_batch_step(null_mut(), null(), 0, null(), 0),
+            posefield_states_new(null(), null(), null(), 1, 0, &mut null_mut()),
             PosefieldStatus::NullPointer,
-            "batch is null",
+            "rig is null",
         );
     }
     // Freeing null is a no-op, as free(NULL) is.
-    assert_eq!(posefield_solver_free(null_mut()), OK);
+    assert_eq!(posefield_states_free(null_mut()), OK);
+    assert_eq!(posefield_rig_free(null_mut()), OK);
 }
 
 #[test]
 fn freed_and_made_up_handles_are_a_status() {
     let bytes = tiny_database();
     let db = database(&bytes);
-    let solver = solver(db, null(), None);
-    assert_eq!(posefield_solver_free(solver), OK);
+    let rig = rig(db, null(), None);
+    let one = states(rig, None, 1, 0);
+    assert_eq!(posefield_rig_free(rig), OK);
+    assert_eq!(sizes(one).0, 1, "states outlive their rig's handle");
+    assert_eq!(posefield_states_free(one), OK);
     let mut n = 0;
     // SAFETY: `n` a local; the handles are only looked up.
     unsafe {
         fails(
-            posefield_solver_joint_count(solver, &mut n),
+            posefield_states_sizes(one, &mut n, null_mut(), null_mut()),
             PosefieldStatus::InvalidHandle,
             "freed already",
         );
-        let wrong_kind = db.cast::<PosefieldSolver>();
         fails(
-            posefield_solver_joint_count(wrong_kind, &mut n),
+            posefield_rig_sizes(rig, &mut n, null_mut()),
             PosefieldStatus::InvalidHandle,
-            "is a PosefieldDatabase, not a PosefieldSolver",
+            "freed already",
         );
-        let made_up = 0x1234usize as *const PosefieldSolver;
+        let wrong_kind = db.cast::<PosefieldStates>();
         fails(
-            posefield_solver_joint_count(made_up, &mut n),
+            posefield_states_sizes(wrong_kind, &mut n, null_mut(), null_mut()),
+            PosefieldStatus::InvalidHandle,
+            "is a PosefieldDatabase, not a PosefieldStates",
+        );
+        let made_up = 0x1234usize as *const PosefieldRig;
+        fails(
+            posefield_rig_sizes(made_up, &mut n, null_mut()),
             PosefieldStatus::InvalidHandle,
             "never made by posefield",
         );
     }
     fails(
-        posefield_solver_free(solver),
+        posefield_states_free(one),
         PosefieldStatus::InvalidHandle,
         "freed already",
     );
@@ -95,76 +109,102 @@ fn freed_and_made_up_handles_are_a_status() {
 fn a_wrong_length_is_a_status_that_says_the_right_one() {
     let bytes = tiny_database();
     let db = database(&bytes);
-    let solver = solver(db, null(), None);
+    let one = one(db);
     let mut out = [0.0; 4];
+    let t = [0.0, 100.0, 0.0];
+    let status = step_aimed(one, &[0.0; 6], (&[], 1.0), &[], KEEP, &[]);
+    let expected = "targets: 6 given, 3 (x, y, z for each of 1 effector(s) of 1 character(s))";
+    fails(status, PosefieldStatus::WrongLength, expected);
+    let status = step_aimed(one, &t, (&t, 1.0), &[], KEEP, &[]);
+    fails(
+        status,
+        PosefieldStatus::WrongLength,
+        "orientations: 3 given",
+    );
+    let status = step_aimed(one, &t, (&[], 1.0), &t[..2], KEEP, &[]);
+    fails(status, PosefieldStatus::WrongLength, "look_at: 2 given");
+    let status = step_aimed(one, &t, (&[], 1.0), &[], 1, &t);
+    fails(status, PosefieldStatus::WrongLength, "roots: 3 given, 7");
+    let status = step_aimed(one, &t, (&[], 1.0), &[], KEEP, &t);
+    fails(
+        status,
+        PosefieldStatus::WrongLength,
+        "root_mode is POSEFIELD_ROOT_KEEP",
+    );
+    let status = step_aimed(one, &t, (&[], 1.0), &[], 7, &[]);
+    fails(
+        status,
+        PosefieldStatus::InvalidArgument,
+        "root_mode 7 unknown",
+    );
     // SAFETY: each array holds at least as many values as its length says.
     unsafe {
         fails(
-            posefield_solver_step(solver, [0.0; 6].as_ptr(), 6, null_mut()),
-            PosefieldStatus::WrongLength,
-            "targets: 6 given, 3 (x, y, z for each of 1 effector(s)) expected",
-        );
-        fails(
-            posefield_solver_step(solver, null(), 3, null_mut()),
+            posefield_states_step(one, null(), 3, null(), 0, 1.0, null(), 0, KEEP, null(), 0),
             PosefieldStatus::NullPointer,
             "targets (of length 3) is null",
         );
         fails(
-            posefield_solver_rotations(solver, out.as_mut_ptr(), 4),
+            posefield_states_rotations(one, 0, out.as_mut_ptr(), 4),
             PosefieldStatus::WrongLength,
             "out: 4 given",
         );
         fails(
-            posefield_solver_root(solver, out.as_mut_ptr(), 4),
+            posefield_states_roots(one, ALL, out.as_mut_ptr(), 4),
             PosefieldStatus::WrongLength,
-            "7 (x, y, z, qx, qy, qz, qw)",
+            "7 (x, y, z, qx, qy, qz, qw per state, of 1 state(s))",
         );
-        let t = [0.0, 100.0, 0.0];
-        let q = [0.0, 0.0, 0.0];
-        let status = step_aimed(solver, &t, &q[..3], &[], 0, &[]);
         fails(
-            status,
-            PosefieldStatus::WrongLength,
-            "orientations: 3 given",
-        );
-        let status = step_aimed(solver, &t, &[], &t[..2], 0, &[]);
-        fails(status, PosefieldStatus::WrongLength, "look_at: 2 given");
-        let status = step_aimed(solver, &t, &[], &[], 1, &t[..3]);
-        fails(status, PosefieldStatus::WrongLength, "root: 3 given");
-        let status = step_aimed(solver, &t, &[], &[], 7, &[]);
-        fails(
-            status,
+            posefield_states_rotations(one, 1, out.as_mut_ptr(), 4),
             PosefieldStatus::InvalidArgument,
-            "root_mode 7 unknown",
+            "state 1 out of range: the handle holds 1 (0 to 0), or POSEFIELD_ALL_STATES",
         );
         fails(
-            posefield_solver_transforms(solver, 9, out.as_mut_ptr(), 4),
+            posefield_states_transforms(one, 0, 9, out.as_mut_ptr(), 4),
             PosefieldStatus::InvalidArgument,
             "space 9 unknown",
         );
-        let mut name = [0 as std::ffi::c_char; 2];
+        let mut report = [PosefieldStepReport::default(); 2];
         fails(
-            posefield_solver_effector_name(solver, 0, name.as_mut_ptr(), 2, null_mut()),
+            posefield_states_reports(one, ALL, report.as_mut_ptr(), 2),
+            PosefieldStatus::WrongLength,
+            "out: 2 given, 1 (one per state",
+        );
+        let mut name = [0 as std::ffi::c_char; 2];
+        let rig = rig(db, null(), None);
+        fails(
+            posefield_rig_effector_name(rig, 0, name.as_mut_ptr(), 2, null_mut()),
             PosefieldStatus::WrongLength,
             "bytes (its NUL included)",
         );
+        fails(
+            posefield_rig_effector_name(rig, 5, name.as_mut_ptr(), 2, null_mut()),
+            PosefieldStatus::InvalidArgument,
+            "effector 5 out of range: the rig has 1",
+        );
+        assert_eq!(posefield_rig_free(rig), OK);
         let misaligned = (out.as_mut_ptr() as usize + 1) as *mut f64;
         fails(
-            posefield_solver_root(solver, misaligned, 7),
+            posefield_states_roots(one, 0, misaligned, 7),
             PosefieldStatus::InvalidArgument,
             "misaligned",
         );
+        fails(
+            posefield_states_settings_json(one, ALL, null_mut(), 0, null_mut()),
+            PosefieldStatus::InvalidArgument,
+            "one state's settings: give its index",
+        );
     }
-    assert_eq!(posefield_solver_free(solver), OK);
+    assert_eq!(posefield_states_free(one), OK);
     assert_eq!(posefield_database_free(db), OK);
 }
 
 #[test]
-fn a_failed_step_leaves_the_solver_as_it_was() {
+fn a_failed_step_leaves_the_states_as_they_were() {
     let bytes = tiny_database();
     let db = database(&bytes);
-    let (once, twice) = (solver(db, null(), None), solver(db, null(), None));
-    let hand = effector_positions(once);
+    let (once, twice) = (one(db), one(db));
+    let hand = effector_positions(once, 0);
     let path = figure_eight(&hand, 12, 1.0);
     let bad: [&[f64]; 4] = [
         &[f64::NAN, 0.0, 0.0],
@@ -174,44 +214,105 @@ fn a_failed_step_leaves_the_solver_as_it_was() {
     ];
     for (f, targets) in path.iter().enumerate() {
         step(once, targets);
-        let before = (rotations(twice), read(posefield_solver_root, twice, 7));
+        let before = (rotations(twice, 0), root(twice, 0));
         let target = bad[f % bad.len()];
-        // SAFETY: `target` holds as many doubles as its length says.
-        let status =
-            unsafe { posefield_solver_step(twice, target.as_ptr(), target.len(), null_mut()) };
+        let status = step_aimed(twice, target, (&[], 1.0), &[], KEEP, &[]);
         assert_ne!(status, OK);
         assert!(!last_error().is_empty());
-        assert_eq!(
-            before,
-            (rotations(twice), read(posefield_solver_root, twice, 7))
-        );
+        assert_eq!(before, (rotations(twice, 0), root(twice, 0)));
         step(twice, targets);
-        // The failed step is as if it never was: the next step is the one the other solver took.
-        assert_eq!(rotations(once), rotations(twice), "frame {f}");
+        // The failed step is as if it never was: the next step is the one the other state took.
+        assert_eq!(rotations(once, 0), rotations(twice, 0), "frame {f}");
     }
-    // A bad root or orientation changes nothing either.
-    let before = rotations(twice);
+    // A bad root, orientation or orientation weight changes nothing either.
+    let before = rotations(twice, 0);
     let nan_root = [0.0, 0.0, 0.0, f64::NAN, 0.0, 0.0, 1.0];
     let not_unit = [0.0, 0.0, 0.0, 3.0];
-    // SAFETY: each array holds as many doubles as its length says.
-    unsafe {
-        fails(
-            step_aimed(twice, &path[0], &[], &[], 1, &nan_root),
-            PosefieldStatus::InvalidArgument,
-            "root rotation must be a finite non-zero quaternion",
-        );
-        let status = step_aimed(twice, &path[0], &not_unit, &[], 0, &[]);
-        fails(status, PosefieldStatus::InvalidArgument, "orientation");
-        fails(
-            posefield_solver_reset(twice, nan_root.as_ptr(), 7),
-            PosefieldStatus::InvalidArgument,
-            "root",
-        );
+    let hand_up = [0.0, 0.0, 0.0, 1.0];
+    let (t, given) = (&path[0], PosefieldRoot::Given as u32);
+    fails(
+        step_aimed(twice, t, (&[], 1.0), &[], given, &nan_root),
+        PosefieldStatus::InvalidArgument,
+        "root rotation must be a finite non-zero quaternion",
+    );
+    let status = step_aimed(twice, t, (&not_unit, 1.0), &[], KEEP, &[]);
+    fails(status, PosefieldStatus::InvalidArgument, "orientation");
+    for weight in [f64::NAN, f64::INFINITY, -1.0] {
+        for orientations in [&[][..], &hand_up] {
+            fails(
+                step_aimed(twice, t, (orientations, weight), &[], KEEP, &[]),
+                PosefieldStatus::InvalidArgument,
+                "orientation_weight must be finite and non-negative",
+            );
+        }
     }
-    assert_eq!(before, rotations(twice));
+    // SAFETY: the root holds 7 doubles.
+    let status = unsafe { posefield_states_reset(twice, 0, nan_root.as_ptr(), 7) };
+    fails(status, PosefieldStatus::InvalidArgument, "root");
+    assert_eq!(before, rotations(twice, 0));
     for s in [once, twice] {
-        assert_eq!(posefield_solver_free(s), OK);
+        assert_eq!(posefield_states_free(s), OK);
     }
+    assert_eq!(posefield_database_free(db), OK);
+}
+
+#[test]
+fn a_setting_given_to_the_wrong_owner_is_a_status_naming_the_right_one() {
+    let bytes = tiny_database();
+    let db = database(&bytes);
+    let mut out = null_mut();
+    // SAFETY: NUL-terminated strings; `out` a local.
+    unsafe {
+        let json = c"{\"max_iterations\": 3, \"full_body\": true}";
+        fails(
+            posefield_rig_new(db, null(), json.as_ptr(), &mut out),
+            PosefieldStatus::InvalidArgument,
+            "setting max_iterations is each character's own (give it to posefield_states_new",
+        );
+        assert!(last_error().contains("a rig's settings are: effector, effectors"));
+        let rig = rig(db, null(), None);
+        let mut states = null_mut();
+        let json = c"{\"full_body\": true}";
+        fails(
+            posefield_states_new(rig, null(), json.as_ptr(), 2, 0, &mut states),
+            PosefieldStatus::InvalidArgument,
+            "full_body cannot change per character",
+        );
+        assert!(states.is_null());
+        let two = common::states(rig, None, 2, 0);
+        fails(
+            posefield_states_set_settings(two, ALL, c"{\"effectors\": []}".as_ptr()),
+            PosefieldStatus::InvalidArgument,
+            "effectors cannot change per character",
+        );
+        let json = c"{\"max_iterations\": 0}";
+        fails(
+            posefield_states_set_settings(two, 1, json.as_ptr()),
+            PosefieldStatus::InvalidArgument,
+            "max_iterations",
+        );
+        ok(posefield_states_set_settings(
+            two,
+            1,
+            c"{\"max_iterations\": 3}".as_ptr(),
+        ));
+        let mut text = vec![0u8; 4096];
+        let buf = text.as_mut_ptr().cast();
+        ok(posefield_states_settings_json(
+            two,
+            1,
+            buf,
+            4096,
+            null_mut(),
+        ));
+        let text = std::ffi::CStr::from_ptr(buf).to_str().unwrap().to_string();
+        assert!(text.contains("\"max_iterations\":3") && text.contains("\"effectors\":"));
+        for handle in [two] {
+            assert_eq!(posefield_states_free(handle), OK);
+        }
+        assert_eq!(posefield_rig_free(rig), OK);
+    }
+    assert!(out.is_null());
     assert_eq!(posefield_database_free(db), OK);
 }
 
@@ -254,44 +355,48 @@ fn bad_text_settings_and_files_are_a_status() {
     let mut out = null_mut();
     // SAFETY: NUL-terminated strings; `out` a local.
     unsafe {
+        let rig = rig(db, null(), None);
+        let new =
+            |method: &std::ffi::CStr, json: &std::ffi::CStr, out: &mut *mut PosefieldStates| {
+                let method = if method.is_empty() {
+                    null()
+                } else {
+                    method.as_ptr()
+                };
+                posefield_states_new(rig, method, json.as_ptr(), 1, 0, out)
+            };
         fails(
-            posefield_solver_new(db, null(), c"fastest".as_ptr(), null(), &mut out),
+            new(c"fastest", c"{}", &mut out),
             PosefieldStatus::InvalidArgument,
             "method 'fastest' unknown; methods are: apf, dls, nearest",
         );
         fails(
-            posefield_solver_new(db, null(), null(), c"[1, 2]".as_ptr(), &mut out),
+            new(c"", c"[1, 2]", &mut out),
             PosefieldStatus::InvalidArgument,
             "settings_json must be a JSON object",
         );
         fails(
-            posefield_solver_new(
-                db,
-                null(),
-                null(),
-                c"{\"max_iteratons\": 3}".as_ptr(),
-                &mut out,
-            ),
+            new(c"", c"{\"max_iteratons\": 3}", &mut out),
             PosefieldStatus::InvalidArgument,
             "unknown solver setting 'max_iteratons'; settings are:",
         );
         fails(
-            posefield_solver_new(
-                db,
-                null(),
-                null(),
-                c"{\"radius_cm\": -1}".as_ptr(),
-                &mut out,
-            ),
+            new(c"", c"{\"radius_cm\": -1}", &mut out),
             PosefieldStatus::InvalidArgument,
             "radius_cm",
         );
         let not_utf8 = [b'a', 0xff, 0];
         fails(
-            posefield_solver_new(db, null(), not_utf8.as_ptr().cast(), null(), &mut out),
+            posefield_states_new(rig, not_utf8.as_ptr().cast(), null(), 1, 0, &mut out),
             PosefieldStatus::InvalidArgument,
             "method is not UTF-8",
         );
+        fails(
+            posefield_states_new(rig, null(), null(), 0, 0, &mut out),
+            PosefieldStatus::InvalidArgument,
+            "1 to 1000000 characters, 0 asked for",
+        );
+        assert_eq!(posefield_rig_free(rig), OK);
         fails(
             posefield_character_load(c"/nonexistent.bvh".as_ptr(), null(), &mut null_mut()),
             PosefieldStatus::Io,
@@ -379,13 +484,13 @@ fn a_character_without_hands_cannot_reach_and_says_so() {
     assert_eq!(status, OK, "{}", last_error());
     let mut out = null_mut();
     // SAFETY: live handles; `out` a local.
-    let status = unsafe { posefield_solver_new(db, handless, null(), null(), &mut out) };
+    let status = unsafe { posefield_rig_new(db, handless, null(), &mut out) };
     fails(status, PosefieldStatus::Rig, "right_hand");
     assert!(out.is_null());
     let (names, parents, offsets) = table(true);
     let (status, armed) = from_table(&names, &parents, &offsets, c"cm");
     assert_eq!(status, OK, "{}", last_error());
-    let solver = solver(db, armed, None);
+    let rig = rig(db, armed, None);
     let mut joint = 0;
     // SAFETY: live handle; `joint` a local.
     let status =
@@ -395,7 +500,7 @@ fn a_character_without_hands_cannot_reach_and_says_so() {
     for handle in [handless, armed] {
         assert_eq!(posefield_character_free(handle), OK);
     }
-    assert_eq!(posefield_solver_free(solver), OK);
+    assert_eq!(posefield_rig_free(rig), OK);
     assert_eq!(posefield_database_free(db), OK);
 }
 

@@ -4,7 +4,7 @@ use glam::{DQuat, DVec3};
 use numpy::{PyArray1, PyArrayMethods};
 use posefield_core::pose::Transform;
 use posefield_core::solver::{
-    FlatBatch, RigSettings, SolverBatch, SolverSettings, MAX_CHARACTERS, MAX_THREADS,
+    FlatBatch, FlatRoot, RigSettings, SolverBatch, SolverSettings, MAX_CHARACTERS, MAX_THREADS,
 };
 use posefield_core::Space;
 use pyo3::prelude::*;
@@ -144,7 +144,10 @@ impl PySolverBatch {
             orientations: &orientations,
             orientation_weight,
             look_at: &look_at,
-            roots: &roots,
+            roots: match roots.is_empty() {
+                true => FlatRoot::Keep,
+                false => FlatRoot::Given(&roots),
+            },
         };
         let inner = &mut self.inner;
         py.detach(|| inner.step_flat(&step)).py_err()

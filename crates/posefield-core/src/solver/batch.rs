@@ -69,9 +69,10 @@ pub struct FlatBatch<'a> {
     pub orientation_weight: f64,
     /// The point every look-at joint faces (3 numbers), one per character, or none.
     pub look_at: &'a [f64],
-    /// Each character's root world transform (7 numbers: x, y, z, qx, qy, qz, qw), or none:
-    /// each root stays where it is.
-    pub roots: &'a [f64],
+    /// What each character's root does: kept, or given (each character's root world
+    /// transform, 7 numbers each: x, y, z, qx, qy, qz, qw), or its ground given (full body: its
+    /// point on the floor and heading, 7 numbers each).
+    pub roots: FlatRoot<'a>,
 }
 
 impl Default for FlatBatch<'_> {
@@ -81,7 +82,56 @@ impl Default for FlatBatch<'_> {
             orientations: &[],
             orientation_weight: 1.0,
             look_at: &[],
-            roots: &[],
+            roots: FlatRoot::Keep,
+        }
+    }
+}
+
+impl<'a> FlatBatch<'a> {
+    /// Character `k`'s step (of `n`, `e` effectors each), the lengths checked.
+    fn of(&self, k: usize, (n, e): (usize, usize)) -> FlatStep<'a> {
+        let slice = |v: &'a [f64], m: usize| -> &'a [f64] {
+            match v.len() == m * n {
+                true => &v[k * m..(k + 1) * m],
+                false => v,
+            }
+        };
+        FlatStep {
+            targets: slice(self.targets, 3 * e),
+            orientations: slice(self.orientations, 4 * e),
+            orientation_weight: self.orientation_weight,
+            look_at: slice(self.look_at, 3),
+            root: match self.roots {
+                FlatRoot::Keep => FlatRoot::Keep,
+                FlatRoot::Given(r) => FlatRoot::Given(slice(r, 7)),
+                FlatRoot::Ground(r) => FlatRoot::Ground(slice(r, 7)),
+            },
+        }
+    }
+
+    /// Checks every length for `n` characters of `e` effectors (a message made only for an
+    /// error: a step allocates nothing).
+    fn check(&self, (n, e): (usize, usize)) -> Result<()> {
+        check_weight(self.orientation_weight)?;
+        let per = || format!("for each of {e} effector(s) of {n} character(s)");
+        let targets = || format!("{} (x, y, z {})", 3 * e * n, per());
+        expect_len("targets", self.targets, &[3 * e * n], targets)?;
+        let four = || format!("{} (x, y, z, w {}) or 0 for none", 4 * e * n, per());
+        expect_len("orientations", self.orientations, &[0, 4 * e * n], four)?;
+        let look = || {
+            let each = 3 * n;
+            format!("3 (one point for every character), {each} (one per character) or 0")
+        };
+        expect_len("look_at", self.look_at, &[0, 3, 3 * n], look)?;
+        let seven = || {
+            format!(
+                "{} (x, y, z, qx, qy, qz, qw for each of {n} character(s))",
+                7 * n
+            )
+        };
+        match self.roots {
+            FlatRoot::Keep => Ok(()),
+            FlatRoot::Given(r) | FlatRoot::Ground(r) => expect_len("roots", r, &[7 * n], seven),
         }
     }
 }
@@ -98,6 +148,8 @@ pub struct SolverBatch {
     solutions: Vec<Solution>,
     /// The batch's own threads; `None`: rayon's global pool.
     pool: Option<rayon::ThreadPool>,
+    /// The threads asked for (`None`: the global pool's).
+    threads: Option<usize>,
 }
 
 impl SolverBatch {
@@ -118,7 +170,9 @@ impl SolverBatch {
     }
 
     /// `count` characters on `rig` (shared with others: no retargeting here), each at the
-    /// neutral pose and the default root, under `settings`.
+    /// neutral pose and the default root, under `settings`. `threads` as for
+    /// [`SolverBatch::new`]; a batch of one thread, or of fewer than 32 characters, steps on the
+    /// calling thread (as a lone solver does: no hand-off to a pool).
     pub fn on_rig(
         rig: Arc<Rig>,
         settings: StepSettings,
@@ -138,6 +192,7 @@ impl SolverBatch {
             solutions: vec![Solution::default(); count],
             rig,
             pool,
+            threads,
         })
     }
 
@@ -231,49 +286,16 @@ impl SolverBatch {
     }
 
     /// One time step of every character as `flat` asks (see [`FlatBatch`]); every length and
-    /// value is checked before any character moves: an error changes nothing.
-    pub fn step_flat<'a>(&mut self, flat: &FlatBatch<'a>) -> Result<()> {
-        let (n, e) = (self.len(), self.effectors());
-        check_weight(flat.orientation_weight)?;
-        let per = format!("for each of {e} effector(s) of {n} characters");
-        expect_len(
-            "targets",
-            flat.targets,
-            &[3 * e * n],
-            &format!("{} (x, y, z {per})", 3 * e * n),
-        )?;
-        let four = format!("{} (x, y, z, w {per}) or 0 for none", 4 * e * n);
-        expect_len("orientations", flat.orientations, &[0, 4 * e * n], &four)?;
-        let look = format!(
-            "3 (one point for every character), {} (one per character) or 0",
-            3 * n
-        );
-        expect_len("look_at", flat.look_at, &[0, 3, 3 * n], &look)?;
-        let seven = format!(
-            "{} (x, y, z, qx, qy, qz, qw for each of {n} characters) or 0",
-            7 * n
-        );
-        expect_len("roots", flat.roots, &[0, 7 * n], &seven)?;
-        let slice = |v: &'a [f64], k: usize, m: usize| -> &'a [f64] {
-            if v.len() == m * n {
-                &v[k * m..(k + 1) * m]
-            } else {
-                v
-            }
-        };
+    /// value is checked before any character moves: an error changes nothing. Allocates nothing
+    /// once the inputs' buffers have grown (on the calling thread: see [`SolverBatch::on_rig`]).
+    pub fn step_flat(&mut self, flat: &FlatBatch) -> Result<()> {
+        let sizes = (self.len(), self.effectors());
+        flat.check(sizes)?;
         for (k, input) in self.inputs.iter_mut().enumerate() {
-            let root = match flat.roots.len() {
-                0 => FlatRoot::Keep,
-                _ => FlatRoot::Given(&flat.roots[7 * k..7 * k + 7]),
-            };
-            let one = FlatStep {
-                targets: &flat.targets[3 * e * k..3 * e * (k + 1)],
-                orientations: slice(flat.orientations, k, 4 * e),
-                orientation_weight: flat.orientation_weight,
-                look_at: slice(flat.look_at, k, 3),
-                root,
-            };
-            input.read(e, &one).map_err(|err| of_character(k, err))?;
+            let one = flat.of(k, sizes);
+            input
+                .read(sizes.1, &one)
+                .map_err(|err| of_character(k, err))?;
         }
         self.step_inputs()
     }
@@ -285,6 +307,17 @@ impl SolverBatch {
         for (k, (state, input)) in self.states.iter().zip(&self.inputs).enumerate() {
             step::check(rig, state, input).map_err(|err| of_character(k, err))?;
         }
+        let on_caller = self.steps_on_caller();
+        let one = |(k, (((state, settings), solution), input)): StepItem<'_>| -> Result<()> {
+            *solution = step_on_lent_scratch(rig, settings, state, input)
+                .map_err(|err| of_character(k, err))?;
+            Ok(())
+        };
+        if on_caller {
+            let (states, solutions) = (self.states.iter_mut(), self.solutions.iter_mut());
+            let work = states.zip(&self.settings).zip(solutions).zip(&self.inputs);
+            return work.enumerate().try_for_each(one);
+        }
         let work = self
             .states
             .par_iter_mut()
@@ -293,12 +326,15 @@ impl SolverBatch {
             .zip(self.inputs.par_iter())
             .enumerate()
             .with_min_len(MIN_CHUNK);
-        let one = |(k, (((state, settings), solution), input)): StepItem<'_>| -> Result<()> {
-            *solution = step_on_lent_scratch(rig, settings, state, input)
-                .map_err(|err| of_character(k, err))?;
-            Ok(())
-        };
         on(self.pool.as_ref(), || work.try_for_each(one))
+    }
+
+    /// Whether a step runs on the calling thread rather than a pool: one thread asked for, or
+    /// too few characters to share out (fewer than two chunks of `MIN_CHUNK`, which rayon would
+    /// not split either). Then no thread waits for another, and nothing is queued (a pool's
+    /// queue allocates a block every few dozen hand-offs): a lone solver's step.
+    fn steps_on_caller(&self) -> bool {
+        self.threads == Some(1) || self.len() < 2 * MIN_CHUNK
     }
 
     /// Every character (`None`) or one back to the neutral pose and the default root.
@@ -475,11 +511,16 @@ fn of_character(k: usize, err: Error) -> Error {
     }
 }
 
-/// Checks `values` has one of the lengths `allowed`.
-fn expect_len(what: &str, values: &[f64], allowed: &[usize], expected: &str) -> Result<()> {
+/// Checks `values` has one of the lengths `allowed` (`expected` says them, for the message).
+fn expect_len(
+    what: &str,
+    values: &[f64],
+    allowed: &[usize],
+    expected: impl FnOnce() -> String,
+) -> Result<()> {
     match allowed.contains(&values.len()) {
         true => Ok(()),
-        false => Err(wrong_length(what, values.len(), expected)),
+        false => Err(wrong_length(what, values.len(), &expected())),
     }
 }
 

@@ -209,12 +209,28 @@ impl State {
 
     /// Every effector's world transform now.
     pub fn effector_transforms(&self, rig: &Rig) -> Vec<Transform> {
+        let mut out = vec![Transform::IDENTITY; rig.effectors.joints.len()];
+        self.fill_effector_transforms(rig, &mut out);
+        out
+    }
+
+    /// [`State::effector_transforms`] into the caller's buffer (one per effector): no
+    /// allocation.
+    pub fn effector_transforms_into(&self, rig: &Rig, out: &mut [Transform]) -> Result<()> {
+        let effectors = rig.effectors.joints.len();
+        if out.len() != effectors {
+            let expected = format!("{effectors} (one per effector)");
+            return Err(wrong_length("effector transforms", out.len(), &expected));
+        }
+        self.fill_effector_transforms(rig, out);
+        Ok(())
+    }
+
+    fn fill_effector_transforms(&self, rig: &Rig, out: &mut [Transform]) {
         let world_from_root = self.world_from_root();
-        rig.effectors
-            .joints
-            .iter()
-            .map(|&e| self.transform_of(rig, world_from_root, e))
-            .collect()
+        for (o, &e) in out.iter_mut().zip(&rig.effectors.joints) {
+            *o = self.transform_of(rig, world_from_root, e);
+        }
     }
 
     /// The pose of the character's whole rig: the body's joints as solved, the root at its

@@ -3,38 +3,29 @@
 
 #![allow(dead_code)]
 
+// The core's benches' helpers: paths into ../shared, building a database of clips.
+#[path = "../../../posefield-core/benches/common/mod.rs"]
+mod library;
+
 use std::ffi::{c_char, CStr, CString};
 use std::path::PathBuf;
 use std::ptr::{null, null_mut};
 
-use posefield_core::io::library::{find_clips, read_clip};
+use posefield_core::io::library::find_clips;
 use posefield_core::offline::{BuildSettings, Builder, SourceClip};
 use posefield_core::{archive, io::bvh, settings::Settings};
 use posefield_ffi::*;
 
+pub use library::shared_motion;
+
 pub const OK: PosefieldStatus = PosefieldStatus::Ok;
+pub const ALL: usize = POSEFIELD_ALL_STATES;
+pub const KEEP: u32 = PosefieldRoot::Keep as u32;
 
 pub fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../..")
         .join(path)
-}
-
-/// `../shared/motion/PATH` where it exists; None where it does not (the test skips), except
-/// under `POSEFIELD_REQUIRE_SHARED=1` (CI), where a missing library fails the test.
-pub fn shared_motion(path: &str) -> Option<PathBuf> {
-    let full = repo("../shared/motion").join(path);
-    if full.exists() {
-        return Some(full);
-    }
-    if std::env::var("POSEFIELD_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!(
-            "POSEFIELD_REQUIRE_SHARED=1 but {} does not exist",
-            full.display()
-        );
-    }
-    eprintln!("{} not found; skipped", full.display());
-    None
 }
 
 /// A database of one synthetic arm clip (tests/data/arm_yup_cm.bvh), as bytes.
@@ -57,18 +48,7 @@ pub fn shared_database(effectors: &[&str], stride: usize) -> Option<Vec<u8>> {
         .collect();
     let given = serde_json::json!({ "effectors": effectors });
     let settings = BuildSettings::merged(given.as_object().unwrap()).unwrap();
-    let (first, _) = read_clip(&clips[0], &Default::default()).unwrap();
-    let mut builder = Builder::new(settings, first.skeleton()).unwrap();
-    let batch = clips
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let (m, s) = read_clip(c, &Default::default()).unwrap();
-            (i as u32, m, s)
-        })
-        .collect();
-    builder.add_many(batch).unwrap();
-    Some(archive::to_bytes(&builder.finish().unwrap()).unwrap())
+    Some(archive::to_bytes(&library::build(&clips, settings)).unwrap())
 }
 
 /// The calling thread's last error message.
@@ -97,6 +77,11 @@ pub fn fails(status: PosefieldStatus, expected: PosefieldStatus, says: &str) {
     assert!(message.contains(says), "'{message}' does not say '{says}'");
 }
 
+#[track_caller]
+pub fn ok(status: PosefieldStatus) {
+    assert_eq!(status, OK, "{}", last_error());
+}
+
 pub fn c(text: &str) -> CString {
     CString::new(text).unwrap()
 }
@@ -108,105 +93,137 @@ pub fn optional(text: &Option<CString>) -> *const c_char {
 pub fn database(bytes: &[u8]) -> *mut PosefieldDatabase {
     let mut db = null_mut();
     // SAFETY: `bytes` is a live slice, `db` a local.
-    let status = unsafe { posefield_database_from_bytes(bytes.as_ptr(), bytes.len(), &mut db) };
-    assert_eq!(status, OK, "{}", last_error());
+    ok(unsafe { posefield_database_from_bytes(bytes.as_ptr(), bytes.len(), &mut db) });
     db
 }
 
 pub fn character(path: &str) -> *mut PosefieldCharacter {
     let (path, mut out) = (c(path), null_mut());
     // SAFETY: a NUL-terminated path, no mapping, `out` a local.
-    let status = unsafe { posefield_character_load(path.as_ptr(), null(), &mut out) };
-    assert_eq!(status, OK, "{}", last_error());
+    ok(unsafe { posefield_character_load(path.as_ptr(), null(), &mut out) });
     out
 }
 
-pub fn solver(
+/// The rig of `db` on `character` (null: the database's own) with the rig's `settings`.
+pub fn rig(
     db: *const PosefieldDatabase,
     character: *const PosefieldCharacter,
     settings: Option<&str>,
-) -> *mut PosefieldSolver {
+) -> *mut PosefieldRig {
     let settings = settings.map(c);
     let mut out = null_mut();
-    // SAFETY: NUL-terminated strings (or null), `out` a local.
-    let status = unsafe {
-        posefield_solver_new(
-            db,
-            character,
-            c"apf".as_ptr(),
-            optional(&settings),
-            &mut out,
-        )
-    };
-    assert_eq!(status, OK, "{}", last_error());
+    // SAFETY: a NUL-terminated string (or null), `out` a local.
+    ok(unsafe { posefield_rig_new(db, character, optional(&settings), &mut out) });
     out
 }
 
-pub fn count(
-    f: unsafe extern "C" fn(*const PosefieldSolver, *mut usize) -> PosefieldStatus,
-    solver: *const PosefieldSolver,
-) -> usize {
-    let mut n = 0;
-    // SAFETY: `n` a local.
-    assert_eq!(unsafe { f(solver, &mut n) }, OK, "{}", last_error());
-    n
+/// `count` apf states on `rig` with the characters' own `settings`, on `threads` threads.
+pub fn states(
+    rig: *const PosefieldRig,
+    settings: Option<&str>,
+    count: usize,
+    threads: usize,
+) -> *mut PosefieldStates {
+    let settings = settings.map(c);
+    let mut out = null_mut();
+    let json = optional(&settings);
+    // SAFETY: NUL-terminated strings (or null), `out` a local.
+    ok(unsafe { posefield_states_new(rig, c"apf".as_ptr(), json, count, threads, &mut out) });
+    out
 }
 
-/// `f`'s numbers (`len` of them) from the solver.
-pub fn read(
-    f: unsafe extern "C" fn(*const PosefieldSolver, *mut f64, usize) -> PosefieldStatus,
-    solver: *const PosefieldSolver,
-    len: usize,
-) -> Vec<f64> {
+/// One state on the database's own rig, default settings: what a lone solver was. The rig's
+/// handle is freed at once (the state keeps what it needs).
+pub fn one(db: *const PosefieldDatabase) -> *mut PosefieldStates {
+    let rig = rig(db, null(), None);
+    let one = states(rig, None, 1, 0);
+    ok(posefield_rig_free(rig));
+    one
+}
+
+/// The handle's states, joints (per state) and effectors (per state).
+pub fn sizes(states: *const PosefieldStates) -> (usize, usize, usize) {
+    let (mut n, mut j, mut e) = (0, 0, 0);
+    // SAFETY: locals.
+    ok(unsafe { posefield_states_sizes(states, &mut n, &mut j, &mut e) });
+    (n, j, e)
+}
+
+/// A result function of the family (`*const states, index, out, len`).
+pub type Reader =
+    unsafe extern "C" fn(*const PosefieldStates, usize, *mut f64, usize) -> PosefieldStatus;
+
+/// `f`'s numbers (`len` of them) of state `index` (or of all).
+pub fn read(f: Reader, states: *const PosefieldStates, index: usize, len: usize) -> Vec<f64> {
     let mut out = vec![0.0; len];
     // SAFETY: `out` holds `len` doubles.
-    let status = unsafe { f(solver, out.as_mut_ptr(), len) };
-    assert_eq!(status, OK, "{}", last_error());
+    ok(unsafe { f(states, index, out.as_mut_ptr(), len) });
     out
 }
 
-pub fn rotations(solver: *const PosefieldSolver) -> Vec<f64> {
-    let joints = count(posefield_solver_joint_count, solver);
-    read(posefield_solver_rotations, solver, 4 * joints)
+/// The local rotations of state `index` (or of every state).
+pub fn rotations(states: *const PosefieldStates, index: usize) -> Vec<f64> {
+    let (n, joints, _) = sizes(states);
+    let of = if index == ALL { n } else { 1 };
+    read(posefield_states_rotations, states, index, 4 * joints * of)
 }
 
-/// One step toward `targets`, the root kept.
-pub fn step(solver: *mut PosefieldSolver, targets: &[f64]) -> PosefieldStepReport {
-    let mut report = PosefieldStepReport::default();
-    // SAFETY: `targets` is a live slice, `report` a local.
-    let status =
-        unsafe { posefield_solver_step(solver, targets.as_ptr(), targets.len(), &mut report) };
-    assert_eq!(status, OK, "{}", last_error());
-    report
+/// State `index`'s effectors' positions now.
+pub fn effector_positions(states: *const PosefieldStates, index: usize) -> Vec<f64> {
+    let (_, _, e) = sizes(states);
+    read(posefield_states_effector_positions, states, index, 3 * e)
 }
 
-/// `posefield_solver_step_aimed` with slices (empty for none), the orientation weight 1.
+/// State `index`'s root now.
+pub fn root(states: *const PosefieldStates, index: usize) -> Vec<f64> {
+    read(posefield_states_roots, states, index, 7)
+}
+
+/// `posefield_states_step` with slices (empty for none).
 pub fn step_aimed(
-    solver: *mut PosefieldSolver,
+    states: *mut PosefieldStates,
     targets: &[f64],
-    orientations: &[f64],
+    (orientations, weight): (&[f64], f64),
     look_at: &[f64],
     mode: u32,
-    root: &[f64],
+    roots: &[f64],
 ) -> PosefieldStatus {
-    let (t, o, l, r) = (targets, orientations, look_at, root);
+    let (t, o, l, r) = (targets, orientations, look_at, roots);
     // SAFETY: each slice is live and holds as many doubles as its length.
     unsafe {
-        posefield_solver_step_aimed(
-            solver,
+        posefield_states_step(
+            states,
             t.as_ptr(),
             t.len(),
             o.as_ptr(),
             o.len(),
-            1.0,
+            weight,
             l.as_ptr(),
             l.len(),
             mode,
             r.as_ptr(),
             r.len(),
-            null_mut(),
         )
     }
+}
+
+/// One step of every state toward `targets` (each state's in turn), the roots kept.
+pub fn step_all(states: *mut PosefieldStates, targets: &[f64]) {
+    ok(step_aimed(states, targets, (&[], 1.0), &[], KEEP, &[]));
+}
+
+/// One step of a one-state handle toward `targets`, the root kept: its report.
+pub fn step(states: *mut PosefieldStates, targets: &[f64]) -> PosefieldStepReport {
+    step_all(states, targets);
+    report(states, 0)
+}
+
+/// State `index`'s last step.
+pub fn report(states: *const PosefieldStates, index: usize) -> PosefieldStepReport {
+    let mut report = PosefieldStepReport::default();
+    // SAFETY: `report` a local.
+    ok(unsafe { posefield_states_reports(states, index, &mut report, 1) });
+    report
 }
 
 /// `frames` frames of targets (3 per effector each): every effector traces a figure-eight 24 cm
@@ -227,12 +244,6 @@ pub fn figure_eight(start: &[f64], frames: usize, cm_per_unit: f64) -> Vec<Vec<f
                 .collect()
         })
         .collect()
-}
-
-/// The solver's effectors' positions now.
-pub fn effector_positions(solver: *const PosefieldSolver) -> Vec<f64> {
-    let e = count(posefield_solver_effector_count, solver);
-    read(posefield_solver_effector_positions, solver, 3 * e)
 }
 
 pub fn live_handles() -> usize {
