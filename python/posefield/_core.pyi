@@ -30,6 +30,7 @@ class _BuildSettings(TypedDict, total=False):
     seed: int
     kmeans_iterations: int
     history_s: list[float]
+    index_hz: float
 
 class _SettingInfo(TypedDict):
     name: str

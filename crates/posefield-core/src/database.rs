@@ -18,6 +18,8 @@
 //! }
 //! ```
 
+use std::sync::Arc;
+
 use glam::{DQuat, DVec3};
 
 use crate::character::{Character, Slot, SLOTS};
@@ -26,6 +28,7 @@ use crate::grid::CellGrid;
 use crate::limits::SeenRanges;
 use crate::pose::{world_from_joints, Pose, Transform};
 use crate::skeleton::Skeleton;
+use crate::tracking::{MatchIndex, MotionIndex};
 
 pub use crate::grid::Candidate;
 
@@ -70,6 +73,10 @@ pub struct PoseDatabase {
     character: Character,
     effectors: Vec<Slot>,
     grid: CellGrid,
+    /// The library's clips as three trackers saw them (three-point databases).
+    motion_index: Option<Arc<MotionIndex>>,
+    /// The index as the runtime searches it, built on first use.
+    match_index: std::sync::OnceLock<Arc<MatchIndex>>,
 }
 
 impl PoseDatabase {
@@ -98,7 +105,33 @@ impl PoseDatabase {
             character,
             effectors,
             grid,
+            motion_index: None,
+            match_index: std::sync::OnceLock::new(),
         })
+    }
+
+    /// The same database with `index` as its motion index (its header recorded in the
+    /// database's header).
+    pub fn with_motion_index(mut self, index: Option<MotionIndex>) -> Self {
+        self.header.motion_index = index.as_ref().map(|i| i.header.clone());
+        self.motion_index = index.map(Arc::new);
+        self.match_index = std::sync::OnceLock::new();
+        self
+    }
+
+    /// The motion index as the runtime searches it (built once, on first use; None without an
+    /// index).
+    pub fn match_index(&self) -> Option<Arc<MatchIndex>> {
+        let index = self.motion_index.as_ref()?;
+        Some(Arc::clone(self.match_index.get_or_init(|| {
+            Arc::new(MatchIndex::new(Arc::clone(index)))
+        })))
+    }
+
+    /// The motion index (None: the database has none; a three-point body then steps as it did
+    /// before there was one).
+    pub fn motion_index(&self) -> Option<&MotionIndex> {
+        self.motion_index.as_deref()
     }
 
     /// The header (rig, settings, sources).

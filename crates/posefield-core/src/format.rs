@@ -8,75 +8,21 @@ use crate::error::{Error, Result};
 use crate::settings::{define_settings, Settings};
 use crate::skeleton::Skeleton;
 
-/// Database file format version written by this build. Version 4 packs each stored rotation in
+/// Database file format version written by this build. Version 5 may hold a motion index (the
+/// library's clips as three trackers saw them, and the body below: the three-point body's
+/// match, [`crate::tracking::MotionIndex`]); version 4 packs each stored rotation in
 /// 40 bits ([`pack_rotation`]: the file is under half of version 3's) and records each source's body
 /// conventions; version 3 (still read) added the ranges of every slot's rotation the stored poses
 /// show (the joint limits, `seen_ranges`); version 2 stored
 /// poses in a rig-independent form (canonical orientations, positions in the character frame
 /// normalised to one body size); version 1 files stored one rig's local rotations. Older files
 /// must be rebuilt.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 
 /// The oldest format this build reads.
 pub const OLDEST_FORMAT: u32 = 3;
 
-/// Bits of each of a packed rotation's three smallest components.
-const PACK_BITS: u32 = 12;
-/// Bytes of a packed rotation: 2 bits of index and three components, in 5 bytes.
-pub const PACKED_BYTES: usize = 5;
-/// Their range: the largest component of a unit quaternion is at least 1/2, so the others lie
-/// within ±1/√2.
-const PACK_RANGE: f64 = std::f64::consts::FRAC_1_SQRT_2;
-/// Levels of a component: an odd count, so that 0 is one of them.
-const PACK_LEVELS: f64 = ((1u32 << PACK_BITS) - 2) as f64;
-
-/// A unit quaternion in 40 bits, "smallest three": the index of its largest component (2 bits)
-/// and the other three (12 bits each, within ±1/√2), the largest taken positive (`q` and `-q`
-/// are one rotation). Within 0.06° of `q`: a stored pose's hand moves less than 1 mm.
-pub fn pack_rotation(q: glam::DQuat) -> [u8; PACKED_BYTES] {
-    let c = q.to_array();
-    // The largest component, the last of those within a packing step of it: the largest an
-    // unpacked rotation reconstructs comes out that far off the others, and the same index then
-    // packs it again the same way.
-    let most = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let largest = (0..4)
-        .rev()
-        .find(|&k| c[k].abs() >= most - 1e-3)
-        .unwrap_or(3);
-    let sign = if c[largest] < 0.0 { -1.0 } else { 1.0 };
-    let mut packed = largest as u64;
-    for (slot, &v) in c
-        .iter()
-        .enumerate()
-        .filter(|&(k, _)| k != largest)
-        .map(|(_, v)| v)
-        .enumerate()
-    {
-        let unit = ((sign * v / PACK_RANGE).clamp(-1.0, 1.0) + 1.0) * 0.5;
-        let level = (unit * PACK_LEVELS).round() as u64;
-        packed |= level << (2 + PACK_BITS as usize * slot);
-    }
-    let bytes = packed.to_le_bytes();
-    std::array::from_fn(|k| bytes[k])
-}
-
-/// The unit quaternion [`pack_rotation`] packed.
-pub fn unpack_rotation(bytes: [u8; PACKED_BYTES]) -> glam::DQuat {
-    let mut wide = [0u8; 8];
-    wide[..PACKED_BYTES].copy_from_slice(&bytes);
-    let packed = u64::from_le_bytes(wide);
-    let largest = (packed & 3) as usize;
-    let mut c = [0.0; 4];
-    let mut sum = 0.0;
-    let others = (0..4).filter(|&k| k != largest);
-    for (slot, k) in others.enumerate() {
-        let level = (packed >> (2 + PACK_BITS as usize * slot)) & ((1 << PACK_BITS) - 1);
-        c[k] = (level as f64 / PACK_LEVELS * 2.0 - 1.0) * PACK_RANGE;
-        sum += c[k] * c[k];
-    }
-    c[largest] = (1.0 - sum).max(0.0).sqrt();
-    glam::DQuat::from_array(c).normalize()
-}
+pub use crate::packing::{pack_rotation, unpack_rotation, PACKED_BYTES};
 
 /// A grid cell: effector position (character frame, cm at the database's body size) divided by
 /// the cell size, floored.
@@ -134,6 +80,8 @@ define_settings! {
         kmeans_iterations: usize = 30, "";
         /// How far back each stored pose remembers where its effectors were: the recent path that tells a wave from a reach.
         history_s: Vec<f64> = vec![1.0 / 15.0, 1.0 / 6.0, 1.0 / 3.0], "s";
+        /// Frames per second of the motion index: the library's clips as a headset and two controllers saw them, which a three-point body's legs, heading and stride are matched in. Built where the effectors include the head and both hands; 0 builds none.
+        index_hz: f64 = 30.0, "Hz", NonNegative;
     }
 }
 
@@ -150,6 +98,12 @@ impl Settings for BuildSettings {
         self.check_ranges()?;
         if self.poses_per_cell == 0 || self.stride == 0 || self.samples_per_cell == 0 {
             return bad("poses per cell, stride and samples per cell must be at least 1".into());
+        }
+        if self.index_hz > 120.0 {
+            return bad(format!(
+                "setting index_hz must be 0 (no motion index) to 120, got {}",
+                self.index_hz
+            ));
         }
         if self.history_s.len() > 8
             || self
@@ -209,4 +163,7 @@ pub struct Header {
     /// drag evaluation's default reference of real poses; nothing else reads it.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub library: Vec<String>,
+    /// The motion index's header, where the database holds one (its tensors `index_*`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion_index: Option<crate::tracking::IndexHeader>,
 }

@@ -303,13 +303,15 @@ impl PyBuilder {
                         };
                         let (motion, source) = library::read_clip(&clip, &o)?;
                         let samples = builder.samples(index, &motion, &source)?;
-                        Ok::<_, core::Error>((index, source, builder.offsets_of(&motion), samples))
+                        let track = builder.track(index, &motion, &source)?;
+                        let offsets = builder.offsets_of(&motion);
+                        Ok::<_, core::Error>((index, source, offsets, (samples, track)))
                     })
                     .collect();
                 let mut failures = Vec::new();
                 for (result, label) in mapped.into_iter().zip(labels) {
                     match result {
-                        Ok((index, source, offsets, samples)) => {
+                        Ok((index, source, offsets, (samples, track))) => {
                             let path = paths[indices.iter().position(|&i| i == index).unwrap_or(0)]
                                 .clone();
                             self.files.insert(
@@ -322,7 +324,8 @@ impl PyBuilder {
                                     o.clone(),
                                 ),
                             );
-                            builder.add_samples(index, source, offsets, samples)
+                            builder.add_samples(index, source, offsets, samples);
+                            builder.add_track(index, track);
                         }
                         Err(e) => {
                             failures.push((label, error_class(&e).to_string(), e.to_string()))

@@ -14,8 +14,8 @@ use glam::DVec3;
 use posefield_core as core;
 use posefield_core::io::library;
 use posefield_core::offline::{
-    assemble_build, bottom_k, fill_in, reduce_cell as core_reduce_cell, BuildSettings, Builder,
-    CellKey, CellReservoir, ClipOffsets, PoseSample, SourceClip,
+    assemble_build, bottom_k, decode_track, encode_track, fill_in, reduce_cell as core_reduce_cell,
+    BuildSettings, Builder, CellKey, CellReservoir, ClipOffsets, PoseSample, SourceClip,
 };
 use posefield_core::Skeleton;
 use pyo3::prelude::*;
@@ -35,7 +35,7 @@ type ClipResult<'py> = (
     u32,
     String,
     Option<(String, String, u64, String, String)>,
-    Option<Bound<'py, PyBytes>>,
+    Option<(Bound<'py, PyBytes>, Bound<'py, PyBytes>)>,
     Option<(String, String)>,
 );
 /// What `map_clips` returns: per clip its result, and {cell key: samples}.
@@ -108,8 +108,8 @@ pub fn skeleton_to_json(skeleton: &PySkeleton) -> PyResult<String> {
 
 /// The map step for a few clips: each read, hashed and sampled, the samples kept per cell in a
 /// bounded reservoir (its bottom-k, whatever the number of clips). Returns per clip (index,
-/// label, (label, blake3, frames) or None, rest offsets as bytes or None, (error class, message)
-/// or None), and {cell key: samples bytes}.
+/// label, (label, blake3, frames) or None, (rest offsets, motion-index track) as bytes or None,
+/// (error class, message) or None), and {cell key: samples bytes}.
 #[pyfunction]
 #[pyo3(signature = (skeleton_json, clips, *, settings = None, units = None, up = None, mapping = None))]
 pub fn map_clips<'py>(
@@ -144,7 +144,9 @@ pub fn map_clips<'py>(
                     let offsets = builder
                         .offsets_of(&motion)
                         .map_or_else(Vec::new, |o| encode_offsets(&o));
-                    Ok::<_, core::Error>((source, offsets, samples))
+                    let track = builder.track(*index, &motion, &source)?;
+                    let track = track.map_or_else(Vec::new, |t| encode_track(&t));
+                    Ok::<_, core::Error>((source, (offsets, track), samples))
                 })
                 .collect();
             for ((index, label, _), result) in batch.iter().zip(mapped) {
@@ -168,7 +170,7 @@ pub fn map_clips<'py>(
     let mut per_clip = Vec::with_capacity(results.len());
     for (index, label, result) in results {
         per_clip.push(match result {
-            Ok((source, offsets)) => (
+            Ok((source, (offsets, track))) => (
                 index,
                 label,
                 Some((
@@ -178,7 +180,7 @@ pub fn map_clips<'py>(
                     source.rig,
                     source.body,
                 )),
-                Some(PyBytes::new(py, &offsets)),
+                Some((PyBytes::new(py, &offsets), PyBytes::new(py, &track))),
                 None,
             ),
             Err(e) => {
@@ -291,15 +293,15 @@ pub fn complete_clips<'py>(
 }
 
 /// The assemble step, once: the database from the first clip's skeleton, the sources as
-/// (clip index, label, blake3, frames, rig, body conventions), every clip's rest offsets (empty for clips of other
-/// rigs) and the reduced cells.
+/// (clip index, label, blake3, frames, rig, body conventions), every clip's (rest offsets (empty
+/// for clips of other rigs), motion-index track (empty for none)) and the reduced cells.
 #[pyfunction]
 #[pyo3(signature = (skeleton, sources, offsets, reduced, completed, *, settings = None))]
 pub fn assemble(
     py: Python<'_>,
     skeleton: &PySkeleton,
     sources: Vec<(u32, String, String, u64, String, String)>,
-    offsets: Vec<PyBackedBytes>,
+    offsets: Vec<(PyBackedBytes, PyBackedBytes)>,
     reduced: BTreeMap<Key, PyBackedBytes>,
     completed: Vec<PyBackedBytes>,
     settings: Option<&Bound<'_, PyDict>>,
@@ -308,9 +310,13 @@ pub fn assemble(
     let first = &skeleton.inner;
     // The same bounded, content-chosen clips as the local build's median skeleton.
     let mut kept = ClipOffsets::default();
-    for (source, bytes) in sources.iter().zip(&offsets) {
+    let mut tracks = BTreeMap::new();
+    for (source, (bytes, track)) in sources.iter().zip(&offsets) {
         if !bytes.is_empty() {
             kept.offer(source.0, &source.2, decode_offsets(bytes, first.len())?);
+        }
+        if !track.is_empty() {
+            tracks.insert(source.0, decode_track(track).py_err()?);
         }
     }
     let offsets = kept.offsets();
@@ -338,7 +344,7 @@ pub fn assemble(
             full.extend(PoseSample::decode(bytes).py_err()?);
         }
         let cells = fill_in(cells, full).py_err()?;
-        assemble_build(first, s, sources, &offsets, cells).py_err()
+        assemble_build(first, s, sources, &offsets, (cells, tracks)).py_err()
     })?;
     Ok(PyPoseDatabase {
         inner: Arc::new(db),

@@ -11,8 +11,8 @@
 
 use glam::DVec3;
 
-use super::kdtree::KdTree;
 use crate::database::Candidate;
+use crate::kdtree::KdTree;
 
 /// Dimensions the tree indexes at most.
 const TREE_DIMS: usize = 6;

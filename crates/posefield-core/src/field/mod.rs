@@ -11,7 +11,6 @@
 pub mod attraction;
 pub mod importance;
 pub mod index;
-pub mod kdtree;
 mod rows;
 
 pub use rows::PoseRows;

@@ -7,10 +7,11 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use super::kmeans::representatives;
+use super::motion_index::{clip_track, fit_index};
 use super::plan::{feature_slots, BuildPlan, ClipRig};
 use super::reservoir::CellReservoir;
 use super::sample::{clip_samples, splitmix64, Detail, PoseSample, SampleSpec};
-use crate::character::SLOTS;
+use crate::character::{Slot, SLOTS};
 use crate::database::{PoseArrays, PoseDatabase};
 use crate::error::{Error, Result};
 use crate::format::{
@@ -20,6 +21,7 @@ use crate::format::{
 use crate::motion::Motion;
 use crate::settings::Settings;
 use crate::skeleton::Skeleton;
+use crate::tracking::{ClipTrack, MotionIndex};
 
 /// Streams clips into cell reservoirs and reduces them to a database.
 ///
@@ -43,6 +45,8 @@ pub struct Builder {
     sources: BTreeMap<u32, SourceClip>,
     offsets: ClipOffsets,
     frames: u64,
+    /// Each clip as three trackers saw it (a three-point build's motion index), by clip.
+    tracks: BTreeMap<u32, ClipTrack>,
 }
 
 /// Rest offsets of a bounded, content-chosen sample of the clips (the ones whose content hashes
@@ -89,7 +93,36 @@ impl Builder {
             sources: BTreeMap::new(),
             offsets: ClipOffsets::default(),
             frames: 0,
+            tracks: BTreeMap::new(),
         })
+    }
+
+    /// Whether the build makes a motion index: its effectors include the head and both hands,
+    /// and `index_hz` is not 0.
+    pub fn indexes(&self) -> bool {
+        self.settings.index_hz > 0.0 && tracked_effectors(&self.plan.effectors)
+    }
+
+    /// The motion index's map step for one clip (no state touched: call it in parallel): None
+    /// where the build makes no index or the clip's rig has no head, hands or feet.
+    pub fn track(
+        &self,
+        clip: u32,
+        motion: &Motion,
+        source: &SourceClip,
+    ) -> Result<Option<ClipTrack>> {
+        if !self.indexes() {
+            return Ok(None);
+        }
+        let rig = self.clip_rig(motion, &source.path)?;
+        Ok(clip_track(motion, &rig, clip, self.settings.index_hz))
+    }
+
+    /// Adds clip `clip`'s track (from [`Builder::track`]).
+    pub fn add_track(&mut self, clip: u32, track: Option<ClipTrack>) {
+        if let Some(track) = track {
+            self.tracks.insert(clip, track);
+        }
     }
 
     /// A builder that holds only light samples (key, cell, feature) while streaming and reads the
@@ -194,19 +227,24 @@ impl Builder {
     /// Adds one clip.
     pub fn add(&mut self, clip: u32, motion: &Motion, source: SourceClip) -> Result<()> {
         let samples = self.samples(clip, motion, &source)?;
+        let track = self.track(clip, motion, &source)?;
         self.add_samples(clip, source, self.offsets_of(motion), samples);
+        self.add_track(clip, track);
         Ok(())
     }
 
     /// Adds many clips, mapping them in parallel.
     pub fn add_many(&mut self, clips: Vec<(u32, Motion, SourceClip)>) -> Result<()> {
-        let mapped: Vec<Result<Vec<PoseSample>>> = clips
+        type Mapped = Result<(Vec<PoseSample>, Option<ClipTrack>)>;
+        let mapped: Vec<Mapped> = clips
             .par_iter()
-            .map(|(i, m, s)| self.samples(*i, m, s))
+            .map(|(i, m, s)| Ok((self.samples(*i, m, s)?, self.track(*i, m, s)?)))
             .collect();
-        for ((clip, motion, source), samples) in clips.into_iter().zip(mapped) {
+        for ((clip, motion, source), mapped) in clips.into_iter().zip(mapped) {
             let offsets = self.offsets_of(&motion);
-            self.add_samples(clip, source, offsets, samples?);
+            let (samples, track) = mapped?;
+            self.add_samples(clip, source, offsets, samples);
+            self.add_track(clip, track);
         }
         Ok(())
     }
@@ -293,7 +331,7 @@ impl Reduced {
             builder.settings,
             builder.sources,
             &builder.offsets.offsets(),
-            cells,
+            (cells, builder.tracks),
         )
     }
 }
@@ -363,6 +401,9 @@ pub fn reduce_cell(
     )
 }
 
+/// What the build's map stage reduced: each cell's representatives, each clip's track.
+pub type ReducedBuild = (Vec<(CellKey, Vec<PoseSample>)>, BTreeMap<u32, ClipTrack>);
+
 /// Everything after the reduce, shared by the local and the distributed build so that both
 /// write the same bytes: the median skeleton of the clips' offsets (`first` gives names, roles
 /// and end sites), clip indices renumbered densely (clips that failed and were skipped leave
@@ -373,7 +414,7 @@ pub fn assemble_build(
     settings: BuildSettings,
     sources: BTreeMap<u32, SourceClip>,
     offsets: &[Vec<DVec3>],
-    mut reduced: Vec<(CellKey, Vec<PoseSample>)>,
+    (mut reduced, tracks): ReducedBuild,
 ) -> Result<PoseDatabase> {
     if sources.is_empty() || reduced.iter().all(|(_, s)| s.is_empty()) {
         return Err(no_frames());
@@ -393,7 +434,37 @@ pub fn assemble_build(
     reduced.sort_by_key(|(key, _)| *key);
     let frames = sources.values().map(|s| s.frames).sum();
     let sources: Vec<SourceClip> = sources.into_values().collect();
-    assemble(skeleton, &plan, settings, sources, frames, reduced)
+    let index = index_of(&settings, tracks, &renumber)?;
+    Ok(assemble(skeleton, &plan, settings, sources, frames, reduced)?.with_motion_index(index))
+}
+
+/// The motion index of `tracks` (clips renumbered as the sources are), fitted; None for no
+/// tracks.
+fn index_of(
+    settings: &BuildSettings,
+    tracks: BTreeMap<u32, ClipTrack>,
+    renumber: &BTreeMap<u32, u32>,
+) -> Result<Option<MotionIndex>> {
+    if tracks.is_empty() {
+        return Ok(None);
+    }
+    let clips: Vec<ClipTrack> = tracks
+        .into_iter()
+        .filter_map(|(old, mut t)| {
+            t.clip = *renumber.get(&old)?;
+            Some(t)
+        })
+        .collect();
+    Ok(Some(fit_index(settings.index_hz, clips)))
+}
+
+/// Whether `effectors` include the head and both hands: the trackers a three-point body has.
+pub fn tracked_effectors(effectors: &[Slot]) -> bool {
+    use crate::roles::{LimbPart, Side};
+    let has = |s: Slot| effectors.contains(&s);
+    has(Slot::Head)
+        && has(Slot::Limb(LimbPart::Hand, Side::Right))
+        && has(Slot::Limb(LimbPart::Hand, Side::Left))
 }
 
 /// The first 32 bytes of a hex digest (zeros where it is not hex).
@@ -473,6 +544,7 @@ pub fn assemble(
         neutral: nearest_to_mean(&features, 3 * feature_slots().count()),
         frames,
         library: Vec::new(),
+        motion_index: None,
     };
     PoseDatabase::new(header, arrays)
 }

@@ -8,6 +8,7 @@
 
 mod builder;
 mod kmeans;
+mod motion_index;
 mod plan;
 mod reservoir;
 mod sample;
@@ -17,6 +18,7 @@ pub use builder::{
     ClipOffsets, Reduced, OFFSET_CLIPS,
 };
 pub use kmeans::representatives;
+pub use motion_index::{clip_track, decode_track, default_layout, encode_track, fit_index};
 pub use plan::{feature_slots, BuildPlan, ClipRig};
 pub use reservoir::{bottom_k, CellReservoir};
 pub use sample::{clip_samples, Detail, PoseSample, SampleSpec};

@@ -262,7 +262,7 @@ fn world_positions(motion: &Motion, root: usize) -> (Vec<DVec3>, Vec<Transform>)
 }
 
 /// The clip's floor: a low percentile of its lowest foot point (robust to jumps).
-fn floor_height(world: &[DVec3], joints: usize, feet: &[usize], up: DVec3) -> f64 {
+pub(super) fn floor_height(world: &[DVec3], joints: usize, feet: &[usize], up: DVec3) -> f64 {
     if feet.is_empty() || world.is_empty() {
         return 0.0;
     }

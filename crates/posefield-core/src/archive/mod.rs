@@ -5,6 +5,8 @@
 //! Written atomically; loading checks the format version first (a newer file gets a clear
 //! message), then the checksum, then every shape and index.
 
+mod index;
+
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -40,19 +42,19 @@ struct EnvelopeIn<'a> {
     header: &'a RawValue,
 }
 
-struct Tensor {
+pub(super) struct Tensor {
     name: &'static str,
     dtype: Dtype,
     shape: Vec<usize>,
     data: Vec<u8>,
 }
 
-fn f32_bytes(values: impl Iterator<Item = f64>) -> Vec<u8> {
+pub(super) fn f32_bytes(values: impl Iterator<Item = f64>) -> Vec<u8> {
     values.flat_map(|v| (v as f32).to_le_bytes()).collect()
 }
 
 /// `values` as little-endian bytes, each by `to_le`.
-fn le_bytes<T: Copy, const N: usize>(values: &[T], to_le: fn(T) -> [u8; N]) -> Vec<u8> {
+pub(super) fn le_bytes<T: Copy, const N: usize>(values: &[T], to_le: fn(T) -> [u8; N]) -> Vec<u8> {
     values.iter().flat_map(|&v| to_le(v)).collect()
 }
 
@@ -75,7 +77,7 @@ fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
         true => a.packed.concat(),
         false => a.rotations.iter().flat_map(|&q| pack_rotation(q)).collect(),
     };
-    vec![
+    let mut all = vec![
         t("rotations", Dtype::U8, vec![p, j, PACKED_BYTES], packed),
         t("effectors", Dtype::F32, vec![p, e, 3], vecs(&a.effectors)),
         t("history", Dtype::F32, vec![p, e, h, 3], vecs(&a.history)),
@@ -105,7 +107,9 @@ fn tensors(db: &PoseDatabase) -> Vec<Tensor> {
             vec![j, SLOT_BYTES],
             a.seen.as_bytes().to_vec(),
         ),
-    ]
+    ];
+    all.extend(index::tensors(db.motion_index()));
+    all
 }
 
 /// blake3 over the header text and every tensor (name, dtype, shape, bytes) in name order.
@@ -235,13 +239,16 @@ pub fn from_bytes(bytes: &[u8], label: &str) -> Result<PoseDatabase> {
         )));
     }
     let arrays = read_arrays(&st, &header).map_err(err)?;
+    let motion_index = index::read(&st, header.motion_index.as_ref(), header.sources.len());
+    let motion_index = motion_index.map_err(err)?;
     // Read, an older file is a database of today's format: saved, it is written as one.
     header.format_version = FORMAT_VERSION;
     check_header(&header, &arrays).map_err(err)?;
-    PoseDatabase::new(header, arrays).map_err(|e| match e {
+    let db = PoseDatabase::new(header, arrays).map_err(|e| match e {
         Error::Database { message, .. } => err(message),
         other => other,
-    })
+    })?;
+    Ok(db.with_motion_index(motion_index))
 }
 
 /// The cell grid's bounding box at most, in cells: the runtime looks cells up in a dense array
@@ -335,7 +342,7 @@ fn read_rotations(
 }
 
 /// Tensor `name`'s bytes and rows, checked to be `dtype` with rows of shape `width`.
-fn tensor(
+pub(super) fn tensor(
     st: &SafeTensors,
     name: &str,
     dtype: Dtype,
@@ -354,13 +361,13 @@ fn tensor(
     Ok((t.data().to_vec(), shape[0]))
 }
 
-fn f32s(b: &[u8]) -> Vec<f64> {
+pub(super) fn f32s(b: &[u8]) -> Vec<f64> {
     b.chunks_exact(4)
         .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
         .collect()
 }
 
-fn u32s(b: &[u8]) -> Vec<u32> {
+pub(super) fn u32s(b: &[u8]) -> Vec<u32> {
     b.chunks_exact(4)
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect()

@@ -103,6 +103,55 @@ impl<const K: usize> KdTree<K> {
     }
 }
 
+impl<const K: usize> KdTree<K> {
+    /// The `k` items nearest `q` with their squared distances, nearest first, into `out` (its
+    /// buffer reused: no allocation once grown).
+    pub fn nearest_k(&self, q: &[f64; K], k: usize, out: &mut Vec<(f64, u32)>) {
+        out.clear();
+        if k > 0 {
+            self.nearest_k_range(0, self.points.len(), q, k, out);
+        }
+    }
+
+    fn nearest_k_range(
+        &self,
+        lo: usize,
+        hi: usize,
+        q: &[f64; K],
+        k: usize,
+        out: &mut Vec<(f64, u32)>,
+    ) {
+        let consider = |i: usize, out: &mut Vec<(f64, u32)>| {
+            let d2 = squared(&self.points[i], q);
+            if out.len() == k && out.last().is_some_and(|&(worst, _)| d2 >= worst) {
+                return;
+            }
+            let at = out.partition_point(|&(d, _)| d <= d2);
+            if out.len() == k {
+                out.pop();
+            }
+            out.insert(at, (d2, self.items[i]));
+        };
+        if hi - lo <= LEAF {
+            (lo..hi).for_each(|i| consider(i, out));
+            return;
+        }
+        let mid = lo + (hi - lo) / 2;
+        let axis = self.axes[mid] as usize;
+        let d = q[axis] - self.points[mid][axis];
+        consider(mid, out);
+        let (near, far) = if d < 0.0 {
+            ((lo, mid), (mid + 1, hi))
+        } else {
+            ((mid + 1, hi), (lo, mid))
+        };
+        self.nearest_k_range(near.0, near.1, q, k, out);
+        if out.len() < k || out.last().is_some_and(|&(worst, _)| d * d < worst) {
+            self.nearest_k_range(far.0, far.1, q, k, out);
+        }
+    }
+}
+
 /// Sorts `order` (items of `points`) into tree order for the range starting at `offset` of the
 /// whole, recording each split's axis in `axes` (indexed over the whole).
 fn split<const K: usize>(points: &[[f64; K]], order: &mut [u32], offset: usize, axes: &mut [u8]) {
@@ -175,6 +224,23 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert_eq!(d2, best);
             assert_eq!(squared(&points[near as usize], &q), best);
+        }
+    }
+
+    #[test]
+    fn the_k_nearest_agree_with_a_sort() {
+        let points: Vec<[f64; 8]> = cloud(3000, 3);
+        let tree = KdTree::new(&points);
+        let mut out = Vec::new();
+        for q in cloud::<8>(20, 5) {
+            tree.nearest_k(&q, 16, &mut out);
+            let mut all: Vec<(f64, u32)> = (0..points.len() as u32)
+                .map(|i| (squared(&points[i as usize], &q), i))
+                .collect();
+            all.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let want: Vec<f64> = all[..16].iter().map(|p| p.0).collect();
+            let got: Vec<f64> = out.iter().map(|p| p.0).collect();
+            assert_eq!(got, want);
         }
     }
 
