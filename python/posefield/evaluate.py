@@ -82,6 +82,24 @@ def check_three_point(db: PoseDatabase, name: str, motion) -> None:
         )
 
 
+def motion_index_notice(db: PoseDatabase) -> str | None:
+    """The line a three-point run prints on a database without a motion index (one built before
+    the index existed, or with `--index-hz 0`): its legs step as they did then."""
+    if db.header.get("motion_index") is not None:
+        return None
+    return (
+        "three-point mode: this database has no motion index (rebuild it with the head and both hands "
+        "as effectors for the legs, heading and stride from its clips); its legs step procedurally"
+    )
+
+
+def announce_motion_index(db: PoseDatabase, protocol: str) -> None:
+    """Prints the notice of a three-point run on a database without a motion index."""
+    notice = motion_index_notice(db) if protocol == "three-point" else None
+    if notice:
+        print(notice, file=sys.stderr)
+
+
 def evaluate(
     database: str | Path,
     clips: Sequence[str | Path],
@@ -111,7 +129,7 @@ def evaluate(
     effectors, full_body, free_root, orientation = protocol_modes(
         protocol, effectors, full_body, free_root, orientation
     )
-    db = PoseDatabase.load(Path(database))
+    announce_motion_index(db := PoseDatabase.load(Path(database)), protocol)
     paths = sample_clips(clips, max_clips, seed)
     names = solver_effectors(db, effectors)
     common = {"effectors": names, "full_body": full_body, "free_root": free_root}

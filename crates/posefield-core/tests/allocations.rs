@@ -133,14 +133,18 @@ fn a_free_root_three_point_step_allocates_nothing() {
     let Some(db) = database(&["head", "right_hand", "left_hand"]) else {
         return;
     };
-    for method in [Method::Apf, Method::Dls] {
+    for (method, matching) in [Method::Apf, Method::Dls]
+        .into_iter()
+        .flat_map(|m| [(m, false), (m, true)])
+    {
         let mut settings = SolverSettings::of(method);
         settings.rig.effectors = vec!["head".into(), "right_hand".into(), "left_hand".into()];
         settings.rig.full_body = true;
+        settings.rig.motion_matching = matching;
         settings.step.free_root = true;
         let mut walk = Walk::new(&db, settings);
         let rotations = [0.0, 0.0, 0.0, 1.0].repeat(3);
         let n = steady_allocations(&mut walk, &rotations, &[]);
-        assert_eq!(n, 0, "{method:?}");
+        assert_eq!(n, 0, "{method:?}, motion matching {matching}");
     }
 }

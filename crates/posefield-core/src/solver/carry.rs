@@ -24,7 +24,9 @@ pub(super) fn carry(
     let hard = step.budget.hard;
     let tilt_only = Reach::Stacked(RootMode::Tilt);
     let mut footings = std::mem::take(&mut work.footings);
-    legs_footings(step, state, work, &mut footings);
+    if !super::matching::footings(step.rig, state, &mut footings) {
+        legs_footings(step, state, work, &mut footings);
+    }
     let mut report = report;
     let lowered = keep_feet_in_reach(step, state, work, &mut footings);
     let lifted = keep_root_above_crouch(step, state);

@@ -189,7 +189,15 @@ fn lift_toe(rig: &Rig, state: &mut State, work: &mut Work, k: usize) {
     state.rotations[foot] = (shin.conjugate() * foot_world).normalize();
 }
 
-fn place_leg(step: &Step, state: &mut State, work: &mut Work, k: usize, footing: &Footing) {
+/// Places leg `k` on `footing` (anchor space) by two-bone IK, its knee where the pose bends it
+/// (`work.frames` the pose's forward kinematics in the anchor's space).
+pub(super) fn place_leg(
+    step: &Step,
+    state: &mut State,
+    work: &mut Work,
+    k: usize,
+    footing: &Footing,
+) {
     let rig = step.rig;
     let skeleton = rig.skeleton();
     let leg = &rig.legs[k].chain;

@@ -13,6 +13,7 @@ use super::gaze::Gaze;
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
 use super::ik::IkParams;
+use super::match_rig::Matcher;
 use super::root;
 use super::settings::{RigSettings, StepSettings};
 use super::setup::{self, ApfJoints, ArmReach, Effectors, SingleChain};
@@ -80,6 +81,8 @@ pub struct Rig {
     pub(super) lags: Vec<usize>,
     /// The head is one of the effectors (the spine then carries it, not only helps the arms).
     pub(super) head_is_effector: bool,
+    /// The match stage's parts (a three-point body over a database with a motion index).
+    pub(super) matcher: Option<Matcher>,
 }
 
 impl Rig {
@@ -147,7 +150,8 @@ impl Rig {
             root::root_in_ground(field.tilt_reference, field.root_heights[db.neutral()], up);
         let (default_anchor, default_root_in_anchor) = default_root(standing, skeleton, settings);
         let head = skeleton.roles().head;
-        Ok(Rig {
+        let rig = Rig {
+            matcher: Matcher::of(settings, &db, &character, &effectors.joints),
             gaze: Gaze::of(&character, &neutral, settings)?,
             arm_reach: effectors
                 .joints
@@ -183,7 +187,8 @@ impl Rig {
             settings: settings.clone(),
             character,
             db,
-        })
+        };
+        Ok(rig)
     }
 
     /// The database.

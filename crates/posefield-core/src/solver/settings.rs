@@ -67,6 +67,8 @@ define_settings! {
         effector_weights: Vec<f64> = Vec::new(), "";
         /// Full-body mode: the root is solved (height and tilt; heading and floor position too with free_root), pulled by the candidates, and feet that are not effectors stay planted until a step is needed.
         full_body: bool = false, "";
+        /// Full body with the head and both hands as effectors and a free root: the legs (and where the clip's feet stand) come from the database's motion index, the library clip whose trackers' recent path fits best played on. Off by default: on people outside the library it loses to the stepping legs (see the README).
+        motion_matching: bool = false, "";
         /// Full body: height of the floor along the up axis.
         floor_cm: f64 = 0.0, "cm", Finite;
         /// Weight of the clavicle in the arm's IK (the shoulder and elbow have 1).

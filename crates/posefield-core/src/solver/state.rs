@@ -8,6 +8,7 @@ use glam::{DQuat, DVec3};
 
 use super::checks::{checked_transform, wrong_length};
 use super::feet::Foot;
+use super::match_state::MatchState;
 use super::rig::Rig;
 use crate::error::{Error, Result};
 use crate::pose::{transform_below, transforms_into, Pose, Space, Transform};
@@ -44,6 +45,8 @@ pub struct State {
     pub(super) turn_sign: f64,
     /// Every effector's distance to its target after the last step, cm.
     pub(super) residuals_cm: Vec<f64>,
+    /// The match stage's play (see `matching.rs`).
+    pub(super) matching: MatchState,
 }
 
 impl State {
@@ -62,6 +65,7 @@ impl State {
             last_ground: None,
             turn_sign: 0.0,
             residuals_cm: vec![0.0; rig.effectors.joints.len()],
+            matching: Default::default(),
         }
     }
 
@@ -99,6 +103,12 @@ impl State {
         Ok(())
     }
 
+    /// The motion index's clip and frame the match stage plays (None: no match stage, or no
+    /// match yet).
+    pub fn playing(&self) -> Option<(crate::tracking::Entry, f64)> {
+        self.matching.playing()
+    }
+
     /// Back to the neutral pose and the default root, as if no step had been taken (the
     /// residuals of the last step kept).
     pub(super) fn restart(&mut self, rig: &Rig) {
@@ -112,6 +122,7 @@ impl State {
         self.ground_velocity = DVec3::ZERO;
         self.last_ground = None;
         self.turn_sign = 0.0;
+        self.matching.clear();
     }
 
     /// The body's local rotations (the root, joint 0, at identity): the pose in the root's

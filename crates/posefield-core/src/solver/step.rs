@@ -29,7 +29,7 @@ use super::settings::{Method, StepSettings};
 use super::speed::SpeedBudget;
 use super::state::State;
 use super::within_limits::Moved;
-use super::{attract, carry, free_root, look_at, reach, retrieve, settle};
+use super::{attract, carry, free_root, look_at, matching, reach, retrieve, settle};
 use crate::error::Result;
 use crate::pose::Transform;
 
@@ -72,7 +72,12 @@ pub fn step(
         .resize(rig.skeleton().len(), Transform::IDENTITY);
     let placed = settle::place_root(rig, settings, state, input.root());
     settle::remember(rig, settings, state, targets, &mut frame.history);
-    if placed.free_anchor {
+    let matched = match (&rig.matcher, placed.free_anchor) {
+        (Some(m), true) => matching::place(rig, m, state, targets, &aims.orientations),
+        _ => false,
+    };
+    let root_matched = matched && matching::ROOT_FROM_MATCH;
+    if placed.free_anchor && !root_matched {
         free_root::carry_anchor(rig, state);
     }
     frame.fill(
@@ -93,8 +98,11 @@ pub fn step(
     let mut solution = match settings.method {
         Method::Nearest => nearest(&step, state, frame, work),
         Method::Dls => dls(&step, state, frame, work),
-        Method::Apf => apf(&step, state, frame, work),
+        Method::Apf => apf(&step, state, frame, work, (matched, root_matched)),
     };
+    if let (true, Some(m), false) = (matched, &rig.matcher, settings.method == Method::Apf) {
+        matching::set_legs(rig, m, state, &mut work.frames);
+    }
     if let Some(point) = frame.look {
         look_at::with_neck(&step, state, frame, point);
     }
@@ -108,16 +116,25 @@ pub fn step(
 
 /// The potential field's step: retrieve, weigh, (fit the free anchor), attract, (turn the
 /// chest), reach, carry.
-fn apf(step: &Step, state: &mut State, frame: &mut StepFrame, work: &mut Work) -> Solution {
+fn apf(
+    step: &Step,
+    state: &mut State,
+    frame: &mut StepFrame,
+    work: &mut Work,
+    (matched, root_matched): (bool, bool),
+) -> Solution {
     let radius = step
         .rig
         .kernel_radius(step.settings, frame.root_targets.len());
     let radius = retrieve::retrieve(step, frame, work, radius);
     retrieve::weigh(step, state, frame, work, radius);
-    if frame.free_anchor {
+    if frame.free_anchor && !root_matched {
         free_root::follow_anchor(step.rig, state, frame, &work.weights);
     }
     attract::attract(step, state, frame, work);
+    if let (true, Some(m)) = (matched, &step.rig.matcher) {
+        matching::set_legs(step.rig, m, state, &mut work.frames);
+    }
     if let Some(point) = frame.look {
         look_at::with_chest(step, state, frame, point);
     }
