@@ -293,6 +293,22 @@ PosefieldStatus posefield_character_load(const char *path,
                                          const char *mapping_json,
                                          struct PosefieldCharacter **out);
 
+// Reads a character from the `len` bytes at `bytes` (a file's contents held in memory, as a
+// game ships an asset or a web page gets a dropped file), as `posefield_character_load` reads a
+// file: glTF (a `.glb`, or a `.gltf` whose buffers are embedded) when `name` ends in `.glb` or
+// `.gltf` or the bytes start with GLB's magic `glTF`, BVH text otherwise. `name` (UTF-8; null:
+// `"character.bvh"`) names the file in error messages; `mapping_json` as for
+// `posefield_character_load`. The bytes are not kept. `*out` is the new character.
+//
+// # Safety
+// `bytes` is null or points to `len` readable bytes; `name` and `mapping_json` are null or
+// NUL-terminated strings; `out` is null or points to a writable `PosefieldCharacter*`.
+PosefieldStatus posefield_character_from_bytes(const uint8_t *bytes,
+                                               size_t len,
+                                               const char *name,
+                                               const char *mapping_json,
+                                               struct PosefieldCharacter **out);
+
 // The database's own character (the median rig of its library), into `*out`.
 //
 // # Safety

@@ -51,7 +51,32 @@ pub(crate) fn overrides(mapping: Option<&str>) -> Outcome<RigOverrides> {
 /// The character of a motion file, as the Python `Solver(db, character=path)` makes it: the
 /// file's skeleton, its first frame the pose of the joints no database moves (fingers, face).
 fn from_file(path: &Path, overrides: &RigOverrides) -> Outcome<Character> {
-    let motion = io::read_motion(path, overrides)?;
+    from_motion(io::read_motion(path, overrides)?)
+}
+
+/// Whether a file's bytes are glTF: by its name's extension (`.glb`, `.gltf`), or GLB's magic.
+fn is_gltf(name: &str, bytes: &[u8]) -> bool {
+    let ext = Path::new(name).extension().and_then(|e| e.to_str());
+    let by_name =
+        ext.is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+    by_name || bytes.starts_with(b"glTF")
+}
+
+/// The character of a file's bytes (`name` labels it and, by its extension, says its format).
+fn from_bytes(bytes: &[u8], name: &str, overrides: &RigOverrides) -> Outcome<Character> {
+    if !is_gltf(name, bytes) {
+        return from_motion(io::bvh::parse(bytes, name, overrides)?);
+    }
+    let clips = io::gltf::parse(bytes, name, overrides)?;
+    let first = clips.into_iter().next();
+    from_motion(
+        first
+            .ok_or_else(|| Failure::new(PosefieldStatus::Gltf, format!("{name}: no clip read")))?,
+    )
+}
+
+/// A motion's skeleton as a character, its first frame the base pose.
+fn from_motion(motion: posefield_core::Motion) -> Outcome<Character> {
     let character = Character::new(motion.skeleton().clone())?;
     if motion.num_frames() == 0 {
         return Ok(character);
@@ -82,6 +107,41 @@ pub unsafe extern "C" fn posefield_character_load(
         // SAFETY: the contract above.
         let mapping = unsafe { args::optional_text(mapping_json, "mapping_json") }?;
         out.write(made(from_file(Path::new(path), &overrides(mapping)?)?));
+        Ok(())
+    })
+}
+
+/// Reads a character from the `len` bytes at `bytes` (a file's contents held in memory, as a
+/// game ships an asset or a web page gets a dropped file), as `posefield_character_load` reads a
+/// file: glTF (a `.glb`, or a `.gltf` whose buffers are embedded) when `name` ends in `.glb` or
+/// `.gltf` or the bytes start with GLB's magic `glTF`, BVH text otherwise. `name` (UTF-8; null:
+/// `"character.bvh"`) names the file in error messages; `mapping_json` as for
+/// `posefield_character_load`. The bytes are not kept. `*out` is the new character.
+///
+/// # Safety
+/// `bytes` is null or points to `len` readable bytes; `name` and `mapping_json` are null or
+/// NUL-terminated strings; `out` is null or points to a writable `PosefieldCharacter*`.
+#[no_mangle]
+pub unsafe extern "C" fn posefield_character_from_bytes(
+    bytes: *const u8,
+    len: usize,
+    name: *const c_char,
+    mapping_json: *const c_char,
+    out: *mut *mut PosefieldCharacter,
+) -> PosefieldStatus {
+    call("posefield_character_from_bytes", || {
+        // SAFETY: the contract above.
+        let out = unsafe { args::handle_out(out, "out") }?;
+        if bytes.is_null() {
+            return Err(Failure::null("bytes"));
+        }
+        // SAFETY: the contract above.
+        let bytes = unsafe { args::input(bytes, len, "bytes") }?;
+        // SAFETY: the contract above.
+        let name = unsafe { args::optional_text(name, "name") }?.unwrap_or("character.bvh");
+        // SAFETY: the contract above.
+        let mapping = unsafe { args::optional_text(mapping_json, "mapping_json") }?;
+        out.write(made(from_bytes(bytes, name, &overrides(mapping)?)?));
         Ok(())
     })
 }
