@@ -331,6 +331,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         port=args.port,
         output=args.output,
         browser=not args.no_browser,
+        web=args.web,
     )
 
 
@@ -564,6 +565,11 @@ def _demo(sub) -> None:
     p.add_argument("--library", type=Path, help="folder of BVH files (default $POSEFIELD_LIBRARY, else a download)")
     p.add_argument("--no-view", action="store_true", help="build and write the animation, then exit")
     p.add_argument("--no-browser", action="store_true", help="serve the viewer without opening a browser")
+    p.add_argument(
+        "--web",
+        action="store_true",
+        help="serve the web page instead: posefield in WebAssembly, solving in the browser (three-point, WebXR)",
+    )
     p.add_argument("-o", "--output", type=Path, help="the reach animation to write (default: in the user cache)")
     _viewer_options(p)
     p.set_defaults(run=cmd_demo)

@@ -30,6 +30,8 @@ def _say(message: str) -> None:
 
 #: The demo's database: both hands, the build's defaults otherwise.
 BUILD_SETTINGS: dict[str, Any] = {"effectors": ["right_hand", "left_hand"]}
+#: The web page's (`--web`): both hands and the head, for its three-point body.
+WEB_BUILD_SETTINGS: dict[str, Any] = {"effectors": ["right_hand", "left_hand", "head"]}
 ANIMATION = {"shape": "figure8", "size_cm": 30.0, "seconds": 4.0, "fps": 30.0}
 
 
@@ -108,15 +110,19 @@ def run_demo(
     port: int = 8080,
     output: str | Path | None = None,
     browser: bool = True,
+    web: bool = False,
     say: Callable[[str], None] = _say,
 ) -> int:
     """The whole demo; returns the exit status. With `view`, serves the viewer until Ctrl-C and,
-    with `browser`, opens it in the user's web browser where there is one (a desktop session)."""
+    with `browser`, opens it in the user's web browser where there is one (a desktop session).
+    With `web`, serves the web page instead (see `serve_web`)."""
     start = time.perf_counter()
     found: Library = locate(library, say=say)
     say(f"motion library: {found.path} (from {_SOURCES[found.source]})")
     if found.attribution:
         say(found.attribution)
+    if web:
+        return serve_web(found.path, host=host, port=port, browser=browser, view=view, say=say, start=start)
     _, db, _ = cached_database(found.path, say=say)
     output = Path(output) if output is not None else cache_dir() / "demo" / "reach-figure8.bvh"
     write_animation(db, output, say=say)
@@ -130,6 +136,37 @@ def run_demo(
     how = "opened in your browser" if opened else "open it in a browser"
     say(f"posefield viewer: {viewer.url}  ({how}; ready in {time.perf_counter() - start:.1f} s; Ctrl-C to stop)")
     viewer.serve_forever()
+    return 0
+
+
+def serve_web(
+    library: Path,
+    *,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    browser: bool = True,
+    view: bool = True,
+    say: Callable[[str], None] = _say,
+    start: float | None = None,
+) -> int:
+    """The web page (posefield in WebAssembly, solving in the browser) with the library's
+    three-effector database as its `poses.pfdb`, until Ctrl-C; the server only hands out files."""
+    from posefield.webpage import PageNotBuilt, WebServer
+
+    path, _, _ = cached_database(library, WEB_BUILD_SETTINGS, say=say)
+    try:
+        server = WebServer(path, host=host, port=port)
+    except PageNotBuilt as e:
+        say(str(e))
+        return 1
+    if not view:
+        server.stop()
+        return 0
+    opened = browser and open_browser(server.url)
+    how = "opened in your browser" if opened else "open it in a browser"
+    ready = f"; ready in {time.perf_counter() - start:.1f} s" if start is not None else ""
+    say(f"posefield web page: {server.url}  ({how}: the solver runs in the page{ready}; Ctrl-C to stop)")
+    server.serve_forever()
     return 0
 
 

@@ -2,7 +2,7 @@
 // that gives the reference (the Python Solver), and the shared databases built with it.
 
 import { execFileSync } from 'node:child_process';
-import { existsSync, mkdtempSync, readFileSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, renameSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -46,11 +46,16 @@ export function pythonSolver(...args) {
 let built = null;
 
 /** The shared databases (one.pfdb: the right hand; three.pfdb: both hands and the head), built
- * once a process by the Python package from the shared library ($POSEFIELD_WEB_DATABASES names
- * a folder holding them already). */
+ * by the Python package from the shared library once a process, or once a run where
+ * $POSEFIELD_WEB_DATABASES names a folder for them (`make test-web`: the test files share it). */
 export function databases() {
-  const given = process.env.POSEFIELD_WEB_DATABASES;
-  if (given) return { one: join(given, 'one.pfdb'), three: join(given, 'three.pfdb') };
-  built ??= pythonSolver('databases', mkdtempSync(join(tmpdir(), 'posefield-web-')));
-  return built;
+  if (built) return built;
+  const folder = process.env.POSEFIELD_WEB_DATABASES;
+  const paths = (dir) => ({ one: join(dir, 'one.pfdb'), three: join(dir, 'three.pfdb') });
+  if (folder && Object.values(paths(folder)).every(existsSync)) return (built = paths(folder));
+  const made = pythonSolver('databases', mkdtempSync(join(folder ?? tmpdir(), 'building-')));
+  if (!folder) return (built = made);
+  mkdirSync(folder, { recursive: true });
+  for (const [mode, path] of Object.entries(made)) renameSync(path, paths(folder)[mode]);
+  return (built = paths(folder));
 }
