@@ -168,6 +168,7 @@ def test_the_character_stands_and_a_drag_moves_the_hand_to_the_target(browser, s
     after = np.array(page.evaluate(ball))
     assert 100 * np.linalg.norm(after - before) > 10, "the drag moved the target"
     miss = misses_cm(page)[0]
+    print(f"the drag moved the target {100 * np.linalg.norm(after - before):.1f} cm; the hand is {miss:.5f} cm from it")
     assert miss < 0.01, f"the hand is {miss:.4f} cm from the target"
     stats = page.text_content("#stats")
     assert "step" in stats and "µs" in stats and "residual" in stats, stats
@@ -188,8 +189,10 @@ def test_the_three_point_body_follows_its_gizmos(browser, site):
     drag(page, gizmo_pixel(page, "left"), (50, -20))
     settle(page, 3.0)
     moved = np.array(page.evaluate("window.posefieldPage.app.jointsWorld()"))[root]
-    assert 100 * np.linalg.norm((moved - start)[[0, 2]]) > 5, "the body moved after the headset"
+    walked = 100 * np.linalg.norm((moved - start)[[0, 2]])
+    assert walked > 5, "the body moved after the headset"
     misses = misses_cm(page)
+    print(f"the root moved {walked:.1f} cm on the floor; the right hand, the left, the head miss by {misses} cm")
     assert (misses < 0.5).all(), f"the right hand, the left, the head miss their targets by {misses} cm"
     page.screenshot(path=DOCS / "web-three-point.png")
     assert not page.errors, page.errors
@@ -209,6 +212,7 @@ def test_a_glb_opened_on_the_page_is_animated_its_own_skinned_mesh_and_a_bad_one
     drag(page, gizmo_pixel(page, "hand"), (-60, -40))
     settle(page)
     miss = misses_cm(page)[0]
+    print(f"the GLB's hand bone is {miss:.5f} cm from the target")
     assert miss < 0.01, f"the GLB's hand bone is {miss:.4f} cm from the target"
     page.screenshot(path=DOCS / "web-glb.png")
 
