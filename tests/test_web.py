@@ -95,7 +95,7 @@ def browser():
         b.close()
 
 
-def open_page(browser, url: str, width: int = 1100, height: int = 720):
+def open_page(browser, url: str, width: int = 960, height: int = 600):
     """The page at `url`, once its app is up (or failing with what its status says)."""
     page = browser.new_page(viewport={"width": width, "height": height})
     errors: list[str] = []
@@ -109,11 +109,24 @@ def open_page(browser, url: str, width: int = 1100, height: int = 720):
     return page
 
 
-def settle(page, seconds: float = 2.5) -> None:
-    """Lets the page step (and draw) a while: software WebGL draws a few frames a second."""
-    frames = page.evaluate("window.posefieldPage.app.frames")
+def settle(page, seconds: float = 1.0, frames: int = 5) -> None:
+    """Lets the page step (and draw) a while, `frames` frames at least: software WebGL draws a
+    few frames a second."""
+    first = page.evaluate("window.posefieldPage.app.frames")
     time.sleep(seconds)
-    page.wait_for_function(f"window.posefieldPage.app.frames > {frames + 10}", timeout=60_000)
+    page.wait_for_function(f"window.posefieldPage.app.frames > {first + frames}", timeout=60_000)
+
+
+def settled(page, tolerance_cm: float, timeout: float = 60.0) -> np.ndarray:
+    """Each effector's miss (cm) once every one is within `tolerance_cm` and stays so over a few
+    frames (or the last seen, after `timeout` s)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        settle(page, 0.3)
+        misses = misses_cm(page)
+        if (misses < tolerance_cm).all() or time.monotonic() > deadline:
+            settle(page, 0.3)
+            return misses_cm(page)
 
 
 def drag(page, start: dict, by: tuple[float, float], steps: int = 20) -> None:
@@ -163,11 +176,10 @@ def test_the_character_stands_and_a_drag_moves_the_hand_to_the_target(browser, s
 
     ball = "window.posefieldPage.app.gizmos.get('hand').position.toArray()"
     before = np.array(page.evaluate(ball))
-    drag(page, gizmo_pixel(page, "hand"), (-90, -70))
-    settle(page)
+    drag(page, gizmo_pixel(page, "hand"), (-80, -60))
+    miss = settled(page, 0.01)[0]
     after = np.array(page.evaluate(ball))
     assert 100 * np.linalg.norm(after - before) > 10, "the drag moved the target"
-    miss = misses_cm(page)[0]
     print(f"the drag moved the target {100 * np.linalg.norm(after - before):.1f} cm; the hand is {miss:.5f} cm from it")
     assert miss < 0.01, f"the hand is {miss:.4f} cm from the target"
     stats = page.text_content("#stats")
@@ -180,18 +192,17 @@ def test_the_character_stands_and_a_drag_moves_the_hand_to_the_target(browser, s
 def test_the_three_point_body_follows_its_gizmos(browser, site):
     page = open_page(browser, site.url)
     page.click("[data-mode=three]")
-    settle(page, 1.5)
+    settle(page)
     root = roles(page, "root")[0]
     start = np.array(page.evaluate("window.posefieldPage.app.jointsWorld()"))[root]
-    drag(page, gizmo_pixel(page, "head"), (-60, 10))
-    settle(page, 1.5)
-    drag(page, gizmo_pixel(page, "right"), (-40, -80))
-    drag(page, gizmo_pixel(page, "left"), (50, -20))
-    settle(page, 3.0)
+    drag(page, gizmo_pixel(page, "head"), (-55, 10))
+    settle(page)
+    drag(page, gizmo_pixel(page, "right"), (-35, -70))
+    drag(page, gizmo_pixel(page, "left"), (25, -30))
+    misses = settled(page, 0.5)
     moved = np.array(page.evaluate("window.posefieldPage.app.jointsWorld()"))[root]
     walked = 100 * np.linalg.norm((moved - start)[[0, 2]])
     assert walked > 5, "the body moved after the headset"
-    misses = misses_cm(page)
     print(f"the root moved {walked:.1f} cm on the floor; the right hand, the left, the head miss by {misses} cm")
     assert (misses < 0.5).all(), f"the right hand, the left, the head miss their targets by {misses} cm"
     page.screenshot(path=DOCS / "web-three-point.png")
@@ -209,9 +220,8 @@ def test_a_glb_opened_on_the_page_is_animated_its_own_skinned_mesh_and_a_bad_one
     assert page.evaluate(
         "window.posefieldPage.app.avatar.group.getObjectByProperty('isSkinnedMesh', true) !== undefined"
     )
-    drag(page, gizmo_pixel(page, "hand"), (-60, -40))
-    settle(page)
-    miss = misses_cm(page)[0]
+    drag(page, gizmo_pixel(page, "hand"), (-55, -35))
+    miss = settled(page, 0.01)[0]
     print(f"the GLB's hand bone is {miss:.5f} cm from the target")
     assert miss < 0.01, f"the GLB's hand bone is {miss:.4f} cm from the target"
     page.screenshot(path=DOCS / "web-glb.png")
@@ -223,8 +233,7 @@ def test_a_glb_opened_on_the_page_is_animated_its_own_skinned_mesh_and_a_bad_one
     status = page.text_content("#status")
     assert "POSEFIELD_STATUS_GLTF" in status and "broken.glb" in status, status
     assert page.evaluate("window.posefieldPage.app.characterName") == "cc_005_01.glb", "the character stayed"
-    settle(page, 1.0)
-    assert misses_cm(page)[0] < 0.01, "and still reaches"
+    assert settled(page, 0.01)[0] < 0.01, "and still reaches"
     page.close()
 
 
@@ -280,7 +289,7 @@ DRIVER = """([frames, hold]) => {
 
 
 def test_in_webxr_the_avatar_meets_the_clip_s_head_and_hands_on_every_frame(browser, site):
-    page = open_page(browser, site.url + "?xr=emulate&xr_fps=30", width=640, height=400)
+    page = open_page(browser, site.url + "?xr=emulate&xr_fps=30", width=560, height=350)
     worst = []
     for name in XR_CLIPS:
         frames = clip_trackers(LIBRARY / "dataset-2" / name)
