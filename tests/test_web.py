@@ -210,7 +210,7 @@ def test_the_three_point_body_follows_its_gizmos(browser, site):
     page.close()
 
 
-def test_a_glb_opened_on_the_page_is_animated_its_own_skinned_mesh_and_a_bad_one_says_why(browser, site, tmp_path):
+def test_a_glb_and_a_database_opened_on_the_page_are_used_and_a_bad_file_says_why(browser, site, tmp_path):
     glb = tmp_path / "cc_005_01.glb"
     posefield.load_motion(LIBRARY.parent / "cmu-cc" / "005_01.bvh").save_gltf(glb)
     page = open_page(browser, site.url)
@@ -234,6 +234,17 @@ def test_a_glb_opened_on_the_page_is_animated_its_own_skinned_mesh_and_a_bad_one
     assert "POSEFIELD_STATUS_GLTF" in status and "broken.glb" in status, status
     assert page.evaluate("window.posefieldPage.app.characterName") == "cc_005_01.glb", "the character stayed"
     assert settled(page, 0.01)[0] < 0.01, "and still reaches"
+
+    # A database of one's own, of the right hand alone: one hand works, three-point cannot.
+    own = tmp_path / "right_hand.pfdb"
+    clips = [p for p in library_clips() if p.parent.name == "dataset-1"][::6]
+    posefield.build_database(clips, own, effectors=["right_hand"], progress=False)
+    page.set_input_files("#file", str(own))
+    page.wait_for_function("window.posefieldPage.app.dbName === 'right_hand.pfdb'", timeout=60_000)
+    assert page.evaluate("window.posefieldPage.app.modes()") == ["reach"]
+    assert page.is_disabled("[data-mode=three]")
+    drag(page, gizmo_pixel(page, "hand"), (-40, -30))
+    assert settled(page, 0.01)[0] < 0.01, "the database's own character reaches"
     page.close()
 
 

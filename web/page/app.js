@@ -56,14 +56,18 @@ export class App {
   async setCharacter(character, name, glb = null) {
     const own = character ?? this.db.character();
     const solver = this.pf.createSolver(this.db, { character: own });
-    const avatar = glb ? await Avatar.glb(own, glb) : Avatar.body(own, solver.transforms('world'));
-    solver.free();
+    let avatar;
+    try {
+      avatar = glb ? await Avatar.glb(own, glb) : Avatar.body(own, solver.transforms('world'));
+    } finally {
+      solver.free();
+    }
     this.dropSolvers();
     if (this.avatar) this.stage.scene.remove(this.avatar.group);
     this.character?.free();
     [this.character, this.characterName, this.avatar, this.rig] = [own, name, avatar, new RigSpace(own)];
     this.stage.scene.add(avatar.group);
-    this.setMode(this.mode);
+    this.setMode(this.modes().includes(this.mode) ? this.mode : this.modes()[0] ?? this.mode);
   }
 
   dropSolvers() {
