@@ -2,8 +2,10 @@
 served by a plain static server, it loads the module and a database built here from the shared
 library; the character stands, a drag moves the hand to the target, the three-point body follows
 its gizmos, a GLB dropped on the page is animated, and in WebXR (an emulated headset and
-controllers: npm's iwer) the avatar's head and hands meet a clip's on every frame. Screenshots go
-to docs/. `posefield demo --web` serves the same page.
+controllers: npm's iwer) the avatar's head and hands meet a clip's on every frame. Each test takes
+a screenshot: into a temporary folder, or the folder $POSEFIELD_WEB_SCREENSHOTS names (the README's
+are `POSEFIELD_WEB_SCREENSHOTS=docs pytest tests/test_web.py`). `posefield demo --web` serves the
+same page.
 
 Browser tests need Debian's chromium and Playwright: they skip without them, unless
 POSEFIELD_REQUIRE_BROWSER=1 (CI), where they fail; so does a page that is not built."""
@@ -30,7 +32,6 @@ from posefield.viewer.wire import CHROMIUM_FLAGS
 from posefield.webpage import PAGE
 
 REQUIRE_BROWSER = os.environ.get("POSEFIELD_REQUIRE_BROWSER") == "1"
-DOCS = REPO / "docs"
 EFFECTORS = ["right_hand", "left_hand", "head"]
 
 pytestmark = [needs_library, pytest.mark.browser]
@@ -40,6 +41,14 @@ def skip_or_fail(why: str) -> None:
     if REQUIRE_BROWSER:
         pytest.fail(f"POSEFIELD_REQUIRE_BROWSER=1 but {why}")
     pytest.skip(why)
+
+
+@pytest.fixture(scope="module")
+def shots(tmp_path_factory) -> Path:
+    """Where the screenshots go: $POSEFIELD_WEB_SCREENSHOTS (relative to the repository), else a
+    temporary folder."""
+    given = os.environ.get("POSEFIELD_WEB_SCREENSHOTS")
+    return REPO / given if given else tmp_path_factory.mktemp("screenshots")
 
 
 @pytest.fixture(scope="module")
@@ -164,7 +173,7 @@ def roles(page, *names: str) -> list[int]:
     return page.evaluate(f"{list(names)}.map(r => window.posefieldPage.app.character.roleJoint(r))")
 
 
-def test_the_character_stands_and_a_drag_moves_the_hand_to_the_target(browser, site):
+def test_the_character_stands_and_a_drag_moves_the_hand_to_the_target(browser, site, shots):
     page = open_page(browser, site.url)
     settle(page)
     joints = np.array(page.evaluate("window.posefieldPage.app.jointsWorld()"))
@@ -184,12 +193,12 @@ def test_the_character_stands_and_a_drag_moves_the_hand_to_the_target(browser, s
     assert miss < 0.01, f"the hand is {miss:.4f} cm from the target"
     stats = page.text_content("#stats")
     assert "step" in stats and "µs" in stats and "residual" in stats, stats
-    page.screenshot(path=DOCS / "web-reach.png")
+    page.screenshot(path=shots / "web-reach.png")
     assert not page.errors, page.errors
     page.close()
 
 
-def test_the_three_point_body_follows_its_gizmos(browser, site):
+def test_the_three_point_body_follows_its_gizmos(browser, site, shots):
     page = open_page(browser, site.url)
     page.click("[data-mode=three]")
     settle(page)
@@ -205,12 +214,12 @@ def test_the_three_point_body_follows_its_gizmos(browser, site):
     assert walked > 5, "the body moved after the headset"
     print(f"the root moved {walked:.1f} cm on the floor; the right hand, the left, the head miss by {misses} cm")
     assert (misses < 0.5).all(), f"the right hand, the left, the head miss their targets by {misses} cm"
-    page.screenshot(path=DOCS / "web-three-point.png")
+    page.screenshot(path=shots / "web-three-point.png")
     assert not page.errors, page.errors
     page.close()
 
 
-def test_a_glb_and_a_database_opened_on_the_page_are_used_and_a_bad_file_says_why(browser, site, tmp_path):
+def test_a_glb_and_a_database_opened_on_the_page_are_used_and_a_bad_file_says_why(browser, site, shots, tmp_path):
     glb = tmp_path / "cc_005_01.glb"
     posefield.load_motion(LIBRARY.parent / "cmu-cc" / "005_01.bvh").save_gltf(glb)
     page = open_page(browser, site.url)
@@ -224,7 +233,7 @@ def test_a_glb_and_a_database_opened_on_the_page_are_used_and_a_bad_file_says_wh
     miss = settled(page, 0.01)[0]
     print(f"the GLB's hand bone is {miss:.5f} cm from the target")
     assert miss < 0.01, f"the GLB's hand bone is {miss:.4f} cm from the target"
-    page.screenshot(path=DOCS / "web-glb.png")
+    page.screenshot(path=shots / "web-glb.png")
 
     bad = tmp_path / "broken.glb"
     bad.write_bytes(glb.read_bytes()[:500])
@@ -299,7 +308,7 @@ DRIVER = """([frames, hold]) => {
 }"""
 
 
-def test_in_webxr_the_avatar_meets_the_clip_s_head_and_hands_on_every_frame(browser, site):
+def test_in_webxr_the_avatar_meets_the_clip_s_head_and_hands_on_every_frame(browser, site, shots):
     page = open_page(browser, site.url + "?xr=emulate&xr_fps=30", width=560, height=350)
     worst = []
     for name in XR_CLIPS:
@@ -313,7 +322,7 @@ def test_in_webxr_the_avatar_meets_the_clip_s_head_and_hands_on_every_frame(brow
         tagged = "window.posefieldPage.app.xr.log.some(e => e.tag === {})"
         if name == XR_CLIPS[0]:  # both hands up, waving
             page.wait_for_function(tagged.format(len(frames) // 3), timeout=300_000, polling=200)
-            page.screenshot(path=DOCS / "web-xr.png")
+            page.screenshot(path=shots / "web-xr.png")
         page.wait_for_function(tagged.format(len(frames) - 1), timeout=300_000, polling=500)
         log = [e for e in page.evaluate("window.posefieldPage.app.xr.log") if e["tag"] is not None]
         assert [e["tag"] for e in log] == list(range(len(frames))), "one headset frame for every clip frame"
