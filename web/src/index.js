@@ -55,6 +55,12 @@ function asNumbers(values, what) {
   throw new PosefieldError(Status.INVALID_ARGUMENT, `${what} must be an array of numbers (or a Float64Array), not ${typeof values}`);
 }
 
+/** A whole number for a count or an index (the module would truncate 3.5 to 3 silently). */
+function asInteger(value, what) {
+  if (Number.isSafeInteger(value)) return value;
+  throw new PosefieldError(Status.INVALID_ARGUMENT, `${what} must be a whole number, not ${value}`);
+}
+
 /** One loaded module and what lives in it. */
 export class Posefield {
   constructor(instance) {
@@ -119,7 +125,8 @@ export class Posefield {
   /** `count` characters stepped together (one after another: the module has no threads). */
   createBatch(db, count, { character = null, method = null, settings = null } = {}) {
     const json = settings == null ? null : JSON.stringify(settings);
-    return new Batch(this, this.abi.batchNew(handleOf(db, Database), handleOf(character, Character), method, json, count));
+    const n = asInteger(count, 'count');
+    return new Batch(this, this.abi.batchNew(handleOf(db, Database), handleOf(character, Character), method, json, n));
   }
 }
 
@@ -283,8 +290,8 @@ export class Batch extends Owned {
   reports() { return this.abi.batchReports(this.handle, this.sizes.characters); }
 
   /** Back to the neutral pose: every character, or character `index`. */
-  reset(index = -1) { this.abi.batchReset(this.handle, index); }
+  reset(index = -1) { this.abi.batchReset(this.handle, asInteger(index, 'index')); }
 
   /** Character `index`'s own settings (the shared ones cannot change). */
-  setSettings(index, settings) { this.abi.batchSetSettings(this.handle, index, JSON.stringify(settings)); }
+  setSettings(index, settings) { this.abi.batchSetSettings(this.handle, asInteger(index, 'index'), JSON.stringify(settings)); }
 }

@@ -29,6 +29,9 @@ test('a batch of 3 steps each character as a lone solver does, bit for bit', asy
   assert.equal(batch.reports().length, 3);
   batch.setSettings(1, { max_iterations: 3 });
   assert.throws(() => batch.setSettings(1, { full_body: true }), /full_body/);
+  assert.throws(() => batch.setSettings(1.5, {}), /whole number/);
+  assert.throws(() => pf.createBatch(db, 3.5), /count must be a whole number/);
+  assert.throws(() => pf.createBatch(db, 0), /1 to 1000000 characters, 0 asked for/);
   [...lone, batch, db].forEach((o) => o.free());
   assert.equal(pf.liveHandles(), 0);
 });
