@@ -14,7 +14,8 @@ const ROLES = ['root', 'neck', 'head', ...['left', 'right'].flatMap((side) =>
   ['shoulder', 'upper_arm', 'forearm', 'hand', 'thigh', 'shin', 'foot', 'toe'].map((part) => `${side}_${part}`))];
 
 /** Each joint's body part: the role of the nearest joint at or above it that has one ('spine'
- * for the joints between the root and the neck). */
+ * for the joints between the root and the neck); and the joints that have one themselves (the
+ * body's frame, not a helper bone such as a twist, a breast or a toe's joints). */
 function bodyParts(character) {
   const parents = character.parents;
   const part = new Array(parents.length).fill(null);
@@ -26,7 +27,7 @@ function bodyParts(character) {
   const neck = character.roleJoint('neck');
   for (let j = parents[neck]; neck >= 0 && j >= 0 && !roleOf.has(j); j = parents[j]) roleOf.set(j, 'spine');
   for (let j = 0; j < parents.length; j++) part[j] = roleOf.get(j) ?? (parents[j] >= 0 ? part[parents[j]] : null);
-  return part;
+  return { part, framed: new Set(roleOf.keys()) };
 }
 
 /** A capsule from `a` to `b` (world), its vertices following joint `joint`. */
@@ -46,10 +47,18 @@ function skinned(geometry, joint) {
   return geometry;
 }
 
+/** Whether the bone from joint `p` to its child `j` gets a capsule: not above the root or in
+ * the head (the head is one shape), not from the torso to a helper bone, not among a toe's joints. */
+function drawn(p, j, part, framed) {
+  if (p < 0 || !part[p] || part[p] === 'head') return false;
+  if ((part[p] === 'root' || part[p] === 'spine') && !framed.has(j)) return false;
+  return part[p] !== 'toe';
+}
+
 /** The shapes of a body standing at `world` (each joint's world position), for `character`. */
 function shapes(character, world) {
   const parents = Array.from(character.parents);
-  const part = bodyParts(character);
+  const { part, framed } = bodyParts(character);
   const head = character.roleJoint('head');
   const neck = character.roleJoint('neck');
   const height = Math.max(...world.map((p) => p.y)) - Math.min(...world.map((p) => p.y));
@@ -58,12 +67,12 @@ function shapes(character, world) {
   const out = [];
   for (let j = 0; j < parents.length; j++) {
     const p = parents[j];
-    if (part[j] === 'head' && j !== head) continue;
-    if (p >= 0 && part[p] && part[p] !== 'head' && world[p].distanceTo(world[j]) > 0.01 * size) {
+    if (drawn(p, j, part, framed) && world[p].distanceTo(world[j]) > 0.01 * size) {
       const radius = (part[p] === 'root' && part[j] === 'thigh' ? RADIUS.thigh : RADIUS[part[p]] ?? 0.02) * size;
       out.push(capsule(world[p], world[j], radius, p));
     }
-    if (children[j].length === 0 && p >= 0 && j !== head) {
+    const end = children[j].length === 0 || (part[j] === 'toe' && framed.has(j));
+    if (end && p >= 0 && drawn(p, j, part, framed) && j !== head) {
       const along = new THREE.Vector3().subVectors(world[j], world[p]).normalize();
       const [length, radius] = { hand: [0.08, 0.03], toe: [0.06, 0.038] }[part[j]] ?? [0.05, 0.03];
       out.push(capsule(world[j], world[j].clone().addScaledVector(along, length * size), radius * size, j));
