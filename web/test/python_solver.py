@@ -6,6 +6,7 @@ stepped, array by array.
     python web/test/python_solver.py replay FRAMES DATABASE CHARACTER SETTINGS_JSON
     python web/test/python_solver.py glb CLIP OUT
     python web/test/python_solver.py math INPUTS OUT
+    python web/test/python_solver.py aims DATABASE STEPS_JSON
 
 `databases` builds one.pfdb (the right hand) and three.pfdb (both hands and the head) from every
 other training clip of dataset-2, as tests/test_ffi.py does, and prints their paths as JSON.
@@ -13,7 +14,9 @@ other training clip of dataset-2, as tests/test_ffi.py does, and prints their pa
 same targets and prints, per array, whether every bit is the same and the largest difference.
 `glb` writes a clip as binary glTF (a skinned body). `math` evaluates the transcendental functions
 the core calls with this platform's libm (glibc, as the native build does) on the inputs
-(little-endian doubles: function number, x, y, ...) and writes the results."""
+(little-endian doubles: function number, x, y, ...) and writes the results. `aims` steps a
+Solver on the database's own character through steps given as JSON (each a target and, where
+given, an orientation, a look-at point and a root) and prints its rotations and last report."""
 
 from __future__ import annotations
 
@@ -126,6 +129,18 @@ def cm_per_unit(character: str) -> float:
     return float(posefield.load_motion(character).skeleton.cm_per_unit)
 
 
+def aims(db: Path, steps: list[dict]) -> dict:
+    solver = posefield.Solver(posefield.PoseDatabase.load(db), "apf")
+    for step in steps:
+        aims = {"orientation": step.get("orientation"), "look_at": step.get("look_at"), "root": step.get("root")}
+        solver.step(step["target"], **aims)
+    s = solver.last_step
+    return {
+        "rotations": solver.pose.rotations.ravel().tolist(),
+        "report": [s.residual_cm, s.orientation_error_deg, s.look_at_error_deg],
+    }
+
+
 def main(argv: list[str]) -> int:
     if argv[:1] == ["databases"] and len(argv) == 2:
         print(json.dumps(build(Path(argv[1]))))
@@ -136,6 +151,9 @@ def main(argv: list[str]) -> int:
     if argv[:1] == ["glb"] and len(argv) == 3:
         posefield.load_motion(argv[1]).save_gltf(argv[2])
         print(json.dumps({"glb": argv[2]}))
+        return 0
+    if argv[:1] == ["aims"] and len(argv) == 3:
+        print(json.dumps(aims(Path(argv[1]), json.loads(argv[2]))))
         return 0
     if argv[:1] == ["math"] and len(argv) == 3:
         evaluate(Path(argv[1]), Path(argv[2]))
