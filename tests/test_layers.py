@@ -105,12 +105,34 @@ def test_the_package_has_no_import_cycle():
     assert cycle(graph) is None, " -> ".join(cycle(graph) or [])
 
 
-def test_the_viewer_modules_have_no_import_cycle():
-    graph = {
-        p.stem: set(re.findall(r"^from posefield\.viewer\.(\w+) import", p.read_text(), re.M))
+def viewer_graph() -> dict[str, set[str]]:
+    """The viewer's module -> the viewer modules it imports."""
+    return {
+        p.stem: set(re.findall(r"^\s*from posefield\.viewer\.(\w+) import", p.read_text(), re.M))
         for p in VIEWER.glob("*.py")
     }
+
+
+def test_the_viewer_modules_have_no_import_cycle():
+    graph = viewer_graph()
     assert cycle(graph) is None, cycle(graph)
+
+
+#: The viewer's modules that know nothing of viser (tests drive them directly), and its bottom
+#: layer: the validation of a browser's values and the paced loop, which use no other viewer module.
+VISER_FREE = {"inputs", "paced_loop", "session", "replay", "crowd", "scene"}
+VIEWER_BOTTOM = {"inputs", "paced_loop"}
+
+
+def test_the_viewers_low_layers_stand_alone():
+    graph = viewer_graph()
+    assert set(graph) >= VISER_FREE | VIEWER_BOTTOM, "the measure reads them"
+    for module in VIEWER_BOTTOM:
+        assert graph[module] == set(), module
+    for module in VISER_FREE:
+        assert not re.search(r"^\s*(import|from) viser\b", (VIEWER / f"{module}.py").read_text(), re.M), module
+    # The quaternion arithmetic is the package's bottom layer: it imports nothing of posefield.
+    assert package_graph()["quaternions"] == set()
 
 
 def addon_graph() -> dict[str, set[str]]:
@@ -226,4 +248,35 @@ def test_architecture_md_cites_only_what_exists():
 
     missing += [n for n in sorted(names - FOREIGN) if not defined(n)]
     assert not missing, missing
-    assert {"step.rs", "solver/within_limits.rs"} <= paths and "StepFrame::begin" in names, "the measure reads them"
+    assert {"step.rs", "solver/within_limits.rs"} <= paths and "StepFrame::fill" in names, "the measure reads them"
+
+
+SOLVER = SRC / "solver"
+
+
+def solver_graph() -> dict[str, set[str]]:
+    """File of the core's `solver/` -> the files of `solver/` it uses (`super::file` paths, in `use`
+    lines and inline); `ik/` counts as one file. `mod.rs` (the owners and the re-exports) is left
+    out: a file that names something through it (`super::Name`) is an edge to `mod`."""
+    files = {p.stem for p in SOLVER.glob("*.rs")} - {"mod"} | {"ik"}
+    graph: dict[str, set[str]] = defaultdict(set)
+    for path in SOLVER.glob("*.rs"):
+        if path.stem == "mod":
+            continue
+        code = _code(path.read_text())
+        graph[path.stem]
+        used = re.findall(r"super::(\w+)", code)
+        for group in re.findall(r"super::\{([^}]*)\}", code):
+            used += re.findall(r"^\s*(\w+)", group, re.M) + re.findall(r",\s*(\w+)", group)
+        for name in used:
+            graph[path.stem].add(name if name in files else "mod")
+    return dict(graph)
+
+
+def test_the_solver_files_have_no_import_circle():
+    graph = solver_graph()
+    through_mod = sorted(f for f, deps in graph.items() if "mod" in deps)
+    assert not through_mod, f"name what they use by its file, not through solver/mod.rs: {through_mod}"
+    assert cycle(graph) is None, " -> ".join(cycle(graph) or [])
+    # The stages take their context from context.rs; only step.rs (and the owners) call them.
+    assert "step" not in set().union(*graph.values()) - graph.get("batch", set())
