@@ -227,8 +227,9 @@ impl Rig {
         self.effectors.joints.iter().map(|&j| full[j]).collect()
     }
 
-    /// The heading frame under `world_from_root` (what [`RootInput::Ground`] takes): its point
-    /// dropped onto this rig's floor, turned to the character's heading.
+    /// The heading frame under `world_from_root` (what
+    /// [`RootInput::Ground`](super::RootInput::Ground) takes): its point dropped onto this rig's
+    /// floor, turned to the character's heading.
     pub fn ground_under(&self, world_from_root: Transform) -> Transform {
         let up = self.up();
         let floor = self.settings.floor_cm / self.cm();
