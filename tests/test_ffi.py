@@ -1,7 +1,7 @@
 """The C ABI (crates/posefield-ffi) through its three bindings, against the Python `Solver`.
 
 A C program (bindings/c/figure8.c), the C# test (bindings/csharp, compiled with Mono's `mcs`, run
-with `mono`) and the C++ test (bindings/cpp, GoogleTest) each drive a solver along a figure-eight
+with `mono`) and the C++ test (bindings/cpp, GoogleTest) each drive one character state (a rig, then a state made on it) along a figure-eight
 on a database built here from the shared Bandai-Namco library, with a shared CMU take's Character
 Creator rig as the character, and write every frame; the Python `Solver` replays the same targets
 and must give the same bits: local rotations, world transforms, residuals and the step report, for
@@ -32,6 +32,15 @@ MODES = {
     "one": {},
     "three": {"effectors": ["right_hand", "left_hand", "head"], "full_body": True, "free_root": True},
 }
+# The settings the rig takes (every character of it shares them); the rest are each state's own.
+RIG_SETTINGS = {"effectors", "full_body"}
+
+
+def split(settings: dict) -> tuple[str, str]:
+    """`settings` as the ABI takes them: the rig's JSON and the state's."""
+    rig = {k: v for k, v in settings.items() if k in RIG_SETTINGS}
+    own = {k: v for k, v in settings.items() if k not in RIG_SETTINGS}
+    return json.dumps(rig), json.dumps(own)
 VALGRIND = ["valgrind", "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite"]
 
 pytestmark = needs_library
@@ -175,8 +184,7 @@ def assert_python_gives_the_same_bits(run_file: Path, db: Path, mode: str) -> No
 @pytest.mark.parametrize("mode", MODES)
 def test_the_c_program_matches_python_bit_for_bit(programs, native, databases, mode, tmp_path):
     out = tmp_path / "c.bin"
-    settings = json.dumps(MODES[mode])
-    result = run([programs["figure8"], databases[mode], CHARACTER, settings, out], env=native_env(native))
+    result = run([programs["figure8"], databases[mode], CHARACTER, *split(MODES[mode]), out], env=native_env(native))
     assert "90 frames, 100 joints" in result.stdout
     assert_python_gives_the_same_bits(out, databases[mode], mode)
 
@@ -184,7 +192,7 @@ def test_the_c_program_matches_python_bit_for_bit(programs, native, databases, m
 @pytest.mark.parametrize("mode", MODES)
 def test_the_csharp_binding_matches_python_bit_for_bit(csharp, native, databases, mode, tmp_path):
     out = tmp_path / "csharp.bin"
-    run([*csharp, "figure8", databases[mode], CHARACTER, json.dumps(MODES[mode]), out], env=native_env(native))
+    run([*csharp, "figure8", databases[mode], CHARACTER, *split(MODES[mode]), out], env=native_env(native))
     assert_python_gives_the_same_bits(out, databases[mode], mode)
 
 
@@ -228,6 +236,6 @@ def test_c_solvers_on_many_threads_at_once_pass_under_valgrind(programs, native,
 
 
 def test_the_c_figure_eight_runs_clean_under_valgrind(programs, native, databases, tmp_path):
-    settings = json.dumps(MODES["three"])
-    out = valgrind_clean([programs["figure8"], databases["three"], CHARACTER, settings, tmp_path / "v.bin", 5], native)
+    settings = split(MODES["three"])
+    out = valgrind_clean([programs["figure8"], databases["three"], CHARACTER, *settings, tmp_path / "v.bin", 5], native)
     assert "5 frames, 100 joints, 3 effector(s)" in out, out

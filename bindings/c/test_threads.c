@@ -1,5 +1,6 @@
-/* One database shared by solvers on several threads stepping at once: every solver's frames are
- * exactly those it steps alone.
+/* One rig shared by character states on several threads stepping at once (each thread's state
+ * handle its own, the rig read by all without a lock): every state's frames are exactly those it
+ * steps alone.
  *
  *   test_threads DATABASE */
 
@@ -13,7 +14,7 @@
 #define FRAMES 40
 
 struct job {
-    PosefieldDatabase *db;
+    PosefieldRig *rig;
     pthread_barrier_t *start; /* null: run alone */
     int index;
     size_t joints;
@@ -23,25 +24,26 @@ struct job {
 
 static void *run(void *arg) {
     struct job *job = arg;
-    PosefieldSolver *solver = NULL;
-    if (posefield_solver_new(job->db, NULL, "apf", NULL, &solver) != POSEFIELD_STATUS_OK) {
+    PosefieldStates *state = NULL;
+    if (posefield_states_new(job->rig, "apf", NULL, 1, 0, &state) != POSEFIELD_STATUS_OK) {
         job->failures++;
         return NULL;
     }
     double hand[3];
-    int bad = posefield_solver_joint_count(solver, &job->joints) != POSEFIELD_STATUS_OK ||
-              posefield_solver_effector_positions(solver, hand, 3) != POSEFIELD_STATUS_OK;
+    int bad = posefield_states_sizes(state, NULL, &job->joints, NULL) != POSEFIELD_STATUS_OK ||
+              posefield_states_effector_positions(state, 0, hand, 3) != POSEFIELD_STATUS_OK;
     job->frames = malloc(FRAMES * 4 * job->joints * sizeof(double));
     if (job->start) pthread_barrier_wait(job->start);
     for (int f = 0; f < FRAMES && !bad; f++) {
-        /* A path of the job's own: each thread's solver does different work. */
+        /* A path of the job's own: each thread's state does different work. */
         double target[3] = {hand[0] + 0.3 * f, hand[1] + 0.2 * f * (job->index + 1), hand[2] + job->index};
         double *out = &job->frames[(size_t)f * 4 * job->joints];
-        bad = posefield_solver_step(solver, target, 3, NULL) != POSEFIELD_STATUS_OK ||
-              posefield_solver_rotations(solver, out, 4 * job->joints) != POSEFIELD_STATUS_OK;
+        bad = posefield_states_step(state, target, 3, NULL, 0, 1.0, NULL, 0, POSEFIELD_ROOT_KEEP, NULL, 0) !=
+                  POSEFIELD_STATUS_OK ||
+              posefield_states_rotations(state, 0, out, 4 * job->joints) != POSEFIELD_STATUS_OK;
     }
     job->failures += bad;
-    posefield_solver_free(solver);
+    posefield_states_free(state);
     return NULL;
 }
 
@@ -51,15 +53,17 @@ int main(int argc, char **argv) {
         return 2;
     }
     PosefieldDatabase *db = NULL;
+    PosefieldRig *rig = NULL;
     EXPECT_OK(posefield_database_load(argv[1], &db));
+    EXPECT_OK(posefield_rig_new(db, NULL, NULL, &rig));
     struct job alone[THREADS], together[THREADS];
     pthread_t threads[THREADS];
     pthread_barrier_t start;
     pthread_barrier_init(&start, NULL, THREADS);
     for (int k = 0; k < THREADS; k++) {
-        alone[k] = (struct job){db, NULL, k, 0, NULL, 0};
+        alone[k] = (struct job){rig, NULL, k, 0, NULL, 0};
         run(&alone[k]);
-        together[k] = (struct job){db, &start, k, 0, NULL, 0};
+        together[k] = (struct job){rig, &start, k, 0, NULL, 0};
     }
     for (int k = 0; k < THREADS; k++) pthread_create(&threads[k], NULL, run, &together[k]);
     for (int k = 0; k < THREADS; k++) pthread_join(threads[k], NULL);
@@ -71,6 +75,7 @@ int main(int argc, char **argv) {
         free(alone[k].frames);
         free(together[k].frames);
     }
+    EXPECT_OK(posefield_rig_free(rig));
     EXPECT_OK(posefield_database_free(db));
     printf("%s: %d threads x %d frames, %d failure(s)\n", argv[0], THREADS, FRAMES, failures);
     return failures == 0 ? 0 : 1;

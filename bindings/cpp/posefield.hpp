@@ -1,8 +1,11 @@
 // posefield.hpp: a header-only C++17 wrapper of posefield's C ABI (posefield.h), for Unreal,
 // Godot and any C++ engine.
 //
-// - RAII: Database, Character, Solver and Batch own their native object, free it in their
+// - RAII: Database, Character, Rig and States own their native object, free it in their
 //   destructor (or in reset()), and move but never copy.
+// - One family: a Rig is a database retargeted onto a character once (read only, shared by any
+//   number of threads); States are one or many characters made on it and stepped in one call (one
+//   state is a solver, many a crowd).
 // - Errors are exceptions: a call whose status is not POSEFIELD_STATUS_OK throws posefield::Error,
 //   carrying the status and the library's one-line message. Exceptions because a failed call is
 //   rare (a bad asset, a programming error), and a frame's code then reads as what it does; a
@@ -14,10 +17,11 @@
 // Example:
 //   posefield::Database db = posefield::Database::load("poses.pfdb");
 //   posefield::Character cc = posefield::Character::load("character.bvh");
-//   posefield::Solver solver(db, &cc, "apf", R"({"effectors": ["right_hand", "left_hand", "head"],
-//                                              "full_body": true, "free_root": true})");
-//   posefield::StepReport report = solver.step(targets);       // 3 doubles per effector, world
-//   std::vector<double> bones = solver.transforms(posefield::Space::World);  // 7 per joint
+//   posefield::Rig rig(db, &cc, R"({"effectors": ["right_hand", "left_hand", "head"], "full_body": true})");
+//   posefield::States one(rig, 1, "apf", R"({"free_root": true})");   // or 1,000 for a crowd
+//   one.step(targets);                                        // 3 doubles per effector, world
+//   posefield::StepReport report = one.report();
+//   std::vector<double> bones = one.transforms(posefield::Space::World);  // 7 per joint
 #ifndef POSEFIELD_HPP
 #define POSEFIELD_HPP
 
@@ -155,7 +159,7 @@ private:
     detail::Owned<PosefieldDatabase, posefield_database_free> owned_;
 };
 
-/// The character a solver animates. Read only: share it between threads.
+/// The character a rig animates. Read only: share it between threads.
 class Character {
 public:
     /// A BVH or glTF file's character; `mapping_json` as the CLI's --mapping file ("" to detect).
@@ -205,128 +209,160 @@ private:
     detail::Owned<PosefieldCharacter, posefield_character_free> owned_;
 };
 
-/// One character's solver: a step moves its pose toward the targets. One thread at a time
-/// (another thread's call meanwhile throws Error with Status::Busy); many solvers on one
-/// Database step on as many threads at once.
-class Solver {
+/// A database retargeted onto a character once, under the settings every character of it
+/// shares (effectors, full body, ...). Read only: share it between threads; States made on it
+/// keep what they need, so it may be destroyed before them.
+class Rig {
 public:
-    /// A solver on `db` animating `character` (null: the database's own); `method` "apf", "dls" or
-    /// "nearest"; `settings_json` the settings by name ("" for the defaults).
-    explicit Solver(const Database& db, const Character* character = nullptr, const std::string& method = "apf",
-                    const std::string& settings_json = "") {
-        PosefieldSolver* s = nullptr;
-        detail::check(posefield_solver_new(db.get(), character ? character->get() : nullptr, detail::or_null(method),
-                                           detail::or_null(settings_json), &s));
-        owned_ = Owned(s, "posefield::Solver");
+    /// The rig of `db` on `character` (null: the database's own); `settings_json` the rig's
+    /// settings by name ("" for the defaults), e.g. R"({"effectors": ["right_hand", "head"]})".
+    explicit Rig(const Database& db, const Character* character = nullptr, const std::string& settings_json = "") {
+        PosefieldRig* r = nullptr;
+        detail::check(posefield_rig_new(db.get(), character ? character->get() : nullptr,
+                                        detail::or_null(settings_json), &r));
+        owned_ = Owned(r, "posefield::Rig");
     }
 
-    size_t joint_count() const { size_t n = 0; detail::check(posefield_solver_joint_count(get(), &n)); return n; }
-    size_t effector_count() const { size_t n = 0; detail::check(posefield_solver_effector_count(get(), &n)); return n; }
+    /// Joints of the character's whole rig (every pose result holds this many per state).
+    size_t joint_count() const { return sizes()[0]; }
+    size_t effector_count() const { return sizes()[1]; }
     std::string effector_name(size_t k) const {
         return detail::text([&](char* buf, size_t len, size_t* needed) {
-            return posefield_solver_effector_name(get(), k, buf, len, needed);
+            return posefield_rig_effector_name(get(), k, buf, len, needed);
         });
     }
     std::string settings_json() const {
         return detail::text([&](char* buf, size_t len, size_t* needed) {
-            return posefield_solver_settings_json(get(), buf, len, needed);
+            return posefield_rig_settings_json(get(), buf, len, needed);
         });
     }
-
-    /// One step toward `targets` (3 per effector, world, rig units), the root kept.
-    StepReport step(const double* targets, size_t len) {
-        StepReport r{};
-        detail::check(posefield_solver_step(get(), targets, len, &r));
-        return r;
-    }
-    StepReport step(const std::vector<double>& targets) { return step(targets.data(), targets.size()); }
-
-    /// A step with aims: orientations (4 per effector, x, y, z, w; 4 zeros for none; empty for
-    /// none), a look-at point (3 numbers or empty), and the root given, its ground, or kept.
-    StepReport step(const std::vector<double>& targets, const std::vector<double>& orientations,
-                    double orientation_weight, const std::vector<double>& look_at, RootMode root_mode,
-                    const std::vector<double>& root) {
-        StepReport r{};
-        detail::check(posefield_solver_step_aimed(get(), targets.data(), targets.size(), orientations.data(),
-                                                  orientations.size(), orientation_weight, look_at.data(),
-                                                  look_at.size(), static_cast<uint32_t>(root_mode), root.data(),
-                                                  root.size(), &r));
-        return r;
-    }
-
-    /// Back to the neutral pose at `root` (7 numbers), or at the default root (empty).
-    void reset_pose(const std::vector<double>& root = {}) { detail::check(posefield_solver_reset(get(), root.data(), root.size())); }
-
-    void rotations(double* out, size_t len) const { detail::check(posefield_solver_rotations(get(), out, len)); }
-    /// Local rotations, 4 per joint (x, y, z, w).
-    std::vector<double> rotations() const { return filled(4 * joint_count(), posefield_solver_rotations); }
-    std::vector<double> translations() const { return filled(3 * joint_count(), posefield_solver_translations); }
-    void transforms(Space space, double* out, size_t len) const {
-        detail::check(posefield_solver_transforms(get(), static_cast<uint32_t>(space), out, len));
-    }
-    /// Every joint's transform in `space`, 7 per joint (x, y, z, qx, qy, qz, qw).
-    std::vector<double> transforms(Space space) const {
-        std::vector<double> out(7 * joint_count());
-        transforms(space, out.data(), out.size());
-        return out;
-    }
-    std::vector<double> residuals() const { return filled(effector_count(), posefield_solver_residuals); }
-    std::vector<double> effector_positions() const { return filled(3 * effector_count(), posefield_solver_effector_positions); }
-    std::vector<double> root() const { return filled(7, posefield_solver_root); }
-
-    PosefieldSolver* get() const { return owned_.get(); }
-    /// Frees the solver now; using it afterwards throws.
+    PosefieldRig* get() const { return owned_.get(); }
+    /// Frees the rig now; using it afterwards throws (States made on it keep working).
     void reset() noexcept { owned_.reset(); }
 
 private:
-    using Owned = detail::Owned<PosefieldSolver, posefield_solver_free>;
-    std::vector<double> filled(size_t n, PosefieldStatus (*f)(const PosefieldSolver*, double*, size_t)) const {
-        std::vector<double> out(n);
-        detail::check(f(get(), out.data(), out.size()));
-        return out;
+    using Owned = detail::Owned<PosefieldRig, posefield_rig_free>;
+    std::vector<size_t> sizes() const {
+        std::vector<size_t> s(2);
+        detail::check(posefield_rig_sizes(get(), &s[0], &s[1]));
+        return s;
     }
     Owned owned_;
 };
 
-/// Many characters on one database stepped together on threads of the batch's own; each steps
-/// exactly as a lone Solver would.
-class Batch {
+/// In place of a state's index: every state of the handle, in turn.
+constexpr size_t all_states = POSEFIELD_ALL_STATES;
+
+/// Character states on one Rig, each its own pose, root and settings, stepped together in one
+/// call: one state is a solver, many a crowd. Results come out of one state (its index) or of
+/// every state in turn (all_states), into the caller's buffer (the overloads taking `out`, which
+/// allocate nothing) or into a new vector. One thread at a time (another thread's call meanwhile
+/// throws Error with Status::Busy); many States on one Rig step on as many threads at once.
+class States {
 public:
-    Batch(const Database& db, size_t count, const Character* character = nullptr, const std::string& method = "apf",
-          const std::string& settings_json = "", size_t threads = 0) {
-        PosefieldBatch* b = nullptr;
-        detail::check(posefield_batch_new(db.get(), character ? character->get() : nullptr, detail::or_null(method),
-                                          detail::or_null(settings_json), count, threads, &b));
-        owned_ = Owned(b, "posefield::Batch");
+    /// `count` states on `rig`; `method` "apf", "dls" or "nearest"; `settings_json` each
+    /// character's own settings by name ("" for the defaults); `threads` the handle's own pool
+    /// (0: one thread per core, shared).
+    explicit States(const Rig& rig, size_t count = 1, const std::string& method = "apf",
+                    const std::string& settings_json = "", size_t threads = 0) {
+        PosefieldStates* s = nullptr;
+        detail::check(posefield_states_new(rig.get(), detail::or_null(method), detail::or_null(settings_json), count,
+                                           threads, &s));
+        owned_ = Owned(s, "posefield::States");
     }
 
     size_t count() const { return sizes()[0]; }
     size_t joint_count() const { return sizes()[1]; }
     size_t effector_count() const { return sizes()[2]; }
-    /// Every character's step: targets 3 per effector per character; roots 7 per character, or
-    /// empty to keep them.
-    void step(const std::vector<double>& targets, const std::vector<double>& roots = {}) {
-        detail::check(posefield_batch_step(get(), targets.data(), targets.size(), roots.data(), roots.size()));
+    std::string settings_json(size_t index = 0) const {
+        return detail::text([&](char* buf, size_t len, size_t* needed) {
+            return posefield_states_settings_json(get(), index, buf, len, needed);
+        });
     }
-    std::vector<double> rotations() const {
-        std::vector<double> out(4 * joint_count() * count());
-        detail::check(posefield_batch_rotations(get(), out.data(), out.size()));
-        return out;
+    /// State `index`'s (or every state's) own settings with `settings_json` merged in.
+    void set_settings(size_t index, const std::string& settings_json) {
+        detail::check(posefield_states_set_settings(get(), index, settings_json.c_str()));
+    }
+
+    /// One step of every state toward `targets` (3 per effector per state, world, rig units),
+    /// the roots kept.
+    void step(const double* targets, size_t len) {
+        detail::check(posefield_states_step(get(), targets, len, nullptr, 0, 1.0, nullptr, 0, POSEFIELD_ROOT_KEEP,
+                                            nullptr, 0));
+    }
+    void step(const std::vector<double>& targets) { step(targets.data(), targets.size()); }
+
+    /// A step with aims: orientations (4 per effector per state, x, y, z, w; 4 zeros for none;
+    /// empty for none), a look-at point (3 numbers, 3 per state, or empty), and the roots given
+    /// (7 per state), their ground, or kept (empty).
+    void step(const std::vector<double>& targets, const std::vector<double>& orientations, double orientation_weight,
+              const std::vector<double>& look_at, RootMode root_mode, const std::vector<double>& roots) {
+        detail::check(posefield_states_step(get(), targets.data(), targets.size(), orientations.data(),
+                                            orientations.size(), orientation_weight, look_at.data(), look_at.size(),
+                                            static_cast<uint32_t>(root_mode), roots.data(), roots.size()));
+    }
+
+    /// State `index` (or every state) back to the neutral pose at `root` (7 numbers), or at
+    /// the default root (empty).
+    void reset_pose(size_t index = 0, const std::vector<double>& root = {}) {
+        detail::check(posefield_states_reset(get(), index, root.data(), root.size()));
+    }
+
+    /// What the last step did, of state `index`.
+    StepReport report(size_t index = 0) const {
+        StepReport r{};
+        detail::check(posefield_states_reports(get(), index, &r, 1));
+        return r;
     }
     std::vector<StepReport> reports() const {
         std::vector<StepReport> out(count());
-        detail::check(posefield_batch_reports(get(), out.data(), out.size()));
+        detail::check(posefield_states_reports(get(), all_states, out.data(), out.size()));
         return out;
     }
-    PosefieldBatch* get() const { return owned_.get(); }
+
+    /// Local rotations, 4 per joint (x, y, z, w), of state `index` (or of every state).
+    void rotations(size_t index, double* out, size_t len) const {
+        detail::check(posefield_states_rotations(get(), index, out, len));
+    }
+    std::vector<double> rotations(size_t index = 0) const { return filled(index, 4, joint_count(), posefield_states_rotations); }
+    std::vector<double> translations(size_t index = 0) const {
+        return filled(index, 3, joint_count(), posefield_states_translations);
+    }
+    void transforms(size_t index, Space space, double* out, size_t len) const {
+        detail::check(posefield_states_transforms(get(), index, static_cast<uint32_t>(space), out, len));
+    }
+    /// Every joint's transform in `space`, 7 per joint (x, y, z, qx, qy, qz, qw).
+    std::vector<double> transforms(Space space, size_t index = 0) const {
+        std::vector<double> out(7 * joint_count() * of(index));
+        transforms(index, space, out.data(), out.size());
+        return out;
+    }
+    std::vector<double> residuals(size_t index = 0) const {
+        return filled(index, 1, effector_count(), posefield_states_residuals);
+    }
+    std::vector<double> effector_positions(size_t index = 0) const {
+        return filled(index, 3, effector_count(), posefield_states_effector_positions);
+    }
+    std::vector<double> roots(size_t index = 0) const { return filled(index, 7, 1, posefield_states_roots); }
+
+    PosefieldStates* get() const { return owned_.get(); }
+    /// Frees the states now; using them afterwards throws.
     void reset() noexcept { owned_.reset(); }
 
 private:
-    using Owned = detail::Owned<PosefieldBatch, posefield_batch_free>;
+    using Owned = detail::Owned<PosefieldStates, posefield_states_free>;
+    using Reader = PosefieldStatus (*)(const PosefieldStates*, size_t, double*, size_t);
     std::vector<size_t> sizes() const {
         std::vector<size_t> s(3);
-        detail::check(posefield_batch_sizes(get(), &s[0], &s[1], &s[2]));
+        detail::check(posefield_states_sizes(get(), &s[0], &s[1], &s[2]));
         return s;
+    }
+    /// The states `index` reads: one, or all.
+    size_t of(size_t index) const { return index == all_states ? count() : 1; }
+    std::vector<double> filled(size_t index, size_t per, size_t n, Reader f) const {
+        std::vector<double> out(per * n * of(index));
+        detail::check(f(get(), index, out.data(), out.size()));
+        return out;
     }
     Owned owned_;
 };

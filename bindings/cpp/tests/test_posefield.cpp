@@ -1,4 +1,4 @@
-// The C++ wrapper under GoogleTest: a figure-eight in each mode (written for tests/test_ffi.py to
+// The C++ wrapper under GoogleTest: a figure-eight of one state in each mode (written for tests/test_ffi.py to
 // compare with Python's Solver), bad input, use after move or reset, and threads. Where the test
 // data is, environment variables say (tests/test_ffi.py sets them; a missing one fails):
 // POSEFIELD_TEST_DB_ONE, POSEFIELD_TEST_DB_THREE, POSEFIELD_TEST_CHARACTER, POSEFIELD_TEST_OUT.
@@ -21,7 +21,9 @@ std::string env(const char* name) {
     return value;
 }
 
-const char* kThree = R"({"effectors": ["right_hand", "left_hand", "head"], "full_body": true, "free_root": true})";
+// Three effectors in full body (the rig's settings) with the free root (the state's own).
+const char* kThreeRig = R"({"effectors": ["right_hand", "left_hand", "head"], "full_body": true})";
+const char* kThreeOwn = R"({"free_root": true})";
 
 template <class T>
 void put(std::ofstream& out, const T* values, size_t n) {
@@ -29,13 +31,15 @@ void put(std::ofstream& out, const T* values, size_t n) {
 }
 
 /// The figure-eight of bindings/c/figure8.c, written in its format.
-void figure_eight(const std::string& db_path, const std::string& settings, const std::string& out_path) {
+void figure_eight(const std::string& db_path, const std::string& rig_settings, const std::string& own_settings,
+                  const std::string& out_path) {
     std::ifstream file(db_path, std::ios::binary);
     std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
     posefield::Database db = posefield::Database::from_bytes(bytes);
     posefield::Character character = posefield::Character::load(env("POSEFIELD_TEST_CHARACTER"));
-    posefield::Solver solver(db, &character, "apf", settings);
-    const uint32_t frames = 90, joints = solver.joint_count(), effectors = solver.effector_count();
+    posefield::Rig rig(db, &character, rig_settings);
+    posefield::States solver(rig, 1, "apf", own_settings);
+    const uint32_t frames = 90, joints = rig.joint_count(), effectors = rig.effector_count();
     const double cm = character.cm_per_unit();
     const size_t up = character.up_axis() == posefield::UpAxis::Z ? 2 : 1;
     std::vector<double> start = solver.effector_positions(), targets(3 * effectors);
@@ -51,7 +55,8 @@ void figure_eight(const std::string& db_path, const std::string& settings, const
             targets[3 * k] += 12.0 * std::sin(phase) / cm;
             targets[3 * k + up] += 8.0 * std::sin(2.0 * phase) / cm;
         }
-        posefield::StepReport r = solver.step(targets);
+        solver.step(targets);
+        posefield::StepReport r = solver.report();
         std::vector<double> rotations = solver.rotations(), transforms = solver.transforms(posefield::Space::World),
                             residuals = solver.residuals();
         const double report[6] = {double(r.iterations), r.residual_cm, double(r.reached), double(r.candidates),
@@ -80,22 +85,25 @@ void expect_error(F f, posefield::Status status, const std::string& says) {
 }  // namespace
 
 TEST(Figure8, OneEffectorWritesEveryFrame) {
-    figure_eight(env("POSEFIELD_TEST_DB_ONE"), "", env("POSEFIELD_TEST_OUT") + "/cpp_one.bin");
+    figure_eight(env("POSEFIELD_TEST_DB_ONE"), "", "", env("POSEFIELD_TEST_OUT") + "/cpp_one.bin");
 }
 
 TEST(Figure8, ThreeEffectorsFullBodyFreeRootWritesEveryFrame) {
-    figure_eight(env("POSEFIELD_TEST_DB_THREE"), kThree, env("POSEFIELD_TEST_OUT") + "/cpp_three.bin");
+    figure_eight(env("POSEFIELD_TEST_DB_THREE"), kThreeRig, kThreeOwn, env("POSEFIELD_TEST_OUT") + "/cpp_three.bin");
 }
 
 TEST(BadInput, NullHandlesAreAStatusThroughTheCAbi) {
     size_t n = 0;
-    EXPECT_EQ(posefield_solver_joint_count(nullptr, &n), POSEFIELD_STATUS_NULL_POINTER);
-    EXPECT_NE(posefield::detail::last_error().find("solver is null"), std::string::npos);
+    EXPECT_EQ(posefield_states_sizes(nullptr, &n, nullptr, nullptr), POSEFIELD_STATUS_NULL_POINTER);
+    EXPECT_NE(posefield::detail::last_error().find("states is null"), std::string::npos);
+    EXPECT_EQ(posefield_rig_sizes(nullptr, &n, nullptr), POSEFIELD_STATUS_NULL_POINTER);
+    EXPECT_NE(posefield::detail::last_error().find("rig is null"), std::string::npos);
 }
 
 TEST(BadInput, WrongLengthsAndNanChangeNothing) {
     posefield::Database db = posefield::Database::load(env("POSEFIELD_TEST_DB_ONE"));
-    posefield::Solver solver(db);
+    posefield::Rig rig(db);
+    posefield::States solver(rig);
     std::vector<double> hand = solver.effector_positions();
     solver.step({hand[0] + 5, hand[1] + 5, hand[2]});
     std::vector<double> before = solver.rotations();
@@ -106,9 +114,21 @@ TEST(BadInput, WrongLengthsAndNanChangeNothing) {
                  Status::InvalidArgument, "root rotation must be a finite");
     expect_error([&] { solver.step(hand, {}, 1.0, {1, 2}, posefield::RootMode::Keep, {}); }, Status::WrongLength,
                  "look_at: 2 given");
+    // A NaN or infinite orientation weight is refused, with or without an orientation.
+    for (double weight : {double(NAN), double(INFINITY)}) {
+        for (const std::vector<double>& orientations : {std::vector<double>{}, std::vector<double>{0, 0, 0, 1}}) {
+            expect_error([&] { solver.step(hand, orientations, weight, {}, posefield::RootMode::Keep, {}); },
+                         Status::InvalidArgument, "orientation_weight must be finite and non-negative");
+        }
+    }
     std::vector<double> small(4);
-    expect_error([&] { solver.rotations(small.data(), small.size()); }, Status::WrongLength, "out: 4 given");
-    expect_error([&] { posefield::Solver(db, nullptr, "fastest"); }, Status::InvalidArgument, "methods are: apf");
+    expect_error([&] { solver.rotations(0, small.data(), small.size()); }, Status::WrongLength, "out: 4 given");
+    expect_error([&] { solver.rotations(1); }, Status::InvalidArgument, "state 1 out of range");
+    expect_error([&] { posefield::States(rig, 1, "fastest"); }, Status::InvalidArgument, "methods are: apf");
+    expect_error([&] { posefield::States(rig, 1, "apf", R"({"full_body": true})"); }, Status::InvalidArgument,
+                 "full_body cannot change per character");
+    expect_error([&] { posefield::Rig(db, nullptr, R"({"max_iterations": 3})"); }, Status::InvalidArgument,
+                 "setting max_iterations is each character's own");
     std::vector<double> after = solver.rotations();
     EXPECT_EQ(0, std::memcmp(before.data(), after.data(), before.size() * sizeof(double)));
 }
@@ -121,7 +141,7 @@ TEST(BadInput, ATruncatedDatabaseIsAnError) {
     expect_error([&] { posefield::Database::load("/nonexistent/poses.pfdb"); }, posefield::Status::Io, "/nonexistent");
 }
 
-TEST(BadInput, ACharacterWithoutHandsCannotMakeASolver) {
+TEST(BadInput, ACharacterWithoutHandsCannotMakeARig) {
     posefield::Database db = posefield::Database::load(env("POSEFIELD_TEST_DB_ONE"));
     std::vector<std::string> names = {"Hips", "Spine", "Chest", "Neck", "Head", "LeftUpLeg", "LeftLeg", "LeftFoot",
                                       "RightUpLeg", "RightLeg", "RightFoot"};
@@ -132,33 +152,41 @@ TEST(BadInput, ACharacterWithoutHandsCannotMakeASolver) {
     EXPECT_EQ(handless.joint_count(), 11u);
     EXPECT_EQ(handless.joint_name(4), "Head");
     EXPECT_EQ(handless.role_joint("right_hand"), -1);
-    expect_error([&] { posefield::Solver(db, &handless); }, posefield::Status::Rig, "right_hand");
+    expect_error([&] { posefield::Rig(db, &handless); }, posefield::Status::Rig, "right_hand");
     expect_error([&] { posefield::Character::from_joints(names, parents, {1, 2, 3}, "cm", "y"); },
                  posefield::Status::WrongLength, "offsets: 3 given");
 }
 
 TEST(UseAfter, MoveAndResetAreErrorsNotCrashes) {
     posefield::Database db = posefield::Database::load(env("POSEFIELD_TEST_DB_ONE"));
-    posefield::Solver solver(db);
-    posefield::Solver moved = std::move(solver);
+    posefield::Rig rig(db);
+    posefield::States solver(rig);
+    posefield::States moved = std::move(solver);
     EXPECT_GT(moved.joint_count(), 0u);
     expect_error([&] { solver.step({0, 100, 0}); }, posefield::Status::NullPointer,
-                 "posefield::Solver used after it was moved from or reset");
+                 "posefield::States used after it was moved from or reset");
     moved.reset();
     expect_error([&] { moved.rotations(); }, posefield::Status::NullPointer, "used after it was moved from or reset");
     posefield::Database other = std::move(db);
-    expect_error([&] { posefield::Solver s(db); }, posefield::Status::NullPointer, "posefield::Database used after");
-    posefield::Batch batch(other, 3, nullptr, "apf", "", 1);
-    EXPECT_EQ(batch.count(), 3u);
-    batch.reset();
-    expect_error([&] { batch.step(std::vector<double>(9)); }, posefield::Status::NullPointer, "posefield::Batch used after");
+    expect_error([&] { posefield::Rig r(db); }, posefield::Status::NullPointer, "posefield::Database used after");
+    posefield::States crowd(rig, 3, "apf", "", 1);
+    rig.reset();  // the states keep what they need
+    EXPECT_EQ(crowd.count(), 3u);
+    crowd.step(std::vector<double>(9, 10.0));
+    EXPECT_EQ(crowd.rotations(posefield::all_states).size(), 3 * 4 * crowd.joint_count());
+    EXPECT_EQ(crowd.reports().size(), 3u);
+    expect_error([&] { posefield::States s(rig); }, posefield::Status::NullPointer, "posefield::Rig used after");
+    crowd.reset();
+    expect_error([&] { crowd.step(std::vector<double>(9)); }, posefield::Status::NullPointer,
+                 "posefield::States used after");
 }
 
-TEST(Threads, SolversOnOneDatabaseStepAtOnceAsAlone) {
+TEST(Threads, StatesOnOneRigStepAtOnceAsAlone) {
     posefield::Database db = posefield::Database::load(env("POSEFIELD_TEST_DB_ONE"));
+    const posefield::Rig rig(db);
     const int threads = 4, frames = 30;
     auto run = [&](int k) {
-        posefield::Solver solver(db);
+        posefield::States solver(rig);
         std::vector<double> hand = solver.effector_positions(), all;
         for (int f = 0; f < frames; f++) {
             solver.step({hand[0] + 0.3 * f, hand[1] + 0.2 * f * (k + 1), hand[2] + k});
@@ -179,8 +207,9 @@ TEST(Handles, EverythingMadeIsFreed) {
     {
         posefield::Database db = posefield::Database::load(env("POSEFIELD_TEST_DB_ONE"));
         posefield::Character c = posefield::Character::of_database(db);
-        posefield::Solver s(db, &c);
-        EXPECT_GE(posefield::live_handles(), 3u);
+        posefield::Rig rig(db, &c);
+        posefield::States s(rig);
+        EXPECT_GE(posefield::live_handles(), 4u);
     }
     EXPECT_EQ(posefield::live_handles(), 0u);
 }

@@ -7,8 +7,9 @@ namespace Posefield
     /// <summary>A pose database, from a file or from bytes (a game ships it as an asset).</summary>
     /// <example><code>
     /// using (var db = Database.Load("poses.pfdb"))
-    /// using (var solver = new Solver(db))
-    ///     solver.Step(new[] { 20.0, 120.0, 30.0 });
+    /// using (var rig = new Rig(db))
+    /// using (var one = new States(rig))
+    ///     one.Step(new[] { 20.0, 120.0, 30.0 });
     /// </code></example>
     public sealed class Database : IDisposable
     {

@@ -60,14 +60,14 @@ namespace Posefield
         protected override bool ReleaseHandle() => Native.posefield_character_free(handle) == Status.Ok;
     }
 
-    internal sealed class SolverHandle : PosefieldHandle
+    internal sealed class RigHandle : PosefieldHandle
     {
-        protected override bool ReleaseHandle() => Native.posefield_solver_free(handle) == Status.Ok;
+        protected override bool ReleaseHandle() => Native.posefield_rig_free(handle) == Status.Ok;
     }
 
-    internal sealed class BatchHandle : PosefieldHandle
+    internal sealed class StatesHandle : PosefieldHandle
     {
-        protected override bool ReleaseHandle() => Native.posefield_batch_free(handle) == Status.Ok;
+        protected override bool ReleaseHandle() => Native.posefield_states_free(handle) == Status.Ok;
     }
 
     /// <summary>The library as a whole.</summary>

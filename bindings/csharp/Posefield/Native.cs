@@ -35,32 +35,26 @@ namespace Posefield
         [DllImport(Library)] internal static extern Status posefield_character_cm_per_unit(CharacterHandle character, out double cmPerUnit);
         [DllImport(Library)] internal static extern Status posefield_character_up_axis(CharacterHandle character, out uint axis);
 
-        [DllImport(Library)] internal static extern Status posefield_solver_new(DatabaseHandle db, CharacterHandle character, byte[] method, byte[] settingsJson, out SolverHandle solver);
-        [DllImport(Library)] internal static extern Status posefield_solver_new(DatabaseHandle db, IntPtr noCharacter, byte[] method, byte[] settingsJson, out SolverHandle solver);
-        [DllImport(Library)] internal static extern Status posefield_solver_free(IntPtr solver);
-        [DllImport(Library)] internal static extern Status posefield_solver_step(SolverHandle solver, double[] targets, UIntPtr targetsLen, out StepReport report);
-        [DllImport(Library)] internal static extern Status posefield_solver_step_aimed(SolverHandle solver, double[] targets, UIntPtr targetsLen, double[] orientations, UIntPtr orientationsLen, double orientationWeight, double[] lookAt, UIntPtr lookAtLen, RootMode rootMode, double[] root, UIntPtr rootLen, out StepReport report);
-        [DllImport(Library)] internal static extern Status posefield_solver_reset(SolverHandle solver, double[] root, UIntPtr rootLen);
-        [DllImport(Library)] internal static extern Status posefield_solver_joint_count(SolverHandle solver, out UIntPtr count);
-        [DllImport(Library)] internal static extern Status posefield_solver_effector_count(SolverHandle solver, out UIntPtr count);
-        [DllImport(Library)] internal static extern Status posefield_solver_effector_name(SolverHandle solver, UIntPtr index, byte[] buf, UIntPtr len, out UIntPtr needed);
-        [DllImport(Library)] internal static extern Status posefield_solver_settings_json(SolverHandle solver, byte[] buf, UIntPtr len, out UIntPtr needed);
-        [DllImport(Library)] internal static extern Status posefield_solver_rotations(SolverHandle solver, double[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_solver_translations(SolverHandle solver, double[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_solver_transforms(SolverHandle solver, Space space, double[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_solver_residuals(SolverHandle solver, double[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_solver_effector_positions(SolverHandle solver, double[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_solver_root(SolverHandle solver, double[] output, UIntPtr len);
+        [DllImport(Library)] internal static extern Status posefield_rig_new(DatabaseHandle db, CharacterHandle character, byte[] settingsJson, out RigHandle rig);
+        [DllImport(Library)] internal static extern Status posefield_rig_new(DatabaseHandle db, IntPtr noCharacter, byte[] settingsJson, out RigHandle rig);
+        [DllImport(Library)] internal static extern Status posefield_rig_free(IntPtr rig);
+        [DllImport(Library)] internal static extern Status posefield_rig_sizes(RigHandle rig, out UIntPtr joints, out UIntPtr effectors);
+        [DllImport(Library)] internal static extern Status posefield_rig_effector_name(RigHandle rig, UIntPtr index, byte[] buf, UIntPtr len, out UIntPtr needed);
+        [DllImport(Library)] internal static extern Status posefield_rig_settings_json(RigHandle rig, byte[] buf, UIntPtr len, out UIntPtr needed);
 
-        [DllImport(Library)] internal static extern Status posefield_batch_new(DatabaseHandle db, IntPtr noCharacter, byte[] method, byte[] settingsJson, UIntPtr count, UIntPtr threads, out BatchHandle batch);
-        [DllImport(Library)] internal static extern Status posefield_batch_new(DatabaseHandle db, CharacterHandle character, byte[] method, byte[] settingsJson, UIntPtr count, UIntPtr threads, out BatchHandle batch);
-        [DllImport(Library)] internal static extern Status posefield_batch_free(IntPtr batch);
-        [DllImport(Library)] internal static extern Status posefield_batch_sizes(BatchHandle batch, out UIntPtr characters, out UIntPtr joints, out UIntPtr effectors);
-        [DllImport(Library)] internal static extern Status posefield_batch_step(BatchHandle batch, double[] targets, UIntPtr targetsLen, double[] roots, UIntPtr rootsLen);
-        [DllImport(Library)] internal static extern Status posefield_batch_rotations(BatchHandle batch, double[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_batch_transforms(BatchHandle batch, Space space, double[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_batch_residuals(BatchHandle batch, double[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_batch_reports(BatchHandle batch, [Out] StepReport[] output, UIntPtr len);
-        [DllImport(Library)] internal static extern Status posefield_batch_reset(BatchHandle batch, UIntPtr index);
+        [DllImport(Library)] internal static extern Status posefield_states_new(RigHandle rig, byte[] method, byte[] settingsJson, UIntPtr count, UIntPtr threads, out StatesHandle states);
+        [DllImport(Library)] internal static extern Status posefield_states_free(IntPtr states);
+        [DllImport(Library)] internal static extern Status posefield_states_sizes(StatesHandle states, out UIntPtr count, out UIntPtr joints, out UIntPtr effectors);
+        [DllImport(Library)] internal static extern Status posefield_states_reset(StatesHandle states, UIntPtr index, double[] root, UIntPtr rootLen);
+        [DllImport(Library)] internal static extern Status posefield_states_set_settings(StatesHandle states, UIntPtr index, byte[] settingsJson);
+        [DllImport(Library)] internal static extern Status posefield_states_settings_json(StatesHandle states, UIntPtr index, byte[] buf, UIntPtr len, out UIntPtr needed);
+        [DllImport(Library)] internal static extern Status posefield_states_step(StatesHandle states, double[] targets, UIntPtr targetsLen, double[] orientations, UIntPtr orientationsLen, double orientationWeight, double[] lookAt, UIntPtr lookAtLen, RootMode rootMode, double[] roots, UIntPtr rootsLen);
+        [DllImport(Library)] internal static extern Status posefield_states_rotations(StatesHandle states, UIntPtr index, double[] output, UIntPtr len);
+        [DllImport(Library)] internal static extern Status posefield_states_translations(StatesHandle states, UIntPtr index, double[] output, UIntPtr len);
+        [DllImport(Library)] internal static extern Status posefield_states_transforms(StatesHandle states, UIntPtr index, Space space, double[] output, UIntPtr len);
+        [DllImport(Library)] internal static extern Status posefield_states_residuals(StatesHandle states, UIntPtr index, double[] output, UIntPtr len);
+        [DllImport(Library)] internal static extern Status posefield_states_effector_positions(StatesHandle states, UIntPtr index, double[] output, UIntPtr len);
+        [DllImport(Library)] internal static extern Status posefield_states_roots(StatesHandle states, UIntPtr index, double[] output, UIntPtr len);
+        [DllImport(Library)] internal static extern Status posefield_states_reports(StatesHandle states, UIntPtr index, [Out] StepReport[] output, UIntPtr len);
     }
 }

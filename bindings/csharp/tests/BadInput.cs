@@ -11,8 +11,8 @@ static class BadInput
 {
     static int failures = 0;
 
-    [DllImport("posefield_ffi", EntryPoint = "posefield_solver_joint_count")]
-    static extern Status RawJointCount(IntPtr solver, out UIntPtr count);
+    [DllImport("posefield_ffi", EntryPoint = "posefield_states_sizes")]
+    static extern Status RawSizes(IntPtr states, out UIntPtr count, out UIntPtr joints, out UIntPtr effectors);
 
     static void Expect(bool condition, string what)
     {
@@ -47,16 +47,18 @@ static class BadInput
 
     static void NullHandles(Database db)
     {
-        UIntPtr n;
-        Status status = RawJointCount(IntPtr.Zero, out n);
+        UIntPtr c, j, e;
+        Status status = RawSizes(IntPtr.Zero, out c, out j, out e);
         Expect(status == Status.NullPointer, "a null handle through the ABI is NullPointer, got " + status);
-        Throws(() => Library.Check(status), Status.NullPointer, "solver is null", "its message");
-        try { new Solver(null); Expect(false, "new Solver(null)"); } catch (ArgumentNullException) { }
+        Throws(() => Library.Check(status), Status.NullPointer, "states is null", "its message");
+        try { new Rig(null); Expect(false, "new Rig(null)"); } catch (ArgumentNullException) { }
+        try { new States(null); Expect(false, "new States(null)"); } catch (ArgumentNullException) { }
     }
 
     static void WrongLengthsAndNaN(Database db)
     {
-        using (var solver = new Solver(db))
+        using (var rig = new Rig(db))
+        using (var solver = new States(rig))
         {
             double[] hand = solver.EffectorPositions();
             solver.Step(new[] { hand[0] + 5, hand[1] + 5, hand[2] });
@@ -67,9 +69,17 @@ static class BadInput
             Throws(() => solver.Step(hand, null, 1.0, null, RootMode.Given, new double[] { 0, 0, 0, double.NaN, 0, 0, 1 }),
                 Status.InvalidArgument, "root rotation must be a finite", "a NaN root");
             Throws(() => solver.Step(hand, new double[3], 1.0, null, RootMode.Keep, null), Status.WrongLength, "orientations: 3 given", "3 numbers of orientation");
-            Throws(() => solver.Rotations(new double[4]), Status.WrongLength, "out: 4 given", "a short buffer");
-            Throws(() => new Solver(db, null, "fastest"), Status.InvalidArgument, "methods are: apf, dls, nearest", "an unknown method");
-            Throws(() => new Solver(db, null, "apf", "{\"max_iteratons\": 3}"), Status.InvalidArgument, "unknown solver setting 'max_iteratons'", "a misspelt setting");
+            // A NaN or infinite orientation weight is refused, with or without an orientation.
+            foreach (double weight in new[] { double.NaN, double.PositiveInfinity })
+                foreach (double[] orientations in new[] { null, new double[] { 0, 0, 0, 1 } })
+                    Throws(() => solver.Step(hand, orientations, weight, null, RootMode.Keep, null), Status.InvalidArgument,
+                        "orientation_weight must be finite and non-negative", $"orientation weight {weight}");
+            Throws(() => solver.Rotations(0, new double[4]), Status.WrongLength, "out: 4 given", "a short buffer");
+            Throws(() => solver.Rotations(1), Status.InvalidArgument, "state 1 out of range", "a state not there");
+            Throws(() => new States(rig, 1, "fastest"), Status.InvalidArgument, "methods are: apf, dls, nearest", "an unknown method");
+            Throws(() => new States(rig, 1, "apf", "{\"max_iteratons\": 3}"), Status.InvalidArgument, "max_iteratons", "a misspelt setting");
+            Throws(() => new States(rig, 1, "apf", "{\"full_body\": true}"), Status.InvalidArgument, "full_body cannot change per character", "a rig's setting on a state");
+            Throws(() => new Rig(db, null, "{\"max_iterations\": 3}"), Status.InvalidArgument, "setting max_iterations is each character's own", "a state's setting on a rig");
             double[] after = solver.Rotations();
             bool same = before.Length == after.Length;
             for (int i = 0; same && i < before.Length; i++) same = BitConverter.DoubleToInt64Bits(before[i]) == BitConverter.DoubleToInt64Bits(after[i]);
@@ -94,34 +104,44 @@ static class BadInput
         using (var handless = Character.FromJoints(names, parents, offsets, "cm", "y"))
         {
             Expect(handless.JointCount == 11 && handless.JointName(4) == "Head" && handless.RoleJoint("right_hand") == -1, "the joint table reads back");
-            Throws(() => new Solver(db, handless), Status.Rig, "right_hand", "a character without hands");
+            Throws(() => new Rig(db, handless), Status.Rig, "right_hand", "a character without hands");
         }
     }
 
     static void UseAfterDispose(Database db, string characterPath)
     {
         var character = Character.Load(characterPath);
-        var solver = new Solver(db, character);
+        var rig = new Rig(db, character);
         character.Dispose();
-        Expect(solver.JointCount > 50, "a solver outlives its character's handle");
+        var solver = new States(rig);
+        var crowd = new States(rig, 3, "apf", null, 1);
+        rig.Dispose();
+        Expect(solver.JointCount > 50, "states outlive their rig's and character's handles");
         Disposed(() => { int n = character.JointCount; }, "a disposed character");
+        Disposed(() => { int n = rig.JointCount; }, "a disposed rig");
+        Disposed(() => new States(rig), "states on a disposed rig");
         solver.Dispose();
         solver.Dispose();
-        Disposed(() => solver.Step(new double[3]), "a disposed solver's step");
-        Disposed(() => solver.Rotations(), "a disposed solver's rotations");
-        var batch = new SolverBatch(db, 3, null, "apf", null, 1);
-        Expect(batch.Count == 3, "a batch of 3");
-        batch.Dispose();
-        Disposed(() => batch.Step(new double[9]), "a disposed batch");
+        Disposed(() => solver.Step(new double[3]), "a disposed state's step");
+        Disposed(() => solver.Rotations(), "a disposed state's rotations");
+        Expect(crowd.Count == 3, "a crowd of 3");
+        crowd.Dispose();
+        Disposed(() => crowd.Step(new double[9]), "a disposed crowd");
     }
 
-    /// <summary>Solvers on one database step on several threads at once as they do alone.</summary>
+    /// <summary>States on one rig step on several threads at once as they do alone.</summary>
     static void Threads(Database db)
     {
         const int threads = 4, frames = 30;
+        using (var rig = new Rig(db))
+            Threads(rig, threads, frames);
+    }
+
+    static void Threads(Rig rig, int threads, int frames)
+    {
         Func<int, double[][]> run = k =>
         {
-            using (var solver = new Solver(db))
+            using (var solver = new States(rig))
             {
                 double[] hand = solver.EffectorPositions();
                 var out_ = new double[frames][];

@@ -1,4 +1,4 @@
-// Drives a Solver along a figure-eight and writes every frame's results in the C program's
+// Drives one character state along a figure-eight and writes every frame's results in the C program's
 // format (bindings/c/figure8.c says it), for tests/test_ffi.py to compare with Python's Solver.
 using System;
 using System.IO;
@@ -9,18 +9,19 @@ static class Figure8
 {
     public static int Run(string[] args)
     {
-        if (args.Length < 5)
+        if (args.Length < 6)
         {
-            Console.Error.WriteLine("usage: figure8 DATABASE CHARACTER SETTINGS_JSON OUT [FRAMES]");
+            Console.Error.WriteLine("usage: figure8 DATABASE CHARACTER RIG_SETTINGS_JSON SETTINGS_JSON OUT [FRAMES]");
             return 2;
         }
-        int frames = args.Length > 5 ? int.Parse(args[5]) : 90;
+        int frames = args.Length > 6 ? int.Parse(args[6]) : 90;
         using (var db = Database.FromBytes(File.ReadAllBytes(args[1])))
         using (var character = Character.Load(args[2]))
-        using (var solver = new Solver(db, character, "apf", args[3]))
-        using (var out_ = new BinaryWriter(File.Create(args[4])))
+        using (var rig = new Rig(db, character, args[3]))
+        using (var solver = new States(rig, 1, "apf", args[4]))
+        using (var out_ = new BinaryWriter(File.Create(args[5])))
         {
-            int joints = solver.JointCount, effectors = solver.EffectorCount;
+            int joints = rig.JointCount, effectors = rig.EffectorCount;
             double cmPerUnit = character.CmPerUnit;
             int up = character.Up == UpAxis.Z ? 2 : 1;
             double[] start = solver.EffectorPositions();
@@ -39,14 +40,15 @@ static class Figure8
                     targets[3 * k] += 12.0 * Math.Sin(phase) / cmPerUnit;
                     targets[3 * k + up] += 8.0 * Math.Sin(2.0 * phase) / cmPerUnit;
                 }
-                StepReport r = solver.Step(targets);
-                solver.Rotations(rotations);
-                solver.Transforms(Space.World, transforms);
+                solver.Step(targets);
+                StepReport r = solver.Report(0);
+                solver.Rotations(0, rotations);
+                solver.Transforms(0, Space.World, transforms);
                 double[] report = { r.Iterations, r.ResidualCm, r.ReachedFlag, r.Candidates, r.OrientationErrorDeg, r.LookAtErrorDeg };
                 foreach (double[] values in new[] { targets, rotations, transforms, solver.Residuals(), report })
                     foreach (double v in values) out_.Write(v);
             }
-            Console.WriteLine($"{frames} frames, {joints} joints, {effectors} effector(s) -> {args[4]}");
+            Console.WriteLine($"{frames} frames, {joints} joints, {effectors} effector(s) -> {args[5]}");
         }
         return 0;
     }

@@ -1,6 +1,8 @@
-//! The C ABI's overhead, side by side in one run: a solver's step through the ABI against the
-//! same step in Rust, and a batch of 1,000 characters through the ABI against the Rust batch
-//! (the same database, targets and roots; each pair does the same work, bit for bit).
+//! The C ABI's overhead, side by side in one run: one state's step through the ABI against the
+//! same step in Rust, a batch of 1,000 characters through the ABI's state family against the
+//! Rust batch (the same database, targets and roots; each pair does the same work, bit for bit),
+//! and what making 1,000 characters costs: 1,000 one-state handles on one rig handle (one
+//! retargeting) against 1,000 deprecated `posefield_solver_new` (a retargeting each).
 //!
 //! Criterion measures each side on its own; then an interleaved pass alternates the two sides
 //! round by round (which goes first alternating too) and prints the medians and their ratio:
@@ -8,8 +10,9 @@
 //!
 //! cargo bench -p posefield-ffi --bench abi
 
-// A bench calls the ABI as a C program would: several calls under one stated contract.
-#![allow(clippy::multiple_unsafe_ops_per_block, missing_docs)]
+// A bench calls the ABI as a C program would: several calls under one stated contract; the
+// deprecated `posefield_solver_new` is what the making comparison measures against.
+#![allow(clippy::multiple_unsafe_ops_per_block, missing_docs, deprecated)]
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -17,7 +20,7 @@ mod common;
 use std::ptr::{null, null_mut};
 use std::sync::Arc;
 
-use common::{database, effector_positions, figure_eight, shared_database, solver, OK};
+use common::{database, effector_positions, figure_eight, one, rig, shared_database, KEEP, OK};
 use std::time::{Duration, Instant};
 
 use criterion::Criterion;
@@ -30,13 +33,14 @@ use posefield_ffi::*;
 const FRAMES: usize = 120;
 const CHARACTERS: usize = 1000;
 const THREADS: usize = 2;
+const GIVEN: u32 = PosefieldRoot::Given as u32;
 
 fn step(c: &mut Criterion, bytes: &[u8]) {
     let db = database(bytes);
-    let abi = solver(db, null(), None);
+    let abi = one(db);
     let core_db = Arc::new(archive::from_bytes(bytes, "db").unwrap());
     let mut rust = Solver::new(core_db, SolverSettings::default()).unwrap();
-    let path = figure_eight(&effector_positions(abi), FRAMES, 1.0);
+    let path = figure_eight(&effector_positions(abi, 0), FRAMES, 1.0);
     let points: Vec<DVec3> = path.iter().map(|t| DVec3::from_slice(t)).collect();
     let (mut fr, mut fa) = (0, 0);
     side_by_side(
@@ -50,8 +54,23 @@ fn step(c: &mut Criterion, bytes: &[u8]) {
         },
         &mut || {
             fa = (fa + 1) % FRAMES;
-            // SAFETY: the target holds 3 doubles.
-            let status = unsafe { posefield_solver_step(abi, path[fa].as_ptr(), 3, null_mut()) };
+            let t = &path[fa];
+            // SAFETY: the target holds 3 doubles; no other array.
+            let status = unsafe {
+                posefield_states_step(
+                    abi,
+                    t.as_ptr(),
+                    3,
+                    null(),
+                    0,
+                    1.0,
+                    null(),
+                    0,
+                    KEEP,
+                    null(),
+                    0,
+                )
+            };
             assert_eq!(status, OK);
         },
     );
@@ -80,13 +99,13 @@ fn step(c: &mut Criterion, bytes: &[u8]) {
         },
     );
     // What crossing the boundary costs by itself: a call that looks its handle up, takes the
-    // solver's lock and writes one number.
+    // handle's lock and writes one number.
     let mut n = 0;
-    c.bench_function("abi_call/posefield_solver_effector_count", |b| {
-        // SAFETY: `n` a local.
-        b.iter(|| unsafe { posefield_solver_effector_count(abi, &mut n) })
+    c.bench_function("abi_call/posefield_states_sizes", |b| {
+        // SAFETY: `n` a local; the other sizes not asked.
+        b.iter(|| unsafe { posefield_states_sizes(abi, &mut n, null_mut(), null_mut()) })
     });
-    assert_eq!(posefield_solver_free(abi), OK);
+    assert_eq!(posefield_states_free(abi), OK);
     assert_eq!(posefield_database_free(db), OK);
 }
 
@@ -123,11 +142,8 @@ fn batch(c: &mut Criterion, bytes: &[u8]) {
     let mut rust =
         SolverBatch::new(core_db, character, settings, CHARACTERS, Some(THREADS)).unwrap();
     let db = database(bytes);
-    let mut abi = null_mut();
-    // SAFETY: `abi` a local.
-    let status =
-        unsafe { posefield_batch_new(db, null(), null(), null(), CHARACTERS, THREADS, &mut abi) };
-    assert_eq!(status, OK);
+    let on = rig(db, null(), None);
+    let abi = common::states(on, None, CHARACTERS, THREADS);
     let frame = |f: usize| f * CHARACTERS..(f + 1) * CHARACTERS;
     let (mut fr, mut fa) = (0, 0);
     side_by_side(
@@ -147,11 +163,47 @@ fn batch(c: &mut Criterion, bytes: &[u8]) {
             );
             let (tn, rn) = (3 * CHARACTERS, 7 * CHARACTERS);
             // SAFETY: each array holds at least as many doubles as its length says.
-            let status = unsafe { posefield_batch_step(abi, t.as_ptr(), tn, r.as_ptr(), rn) };
+            let status = unsafe {
+                let (t, r) = (t.as_ptr(), r.as_ptr());
+                posefield_states_step(abi, t, tn, null(), 0, 1.0, null(), 0, GIVEN, r, rn)
+            };
             assert_eq!(status, OK);
         },
     );
-    assert_eq!(posefield_batch_free(abi), OK);
+    assert_eq!(posefield_states_free(abi), OK);
+    assert_eq!(posefield_rig_free(on), OK);
+    assert_eq!(posefield_database_free(db), OK);
+}
+
+/// 1,000 characters made one by one (each freed at once, on both sides: 1,000 rigs alive at
+/// once would hold 1,000 copies of the retargeted database): 1,000 one-state handles on one rig
+/// handle (made once, timed with them) against 1,000 `posefield_solver_new` (each retargets the
+/// database again).
+fn making(bytes: &[u8]) {
+    let db = database(bytes);
+    let timed = |make: &mut dyn FnMut() -> *mut PosefieldStates| {
+        let start = Instant::now();
+        for _ in 0..CHARACTERS {
+            assert_eq!(posefield_states_free(make()), OK);
+        }
+        start.elapsed()
+    };
+    let start = Instant::now();
+    let on = rig(db, null(), None);
+    let on_one_rig = start.elapsed() + timed(&mut || common::states(on, None, 1, 0));
+    assert_eq!(posefield_rig_free(on), OK);
+    let each_its_own = timed(&mut || {
+        let mut out = null_mut();
+        // SAFETY: `out` a local; null character, method and settings: the defaults.
+        let status = unsafe { posefield_solver_new(db, null(), null(), null(), &mut out) };
+        assert_eq!(status, OK);
+        out
+    });
+    println!(
+        "make_{CHARACTERS}_characters: posefield_rig_new + {CHARACTERS} posefield_states_new \
+         {on_one_rig:.2?}, {CHARACTERS} posefield_solver_new {each_its_own:.2?} ({:.1}x)",
+        each_its_own.as_secs_f64() / on_one_rig.as_secs_f64()
+    );
     assert_eq!(posefield_database_free(db), OK);
 }
 
@@ -226,5 +278,6 @@ fn main() {
     let mut c = Criterion::default().configure_from_args();
     step(&mut c, &bytes);
     batch(&mut c, &bytes);
+    making(&bytes);
     c.final_summary();
 }

@@ -307,9 +307,7 @@ fn a_setting_given_to_the_wrong_owner_is_a_status_naming_the_right_one() {
         ));
         let text = std::ffi::CStr::from_ptr(buf).to_str().unwrap().to_string();
         assert!(text.contains("\"max_iterations\":3") && text.contains("\"effectors\":"));
-        for handle in [two] {
-            assert_eq!(posefield_states_free(handle), OK);
-        }
+        assert_eq!(posefield_states_free(two), OK);
         assert_eq!(posefield_rig_free(rig), OK);
     }
     assert!(out.is_null());

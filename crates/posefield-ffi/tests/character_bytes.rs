@@ -29,18 +29,21 @@ fn from_bytes(bytes: &[u8], name: Option<&str>) -> (PosefieldStatus, *mut Posefi
     (status, out)
 }
 
-/// The world transforms after one step of a solver of the tiny database on `character`.
+/// The world transforms after one step of a state of the tiny database on `character`.
 fn one_step(db: *const PosefieldDatabase, character: *const PosefieldCharacter) -> Vec<f64> {
-    let solver = solver(db, character, None);
-    let joints = count(posefield_solver_joint_count, solver);
-    let mut start = read(posefield_solver_effector_positions, solver, 3);
+    let rig = rig(db, character, None);
+    let one = states(rig, None, 1, 0);
+    let (_, joints, _) = sizes(one);
+    let mut start = effector_positions(one, 0);
     start[1] += 3.0;
-    step(solver, &start);
+    step(one, &start);
     let mut out = vec![0.0; 7 * joints];
     // SAFETY: `out` holds 7 doubles a joint.
-    let status = unsafe { posefield_solver_transforms(solver, 0, out.as_mut_ptr(), out.len()) };
+    let status = unsafe { posefield_states_transforms(one, 0, 0, out.as_mut_ptr(), out.len()) };
     assert_eq!(status, OK, "{}", last_error());
-    assert_eq!(posefield_solver_free(solver), OK);
+    for status in [posefield_states_free(one), posefield_rig_free(rig)] {
+        assert_eq!(status, OK);
+    }
     out
 }
 

@@ -93,6 +93,8 @@ fn a_solver_steps_as_one_state_on_a_rig() {
         PosefieldStatus::InvalidArgument,
         "target must be finite",
     );
+    // Address 1: misaligned on purpose (what `dangling_mut` gives would be aligned).
+    #[allow(clippy::manual_dangling_ptr)]
     let misaligned = 1usize as *mut PosefieldStepReport;
     // SAFETY: `hand` holds 3 doubles; the report is refused before any use.
     let status = unsafe { posefield_solver_step(solver, hand.as_ptr(), 3, misaligned) };

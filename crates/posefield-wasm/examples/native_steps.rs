@@ -7,8 +7,10 @@
 //! cm tall, 120 steps a lap, each effector about where it starts, a phase of its own); prints
 //! one line of JSON: the microseconds a step took in each round.
 
-// An example calls the ABI as a C program would: several calls under one stated contract.
-#![allow(clippy::multiple_unsafe_ops_per_block)]
+// An example calls the ABI as a C program would: several calls under one stated contract. It
+// makes the calls web/src/abi.js makes, the deprecated solver functions of ABI version 1 among
+// them, so that the two sides time the same work.
+#![allow(clippy::multiple_unsafe_ops_per_block, deprecated)]
 
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
