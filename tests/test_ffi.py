@@ -1,9 +1,10 @@
 """The C ABI (crates/posefield-ffi) through its three bindings, against the Python `Solver`.
 
 A C program (bindings/c/figure8.c), the C# test (bindings/csharp, compiled with Mono's `mcs`, run
-with `mono`) and the C++ test (bindings/cpp, GoogleTest) each drive one character state (a rig, then a state made on it) along a figure-eight
-on a database built here from the shared Bandai-Namco library, with a shared CMU take's Character
-Creator rig as the character, and write every frame; the Python `Solver` replays the same targets
+with `mono`) and the C++ test (bindings/cpp, GoogleTest) each drive one character state (a rig made
+once, then a state made on it) along a figure-eight on a database built here from the shared
+Bandai-Namco library, with a shared CMU take's Character Creator rig as the character, and write
+every frame; the Python `Solver` replays the same targets
 and must give the same bits: local rotations, world transforms, residuals and the step report, for
 one effector (apf) and for three in full body with the free root. The bindings' bad-input tests
 pass too, the C ones under valgrind with 0 errors and 0 bytes definitely lost.

@@ -455,17 +455,29 @@ fn from_table(
     units: &std::ffi::CStr,
 ) -> (PosefieldStatus, *mut PosefieldCharacter) {
     let pointers: Vec<_> = names.iter().map(|n| n.as_ptr()).collect();
+    from_pointers(&pointers, parents, offsets, (units, Some(c"y")))
+}
+
+/// `posefield_character_from_joints` of names given as pointers (null ones too), in `units`
+/// with `up` (None: not given).
+fn from_pointers(
+    names: &[*const std::ffi::c_char],
+    parents: &[i32],
+    offsets: &[f64],
+    (units, up): (&std::ffi::CStr, Option<&std::ffi::CStr>),
+) -> (PosefieldStatus, *mut PosefieldCharacter) {
     let mut out = null_mut();
-    // SAFETY: every array holds as many values as its length says; NUL-terminated strings.
+    // SAFETY: every array holds as many values as its length says; each name is null or a
+    // NUL-terminated string (a null one is refused before use).
     let status = unsafe {
         posefield_character_from_joints(
-            pointers.as_ptr(),
+            names.as_ptr(),
             parents.as_ptr(),
             names.len(),
             offsets.as_ptr(),
             offsets.len(),
             units.as_ptr(),
-            c"y".as_ptr(),
+            up.map_or(null(), |u| u.as_ptr()),
             null(),
             &mut out,
         )
@@ -536,38 +548,11 @@ fn a_bad_joint_table_is_a_status() {
         PosefieldStatus::Rig,
         "duplicate joint name 'Spine'",
     );
-    let pointers = [null(); 15];
-    let mut out = null_mut();
-    // SAFETY: arrays of 15 values; null names are refused before use.
-    let status = unsafe {
-        posefield_character_from_joints(
-            pointers.as_ptr(),
-            parents.as_ptr(),
-            15,
-            offsets.as_ptr(),
-            45,
-            c"cm".as_ptr(),
-            null(),
-            null(),
-            &mut out,
-        )
-    };
+    assert_eq!((parents.len(), offsets.len()), (15, 45));
+    let (status, _) = from_pointers(&[null(); 15], &parents, &offsets, (c"cm", None));
     fails(status, PosefieldStatus::NullPointer, "names[0] is null");
     let pointers: Vec<_> = names.iter().map(|n| n.as_ptr()).collect();
-    // SAFETY: as above.
-    let status = unsafe {
-        posefield_character_from_joints(
-            pointers.as_ptr(),
-            parents.as_ptr(),
-            15,
-            offsets.as_ptr(),
-            45,
-            c"cm".as_ptr(),
-            null(),
-            null(),
-            &mut out,
-        )
-    };
+    let (status, _) = from_pointers(&pointers, &parents, &offsets, (c"cm", None));
     fails(status, PosefieldStatus::InvalidArgument, "up not given");
 }
 
