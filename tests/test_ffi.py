@@ -42,6 +42,8 @@ def split(settings: dict) -> tuple[str, str]:
     rig = {k: v for k, v in settings.items() if k in RIG_SETTINGS}
     own = {k: v for k, v in settings.items() if k not in RIG_SETTINGS}
     return json.dumps(rig), json.dumps(own)
+
+
 VALGRIND = ["valgrind", "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite"]
 
 pytestmark = needs_library

@@ -83,7 +83,7 @@ test('NaN, wrong lengths, unknown names and settings throw and change nothing', 
   const before = solver.rotations();
   const target = solver.effectorPositions();
   throws(() => solver.step([NaN, 0, 0]), 'POSEFIELD_STATUS_INVALID_ARGUMENT', 'finite');
-  throws(() => solver.step([0, 0]), 'POSEFIELD_STATUS_WRONG_LENGTH', '3 (x, y, z for each of 1 effector(s))');
+  throws(() => solver.step([0, 0]), 'POSEFIELD_STATUS_WRONG_LENGTH', '3 (x, y, z for each of 1 effector(s) of 1 character(s))');
   throws(() => solver.step(target, { orientations: [0, 0, 1] }), 'POSEFIELD_STATUS_WRONG_LENGTH', 'orientations');
   throws(() => solver.step(target, { lookAt: [1, 2] }), 'POSEFIELD_STATUS_WRONG_LENGTH', 'look_at');
   throws(() => solver.step(target, { root: [0, 0, 0] }), 'POSEFIELD_STATUS_WRONG_LENGTH', 'root');
@@ -107,7 +107,7 @@ test('use after free() throws the ABI\'s INVALID_HANDLE; free() twice does nothi
   const target = solver.effectorPositions();
   solver.free();
   solver.free();
-  throws(() => solver.step(target), 'POSEFIELD_STATUS_INVALID_HANDLE', 'solver is not a live PosefieldSolver: freed already');
+  throws(() => solver.step(target), 'POSEFIELD_STATUS_INVALID_HANDLE', 'states is not a live PosefieldStates: freed already');
   throws(() => solver.rotations(), 'POSEFIELD_STATUS_INVALID_HANDLE', 'freed already');
   character.free();
   throws(() => character.jointCount, 'POSEFIELD_STATUS_INVALID_HANDLE', 'character is not a live PosefieldCharacter');
