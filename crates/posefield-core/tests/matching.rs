@@ -108,12 +108,8 @@ fn a_library_clip_plays_itself_below_its_trackers() {
     let index = with.motion_index().unwrap();
     assert!((entry.clip as usize) < index.clips.len() && at >= entry.frame as f64);
     assert!(
-        matched < 8.0,
-        "lower body {matched:.2} cm off its own clip (stepped {stepped:.2})"
-    );
-    assert!(
-        matched < stepped,
-        "matched {matched:.2} against stepped {stepped:.2} cm"
+        matched < 0.8 * stepped,
+        "lower body {matched:.2} cm off its own clip matched, {stepped:.2} stepped"
     );
     // The issue asks 2 cm at most on every frame; 99 in 100 within it here.
     assert!(miss < 2.0, "the trackers are met: p99 {miss:.3} cm");

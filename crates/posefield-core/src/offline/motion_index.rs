@@ -182,8 +182,11 @@ fn kind_weight(kind: FeatureKind) -> f64 {
 }
 
 /// How much each predicted output weighs in the match, per unit of its spread: the root's place
-/// (3), the heading's cosine and sine (2).
-const OUTPUT_WEIGHTS: [f64; OUTPUTS] = [1.0, 1.0, 1.0, 1.5, 1.5];
+/// (3), the heading's cosine and sine (2). Three times the first cut's (1, 1.5): the largest
+/// scale of 0, 1, 3, 6, 12 that keeps the Bandai validation clips' three-point MPJPE within
+/// 4 cm, and on CMU subjects left out (library: Bandai + the other two) the lower body pooled
+/// 36.5 / 34.3 / 33.3 / 33.0 / 32.3 cm over that range.
+const OUTPUT_WEIGHTS: [f64; OUTPUTS] = [3.0, 3.0, 3.0, 4.5, 4.5];
 
 /// The ridge penalty, relative to the features' unit variance.
 const RIDGE: f64 = 1e-2;

@@ -46,7 +46,8 @@ pub struct ClipTrack {
     /// The character frame (`x` left, `y` up, `z` forward, at the root) at each index frame.
     pub roots: Vec<(DVec3, DQuat)>,
     /// The leg slots' canonical orientations ([`LEG_SLOTS`]) at each index frame, packed as the
-    /// database packs its rotations ([`pack_rotation`]: the stored form is the only one).
+    /// database packs its rotations ([`pack_rotation`](crate::packing::pack_rotation): the stored
+    /// form is the only one).
     pub legs: Vec<[[u8; PACKED_BYTES]; 8]>,
     /// Which feet stand planted at each index frame ([`LEFT_FOOT`], [`RIGHT_FOOT`]).
     pub contacts: Vec<u8>,
