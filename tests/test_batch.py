@@ -183,6 +183,7 @@ def changed(name: str) -> dict:
         "effectors": ["left_hand"],
         "effector_weights": [2.0],
         "full_body": True,
+        "motion_matching": True,
         "clavicle_weight": 0.5,
         "spine_ik_weight": 0.5,
         "floor_cm": 3.0,
