@@ -191,7 +191,6 @@ def changed(name: str) -> dict:
         "limit_margin_deg": 10.0,
         "look_at_joint": "neck",
         "look_at_axis": [0.0, 0.0, 1.0],
-        "motion_matching": True,
     }
     return {name: values[name]}
 
