@@ -38,6 +38,8 @@ type ClipResult<'py> = (
     Option<(Bound<'py, PyBytes>, Bound<'py, PyBytes>)>,
     Option<(String, String)>,
 );
+/// A clip's rest offsets and motion-index track as bytes (each empty where it has none).
+type ClipBytes = (Vec<u8>, Vec<u8>);
 /// What `map_clips` returns: per clip its result, and {cell key: samples}.
 type Mapped<'py> = (Vec<ClipResult<'py>>, Bound<'py, PyDict>);
 
@@ -134,30 +136,14 @@ pub fn map_clips<'py>(
         for batch in clips.chunks(rayon::current_num_threads().max(1)) {
             let mapped: Vec<_> = batch
                 .par_iter()
-                .map(|(index, label, path)| {
-                    let clip = library::ClipFile {
-                        label: label.clone(),
-                        path: path.clone(),
-                    };
-                    let (motion, source) = library::read_clip(&clip, &o)?;
-                    let samples = builder.samples(*index, &motion, &source)?;
-                    let offsets = builder
-                        .offsets_of(&motion)
-                        .map_or_else(Vec::new, |o| encode_offsets(&o));
-                    let track = builder.track(*index, &motion, &source)?;
-                    let track = track.map_or_else(Vec::new, |t| encode_track(&t));
-                    Ok::<_, core::Error>((source, (offsets, track), samples))
-                })
+                .map(|(index, label, path)| map_clip(&builder, &o, *index, label, path))
                 .collect();
             for ((index, label, _), result) in batch.iter().zip(mapped) {
-                results.push((
-                    *index,
-                    label.clone(),
-                    result.map(|(source, offsets, samples)| {
-                        reservoir.add(samples);
-                        (source, offsets)
-                    }),
-                ));
+                let kept = result.map(|(source, offsets, samples)| {
+                    reservoir.add(samples);
+                    (source, offsets)
+                });
+                results.push((*index, label.clone(), kept));
             }
         }
         let cells: Vec<(CellKey, Vec<u8>)> = reservoir
@@ -167,34 +153,67 @@ pub fn map_clips<'py>(
             .collect();
         (results, cells)
     });
-    let mut per_clip = Vec::with_capacity(results.len());
-    for (index, label, result) in results {
-        per_clip.push(match result {
-            Ok((source, (offsets, track))) => (
-                index,
-                label,
-                Some((
-                    source.path,
-                    source.blake3,
-                    source.frames,
-                    source.rig,
-                    source.body,
-                )),
-                Some((PyBytes::new(py, &offsets), PyBytes::new(py, &track))),
-                None,
-            ),
-            Err(e) => {
-                let message = e.to_string();
-                let class = crate::errors::to_py(e).get_type(py).name()?.to_string();
-                (index, label, None, None, Some((class, message)))
-            }
-        });
-    }
+    let per_clip = results
+        .into_iter()
+        .map(|(index, label, result)| clip_result(py, index, label, result))
+        .collect::<PyResult<Vec<_>>>()?;
     let dict = PyDict::new(py);
     for (key, bytes) in cells {
         dict.set_item((key[0], key[1], key[2]), PyBytes::new(py, &bytes))?;
     }
     Ok((per_clip, dict))
+}
+
+/// One clip's map: read, hashed and sampled, with its rest offsets and motion-index track as
+/// bytes (empty when it has none).
+fn map_clip(
+    builder: &Builder,
+    rig_overrides: &core::RigOverrides,
+    index: u32,
+    label: &str,
+    path: &std::path::Path,
+) -> core::Result<(SourceClip, ClipBytes, Vec<PoseSample>)> {
+    let clip = library::ClipFile {
+        label: label.to_owned(),
+        path: path.to_owned(),
+    };
+    let (motion, source) = library::read_clip(&clip, rig_overrides)?;
+    let samples = builder.samples(index, &motion, &source)?;
+    let offsets = builder
+        .offsets_of(&motion)
+        .map_or_else(Vec::new, |o| encode_offsets(&o));
+    let track = builder.track(index, &motion, &source)?;
+    let track = track.map_or_else(Vec::new, |t| encode_track(&t));
+    Ok((source, (offsets, track), samples))
+}
+
+/// One clip's row of `map_clips`' answer: its source and bytes, or its error's class and message.
+fn clip_result<'py>(
+    py: Python<'py>,
+    index: u32,
+    label: String,
+    result: core::Result<(SourceClip, ClipBytes)>,
+) -> PyResult<ClipResult<'py>> {
+    Ok(match result {
+        Ok((source, (offsets, track))) => (
+            index,
+            label,
+            Some((
+                source.path,
+                source.blake3,
+                source.frames,
+                source.rig,
+                source.body,
+            )),
+            Some((PyBytes::new(py, &offsets), PyBytes::new(py, &track))),
+            None,
+        ),
+        Err(e) => {
+            let message = e.to_string();
+            let class = crate::errors::to_py(e).get_type(py).name()?.to_string();
+            (index, label, None, None, Some((class, message)))
+        }
+    })
 }
 
 /// The shuffle's merge for one cell: the bottom-k of the samples of every part (any order, any
