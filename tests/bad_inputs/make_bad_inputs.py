@@ -31,6 +31,21 @@ def zero_bones(text: str) -> str:
     return "\n".join(out) + "\n"
 
 
+def broken_databases() -> dict[str, tuple[bytes, str, int | None]]:
+    """A tiny database damaged four ways, each with what its error must say."""
+    from posefield._core import FORMAT_VERSION
+
+    database = tiny_database()
+    header_version = b'format_version\\":%d' % FORMAT_VERSION
+    newer = b'format_version\\":%d' % (FORMAT_VERSION + 1)
+    return {
+        "flipped_byte.pfdb": (flip(database, len(database) - 40), "checksum mismatch", None),
+        "newer_version.pfdb": (database.replace(header_version, newer, 1), "newer posefield", None),
+        "older_version.pfdb": (database.replace(header_version, b'format_version\\":1', 1), "older posefield", None),
+        "truncated.pfdb": (database[: len(database) // 2], "truncated", None),
+    }
+
+
 def main() -> None:
     lines = GOOD.splitlines()
     motion_at = lines.index("MOTION")
@@ -77,15 +92,7 @@ def main() -> None:
             motion_at + 3,
         ),
     }
-    database = tiny_database()
-    from posefield._core import FORMAT_VERSION
-
-    header_version = b'format_version\\":%d' % FORMAT_VERSION
-    cases["flipped_byte.pfdb"] = (flip(database, len(database) - 40), "checksum mismatch", None)
-    newer = b'format_version\\":%d' % (FORMAT_VERSION + 1)
-    cases["newer_version.pfdb"] = (database.replace(header_version, newer, 1), "newer posefield", None)
-    cases["older_version.pfdb"] = (database.replace(header_version, b'format_version\\":1', 1), "older posefield", None)
-    cases["truncated.pfdb"] = (database[: len(database) // 2], "truncated", None)
+    cases.update(broken_databases())
     cases.update(broken_gltf())
     expected = {}
     for name, (content, message, line) in sorted(cases.items()):

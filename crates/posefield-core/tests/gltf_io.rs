@@ -274,11 +274,24 @@ type Change = Box<dyn FnOnce(&mut serde_json::Value)>;
 /// Each broken file gives its own one-line message naming what was expected.
 #[test]
 fn broken_documents() {
-    use serde_json::json;
     let (m, glb) = arm_glb();
     let s = m.skeleton();
     let body = s.len() + s.hierarchy().end_sites.iter().flatten().count();
-    let cases: Vec<(Change, &str)> = vec![
+    for (change, expected) in breaks(body) {
+        let message = gltf_error(&edited(&glb, change));
+        assert!(
+            message.starts_with("bad.glb: ") && message.contains(expected),
+            "{expected}: {message}"
+        );
+        assert!(!message.contains('\n'), "{message}");
+    }
+}
+
+/// Edits that break a document, each with what its error must say; `body` is the first node
+/// index past the skin's joints and end sites.
+fn breaks(body: usize) -> Vec<(Change, &'static str)> {
+    use serde_json::json;
+    vec![
         (
             Box::new(|r| r["asset"]["version"] = json!("1.0")),
             "glTF version '1.0'",
@@ -348,15 +361,7 @@ fn broken_documents() {
             Box::new(|r| r["nodes"][0]["translation"] = json!("up")),
             "the JSON is not valid glTF",
         ),
-    ];
-    for (change, expected) in cases {
-        let message = gltf_error(&edited(&glb, change));
-        assert!(
-            message.starts_with("bad.glb: ") && message.contains(expected),
-            "{expected}: {message}"
-        );
-        assert!(!message.contains('\n'), "{message}");
-    }
+    ]
 }
 
 #[test]

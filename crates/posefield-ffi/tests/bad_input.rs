@@ -106,11 +106,10 @@ fn freed_and_made_up_handles_are_a_status() {
 }
 
 #[test]
-fn a_wrong_length_is_a_status_that_says_the_right_one() {
+fn a_step_input_of_the_wrong_length_is_a_status_that_says_the_right_one() {
     let bytes = tiny_database();
     let db = database(&bytes);
     let one = one(db);
-    let mut out = [0.0; 4];
     let t = [0.0, 100.0, 0.0];
     let status = step_aimed(one, &[0.0; 6], (&[], 1.0), &[], KEEP, &[]);
     let expected = "targets: 6 given, 3 (x, y, z for each of 1 effector(s) of 1 character(s))";
@@ -144,6 +143,19 @@ fn a_wrong_length_is_a_status_that_says_the_right_one() {
             PosefieldStatus::NullPointer,
             "targets (of length 3) is null",
         );
+    }
+    assert_eq!(posefield_states_free(one), OK);
+    assert_eq!(posefield_database_free(db), OK);
+}
+
+#[test]
+fn a_result_buffer_of_the_wrong_length_is_a_status_that_says_the_right_one() {
+    let bytes = tiny_database();
+    let db = database(&bytes);
+    let one = one(db);
+    let mut out = [0.0; 4];
+    // SAFETY: each array holds at least as many values as its length says.
+    unsafe {
         fails(
             posefield_states_rotations(one, 0, out.as_mut_ptr(), 4),
             PosefieldStatus::WrongLength,

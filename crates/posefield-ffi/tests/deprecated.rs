@@ -130,33 +130,7 @@ fn a_batch_steps_as_states_on_a_rig() {
     let up = [0.0, 0.0, 0.0, 1.0].repeat(3);
     for (f, one) in figure_eight(&hand, 8, 1.0).iter().enumerate() {
         let targets = one.repeat(3);
-        // SAFETY: each array holds as many doubles as its length says.
-        ok(unsafe {
-            match f % 2 {
-                0 => posefield_batch_step(batch, targets.as_ptr(), 9, null(), 0),
-                _ => posefield_batch_step_aimed(
-                    batch,
-                    targets.as_ptr(),
-                    9,
-                    up.as_ptr(),
-                    12,
-                    0.5,
-                    null(),
-                    0,
-                    null(),
-                    0,
-                ),
-            }
-        });
-        let orientations = if f % 2 == 0 { &[][..] } else { &up };
-        ok(step_aimed(
-            many,
-            &targets,
-            (orientations, 0.5),
-            &[],
-            KEEP,
-            &[],
-        ));
+        step_both(batch, many, &targets, (f % 2 == 1).then_some(&up[..]));
         let results: [(Reader, _, usize); 2] = [
             (
                 posefield_states_rotations,
@@ -201,6 +175,35 @@ fn a_batch_steps_as_states_on_a_rig() {
     assert_eq!(posefield_states_free(many), OK);
     assert_eq!(posefield_rig_free(rig), OK);
     assert_eq!(posefield_database_free(db), OK);
+}
+
+/// One frame on the deprecated batch and on the states, aimed at `orientations` when given.
+fn step_both(
+    batch: *mut PosefieldBatch,
+    many: *mut PosefieldStates,
+    targets: &[f64],
+    orientations: Option<&[f64]>,
+) {
+    let up = orientations.unwrap_or(&[]);
+    // SAFETY: each array holds as many doubles as its length says.
+    ok(unsafe {
+        match orientations {
+            None => posefield_batch_step(batch, targets.as_ptr(), targets.len(), null(), 0),
+            Some(_) => posefield_batch_step_aimed(
+                batch,
+                targets.as_ptr(),
+                targets.len(),
+                up.as_ptr(),
+                up.len(),
+                0.5,
+                null(),
+                0,
+                null(),
+                0,
+            ),
+        }
+    });
+    ok(step_aimed(many, targets, (up, 0.5), &[], KEEP, &[]));
 }
 
 /// Every state's transforms in model space.
