@@ -1,5 +1,8 @@
 //! Pose database: build, retrieval, the file format and its failure modes.
 
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use std::path::PathBuf;
 
 use glam::DVec3;
@@ -8,20 +11,6 @@ use posefield_core::offline::{BuildSettings, Builder, FORMAT_VERSION};
 use posefield_core::settings::Settings;
 use posefield_core::{archive, Candidate, Error, PoseDatabase};
 use proptest::prelude::*;
-
-fn shared_dataset2() -> Option<PathBuf> {
-    let p = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/motion/bandai-namco/dataset-2"
-    ));
-    if !p.exists() && std::env::var("POSEFIELD_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!(
-            "POSEFIELD_REQUIRE_SHARED=1 but {} does not exist",
-            p.display()
-        );
-    }
-    p.exists().then_some(p)
-}
 
 /// A database from the first `n` clips of dataset-2 (in the order given).
 fn build(clips: &[posefield_core::io::library::ClipFile], settings: BuildSettings) -> PoseDatabase {
@@ -42,7 +31,7 @@ fn build(clips: &[posefield_core::io::library::ClipFile], settings: BuildSetting
 }
 
 fn small_library() -> Option<Vec<posefield_core::io::library::ClipFile>> {
-    let dir = shared_dataset2()?;
+    let dir = common::shared_motion("bandai-namco/dataset-2")?;
     let clips = find_clips(&[dir]).unwrap();
     Some(clips.into_iter().step_by(35).collect())
 }

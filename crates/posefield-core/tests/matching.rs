@@ -2,28 +2,16 @@
 //! effectors holds a motion index, and a three-point solver over it takes the legs and the root
 //! from the library's clips.
 
-use std::path::PathBuf;
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use std::sync::Arc;
 
 use posefield_core::eval::{track_clip, Asks};
 use posefield_core::io::library::{find_clips, read_clip, ClipFile};
-use posefield_core::offline::{BuildSettings, Builder};
+use posefield_core::offline::BuildSettings;
 use posefield_core::solver::{Solver, SolverSettings};
 use posefield_core::{archive, PoseDatabase};
-
-fn shared_dataset2() -> Option<PathBuf> {
-    let p = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/motion/bandai-namco/dataset-2"
-    ));
-    if !p.exists() && std::env::var("POSEFIELD_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!(
-            "POSEFIELD_REQUIRE_SHARED=1 but {} does not exist",
-            p.display()
-        );
-    }
-    p.exists().then_some(p)
-}
 
 const THREE: [&str; 3] = ["head", "right_hand", "left_hand"];
 
@@ -33,18 +21,7 @@ fn build(clips: &[ClipFile], index_hz: f64) -> PoseDatabase {
         index_hz,
         ..Default::default()
     };
-    let (first, _) = read_clip(&clips[0], &Default::default()).unwrap();
-    let mut builder = Builder::new(settings, first.skeleton()).unwrap();
-    let batch = clips
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let (m, s) = read_clip(c, &Default::default()).unwrap();
-            (i as u32, m, s)
-        })
-        .collect();
-    builder.add_many(batch).unwrap();
-    builder.finish().unwrap()
+    common::build(clips, settings)
 }
 
 fn three_point(db: &Arc<PoseDatabase>) -> Solver {
@@ -58,7 +35,7 @@ fn three_point(db: &Arc<PoseDatabase>) -> Solver {
 
 /// The walks and turns of dataset-2 (every seventh clip): a library with gaits to match.
 fn walks() -> Option<Vec<ClipFile>> {
-    let clips = find_clips(&[shared_dataset2()?]).unwrap();
+    let clips = find_clips(&[common::shared_motion("bandai-namco/dataset-2")?]).unwrap();
     Some(
         clips
             .into_iter()
