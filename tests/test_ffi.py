@@ -25,6 +25,7 @@ import pytest
 
 import posefield
 from conftest import CMU, REPO, library_clips, needs_library, tool_or_skip, validation_clips
+from figure8 import read_frames, replay
 
 CHARACTER = CMU / "005_01.bvh"
 INCLUDE = REPO / "crates" / "posefield-ffi" / "include"
@@ -138,45 +139,11 @@ def cpp_run(native, databases, tmp_path_factory) -> tuple[Path, str]:
     return out, run([exe], env=env).stdout
 
 
-def read_frames(path: Path) -> dict[str, np.ndarray]:
-    """A figure-eight run as bindings/c/figure8.c writes it."""
-    data = path.read_bytes()
-    assert data[:4] == b"PFF8", path
-    version, frames, joints, effectors = np.frombuffer(data, "<u4", 4, 4)
-    assert version == 1
-    sizes = {"targets": 3 * effectors, "rotations": 4 * joints, "transforms": 7 * joints}
-    sizes |= {"residuals": effectors, "report": 6}
-    values = np.frombuffer(data, "<f8", offset=20).reshape(frames, -1)
-    assert values.shape[1] == sum(sizes.values()), path
-    out, at = {}, 0
-    for name, size in sizes.items():
-        out[name] = values[:, at : at + size]
-        at += size
-    return out
-
-
-def python_replay(db: Path, settings: dict, targets: np.ndarray) -> dict[str, np.ndarray]:
-    """The Python `Solver` on the same database, character and targets, in the same layout."""
-    solver = posefield.Solver(posefield.PoseDatabase.load(db), "apf", character=str(CHARACTER), **settings)
-    effectors = len(solver.effectors)
-    rows: dict[str, list] = {"rotations": [], "transforms": [], "residuals": [], "report": []}
-    for frame in targets:
-        pose = solver.step(frame.reshape(effectors, 3) if effectors > 1 else frame)
-        rows["rotations"].append(pose.rotations.ravel())
-        rows["transforms"].append(np.hstack([pose.positions("world"), pose.orientations("world")]).ravel())
-        rows["residuals"].append(solver.residuals_cm)
-        s = solver.last_step
-        rows["report"].append(
-            [s.iterations, s.residual_cm, s.reached, s.candidates, s.orientation_error_deg, s.look_at_error_deg]
-        )
-    return {k: np.asarray(v, dtype=np.float64) for k, v in rows.items()}
-
-
 def assert_python_gives_the_same_bits(run_file: Path, db: Path, mode: str) -> None:
     frames = read_frames(run_file)
     assert len(frames["targets"]) == 90, "every frame was written"
     assert np.ptp(frames["targets"], axis=0).max() > 5, "the targets move"
-    python = python_replay(db, MODES[mode], frames["targets"])
+    python = replay(db, str(CHARACTER), MODES[mode], frames["targets"])
     for name, values in python.items():
         theirs = frames[name]
         assert theirs.shape == values.shape, name

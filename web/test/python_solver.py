@@ -53,38 +53,10 @@ def build(out: Path) -> dict[str, str]:
     return paths
 
 
-def read_frames(path: Path) -> dict[str, np.ndarray]:
-    data = path.read_bytes()
-    assert data[:4] == b"PFF8", path
-    version, frames, joints, effectors = (int(v) for v in np.frombuffer(data, "<u4", 4, 4))
-    assert version == 1, version
-    sizes = {"targets": 3 * effectors, "rotations": 4 * joints, "transforms": 7 * joints}
-    sizes |= {"residuals": effectors, "report": 6}
-    values = np.frombuffer(data, "<f8", offset=20).reshape(frames, -1)
-    out, at = {}, 0
-    for name, size in sizes.items():
-        out[name] = values[:, at : at + size]
-        at += size
-    return out
-
-
-def replay(db: Path, character: str, settings: dict, targets: np.ndarray) -> dict[str, np.ndarray]:
-    solver = posefield.Solver(posefield.PoseDatabase.load(db), "apf", character=character, **settings)
-    e = len(solver.effectors)
-    rows: dict[str, list] = {"rotations": [], "transforms": [], "residuals": [], "report": []}
-    for frame in targets:
-        pose = solver.step(frame.reshape(e, 3) if e > 1 else frame)
-        rows["rotations"].append(pose.rotations.ravel())
-        rows["transforms"].append(np.hstack([pose.positions("world"), pose.orientations("world")]).ravel())
-        rows["residuals"].append(solver.residuals_cm)
-        s = solver.last_step
-        rows["report"].append(
-            [s.iterations, s.residual_cm, s.reached, s.candidates, s.orientation_error_deg, s.look_at_error_deg]
-        )
-    return {k: np.asarray(v, dtype=np.float64) for k, v in rows.items()}
-
-
 def compare(frames_file: Path, db: Path, character: str, settings: dict) -> dict:
+    sys.path.insert(0, str(REPO / "tests"))
+    from figure8 import read_frames, replay
+
     theirs = read_frames(frames_file)
     ours = replay(db, character, settings, theirs["targets"])
     joints = theirs["transforms"].shape[1] // 7
