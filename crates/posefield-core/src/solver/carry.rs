@@ -21,7 +21,6 @@ pub(super) fn carry(
     work: &mut Work,
     report: IkReport,
 ) -> IkReport {
-    let hard = step.budget.hard;
     let tilt_only = Reach::Stacked(RootMode::Tilt);
     let mut footings = std::mem::take(&mut work.footings);
     if !super::matching::footings(step.rig, state, &mut footings) {
@@ -30,16 +29,16 @@ pub(super) fn carry(
     let mut report = report;
     let lowered = keep_feet_in_reach(step, state, work, &mut footings);
     let lifted = keep_root_above_crouch(step, state);
-    place_legs(step, state, frame, work, &footings, hard);
-    let raised = keep_knees_above_floor(step, state, frame, work, &footings, hard) + lifted;
+    place_legs(step, state, frame, work, &footings);
+    let raised = keep_knees_above_floor(step, state, frame, work, &footings) + lifted;
     if lowered > 0.0 || raised > 0.0 {
         report = reach(step, state, frame, work, tilt_only);
-        place_legs(step, state, frame, work, &footings, hard);
+        place_legs(step, state, frame, work, &footings);
     }
     if push_above_floor(step, state, work) {
         report = reach(step, state, frame, work, tilt_only);
         stack_tasks(step.rig, frame, work);
-        place_legs(step, state, frame, work, &footings, hard);
+        place_legs(step, state, frame, work, &footings);
     }
     // Every solve ended within the limits (the legs placed since are exempt); where that last
     // projection took a joint below the floor (a hand far out at it), the body stands that much
@@ -50,7 +49,7 @@ pub(super) fn carry(
         .fold(0.0, f64::max);
     if lift > 0.0 {
         state.root_in_anchor.translation += step.rig.up() * lift;
-        place_legs(step, state, frame, work, &footings, hard);
+        place_legs(step, state, frame, work, &footings);
     }
     work.footings = footings;
     report

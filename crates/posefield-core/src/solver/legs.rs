@@ -127,17 +127,16 @@ fn foot_context(
 }
 
 /// Places every free leg on its footing (anchor space) by two-bone IK, no leg joint turning
-/// faster than the hard speed limit `max_turn` (radians this step) allows, but for a planted
-/// foot's sole: it holds its orientation on the floor whatever the leg above it does.
+/// faster than the step's hard speed limit allows, but for a planted foot's sole: it holds its
+/// orientation on the floor whatever the leg above it does.
 pub(super) fn place_legs(
     step: &Step,
     state: &mut State,
     frame: &StepFrame,
     work: &mut Work,
     footings: &[Footing],
-    max_turn: f64,
 ) {
-    let rig = step.rig;
+    let (rig, max_turn) = (step.rig, step.budget.hard);
     for (k, footing) in footings.iter().enumerate() {
         state.forward(rig, state.root_in_anchor, &mut work.frames);
         place_leg(step, state, work, k, footing);
@@ -369,7 +368,6 @@ pub(super) fn keep_knees_above_floor(
     frame: &StepFrame,
     work: &mut Work,
     footings: &[Footing],
-    max_turn: f64,
 ) -> f64 {
     let rig = step.rig;
     let up = rig.up();
@@ -393,7 +391,7 @@ pub(super) fn keep_knees_above_floor(
         }
         state.root_in_anchor.translation += up * deficit;
         raised += deficit;
-        place_legs(step, state, frame, work, footings, max_turn);
+        place_legs(step, state, frame, work, footings);
     }
     raised
 }
