@@ -135,7 +135,7 @@ private:
 }  // namespace detail
 
 /// A pose database, from a file or from bytes in memory. Read only: share it between threads.
-class Database {
+class Database : public detail::Owned<PosefieldDatabase, posefield_database_free> {
 public:
     static Database load(const std::string& path) {
         PosefieldDatabase* db = nullptr;
@@ -151,16 +151,13 @@ public:
 
     size_t pose_count() const { size_t n = 0; detail::check(posefield_database_pose_count(get(), &n)); return n; }
     size_t effector_count() const { size_t n = 0; detail::check(posefield_database_effector_count(get(), &n)); return n; }
-    PosefieldDatabase* get() const { return owned_.get(); }
-    void reset() noexcept { owned_.reset(); }
 
 private:
-    explicit Database(PosefieldDatabase* db) : owned_(db, "posefield::Database") {}
-    detail::Owned<PosefieldDatabase, posefield_database_free> owned_;
+    explicit Database(PosefieldDatabase* db) : Owned(db, "posefield::Database") {}
 };
 
 /// The character a rig animates. Read only: share it between threads.
-class Character {
+class Character : public detail::Owned<PosefieldCharacter, posefield_character_free> {
 public:
     /// A BVH or glTF file's character; `mapping_json` as the CLI's --mapping file ("" to detect).
     static Character load(const std::string& path, const std::string& mapping_json = "") {
@@ -201,27 +198,21 @@ public:
     int32_t role_joint(const std::string& role) const { int32_t j = 0; detail::check(posefield_character_role_joint(get(), role.c_str(), &j)); return j; }
     double cm_per_unit() const { double v = 0; detail::check(posefield_character_cm_per_unit(get(), &v)); return v; }
     UpAxis up_axis() const { uint32_t a = 0; detail::check(posefield_character_up_axis(get(), &a)); return static_cast<UpAxis>(a); }
-    PosefieldCharacter* get() const { return owned_.get(); }
-    void reset() noexcept { owned_.reset(); }
 
 private:
-    explicit Character(PosefieldCharacter* c) : owned_(c, "posefield::Character") {}
-    detail::Owned<PosefieldCharacter, posefield_character_free> owned_;
+    explicit Character(PosefieldCharacter* c) : Owned(c, "posefield::Character") {}
 };
 
 /// A database retargeted onto a character once, under the settings every character of it
 /// shares (effectors, full body, ...). Read only: share it between threads; States made on it
 /// keep what they need, so it may be destroyed before them.
-class Rig {
+/// (`reset()` frees the rig now; using it afterwards throws, the States made on it keep working.)
+class Rig : public detail::Owned<PosefieldRig, posefield_rig_free> {
 public:
     /// The rig of `db` on `character` (null: the database's own); `settings_json` the rig's
     /// settings by name ("" for the defaults), e.g. R"({"effectors": ["right_hand", "head"]})".
-    explicit Rig(const Database& db, const Character* character = nullptr, const std::string& settings_json = "") {
-        PosefieldRig* r = nullptr;
-        detail::check(posefield_rig_new(db.get(), character ? character->get() : nullptr,
-                                        detail::or_null(settings_json), &r));
-        owned_ = Owned(r, "posefield::Rig");
-    }
+    explicit Rig(const Database& db, const Character* character = nullptr, const std::string& settings_json = "")
+        : Owned(made(db, character, settings_json), "posefield::Rig") {}
 
     /// Joints of the character's whole rig (every pose result holds this many per state).
     size_t joint_count() const { return sizes()[0]; }
@@ -236,18 +227,19 @@ public:
             return posefield_rig_settings_json(get(), buf, len, needed);
         });
     }
-    PosefieldRig* get() const { return owned_.get(); }
-    /// Frees the rig now; using it afterwards throws (States made on it keep working).
-    void reset() noexcept { owned_.reset(); }
 
 private:
-    using Owned = detail::Owned<PosefieldRig, posefield_rig_free>;
+    static PosefieldRig* made(const Database& db, const Character* character, const std::string& settings_json) {
+        PosefieldRig* r = nullptr;
+        detail::check(posefield_rig_new(db.get(), character ? character->get() : nullptr,
+                                        detail::or_null(settings_json), &r));
+        return r;
+    }
     std::vector<size_t> sizes() const {
         std::vector<size_t> s(2);
         detail::check(posefield_rig_sizes(get(), &s[0], &s[1]));
         return s;
     }
-    Owned owned_;
 };
 
 /// In place of a state's index: every state of the handle, in turn.
@@ -258,18 +250,15 @@ constexpr size_t all_states = POSEFIELD_ALL_STATES;
 /// every state in turn (all_states), into the caller's buffer (the overloads taking `out`, which
 /// allocate nothing) or into a new vector. One thread at a time (another thread's call meanwhile
 /// throws Error with Status::Busy); many States on one Rig step on as many threads at once.
-class States {
+/// (`reset()` frees the states now; using them afterwards throws.)
+class States : public detail::Owned<PosefieldStates, posefield_states_free> {
 public:
     /// `count` states on `rig`; `method` "apf", "dls" or "nearest"; `settings_json` each
     /// character's own settings by name ("" for the defaults); `threads` the handle's own pool
     /// (0: one thread per core, shared).
     explicit States(const Rig& rig, size_t count = 1, const std::string& method = "apf",
-                    const std::string& settings_json = "", size_t threads = 0) {
-        PosefieldStates* s = nullptr;
-        detail::check(posefield_states_new(rig.get(), detail::or_null(method), detail::or_null(settings_json), count,
-                                           threads, &s));
-        owned_ = Owned(s, "posefield::States");
-    }
+                    const std::string& settings_json = "", size_t threads = 0)
+        : Owned(made(rig, count, method, settings_json, threads), "posefield::States") {}
 
     size_t count() const { return sizes()[0]; }
     size_t joint_count() const { return sizes()[1]; }
@@ -345,12 +334,15 @@ public:
     }
     std::vector<double> roots(size_t index = 0) const { return filled(index, 7, 1, posefield_states_roots); }
 
-    PosefieldStates* get() const { return owned_.get(); }
-    /// Frees the states now; using them afterwards throws.
-    void reset() noexcept { owned_.reset(); }
 
 private:
-    using Owned = detail::Owned<PosefieldStates, posefield_states_free>;
+    static PosefieldStates* made(const Rig& rig, size_t count, const std::string& method,
+                                 const std::string& settings_json, size_t threads) {
+        PosefieldStates* s = nullptr;
+        detail::check(posefield_states_new(rig.get(), detail::or_null(method), detail::or_null(settings_json), count,
+                                           threads, &s));
+        return s;
+    }
     using Reader = PosefieldStatus (*)(const PosefieldStates*, size_t, double*, size_t);
     std::vector<size_t> sizes() const {
         std::vector<size_t> s(3);
@@ -364,7 +356,6 @@ private:
         detail::check(f(get(), index, out.data(), out.size()));
         return out;
     }
-    Owned owned_;
 };
 
 /// How many native objects are live (0 once everything made is destroyed).
