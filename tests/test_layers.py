@@ -184,16 +184,28 @@ def rust_function_lengths(path) -> list[tuple[str, int]]:
     return out
 
 
+def _ours(pattern: str) -> list:
+    """The repository's own files matching `pattern`: every crate, test, benchmark and binding, not
+    what tools install (a virtual environment, node_modules, cargo's target)."""
+    skip = {"node_modules", "target", "build", "dist"}
+    return sorted(
+        p
+        for p in REPO.rglob(pattern)
+        if not skip.intersection(p.relative_to(REPO).parts)
+        and not any(part.startswith(".") for part in p.relative_to(REPO).parts)
+    )
+
+
 def test_no_function_is_longer_than_its_part_allows():
     import ast
 
     long = [
         f"{p.relative_to(REPO)}: {name} ({n} lines)"
-        for p in sorted(SRC.rglob("*.rs"))
+        for p in _ours("*.rs")
         for name, n in rust_function_lengths(p)
         if n > LONGEST["rust"]
     ]
-    for p in sorted((REPO / "python" / "posefield").rglob("*.py")):
+    for p in _ours("*.py"):
         for node in ast.walk(ast.parse(p.read_text())):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 n = node.end_lineno - node.lineno + 1
