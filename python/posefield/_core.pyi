@@ -230,10 +230,33 @@ class StepReport:
     def look_at_error_deg(self) -> float: ...
 
 @final
-class Solver:
+class Rig:
+    """A database retargeted onto a character once, under the settings every character of it
+    shares (`effectors`, `full_body`, ...): read only, shared by the `Solver`s and
+    `SolverBatch`es made on it, which give each character its own settings.
+
+    >>> rig = Rig(db, effectors=["right_hand", "left_hand", "head"], full_body=True)
+    >>> walkers = [Solver(rig, free_root=True) for _ in range(3)]  # no retargeting here
+    """
+
     def __new__(
         cls,
         db: PoseDatabase,
+        character: Skeleton | Motion | _Path | None = None,
+        **settings: Any,
+    ) -> Rig: ...
+    @property
+    def settings(self) -> dict[str, Any]: ...
+    @property
+    def character(self) -> Skeleton: ...
+    @property
+    def effectors(self) -> list[str]: ...
+
+@final
+class Solver:
+    def __new__(
+        cls,
+        db: PoseDatabase | Rig,
         method: str = "apf",
         character: Skeleton | Motion | _Path | None = None,
         **settings: Any,
@@ -302,7 +325,7 @@ class SolverBatch:
     SHARED_SETTINGS: ClassVar[list[str]]
     def __new__(
         cls,
-        db: PoseDatabase,
+        db: PoseDatabase | Rig,
         count: int,
         method: str = "apf",
         character: Skeleton | Motion | _Path | None = None,

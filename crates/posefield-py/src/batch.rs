@@ -11,9 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{quats, vecs, NdArray};
-use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::PySkeleton;
+use crate::rig::{step_settings_on, DatabaseOrRig};
 use crate::settings::{kwargs_json, to_dict};
 use crate::solver::{settings, seven, shaped};
 
@@ -49,12 +49,13 @@ fn shape_text(shape: &[usize]) -> String {
 impl PySolverBatch {
     /// `count` characters on `db`, each its own solver state; the database and its retargeted
     /// field data are shared. `threads`: a thread pool of the batch's own (default: one thread
-    /// per core, shared). Keyword settings as for `Solver`.
+    /// per core, shared). Keyword settings as for `Solver`; `db` may be a `Rig`, as for
+    /// `Solver`.
     #[new]
     #[pyo3(signature = (db, count, method = "apf", character = None, threads = None, **kwargs))]
     fn new(
         py: Python<'_>,
-        db: &PyPoseDatabase,
+        db: &Bound<'_, PyAny>,
         count: i64,
         method: &str,
         character: Option<&Bound<'_, PyAny>>,
@@ -65,12 +66,18 @@ impl PySolverBatch {
         let threads = threads
             .map(|t| count_of(t, MAX_THREADS, "threads"))
             .transpose()?;
-        let s = settings(method, kwargs)?;
-        let character = crate::character::character_from(py, &db.inner, character)?;
-        let db = db.inner.clone();
-        let inner = py
-            .detach(|| SolverBatch::new(db, character, s, count, threads))
-            .py_err()?;
+        let inner = match DatabaseOrRig::of(db, character)? {
+            DatabaseOrRig::Rig(rig) => {
+                let s = step_settings_on(&rig, method, kwargs)?;
+                SolverBatch::on_rig(rig, s, count, threads).py_err()?
+            }
+            DatabaseOrRig::Database(db) => {
+                let s = settings(method, kwargs)?;
+                let character = crate::character::character_from(py, &db, character)?;
+                py.detach(|| SolverBatch::new(db, character, s, count, threads))
+                    .py_err()?
+            }
+        };
         Ok(PySolverBatch { inner })
     }
 

@@ -10,6 +10,7 @@ mod errors;
 mod eval;
 mod memory;
 mod motion;
+mod rig;
 mod settings;
 mod solver;
 
@@ -48,6 +49,9 @@ mod _core {
 
     #[pymodule_export]
     use crate::batch::PySolverBatch;
+
+    #[pymodule_export]
+    use crate::rig::PyRig;
 
     #[pymodule_export]
     use crate::settings::{build_settings_info, solver_settings_info};

@@ -11,7 +11,6 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{points, quats, vecs, NdArray};
-use crate::database::PyPoseDatabase;
 use crate::errors::{IntoPy, InvalidInputError};
 use crate::motion::{PyMotion, PyPose, PySkeleton};
 use crate::settings::{from_kwargs, to_dict};
@@ -243,23 +242,30 @@ impl PySolver {
     /// animate (a `Skeleton`, a `Motion` whose first frame gives the fingers and face their pose,
     /// or a path to a BVH file; default the database's own character): the database is
     /// retargeted onto it here, once. Keyword settings as in `SolverSettings` (e.g.
-    /// `max_iterations=20`, `radius_cm=15`).
+    /// `max_iterations=20`, `radius_cm=15`). `db` may be a `Rig` instead: the solver shares it
+    /// (no retargeting, no `character`), and its keyword settings are the character's own.
     #[new]
     #[pyo3(signature = (db, method = "apf", character = None, **kwargs))]
     fn new(
         py: Python<'_>,
-        db: &PyPoseDatabase,
+        db: &Bound<'_, PyAny>,
         method: &str,
         character: Option<&Bound<'_, PyAny>>,
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let s = settings(method, kwargs)?;
-        let character = crate::character::character_from(py, &db.inner, character)?;
-        let db = Arc::clone(&db.inner);
-        let skeleton = Arc::new(character.skeleton().clone());
-        let inner = py
-            .detach(|| Solver::with_character(db, character, s))
-            .py_err()?;
+        let inner = match crate::rig::DatabaseOrRig::of(db, character)? {
+            crate::rig::DatabaseOrRig::Rig(rig) => {
+                let s = crate::rig::step_settings_on(&rig, method, kwargs)?;
+                Solver::on_rig(rig, s).py_err()?
+            }
+            crate::rig::DatabaseOrRig::Database(db) => {
+                let s = settings(method, kwargs)?;
+                let character = crate::character::character_from(py, &db, character)?;
+                py.detach(|| Solver::with_character(db, character, s))
+                    .py_err()?
+            }
+        };
+        let skeleton = Arc::new(inner.character().skeleton().clone());
         Ok(PySolver {
             inner,
             skeleton,
