@@ -21,6 +21,9 @@ export class PosefieldError extends Error {
   }
 }
 
+/** `POSEFIELD_ALL_STATES` (SIZE_MAX on wasm32): a call about every state of a handle. */
+export const ALL_STATES = 0xffffffff;
+
 /** `PosefieldStepReport` as the module lays it out (wasm32: 8-byte aligned, 48 bytes). */
 const REPORT_BYTES = 48;
 
@@ -284,38 +287,60 @@ export class Abi {
     return this.u32(at);
   }
 
-  solverNew(db, character, method, settingsJson) {
+  /** A rig: `db` retargeted onto `character` (0: the database's own) under the rig's settings. */
+  rigNew(db, character, settingsJson) {
+    return this.make('posefield_rig_new', { settings: Abi.textBytes(settingsJson) }, (at) => {
+      if (settingsJson != null) this.putText(at.settings, settingsJson);
+    }, (at) => [db, character, settingsJson == null ? 0 : at.settings]);
+  }
+
+  /** The rig's joints and effectors. */
+  rigSizes(rig) {
+    const at = this.layout({ j: 8, e: 8 });
+    this.call('posefield_rig_sizes', rig, at.j, at.e);
+    return { joints: this.u32(at.j), effectors: this.u32(at.e) };
+  }
+
+  rigEffectorName(rig, index) {
+    return this.callText('posefield_rig_effector_name', rig, index);
+  }
+
+  rigSettingsJson(rig) {
+    return this.callText('posefield_rig_settings_json', rig);
+  }
+
+  /** `count` character states on `rig`. Threads 0, rayon's global pool, which runs on the
+   * calling thread where none can be spawned: the module has no threads of its own. */
+  statesNew(rig, method, settingsJson, count) {
     const parts = { method: Abi.textBytes(method), settings: Abi.textBytes(settingsJson) };
-    return this.make('posefield_solver_new', parts, (at) => {
+    return this.make('posefield_states_new', parts, (at) => {
       if (method != null) this.putText(at.method, method);
       if (settingsJson != null) this.putText(at.settings, settingsJson);
-    }, (at) => [db, character, method == null ? 0 : at.method, settingsJson == null ? 0 : at.settings]);
+    }, (at) => [rig, method == null ? 0 : at.method, settingsJson == null ? 0 : at.settings, count, 0]);
   }
 
-  solverEffectorName(solver, index) {
-    return this.callText('posefield_solver_effector_name', solver, index);
+  /** The states' count, joints and effectors. */
+  statesSizes(states) {
+    const at = this.layout({ c: 8, j: 8, e: 8 });
+    this.call('posefield_states_sizes', states, at.c, at.j, at.e);
+    return { characters: this.u32(at.c), joints: this.u32(at.j), effectors: this.u32(at.e) };
   }
 
-  solverSettingsJson(solver) {
-    return this.callText('posefield_solver_settings_json', solver);
-  }
-
-  /** One step: `step` = {targets, orientations, orientationWeight, lookAt, rootMode, root}
-   * (arrays or null); returns the report. */
-  solverStep(solver, step) {
-    const { targets, orientations, lookAt, root } = step;
+  /** One step of every state: `step` = {targets, orientations, orientationWeight, lookAt,
+   * rootMode, roots} (arrays or null). */
+  statesStep(states, step) {
+    const { targets, orientations, lookAt, roots } = step;
     const at = this.layout({
-      report: REPORT_BYTES, targets: 8 * targets.length, orientations: 8 * (orientations?.length ?? 0),
-      lookAt: 8 * (lookAt?.length ?? 0), root: 8 * (root?.length ?? 0),
+      targets: 8 * targets.length, orientations: 8 * (orientations?.length ?? 0),
+      lookAt: 8 * (lookAt?.length ?? 0), roots: 8 * (roots?.length ?? 0),
     });
     this.putF64(at.targets, targets);
     if (orientations) this.putF64(at.orientations, orientations);
     if (lookAt) this.putF64(at.lookAt, lookAt);
-    if (root) this.putF64(at.root, root);
-    this.call('posefield_solver_step_aimed', solver, at.targets, targets.length, at.orientations,
-      orientations?.length ?? 0, step.orientationWeight, at.lookAt, lookAt?.length ?? 0, step.rootMode, at.root,
-      root?.length ?? 0, at.report);
-    return this.report(at.report);
+    if (roots) this.putF64(at.roots, roots);
+    this.call('posefield_states_step', states, at.targets, targets.length, at.orientations,
+      orientations?.length ?? 0, step.orientationWeight, at.lookAt, lookAt?.length ?? 0, step.rootMode, at.roots,
+      roots?.length ?? 0);
   }
 
   /** `n` doubles from `posefield_<name>(handle, ...before, out, n)` into `out`. */
@@ -329,55 +354,28 @@ export class Abi {
     return this.getF64(at, n, out);
   }
 
-  solverReset(solver, root) {
+  /** State `index` (or every state: `ALL_STATES`) back to the neutral pose, at `root` (7
+   * numbers) or the default root. */
+  statesReset(states, index, root) {
     const at = this.layout({ root: 8 * (root?.length ?? 0) }).root;
     if (root) this.putF64(at, root);
-    this.call('posefield_solver_reset', solver, at, root?.length ?? 0);
+    this.call('posefield_states_reset', states, index, at, root?.length ?? 0);
   }
 
-  batchNew(db, character, method, settingsJson, count) {
-    const parts = { method: Abi.textBytes(method), settings: Abi.textBytes(settingsJson) };
-    return this.make('posefield_batch_new', parts, (at) => {
-      if (method != null) this.putText(at.method, method);
-      if (settingsJson != null) this.putText(at.settings, settingsJson);
-    }, (at) => [db, character, method == null ? 0 : at.method, settingsJson == null ? 0 : at.settings, count, 0]);
-  }
-
-  /** The batch's characters, joints and effectors. */
-  batchSizes(batch) {
-    const at = this.layout({ c: 8, j: 8, e: 8 });
-    this.call('posefield_batch_sizes', batch, at.c, at.j, at.e);
-    return { characters: this.u32(at.c), joints: this.u32(at.j), effectors: this.u32(at.e) };
-  }
-
-  batchStep(batch, step) {
-    const { targets, orientations, lookAt, roots } = step;
-    const at = this.layout({
-      targets: 8 * targets.length, orientations: 8 * (orientations?.length ?? 0),
-      lookAt: 8 * (lookAt?.length ?? 0), roots: 8 * (roots?.length ?? 0),
-    });
-    this.putF64(at.targets, targets);
-    if (orientations) this.putF64(at.orientations, orientations);
-    if (lookAt) this.putF64(at.lookAt, lookAt);
-    if (roots) this.putF64(at.roots, roots);
-    this.call('posefield_batch_step_aimed', batch, at.targets, targets.length, at.orientations,
-      orientations?.length ?? 0, step.orientationWeight, at.lookAt, lookAt?.length ?? 0, at.roots, roots?.length ?? 0);
-  }
-
-  batchReset(batch, index) {
-    this.call('posefield_batch_reset', batch, index);
-  }
-
-  batchSetSettings(batch, index, settingsJson) {
+  statesSetSettings(states, index, settingsJson) {
     const at = this.layout({ s: Abi.textBytes(settingsJson) }).s;
     this.putText(at, settingsJson);
-    this.call('posefield_batch_set_settings', batch, index, at);
+    this.call('posefield_states_set_settings', states, index, at);
   }
 
-  /** Every character's step report. */
-  batchReports(batch, n) {
+  statesSettingsJson(states, index) {
+    return this.callText('posefield_states_settings_json', states, index);
+  }
+
+  /** The step reports of state `index` (or of every state: `ALL_STATES`, `n` of them). */
+  statesReports(states, index, n) {
     const at = this.layout({ out: REPORT_BYTES * n }).out;
-    this.call('posefield_batch_reports', batch, at, n);
+    this.call('posefield_states_reports', states, index, at, n);
     return Array.from({ length: n }, (_, i) => this.report(at + REPORT_BYTES * i));
   }
 }

@@ -85,7 +85,29 @@ export declare class Character extends Owned {
   roleJoint(role: string): number;
 }
 
+/** Options of a solver or a batch made on a rig: the character's own settings. */
+export interface StateOptions {
+  /** 'apf' (default), 'dls' or 'nearest'. */
+  method?: string | null;
+  /** Each character's own settings by name (`max_iterations`, `free_root`, ...). */
+  settings?: Settings | null;
+}
+
+/** A database retargeted onto a character once, read only: solvers and batches made on it share
+ * it (it may be freed before them). */
+export declare class Rig extends Owned {
+  readonly sizes: { joints: number; effectors: number };
+  readonly jointCount: number;
+  readonly effectorNames: string[];
+  /** The settings every character of the rig shares. */
+  readonly settings: Settings;
+  createSolver(options?: StateOptions): Solver;
+  createBatch(count: number, options?: StateOptions): Batch;
+}
+
 export declare class Solver extends Owned {
+  /** The rig it steps on. */
+  readonly rig: Rig;
   readonly jointCount: number;
   readonly effectorCount: number;
   readonly effectorNames: string[];
@@ -108,6 +130,9 @@ export declare class Solver extends Owned {
 }
 
 export declare class Batch extends Owned {
+  /** The rig its characters step on. */
+  readonly rig: Rig;
+  readonly effectorNames: string[];
   readonly sizes: { characters: number; joints: number; effectors: number };
   step(targets: Numbers, options?: { roots?: Numbers | null; orientations?: Numbers | null; orientationWeight?: number; lookAt?: Numbers | null }): void;
   rotations(out?: Float64Array): Float64Array;
@@ -130,6 +155,9 @@ export declare class Posefield {
   characterFromBytes(bytes: Uint8Array | ArrayBuffer | ArrayBufferView, options?: { name?: string; mapping?: Mapping }): Character;
   /** Metres and +Y up by default, as three.js has them; offsets in world axes. */
   characterFromJoints(table: { names: string[]; parents: ArrayLike<number>; offsets: Numbers; units?: string; up?: 'y' | 'z'; mapping?: Mapping }): Character;
+  /** `db` retargeted onto `character` once, under the settings every character of it shares. */
+  createRig(db: Database, options?: { character?: Character | null; settings?: Settings | null }): Rig;
+  /** A solver on a rig of its own (freed with it); `settings` the rig's and the character's. */
   createSolver(db: Database, options?: SolverOptions): Solver;
   createBatch(db: Database, count: number, options?: SolverOptions): Batch;
 }

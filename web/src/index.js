@@ -9,7 +9,7 @@
 //   const report = solver.step([x, y, z]);
 //   const bones = solver.transforms('world');   // 7 numbers a joint: x, y, z, qx, qy, qz, qw
 
-import { Abi, PosefieldError, Status } from './abi.js';
+import { ALL_STATES, Abi, PosefieldError, Status } from './abi.js';
 
 export { PosefieldError, Status };
 
@@ -115,18 +115,57 @@ export class Posefield {
     return new Character(this, this.abi.characterFromJoints(names, table, rest, units, up, json));
   }
 
-  /** A solver on `db` animating `character` (default: the database's own), with `method`
-   * ('apf', 'dls', 'nearest') and `settings` by name, as Python's keyword settings. */
-  createSolver(db, { character = null, method = null, settings = null } = {}) {
+  /** A rig: `db` retargeted onto `character` (default: the database's own) once, under
+   * `settings`, those every character of it shares (`effectors`, `full_body`, ...). Solvers
+   * and batches made on it share it; each character's own settings go to them. */
+  createRig(db, { character = null, settings = null } = {}) {
     const json = settings == null ? null : JSON.stringify(settings);
-    return new Solver(this, this.abi.solverNew(handleOf(db, Database), handleOf(character, Character), method, json));
+    return new Rig(this, this.abi.rigNew(handleOf(db, Database), handleOf(character, Character), json));
   }
 
-  /** `count` characters stepped together (one after another: the module has no threads). */
+  /** A solver on a rig of its own: `db` animating `character` (default: the database's own),
+   * with `method` ('apf', 'dls', 'nearest') and `settings` by name, the rig's and the
+   * character's together, as Python's keyword settings. */
+  createSolver(db, { character = null, method = null, settings = null } = {}) {
+    return this.onOwnRig(db, character, settings, (rig, own) => rig.createSolver({ method, settings: own }));
+  }
+
+  /** `count` characters stepped together on a rig of their own (one after another: the module
+   * has no threads); options as for `createSolver`. */
   createBatch(db, count, { character = null, method = null, settings = null } = {}) {
-    const json = settings == null ? null : JSON.stringify(settings);
-    const n = asInteger(count, 'count');
-    return new Batch(this, this.abi.batchNew(handleOf(db, Database), handleOf(character, Character), method, json, n));
+    return this.onOwnRig(db, character, settings, (rig, own) => rig.createBatch(count, { method, settings: own }));
+  }
+
+  /** `make(rig, own)` on a rig made from the rig's part of `settings`, `own` the rest; what it
+   * makes owns the rig (freed with it). */
+  onOwnRig(db, character, settings, make) {
+    const names = this.rigSettingNames(db, character, settings);
+    const [shared, own] = [{}, {}];
+    for (const [name, value] of Object.entries(settings ?? {})) (names.has(name) ? shared : own)[name] = value;
+    const rig = this.createRig(db, { character, settings: shared });
+    try {
+      const made = make(rig, own);
+      made.ownsRig = true;
+      return made;
+    } catch (e) {
+      rig.free();
+      throw e;
+    }
+  }
+
+  /** The names of a rig's settings (the module's, read once from a rig made on `db`). */
+  rigSettingNames(db, character, settings) {
+    if (!this.rigNames) {
+      // The effectors asked for, where given: a character may lack the database's others.
+      const effectors = settings?.effectors == null ? null : { effectors: settings.effectors };
+      const rig = this.createRig(db, { character, settings: effectors });
+      try {
+        this.rigNames = new Set(Object.keys(rig.settings));
+      } finally {
+        rig.free();
+      }
+    }
+    return this.rigNames;
   }
 }
 
@@ -213,85 +252,137 @@ function spaceOf(space) {
   return Space[space];
 }
 
-export class Solver extends Owned {
-  static kind = 'solver';
+/** A database retargeted onto a character once, read only: solvers and batches made on it
+ * share it (it may be freed before them: they keep what they need). */
+export class Rig extends Owned {
+  static kind = 'rig';
 
-  get jointCount() { return this.abi.count('solver_joint_count', this.handle); }
+  /** { joints, effectors }. */
+  get sizes() { return (this.sizesCached ??= this.abi.rigSizes(this.handle)); }
 
-  get effectorCount() { return this.abi.count('solver_effector_count', this.handle); }
+  get jointCount() { return this.sizes.joints; }
 
   /** The effectors' joint names, in target order. */
   get effectorNames() {
-    return Array.from({ length: this.effectorCount }, (_, i) => this.abi.solverEffectorName(this.handle, i));
+    return Array.from({ length: this.sizes.effectors }, (_, i) => this.abi.rigEffectorName(this.handle, i));
   }
 
-  /** Every setting by name. */
-  get settings() { return JSON.parse(this.abi.solverSettingsJson(this.handle)); }
+  /** The settings every character of the rig shares, by name. */
+  get settings() { return JSON.parse(this.abi.rigSettingsJson(this.handle)); }
+
+  /** One character on the rig: `method` and `settings`, the character's own, by name. */
+  createSolver({ method = null, settings = null } = {}) {
+    const json = settings == null ? null : JSON.stringify(settings);
+    return new Solver(this, this.abi.statesNew(this.handle, method, json, 1));
+  }
+
+  /** `count` characters on the rig, stepped together; options as for `createSolver`. */
+  createBatch(count, { method = null, settings = null } = {}) {
+    const json = settings == null ? null : JSON.stringify(settings);
+    return new Batch(this, this.abi.statesNew(this.handle, method, json, asInteger(count, 'count')));
+  }
+}
+
+/** Character states on a rig (the ABI's PosefieldStates): what a solver and a batch are. */
+class States extends Owned {
+  static kind = 'states';
+
+  constructor(rig, handle) {
+    super(rig.pf, handle);
+    this.rig = rig;
+    this.ownsRig = false;
+    // What the rig says, kept: a rig may be freed before the states made on it.
+    this.rigSettings = rig.settings;
+    this.effectorNames = rig.effectorNames;
+  }
+
+  /** { characters, joints, effectors }. */
+  get sizes() { return (this.sizesCached ??= this.abi.statesSizes(this.handle)); }
+
+  /** The effectors' joint names, in target order: `effectorNames`, a list kept from the rig. */
+
+  /** Frees the states now, and the rig when they were made on a rig of their own. */
+  free() {
+    const first = !this.freed;
+    super.free();
+    if (first && this.ownsRig) this.rig.free();
+  }
+
+  /** `n` per state of `name`'s result, of state `index` (or every state). */
+  read(name, index, before, perState, out) {
+    const n = perState * (index === ALL_STATES ? this.sizes.characters : 1);
+    return this.abi.results(`states_${name}`, this.handle, [index, ...before], n, out);
+  }
+}
+
+export class Solver extends States {
+  get jointCount() { return this.sizes.joints; }
+
+  get effectorCount() { return this.sizes.effectors; }
+
+  /** Every setting by name: the rig's and the character's own. */
+  get settings() {
+    return { ...this.rigSettings, ...JSON.parse(this.abi.statesSettingsJson(this.handle, 0)) };
+  }
 
   /** One time step toward `targets` (3 numbers an effector, world, rig units). Options:
    * `orientations` (4 a effector, x y z w; 4 zeros: none), `orientationWeight`, `lookAt` (a
    * point), `root` (7 numbers) with `rootMode` 'given' (default with a root) or 'ground'.
    * Returns the step's report; a bad input throws and changes nothing. */
   step(targets, options) {
-    return this.abi.solverStep(this.handle, stepArgs(targets, options));
+    const { root, ...args } = stepArgs(targets, options);
+    this.abi.statesStep(this.handle, { ...args, roots: root });
+    return this.abi.statesReports(this.handle, 0, 1)[0];
   }
 
   /** Local rotations of every joint (x, y, z, w), into `out` when given. */
-  rotations(out) { return this.abi.results('solver_rotations', this.handle, [], 4 * this.joints(), out); }
+  rotations(out) { return this.read('rotations', 0, [], 4 * this.jointCount, out); }
 
   /** Local translations of every joint (rig units). */
-  translations(out) { return this.abi.results('solver_translations', this.handle, [], 3 * this.joints(), out); }
+  translations(out) { return this.read('translations', 0, [], 3 * this.jointCount, out); }
 
   /** Every joint's transform in `space` ('world', 'model', 'local'): x, y, z, qx, qy, qz, qw. */
-  transforms(space = 'world', out) {
-    return this.abi.results('solver_transforms', this.handle, [spaceOf(space)], 7 * this.joints(), out);
-  }
+  transforms(space = 'world', out) { return this.read('transforms', 0, [spaceOf(space)], 7 * this.jointCount, out); }
 
   /** Each effector's distance to its target after the last step, cm. */
-  residuals(out) { return this.abi.results('solver_residuals', this.handle, [], this.effectors(), out); }
+  residuals(out) { return this.read('residuals', 0, [], this.effectorCount, out); }
 
   /** Each effector's world position now (where targets that hold the pose would be). */
-  effectorPositions(out) { return this.abi.results('solver_effector_positions', this.handle, [], 3 * this.effectors(), out); }
+  effectorPositions(out) { return this.read('effector_positions', 0, [], 3 * this.effectorCount, out); }
 
   /** The root's world transform (7 numbers). */
-  root(out) { return this.abi.results('solver_root', this.handle, [], 7, out); }
+  root(out) { return this.read('roots', 0, [], 7, out); }
 
   /** Back to the neutral pose, at `root` (7 numbers) or the default root. */
-  reset(root = null) { this.abi.solverReset(this.handle, asNumbers(root, 'root')); }
-
-  joints() { return (this.jointsCached ??= this.jointCount); }
-
-  effectors() { return (this.effectorsCached ??= this.effectorCount); }
+  reset(root = null) { this.abi.statesReset(this.handle, 0, asNumbers(root, 'root')); }
 }
 
-export class Batch extends Owned {
-  static kind = 'batch';
-
-  /** { characters, joints, effectors }. */
-  get sizes() { return (this.sizesCached ??= this.abi.batchSizes(this.handle)); }
-
+export class Batch extends States {
   /** One step of every character: `targets` 3 × effectors × characters; `roots` (7 a character)
    * or none to keep them; `orientations`, `orientationWeight` and `lookAt` as for a solver. */
   step(targets, { roots = null, orientations = null, orientationWeight = 1, lookAt = null } = {}) {
-    const args = stepArgs(targets, { orientations, orientationWeight, lookAt });
-    this.abi.batchStep(this.handle, { ...args, roots: asNumbers(roots, 'roots') });
+    const args = stepArgs(targets, { orientations, orientationWeight, lookAt, root: roots });
+    const { root, ...rest } = args;
+    this.abi.statesStep(this.handle, { ...rest, roots: root });
   }
 
-  rotations(out) { const s = this.sizes; return this.abi.results('batch_rotations', this.handle, [], 4 * s.joints * s.characters, out); }
+  rotations(out) { return this.read('rotations', ALL_STATES, [], 4 * this.sizes.joints, out); }
 
   transforms(space = 'world', out) {
-    const s = this.sizes;
-    return this.abi.results('batch_transforms', this.handle, [spaceOf(space)], 7 * s.joints * s.characters, out);
+    return this.read('transforms', ALL_STATES, [spaceOf(space)], 7 * this.sizes.joints, out);
   }
 
-  residuals(out) { const s = this.sizes; return this.abi.results('batch_residuals', this.handle, [], s.effectors * s.characters, out); }
+  residuals(out) { return this.read('residuals', ALL_STATES, [], this.sizes.effectors, out); }
 
   /** Each character's last step report. */
-  reports() { return this.abi.batchReports(this.handle, this.sizes.characters); }
+  reports() { return this.abi.statesReports(this.handle, ALL_STATES, this.sizes.characters); }
 
   /** Back to the neutral pose: every character, or character `index`. */
-  reset(index = -1) { this.abi.batchReset(this.handle, asInteger(index, 'index')); }
+  reset(index = -1) {
+    const i = asInteger(index, 'index');
+    this.abi.statesReset(this.handle, i < 0 ? ALL_STATES : i, null);
+  }
 
-  /** Character `index`'s own settings (the shared ones cannot change). */
-  setSettings(index, settings) { this.abi.batchSetSettings(this.handle, asInteger(index, 'index'), JSON.stringify(settings)); }
+  /** Character `index`'s own settings (the rig's cannot change). */
+  setSettings(index, settings) { this.abi.statesSetSettings(this.handle, asInteger(index, 'index'), JSON.stringify(settings)); }
 }

@@ -62,7 +62,7 @@ test('solvers made and freed, or dropped and collected, leave nothing behind', a
   assert.equal(pf.liveHandles(), 2, 'the database and the character');
   assert.equal(pf.memoryBytes(), baseline, 'made and freed 50 times: no growth');
   for (let i = 0; i < 20; i++) cycle();
-  assert.equal(pf.liveHandles(), 22, 'dropped, not yet collected');
+  assert.equal(pf.liveHandles(), 42, 'dropped, not yet collected: each its states and the rig of its own');
   for (let i = 0; i < 20 && pf.liveHandles() > 2; i++) {
     gc();
     await new Promise((resolve) => setTimeout(resolve, 10));

@@ -22,7 +22,7 @@ function standIn(message) {
       if (buf) new Uint8Array(memory.buffer).set(bytes.subarray(0, len), buf);
       return bytes.length;
     },
-    posefield_solver_step_aimed() { throw new WebAssembly.RuntimeError('unreachable'); },
+    posefield_states_step() { throw new WebAssembly.RuntimeError('unreachable'); },
     posefield_live_handles(out) { new DataView(memory.buffer).setUint32(out, 0, true); return 0; },
   };
   return new Abi({ exports });
@@ -31,8 +31,8 @@ function standIn(message) {
 test('a trap throws the panic\'s message as POSEFIELD_STATUS_PANIC, and every later call throws', () => {
   const abi = standIn('posefield panicked: index out of bounds (a bug: please report it)');
   assert.equal(abi.liveHandles(), 0);
-  const step = { targets: [0, 0, 0], orientations: null, lookAt: null, root: null, orientationWeight: 1, rootMode: 0 };
-  assert.throws(() => abi.solverStep(16, step), (e) => e instanceof PosefieldError && e.status === Status.PANIC
-    && e.message === 'posefield_solver_step_aimed: posefield panicked: index out of bounds (a bug: please report it)');
+  const step = { targets: [0, 0, 0], orientations: null, lookAt: null, roots: null, orientationWeight: 1, rootMode: 0 };
+  assert.throws(() => abi.statesStep(16, step), (e) => e instanceof PosefieldError && e.status === Status.PANIC
+    && e.message === 'posefield_states_step: posefield panicked: index out of bounds (a bug: please report it)');
   assert.throws(() => abi.liveHandles(), (e) => e.status === Status.PANIC && /index out of bounds.*load it again/.test(e.message));
 });
