@@ -91,3 +91,36 @@ fn a_library_clip_plays_itself_below_its_trackers() {
     // The issue asks 2 cm at most on every frame; 99 in 100 within it here.
     assert!(miss < 2.0, "the trackers are met: p99 {miss:.3} cm");
 }
+
+/// The body's jitter over the real clip's, solving `motion` with the match on `db`.
+fn jitter_ratio(db: PoseDatabase, motion: &posefield_core::Motion) -> f64 {
+    let mut solver = three_point(&Arc::new(db));
+    let track = track_clip(&mut solver, motion, "clip", Asks::default()).unwrap();
+    let real = |v: &[f64]| {
+        mean(
+            &v.iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .collect::<Vec<_>>(),
+        )
+    };
+    real(&track.body.jitter_m_s3) / real(&track.body.reference_jitter_m_s3)
+}
+
+/// A regression: the clip's head was read at the nearest index frame while its root was
+/// interpolated, so an index slower than the steps (30 Hz under a 60 Hz headset) shook the body
+/// at the index's rate (the CMU takes' jitter halved when fixed).
+#[test]
+fn an_index_slower_than_the_steps_plays_smoothly_between_its_frames() {
+    let Some(clips) = walks() else { return };
+    let (motion, _) = read_clip(&clips[3], &Default::default()).unwrap();
+    let motion = motion.slice(0, motion.num_frames().min(240)).unwrap();
+    let (half, full) = (
+        jitter_ratio(build(&clips, 15.0), &motion),
+        jitter_ratio(build(&clips, 30.0), &motion),
+    );
+    assert!(
+        half < 1.25 * full,
+        "jitter over the real clip's: {half:.2} at half the clip's rate, {full:.2} at its rate"
+    );
+}

@@ -20,8 +20,8 @@ use super::rig::Rig;
 use super::state::State;
 use crate::pose::Transform;
 use crate::tracking::{
-    body_at, wrapped, yaw_of, yaw_rotation, Calibration, Entry, Features, TrackerHistory, Trackers,
-    LEG_SLOTS,
+    body_at, head_at, wrapped, yaw_of, yaw_rotation, Calibration, Entry, Features, TrackerHistory,
+    Trackers, LEG_SLOTS,
 };
 
 /// Whether the match places the root (its place, height and heading below the head); else the
@@ -173,8 +173,10 @@ fn play(
     let clip = m.index.clip(entry);
     let (root, body_frame, legs) = body_at(clip, at);
     let f = (at.round() as usize).min(clip.len().saturating_sub(1));
-    let clip_head = clip.trackers[f].head.0;
-    let clip_yaw = yaw_of(clip.trackers[f].head.1).unwrap_or(m.index.yaw(Entry {
+    // The head between index frames as the root is (the nearest frame's would shake the body
+    // at the index's rate under a faster headset).
+    let (clip_head, clip_turn) = head_at(clip, at);
+    let clip_yaw = yaw_of(clip_turn).unwrap_or(m.index.yaw(Entry {
         frame: f as u32,
         ..entry
     }));

@@ -27,7 +27,7 @@ pub use history::TrackerHistory;
 pub use index::{
     ClipTrack, IndexHeader, MatchWeights, MotionIndex, Predictor, LEFT_FOOT, LEG_SLOTS, RIGHT_FOOT,
 };
-pub use search::{body_at, Entry, MatchIndex};
+pub use search::{body_at, head_at, Entry, MatchIndex};
 
 /// The head and both hands (right, left), each a position and a rotation in the tracker space.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -228,13 +228,28 @@ fn principal_axes(rows: &[f32], width: usize) -> (Vec<f32>, Vec<[f32; AXES]>) {
     (mean.into_iter().map(|m| m as f32).collect(), axes)
 }
 
-/// The body at `entry`'s clip, between its index frames (`at` an index frame, fractional): the
-/// root's place and character frame, and the leg slots' canonical orientations.
-pub fn body_at(clip: &ClipTrack, at: f64) -> (DVec3, DQuat, [DQuat; 8]) {
+/// The index frames either side of fractional frame `at` (within the clip) and the share of the
+/// later one.
+fn between(clip: &ClipTrack, at: f64) -> (usize, usize, f64) {
     let last = clip.len().saturating_sub(1);
     let a = (at.floor().max(0.0) as usize).min(last);
     let b = (a + 1).min(last);
     let s = (at - a as f64).clamp(0.0, 1.0);
+    (a, b, s)
+}
+
+/// The clip's head tracker (place and rotation) at fractional frame `at`, interpolated as
+/// [`body_at`] interpolates the body.
+pub fn head_at(clip: &ClipTrack, at: f64) -> (DVec3, DQuat) {
+    let (a, b, s) = between(clip, at);
+    let ((pa, qa), (pb, qb)) = (clip.trackers[a].head, clip.trackers[b].head);
+    (pa.lerp(pb, s), qa.slerp(qb, s).normalize())
+}
+
+/// The body at `entry`'s clip, between its index frames (`at` an index frame, fractional): the
+/// root's place and character frame, and the leg slots' canonical orientations.
+pub fn body_at(clip: &ClipTrack, at: f64) -> (DVec3, DQuat, [DQuat; 8]) {
+    let (a, b, s) = between(clip, at);
     let (pa, qa) = clip.roots[a];
     let (pb, qb) = clip.roots[b];
     let (la, lb) = (clip.legs_at(a), clip.legs_at(b));
