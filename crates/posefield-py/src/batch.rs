@@ -117,13 +117,7 @@ impl PySolverBatch {
     /// The effector joints' names (of the character's rig), in target order.
     #[getter]
     fn effectors(&self) -> Vec<String> {
-        let skeleton = self.inner.character().skeleton();
-        self.inner
-            .rig()
-            .effector_joints()
-            .iter()
-            .map(|&j| skeleton.name(j).to_string())
-            .collect()
+        crate::rig::effector_names(self.inner.rig())
     }
 
     /// One time step of every character: `targets` (count, 3) or (count, effectors, 3), world,

@@ -21,6 +21,13 @@ pub struct PyRig {
     pub(crate) inner: Arc<Rig>,
 }
 
+/// The rig's effector joints' names (of its character), in target order.
+pub(crate) fn effector_names(rig: &Rig) -> Vec<String> {
+    let skeleton = rig.character().skeleton();
+    let names = rig.effector_joints().into_iter();
+    names.map(|j| skeleton.name(j).to_owned()).collect()
+}
+
 /// A rig's settings from keyword arguments: a character's own setting given here is refused,
 /// naming it and where it goes.
 fn rig_settings(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<RigSettings> {
@@ -102,12 +109,7 @@ impl PyRig {
     /// The effectors' joint names, in target order.
     #[getter]
     fn effectors(&self) -> Vec<String> {
-        let skeleton = self.inner.character().skeleton();
-        self.inner
-            .effector_joints()
-            .into_iter()
-            .map(|j| skeleton.name(j).to_owned())
-            .collect()
+        effector_names(&self.inner)
     }
 
     fn __repr__(&self) -> String {

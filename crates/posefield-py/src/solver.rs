@@ -407,12 +407,7 @@ impl PySolver {
     /// The effector joints' names (of the character's rig), in target order.
     #[getter]
     fn effectors(&self) -> Vec<String> {
-        let s = self.inner.character().skeleton();
-        self.inner
-            .effector_joints()
-            .iter()
-            .map(|&j| s.name(j).to_string())
-            .collect()
+        crate::rig::effector_names(self.inner.rig())
     }
 
     /// Whether the body is kept within the learned limits: the `limits` setting, on a character
