@@ -86,7 +86,7 @@ pub unsafe extern "C" fn posefield_states_step(
             orientation_weight,
             // SAFETY: the contract above.
             look_at: unsafe { args::input(look_at, look_at_len, "look_at") }?,
-            roots,
+            root: roots,
         };
         with_states(states, |s| Ok(s.batch.step_flat(&flat)?))
     })

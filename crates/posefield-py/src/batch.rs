@@ -145,7 +145,7 @@ impl PySolverBatch {
             orientations: &orientations,
             orientation_weight,
             look_at: &look_at,
-            roots: match roots.is_empty() {
+            root: match roots.is_empty() {
                 true => FlatRoot::Keep,
                 false => FlatRoot::Given(&roots),
             },

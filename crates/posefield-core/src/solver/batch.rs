@@ -57,82 +57,56 @@ pub const MAX_THREADS: usize = 1024;
 /// one, so chunks of this many keep rayon's overhead small while still balancing the threads.
 const MIN_CHUNK: usize = 16;
 
-/// Many characters' steps as flat arrays (world space, rig units), each character's in turn.
-#[derive(Clone, Copy, Debug)]
-pub struct FlatBatch<'a> {
-    /// 3 numbers (x, y, z) per effector per character.
-    pub targets: &'a [f64],
-    /// 4 numbers (x, y, z, w) per effector per character (an effector's 4 zeros: no goal for
-    /// it), or none.
-    pub orientations: &'a [f64],
-    /// How much meeting an orientation matters against the position (1: as much).
-    pub orientation_weight: f64,
-    /// The point every look-at joint faces (3 numbers), one per character, or none.
-    pub look_at: &'a [f64],
-    /// What each character's root does: kept, or given (each character's root world
-    /// transform, 7 numbers each: x, y, z, qx, qy, qz, qw), or its ground given (full body: its
-    /// point on the floor and heading, 7 numbers each).
-    pub roots: FlatRoot<'a>,
-}
+/// Many characters' steps as flat arrays (world space, rig units): a [`FlatStep`] whose arrays
+/// hold each character's numbers in turn (3 per effector per character for the targets, 4 for
+/// the orientations; the look-at point one for all or one per character; the roots 7 per
+/// character), the orientation weight one for all.
+pub type FlatBatch<'a> = FlatStep<'a>;
 
-impl Default for FlatBatch<'_> {
-    fn default() -> Self {
-        FlatBatch {
-            targets: &[],
-            orientations: &[],
-            orientation_weight: 1.0,
-            look_at: &[],
-            roots: FlatRoot::Keep,
+/// Character `k`'s step of `flat` (of `n`, `e` effectors each), the lengths checked.
+fn character_step<'a>(flat: &FlatBatch<'a>, k: usize, (n, e): (usize, usize)) -> FlatStep<'a> {
+    let slice = |v: &'a [f64], m: usize| -> &'a [f64] {
+        match v.len() == m * n {
+            true => &v[k * m..(k + 1) * m],
+            false => v,
         }
+    };
+    FlatStep {
+        targets: slice(flat.targets, 3 * e),
+        orientations: slice(flat.orientations, 4 * e),
+        orientation_weight: flat.orientation_weight,
+        look_at: slice(flat.look_at, 3),
+        root: match flat.root {
+            FlatRoot::Keep => FlatRoot::Keep,
+            FlatRoot::Given(r) => FlatRoot::Given(slice(r, 7)),
+            FlatRoot::Ground(r) => FlatRoot::Ground(slice(r, 7)),
+        },
     }
 }
 
-impl<'a> FlatBatch<'a> {
-    /// Character `k`'s step (of `n`, `e` effectors each), the lengths checked.
-    fn of(&self, k: usize, (n, e): (usize, usize)) -> FlatStep<'a> {
-        let slice = |v: &'a [f64], m: usize| -> &'a [f64] {
-            match v.len() == m * n {
-                true => &v[k * m..(k + 1) * m],
-                false => v,
-            }
-        };
-        FlatStep {
-            targets: slice(self.targets, 3 * e),
-            orientations: slice(self.orientations, 4 * e),
-            orientation_weight: self.orientation_weight,
-            look_at: slice(self.look_at, 3),
-            root: match self.roots {
-                FlatRoot::Keep => FlatRoot::Keep,
-                FlatRoot::Given(r) => FlatRoot::Given(slice(r, 7)),
-                FlatRoot::Ground(r) => FlatRoot::Ground(slice(r, 7)),
-            },
-        }
-    }
-
-    /// Checks every length for `n` characters of `e` effectors (a message made only for an
-    /// error: a step allocates nothing).
-    fn check(&self, (n, e): (usize, usize)) -> Result<()> {
-        check_weight(self.orientation_weight)?;
-        let per = || format!("for each of {e} effector(s) of {n} character(s)");
-        let targets = || format!("{} (x, y, z {})", 3 * e * n, per());
-        expect_len("targets", self.targets, &[3 * e * n], targets)?;
-        let four = || format!("{} (x, y, z, w {}) or 0 for none", 4 * e * n, per());
-        expect_len("orientations", self.orientations, &[0, 4 * e * n], four)?;
-        let look = || {
-            let each = 3 * n;
-            format!("3 (one point for every character), {each} (one per character) or 0")
-        };
-        expect_len("look_at", self.look_at, &[0, 3, 3 * n], look)?;
-        let seven = || {
-            format!(
-                "{} (x, y, z, qx, qy, qz, qw for each of {n} character(s))",
-                7 * n
-            )
-        };
-        match self.roots {
-            FlatRoot::Keep => Ok(()),
-            FlatRoot::Given(r) | FlatRoot::Ground(r) => expect_len("roots", r, &[7 * n], seven),
-        }
+/// Checks every length of `flat` for `n` characters of `e` effectors (a message made only for
+/// an error: a step allocates nothing).
+fn check_batch(flat: &FlatBatch, (n, e): (usize, usize)) -> Result<()> {
+    check_weight(flat.orientation_weight)?;
+    let per = || format!("for each of {e} effector(s) of {n} character(s)");
+    let targets = || format!("{} (x, y, z {})", 3 * e * n, per());
+    expect_len("targets", flat.targets, &[3 * e * n], targets)?;
+    let four = || format!("{} (x, y, z, w {}) or 0 for none", 4 * e * n, per());
+    expect_len("orientations", flat.orientations, &[0, 4 * e * n], four)?;
+    let look = || {
+        let each = 3 * n;
+        format!("3 (one point for every character), {each} (one per character) or 0")
+    };
+    expect_len("look_at", flat.look_at, &[0, 3, 3 * n], look)?;
+    let seven = || {
+        format!(
+            "{} (x, y, z, qx, qy, qz, qw for each of {n} character(s))",
+            7 * n
+        )
+    };
+    match flat.root {
+        FlatRoot::Keep => Ok(()),
+        FlatRoot::Given(r) | FlatRoot::Ground(r) => expect_len("roots", r, &[7 * n], seven),
     }
 }
 
@@ -290,9 +264,9 @@ impl SolverBatch {
     /// once the inputs' buffers have grown (on the calling thread: see [`SolverBatch::on_rig`]).
     pub fn step_flat(&mut self, flat: &FlatBatch) -> Result<()> {
         let sizes = (self.len(), self.effectors());
-        flat.check(sizes)?;
+        check_batch(flat, sizes)?;
         for (k, input) in self.inputs.iter_mut().enumerate() {
-            let one = flat.of(k, sizes);
+            let one = character_step(flat, k, sizes);
             input
                 .read(sizes.1, &one)
                 .map_err(|err| of_character(k, err))?;
