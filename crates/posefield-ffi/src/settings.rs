@@ -26,28 +26,11 @@ pub(crate) fn json_object(text: Option<&str>) -> Outcome<Given> {
     }
 }
 
-/// A rig's settings: `given` merged into the defaults. A setting each character has of its own
-/// is refused here, the message naming it and listing the rig's.
+/// A rig's settings: `given` merged into the defaults; a setting each character has of its own
+/// is refused, naming it and listing the rig's.
 pub(crate) fn of_rig(given: &Given) -> Outcome<RigSettings> {
-    let own = |name: &str| StepSettings::FIELDS.iter().any(|f| f.name == name);
-    let misplaced: Vec<&str> = given
-        .keys()
-        .map(String::as_str)
-        .filter(|k| own(k))
-        .collect();
-    if !misplaced.is_empty() {
-        let rig: Vec<&str> = RigSettings::FIELDS.iter().map(|f| f.name).collect();
-        return Err(Failure::invalid(format!(
-            "{} each character's own (give it to posefield_states_new or \
-             posefield_states_set_settings); a rig's settings are: {}",
-            match misplaced.len() {
-                1 => format!("setting {} is", misplaced[0]),
-                _ => format!("settings {} are", misplaced.join(", ")),
-            },
-            rig.join(", ")
-        )));
-    }
-    Ok(RigSettings::merged(given)?)
+    let goes = " (give it to posefield_states_new or posefield_states_set_settings)";
+    Ok(RigSettings::merged_refusing_own(given, goes)?)
 }
 
 /// A character's own settings on a rig made with `rig`: `given` merged into the defaults (a

@@ -4,7 +4,6 @@
 
 use std::sync::Arc;
 
-use posefield_core::settings::Settings;
 use posefield_core::solver::{Method, Rig, RigSettings, StepSettings};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -32,27 +31,8 @@ pub(crate) fn effector_names(rig: &Rig) -> Vec<String> {
 /// naming it and where it goes.
 fn rig_settings(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<RigSettings> {
     let given = kwargs_json::<RigSettings>(kwargs)?;
-    let own: Vec<&str> = given
-        .keys()
-        .map(String::as_str)
-        .filter(|k| StepSettings::FIELDS.iter().any(|f| f.name == *k))
-        .collect();
-    if !own.is_empty() {
-        return Err(InvalidInputError::new_err(format!(
-            "{} each character's own: give it to the Solver or SolverBatch made on the rig; a \
-             rig's settings are: {}",
-            match own.len() {
-                1 => format!("setting {} is", own[0]),
-                _ => format!("settings {} are", own.join(", ")),
-            },
-            RigSettings::FIELDS
-                .iter()
-                .map(|f| f.name)
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
-    }
-    RigSettings::merged(&given).py_err()
+    let goes = ": give it to the Solver or SolverBatch made on the rig";
+    RigSettings::merged_refusing_own(&given, goes).py_err()
 }
 
 /// One character's own settings on `rig` from keyword arguments and `method`: a rig's setting

@@ -220,6 +220,30 @@ impl RigSettings {
         RigSettings::INFO.iter().any(|f| f.name == name)
     }
 
+    /// A rig's settings: `given` (a JSON object of setting names to values) merged into the
+    /// defaults. A setting each character has of its own is refused, naming it, then `goes`
+    /// (where a caller gives it instead), then the rig's settings.
+    pub fn merged_refusing_own(given: &Map<String, Value>, goes: &str) -> Result<RigSettings> {
+        let own = |name: &str| StepSettings::INFO.iter().any(|f| f.name == name);
+        let misplaced: Vec<&str> = given
+            .keys()
+            .map(String::as_str)
+            .filter(|k| own(k))
+            .collect();
+        if !misplaced.is_empty() {
+            let rig: Vec<&str> = RigSettings::INFO.iter().map(|f| f.name).collect();
+            return Err(Error::invalid(format!(
+                "{} each character's own{goes}; a rig's settings are: {}",
+                match misplaced.len() {
+                    1 => format!("setting {} is", misplaced[0]),
+                    _ => format!("settings {} are", misplaced.join(", ")),
+                },
+                rig.join(", ")
+            )));
+        }
+        RigSettings::merged(given)
+    }
+
     fn check_effector_weights(&self) -> Result<()> {
         let positive = self
             .effector_weights
