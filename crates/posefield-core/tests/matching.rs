@@ -124,3 +124,64 @@ fn an_index_slower_than_the_steps_plays_smoothly_between_its_frames() {
         "jitter over the real clip's: {half:.2} at half the clip's rate, {full:.2} at its rate"
     );
 }
+
+/// `State::matched`: what the match stage plays, every frame after the first (which places the
+/// root), a clip of the index and a frame within it; nothing with the match off, without a free
+/// root, or after a reset.
+#[test]
+fn the_match_view_names_a_clip_and_a_frame_only_with_the_match_on() {
+    let Some(clips) = walks() else { return };
+    let db = Arc::new(build(&clips, 30.0));
+    let (motion, _) = read_clip(&clips[3], &Default::default()).unwrap();
+    let motion = motion.slice(0, motion.num_frames().min(150)).unwrap();
+    let index = db.motion_index().unwrap();
+    let mut on = three_point(&db);
+    let track = track_clip(&mut on, &motion, "clip", Asks::default()).unwrap();
+    let matched = &track.solved.matched;
+    assert_eq!(matched.len(), motion.num_frames());
+    assert!(matched[0].is_none() && matched[1..].iter().all(Option::is_some));
+    assert_eq!(on.state().matched(on.rig()), *matched.last().unwrap());
+    let mut feet = [[false; 2]; 2];
+    for view in matched.iter().flatten() {
+        let clip = &index.clips[view.clip as usize];
+        assert_eq!(view.source, clip.clip);
+        assert!((view.source as usize) < db.header().sources.len());
+        assert!(
+            view.frame >= 0.0 && view.frame <= (clip.len() - 1) as f64,
+            "{view:?}"
+        );
+        assert!((view.time_s * index.header.rate_hz - view.frame).abs() < 1e-9);
+        assert!((view.forward.length() - 1.0).abs() < 1e-9);
+        for side in 0..2 {
+            feet[side][view.planted[side] as usize] = true;
+        }
+    }
+    // A walk: each foot is planted at some frames and lifted at others.
+    assert_eq!(feet, [[true; 2]; 2], "feet seen lifted / planted");
+    let mut headings: Vec<f64> = track.match_heading_deg[1..]
+        .iter()
+        .map(|h| h.abs())
+        .collect();
+    headings.sort_by(f64::total_cmp);
+    assert!(track.match_heading_deg[0].is_nan());
+    assert!(
+        headings[headings.len() / 2] < 15.0,
+        "median heading off the real one's: {headings:?}"
+    );
+    on.reset(None).unwrap();
+    assert!(on.state().matched(on.rig()).is_none());
+    let mut settings = on.settings();
+    settings.rig.motion_matching = false;
+    let mut off = Solver::new(Arc::clone(&db), settings.clone()).unwrap();
+    let track = track_clip(&mut off, &motion, "clip", Asks::default()).unwrap();
+    assert!(track.solved.matched.iter().all(Option::is_none));
+    assert!(track.match_heading_deg.iter().all(|h| h.is_nan()));
+    settings.rig.motion_matching = true;
+    settings.step.free_root = false;
+    let mut rooted = Solver::new(Arc::clone(&db), settings).unwrap();
+    let track = track_clip(&mut rooted, &motion, "clip", Asks::default()).unwrap();
+    assert!(
+        track.solved.matched.iter().all(Option::is_none),
+        "no free root, no match"
+    );
+}

@@ -148,6 +148,34 @@ pub(super) fn measure(
     limits(track, solver, motion);
 }
 
+/// The match's heading against the true root's at every frame (see
+/// [`ClipTrack::match_heading_deg`]).
+pub(super) fn match_headings(
+    track: &mut ClipTrack,
+    solver: &Solver,
+    motion: &Motion,
+    world: &[Transform],
+) {
+    let skeleton = motion.skeleton();
+    let (n, root, up) = (
+        skeleton.len(),
+        skeleton.roles().root,
+        skeleton.up().vector(),
+    );
+    let character = solver.character();
+    track.match_heading_deg = (track.solved.matched.iter().enumerate())
+        .map(|(f, view)| {
+            let Some(view) = view else { return f64::NAN };
+            let truth = character.heading(world[f * n + root].rotation);
+            // The shorter way round: the turn's quaternion with w >= 0.
+            let turn = (truth.conjugate() * view.heading).normalize();
+            let turn = if turn.w < 0.0 { -turn } else { turn };
+            let about_up = DVec3::new(turn.x, turn.y, turn.z).dot(up);
+            (2.0 * about_up.atan2(turn.w)).to_degrees()
+        })
+        .collect();
+}
+
 /// How far each frame's solved body and the clip's own pose lie outside the learned limits.
 fn limits(track: &mut ClipTrack, solver: &Solver, motion: &Motion) {
     let character = solver.character();

@@ -70,6 +70,9 @@ pub struct ClipTrack {
     pub look_at_error_deg: Vec<f64>,
     /// The learned trackers' figures of the body in the world (the three-point protocol's).
     pub body: BodyFigures,
+    /// The heading the match stage gave the body against the true root's, degrees about up
+    /// (positive: turned the way up's right-hand rule turns); NaN at a frame without a match.
+    pub match_heading_deg: Vec<f64>,
 }
 
 /// What the protocol asks of the solver beyond the effectors' positions.
@@ -172,6 +175,7 @@ pub fn track_clip(
         }
     }
     measure::measure(&mut track, solver, motion, &world, floor);
+    measure::match_headings(&mut track, solver, motion, &world);
     Ok(track)
 }
 

@@ -7,7 +7,7 @@ use glam::DQuat;
 
 use crate::math::angle_between;
 use crate::pose::Transform;
-use crate::solver::Solver;
+use crate::solver::{MatchView, Solver};
 
 /// A motion's own figures, frame by frame: how fast and how smoothly it turns, and how far it
 /// leaves the learned limits.
@@ -53,6 +53,9 @@ pub struct Track {
     /// it should stand (against a clip: where the true foot is planted; on a path: where it was
     /// planted at both frames); NaN elsewhere.
     pub foot_skate_cm: Vec<f64>,
+    /// What the match stage played after each step (None where it did not: see
+    /// [`State::matched`](crate::solver::State::matched)).
+    pub matched: Vec<Option<MatchView>>,
 }
 
 impl Track {
@@ -62,6 +65,7 @@ impl Track {
         self.rotations
             .extend_from_slice(solver.root_space_rotations());
         self.roots.push(solver.root());
+        self.matched.push(solver.state().matched(solver.rig()));
     }
 
     /// Frame `f`'s solved body rotations.

@@ -109,6 +109,31 @@ impl MatchState {
     }
 }
 
+/// What a character's match stage played at its last step ([`State::matched`](super::State::matched)): which library
+/// clip, where in it, the feet it plants and the heading it gives the body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MatchView {
+    /// The clip's place in the motion index ([`MotionIndex::clips`](crate::tracking::MotionIndex)).
+    pub clip: u32,
+    /// The clip's index in the database's sources (`header.sources`: its file).
+    pub source: u32,
+    /// The index frame playing, fractional (the play advances between index frames).
+    pub frame: f64,
+    /// The same as seconds into the clip.
+    pub time_s: f64,
+    /// Whether the clip plants each foot there, left then right (a planted foot is locked
+    /// where it landed until the clip lifts it).
+    pub planted: [bool; 2],
+    /// The body's heading the match gives (blending in what is left of a switch): the world
+    /// rotation about up from the rig's reference forward, as [`Character::heading`] reads a
+    /// root.
+    ///
+    /// [`Character::heading`]: crate::character::Character::heading
+    pub heading: DQuat,
+    /// That heading's forward direction along the floor (world, unit).
+    pub forward: DVec3,
+}
+
 impl MatchState {
     /// The alignment is taken anew at the next play (a new match).
     pub(super) fn align_fresh(&mut self) {

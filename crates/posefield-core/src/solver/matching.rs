@@ -15,13 +15,14 @@ use glam::{DQuat, DVec3};
 
 use super::feet::Footing;
 use super::match_rig::Matcher;
-use super::match_state::{Align, Body, MatchState, Offsets};
+use super::match_state::{Align, Body, MatchState, MatchView, Offsets};
 use super::rig::Rig;
 use super::state::State;
+use crate::character::heading::reference_forward;
 use crate::pose::Transform;
 use crate::tracking::{
     body_at, head_at, wrapped, yaw_of, yaw_rotation, Calibration, Entry, Features, TrackerHistory,
-    Trackers, LEG_SLOTS,
+    Trackers, LEFT_FOOT, LEG_SLOTS, RIGHT_FOOT,
 };
 
 /// Whether the match places the root (its place, height and heading below the head); else the
@@ -314,4 +315,30 @@ pub(super) fn footings(rig: &Rig, state: &State, out: &mut Vec<Footing>) -> bool
             }),
     );
     true
+}
+
+impl State {
+    /// What the match stage played at the last step; None where the rig has no match stage
+    /// (`motion_matching` off, no motion index, not a three-point body), the step did not
+    /// match (no free root, an empty index) or no step was taken since a reset.
+    pub fn matched(&self, rig: &Rig) -> Option<MatchView> {
+        let m = rig.matcher.as_ref()?;
+        let ms = &self.matching;
+        ms.legs?;
+        let ((entry, at), last) = (ms.playing?, ms.last?);
+        let clip = m.index.clip(entry);
+        let frame = (ms.offsets.frame * last.frame).normalize();
+        let world_from_root = (m.space.world_rotation(frame) * rig.character.frame()).normalize();
+        let heading = rig.character.heading(world_from_root);
+        let up = rig.character.skeleton().up().vector();
+        Some(MatchView {
+            clip: entry.clip,
+            source: clip.clip,
+            frame: at,
+            time_s: at / m.index.index().header.rate_hz,
+            planted: [LEFT_FOOT, RIGHT_FOOT].map(|bit| ms.contact & bit != 0),
+            heading,
+            forward: (heading * reference_forward(up)).normalize(),
+        })
+    }
 }

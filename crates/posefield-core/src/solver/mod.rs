@@ -66,6 +66,7 @@ pub use gaze::{no_gaze, Gaze};
 pub use ik::chain::Chain;
 pub use ik::{IkParams, IkReport, OrientationGoal};
 pub use input::{FlatRoot, FlatStep, StepInput};
+pub use match_state::MatchView;
 pub use rig::Rig;
 pub use root::RootInput;
 pub use settings::{Method, RigSettings, SolverSettings, StepSettings};
