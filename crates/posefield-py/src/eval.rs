@@ -20,8 +20,10 @@ use crate::solver::{flat, settings, seven, transform7};
 
 /// The evaluation protocol on one clip: per-frame arrays (see `posefield.evaluate`). The clip's
 /// own rig is the character (the database retargeted onto it), its feet's low point the floor.
+/// `keep_matches` adds what the match stage played every frame (`match_*`: see
+/// `matching::match_items`).
 #[pyfunction]
-#[pyo3(signature = (db, motion, method = "apf", label = "clip", keep_rotations = false, orientation = false, look_at = false, **kwargs))]
+#[pyo3(signature = (db, motion, method = "apf", label = "clip", keep_rotations = false, orientation = false, look_at = false, keep_matches = false, **kwargs))]
 #[allow(clippy::too_many_arguments)]
 pub fn track_clip<'py>(
     py: Python<'py>,
@@ -32,6 +34,7 @@ pub fn track_clip<'py>(
     keep_rotations: bool,
     orientation: bool,
     look_at: bool,
+    keep_matches: bool,
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let asks = eval::Asks {
@@ -57,6 +60,8 @@ pub fn track_clip<'py>(
         })
         .map_err(|e| prefixed(label, e))?;
     let (mut track, joints, (limits_on, limits_learned)) = track;
+    let matched = std::mem::take(&mut track.solved.matched);
+    let headings = std::mem::take(&mut track.match_heading_deg);
     let d = track_dict(
         py,
         std::mem::take(&mut track.solved),
@@ -65,6 +70,9 @@ pub fn track_clip<'py>(
     )?;
     d.set_item("limits_on", limits_on)?;
     d.set_item("limits_learned", limits_learned)?;
+    if keep_matches {
+        crate::matching::match_items(&d, &matched, headings)?;
+    }
     clip_items(&d, track)?;
     Ok(d)
 }

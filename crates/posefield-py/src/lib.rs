@@ -8,6 +8,7 @@ mod database;
 mod distributed;
 mod errors;
 mod eval;
+mod matching;
 mod memory;
 mod motion;
 mod rig;
@@ -46,6 +47,9 @@ mod _core {
 
     #[pymodule_export]
     use crate::eval::{track_clip, track_path, PyPoseReference};
+
+    #[pymodule_export]
+    use crate::matching::PyMatchView;
 
     #[pymodule_export]
     use crate::batch::PySolverBatch;

@@ -497,6 +497,17 @@ impl PySolver {
         crate::convert::vecs(py, &world, &[world.len() / e.max(1), e, 3])
     }
 
+    /// What the match stage played at the last step (`motion_matching` on a three-point body
+    /// with a free root over a database with a motion index), else None.
+    #[getter]
+    fn matched(&self) -> Option<crate::matching::PyMatchView> {
+        let view = self.inner.state().matched(self.inner.rig())?;
+        Some(crate::matching::PyMatchView::of(
+            &view,
+            self.inner.database(),
+        ))
+    }
+
     /// What the last step did (None before any step).
     #[getter]
     fn last_step(&self) -> Option<StepReport> {
