@@ -8,6 +8,7 @@ when either is missing, unless POSEFIELD_REQUIRE_BROWSER=1 (CI), where they fail
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -18,9 +19,11 @@ import posefield
 from conftest import CMU, DATA, library_clips, needs_library, run_cli, validation_clips
 from posefield import cli
 from posefield.build import build_database
-from posefield.evaluate import THREE_POINT, evaluate
+from posefield.evaluate import THREE_POINT, check_motion_matching, evaluate
+from posefield.quaternions import matrix_from_quat_xyzw
 from posefield.viewer import InvalidMessage, Viewer
-from posefield.viewer.replay import Playback, Replay
+from posefield.viewer.replay import Playback, Replay, match_switches
+from posefield.viewer.replay_view import clip_text, match_text
 
 WALK = CMU / "005_01.bvh"  # "walk", 299 frames at 60 fps
 
@@ -36,6 +39,12 @@ def three(tmp_path_factory):
 @pytest.fixture(scope="module")
 def walk(three):
     return Replay(posefield.PoseDatabase.load(three), WALK, effectors=["head", "right_hand", "left_hand"])
+
+
+@pytest.fixture(scope="module")
+def matched_walk(three):
+    """The walk replayed with the match stage on."""
+    return Replay(posefield.PoseDatabase.load(three), WALK, effectors=list(THREE_POINT), motion_matching=True)
 
 
 def so_far(replay: Replay, frame: int) -> dict[str, float]:
@@ -223,3 +232,126 @@ def test_browser_shows_a_replay_with_its_figures(browser, three, walk):  # noqa:
             assert view.rejected == 0 and view.playback.errors == 0
         finally:
             page.close()
+
+
+def _lower_body(db, *flags: str, tmp_path) -> dict:
+    """`posefield eval DB WALK --methods apf FLAGS`'s JSON report."""
+    out = tmp_path / f"eval{len(flags)}.json"
+    assert cli.main(["eval", str(db), str(WALK), "--methods", "apf", "--quiet", "--json", str(out), *flags]) == 0
+    return json.loads(out.read_text())
+
+
+@needs_library
+def test_motion_matching_reaches_the_solver_from_the_command_line(three, tmp_path, capsys):
+    """`posefield eval --protocol three-point --motion-matching` turns the match stage on: the
+    legs come from the library's clips, not the stepping legs (the lower body differs), and the
+    report says so; the same holds for a free root with the three trackers as effectors."""
+    three_point = ["--protocol", "three-point"]
+    stepped = _lower_body(three, *three_point, tmp_path=tmp_path)
+    matched = _lower_body(three, *three_point, "--motion-matching", tmp_path=tmp_path)
+    assert matched["motion_matching"] is True and stepped["motion_matching"] is False
+    lower = [r["methods"]["apf"]["three_point"]["lower_pe_cm"] for r in (stepped, matched)]
+    assert abs(lower[0] - lower[1]) > 0.5, lower
+    free = ["--effectors", "head,right_hand,left_hand", "--free-root"]
+    free_stepped = _lower_body(three, *free, tmp_path=tmp_path)
+    free_matched = _lower_body(three, *free, "--motion-matching", "--max-clips", "1", tmp_path=tmp_path)
+    lower = [r["methods"]["apf"]["three_point"]["lower_pe_cm"] for r in (free_stepped, free_matched)]
+    assert abs(lower[0] - lower[1]) > 0.5, lower
+    assert "motion matching" in capsys.readouterr().out
+
+
+@needs_library
+def test_motion_matching_where_it_cannot_apply_is_one_line_naming_what_to_add(three, tmp_path, capsys):
+    check_motion_matching("posefield", list(THREE_POINT), True, True)  # a three-point body: accepted
+    add, trackers = "add --protocol three-point (or", "--effectors right_hand,left_hand,head"
+    full_body = str(WALK), "--full-body"
+    for args, message in [
+        (["eval", str(three), str(WALK)], f"{add} {trackers} --free-root)"),
+        (["eval", str(three), *full_body, "--effectors", "head,left_hand,right_hand"], f"{add} --free-root)"),
+        (["eval", str(three), "--drag", "2", "--effector", "right_hand", "--free-root"], f"{add} {trackers})"),
+        (["view", str(three), "--port", "0"], f"add --replay CLIP {trackers}"),
+        (["view", str(three), "--port", "0", "--replay", str(WALK)], f"replay with {trackers}"),
+    ]:  # fmt: skip
+        assert cli.main([*args, "--motion-matching"]) == 1
+        out, err = capsys.readouterr()
+        assert out == "" and len(err.strip().splitlines()) == 1, (args, err)
+        assert "--motion-matching plays the body below a headset and two controllers" in err and message in err, err
+
+
+@needs_library
+def test_a_database_without_a_motion_index_says_so_in_one_line(tmp_path, capsys):
+    plain = tmp_path / "plain.pfdb"
+    build_database(library_clips()[::24], plain, effectors=list(THREE_POINT), index_hz=0, progress=False)
+    report = _lower_body(plain, "--protocol", "three-point", "--motion-matching", tmp_path=tmp_path)
+    err = capsys.readouterr().err
+    assert [line for line in err.splitlines() if "motion index" in line] == [
+        "three-point mode: this database has no motion index (rebuild it with the head and both hands as "
+        "effectors for the legs, heading and stride from its clips); its legs step procedurally"
+    ]
+    assert report["motion_matching"] is True  # asked for; the legs step as without it
+
+
+@needs_library
+def test_a_matched_replay_records_what_the_match_played_every_frame(three, walk, matched_walk):
+    """One entry per frame, from the same solve as the figures (not a second one): every frame
+    after the first (which places the root) plays a clip of the database's sources, at a time
+    within it; a walk's feet are planted and lifted in turn."""
+    r, db = matched_walk, posefield.PoseDatabase.load(three)
+    assert len(r.matches) == r.frames and r.matches[0] is None and None not in r.matches[1:]
+    assert walk.matches == [] and walk.match_at(5) is None  # off: nothing recorded
+    assert not np.allclose(r.solved, walk.solved)  # the match moved the body
+    np.testing.assert_array_equal(r.track["match_source"] >= 0, [m is not None for m in r.matches])
+    sources = [s["path"] for s in db.header["sources"]]
+    up = np.eye(3)["xyz".index(r.skeleton.up)]
+    for m in r.matches[1:]:
+        assert m.name in sources and m.frame >= 0 and m.clip >= 0, m
+        assert m.time_s >= 0 and abs(np.linalg.norm(m.forward) - 1) < 1e-9 and abs(m.forward @ up) < 1e-9
+        assert -180 <= m.heading_deg <= 180
+    real = r.real_forward(100)
+    assert abs(np.linalg.norm(real) - 1) < 1e-9 and abs(real @ up) < 1e-9
+    planted = np.array([m.planted for m in r.matches[1:]])
+    assert planted.any(axis=0).all() and (~planted).any(axis=0).all(), "each foot planted and lifted"
+    switches = match_switches(r.matches, r.frame_time)
+    assert 0 < switches < r.frames / 2, switches  # plays run on: not a new clip every frame
+    text = match_text(r, 100)
+    m = r.matches[100]
+    assert m.name in text and f"{m.time_s:.2f} s" in text and "from the real body's" in text, text
+    assert "Motion matching" in clip_text(r) and "Match" in match_text(r, 0)
+
+
+@needs_library
+def test_a_solver_says_what_its_match_plays(three):
+    db = posefield.PoseDatabase.load(three)
+    modes = {"effectors": list(THREE_POINT), "full_body": True, "free_root": True}
+    on, off = posefield.Solver(db, motion_matching=True, **modes), posefield.Solver(db, **modes)
+    for solver in (on, off):
+        targets = solver.effector_positions
+        for _ in range(3):
+            solver.step(targets)
+    assert off.matched is None
+    view = on.matched
+    assert isinstance(view, posefield.MatchView) and view.name == db.header["sources"][view.source]["path"]
+    assert view.frame >= 0 and len(view.forward) == 3 and len(view.heading) == 4 and len(view.planted) == 2
+    on.reset()
+    assert on.matched is None
+
+
+@needs_library
+def test_a_matched_replay_draws_what_the_match_plays(three, matched_walk):
+    """The scene's marks and the panel follow the frame: the clip's name and time, the feet, the
+    heading arrows (drawn on the floor, along the match's and the real body's headings)."""
+    from posefield.viewer.wire import WireClient
+
+    r = matched_walk
+    with Viewer(three, port=0, replay=r) as viewer, WireClient(f"ws://127.0.0.1:{viewer.port}") as client:
+        (view,) = viewer.wait_for_views(1)
+        view._set_playing(False)
+        client.send_gui_value(view.slider._impl.uuid, 120.0)
+        m, marks = r.matches[120], view.match
+        wait_until(lambda: view.shown_frame == 120 and f"{m.time_s:.2f} s" in view.matched.content)
+        assert m.name in view.matched.content and marks.label.text.endswith(f"{m.time_s:.2f} s")
+        w, x, y, z = marks.heading.wxyz
+        np.testing.assert_allclose(matrix_from_quat_xyzw([x, y, z, w]) @ (0, 0, 1), m.forward, atol=1e-6)
+        up = "xyz".index(r.skeleton.up)
+        assert abs(marks.heading.position[up] - r.floor * r.skeleton.cm_per_unit / 100) < 0.01
+        assert view.playback.errors == 0 and view.rejected == 0

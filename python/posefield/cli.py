@@ -219,7 +219,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
             protocol=args.protocol,
             full_body=args.full_body or args.free_root,
             free_root=args.free_root,
-            settings={m: {"limits": False} for m in methods} if args.no_limits else None,
+            settings=_eval_settings(methods, args),
             orientation=args.orientation,
             look_at=args.look_at,
             drag=args.drag,
@@ -241,6 +241,14 @@ def cmd_eval(args: argparse.Namespace) -> int:
         if path:
             print(f"{what}: {path}")
     return 0
+
+
+def _eval_settings(methods: list[str], args: argparse.Namespace) -> dict[str, dict[str, Any]] | None:
+    """The solver settings `posefield eval`'s switches give every method (None: none)."""
+    given = {"limits": False} if args.no_limits else {}
+    if args.motion_matching:
+        given["motion_matching"] = True
+    return {m: dict(given) for m in methods} if given else None
 
 
 def cmd_settings(args: argparse.Namespace) -> int:
@@ -306,6 +314,7 @@ def cmd_retarget(args: argparse.Namespace) -> int:
 def cmd_view(args: argparse.Namespace) -> int:
     from posefield._core import PoseDatabase
     from posefield.demo import open_browser
+    from posefield.evaluate import announce_motion_index
     from posefield.viewer import Viewer
 
     db = PoseDatabase.load(args.database)
@@ -313,8 +322,10 @@ def cmd_view(args: argparse.Namespace) -> int:
     viewer = Viewer(
         db, host=args.host, port=args.port, method=args.method, effector=args.effector, character=_character(args),
         crowd=args.crowd, threads=args.threads, full_body=args.full_body, replay=args.replay, effectors=effectors,
-        clip_options=_overrides(args),
+        clip_options=_overrides(args), motion_matching=args.motion_matching,
     )  # fmt: skip
+    if args.motion_matching:
+        announce_motion_index(db, "three-point")
     how = "opened in your browser" if not args.no_browser and open_browser(viewer.url) else "open it in a browser"
     print(f"posefield viewer: {viewer.url}  ({how}; Ctrl-C to stop)", flush=True)
     viewer.serve_forever()
@@ -411,6 +422,12 @@ EVAL_SWITCHES = (
     ("--no-limits", "every method without the joint limits learned from the library (for comparison)"),
     ("--orientation", "the targets carry the clip's own effector orientations too (adds orientation_error_deg)"),
     ("--look-at", "the head also looks at a point 1 m along the clip's own head's gaze (adds look_at_error_deg)"),
+    (
+        "--motion-matching",
+        "three-point bodies (--protocol three-point, or --free-root with --effectors head,right_hand,left_hand): "
+        "the root and legs from the database's motion index, the library clip whose trackers' last second fits "
+        "best played on (the motion_matching setting; off by default, see the README)",
+    ),
 )
 
 
@@ -555,6 +572,13 @@ def _view(sub) -> None:
         help="--replay: the effectors tracked, comma-separated: head,right_hand,left_hand is the three-point "
         "protocol (their rotations too, only the first frame's root given); default --effector with the root "
         "given every frame (--full-body: a free root)",
+    )
+    p.add_argument(
+        "--motion-matching",
+        action="store_true",
+        help="--replay with --effectors head,right_hand,left_hand: the root and legs from the database's motion "
+        "index (the motion_matching setting); the scene shows the library clip played and its frame, the feet it "
+        "plants and the heading it gives against the real body's",
     )
     _character_option(p)
     p.set_defaults(run=cmd_view)

@@ -93,11 +93,34 @@ def motion_index_notice(db: PoseDatabase) -> str | None:
     )
 
 
-def announce_motion_index(db: PoseDatabase, protocol: str) -> None:
-    """Prints the notice of a three-point run on a database without a motion index."""
-    notice = motion_index_notice(db) if protocol == "three-point" else None
+def announce_motion_index(db: PoseDatabase, protocol: str, matching: bool = False) -> None:
+    """Prints the notice of a three-point run (or one with motion matching asked for) on a
+    database without a motion index."""
+    notice = motion_index_notice(db) if protocol == "three-point" or matching else None
     if notice:
         print(notice, file=sys.stderr)
+
+
+def matching_asked(settings: dict[str, dict[str, Any]] | None) -> bool:
+    """Whether any method's settings turn the match stage on (`motion_matching`)."""
+    return any(s.get("motion_matching") for s in (settings or {}).values())
+
+
+def check_motion_matching(protocol: str, effectors, full_body: bool, free_root: bool) -> None:
+    """Refuses motion matching where it cannot apply, naming what to add: the match stage plays
+    the body below a headset and two controllers, so it needs the head and both hands as the
+    effectors, the full body and a free root (the three-point protocol has them all)."""
+    effectors, full_body, free_root, _ = protocol_modes(protocol, effectors, full_body, free_root, False)
+    missing = []
+    if set(effectors or ()) != set(THREE_POINT):
+        missing.append("--effectors " + ",".join(THREE_POINT))
+    if not (full_body and free_root):
+        missing.append("--free-root")
+    if missing:
+        raise InvalidInputError(
+            "--motion-matching plays the body below a headset and two controllers (the head and both "
+            "hands, the full body, a free root): add --protocol three-point (or " + " ".join(missing) + ")"
+        )
 
 
 def evaluate(
@@ -129,7 +152,9 @@ def evaluate(
     effectors, full_body, free_root, orientation = protocol_modes(
         protocol, effectors, full_body, free_root, orientation
     )
-    announce_motion_index(db := PoseDatabase.load(Path(database)), protocol)
+    if matching := matching_asked(settings):
+        check_motion_matching(protocol, effectors, full_body, free_root)
+    announce_motion_index(db := PoseDatabase.load(Path(database)), protocol, matching)
     paths = sample_clips(clips, max_clips, seed)
     names = solver_effectors(db, effectors)
     common = {"effectors": names, "full_body": full_body, "free_root": free_root}
@@ -152,13 +177,8 @@ def evaluate(
         if progress is not None:
             progress(min(at + BATCH, len(paths)), len(paths))
     sources = database_sources(db, [name for name, _ in paths], hashes)
-    modes = {
-        "protocol": protocol,
-        "full_body": full_body,
-        "free_root": free_root,
-        "orientation": orientation,
-        "look_at": look_at,
-    }
+    modes = {"protocol": protocol, "full_body": full_body, "free_root": free_root, "orientation": orientation}
+    modes |= {"look_at": look_at, "motion_matching": matching}
     return _report(database, db, [name for name, _ in paths], names, modes, per_method, detail, seed, sources)
 
 
@@ -202,6 +222,9 @@ def run_eval(
     paths, whose report goes under the `drag` key: naturalness against `reference` (clips; the
     database's own library by default), the root following `drag_roots` clips if given."""
     check_methods(methods)
+    if matching_asked(options.get("settings")):
+        modes = [options.get(k, False) for k in ("full_body", "free_root")]
+        check_motion_matching(options.get("protocol", "posefield"), effectors, *modes)
     if clips:
         report = evaluate(
             database, clips, methods=methods, seed=seed, effectors=effectors, progress=progress, **options

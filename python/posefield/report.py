@@ -137,6 +137,7 @@ def format_report(report: dict[str, Any]) -> str:
         rows.append(
             f"{report['clips']} clips, {report['frames']:,} frames, effectors {', '.join(report['effectors'])}"
             + (", full body" if report.get("full_body") else "")
+            + (", motion matching" if report.get("motion_matching") else "")
         )
         rows += _method_rows(report) + _worst_rows(report)
         rows.append(f"({UNITS}; accel: median/p99 of the largest upper-body acceleration, deg/frame^2)")

@@ -16,6 +16,7 @@ import numpy as np
 
 from posefield._core import InvalidInputError, Motion, PoseDatabase, Solver
 from posefield.crowd import Crowd
+from posefield.evaluate import THREE_POINT
 from posefield.reach import frame_axes
 from posefield.viewer.crowd import CrowdView
 from posefield.viewer.panel import ClientView, Shown
@@ -36,7 +37,8 @@ class Viewer:
     character turns and steps). With `replay` (a clip, or a `Replay`), the clip's own trackers
     played back instead: the solved body beside the real one, the evaluation's figures as it
     plays (`effectors`: head and both hands for the three-point protocol; `full_body`: a free
-    root; `clip_options`: units, up, mapping to read the clip with).
+    root; `clip_options`: units, up, mapping to read the clip with; `motion_matching`: a
+    three-point replay's match stage on, and what it plays drawn).
 
     >>> viewer = Viewer(PoseDatabase.load("poses.pfdb"), port=0)  # doctest: +SKIP
     >>> print(viewer.url)  # doctest: +SKIP
@@ -62,13 +64,15 @@ class Viewer:
         replay: Replay | str | Path | None = None,
         effectors: Sequence[str] | None = None,
         clip_options: dict[str, Any] | None = None,
+        motion_matching: bool = False,
     ) -> None:
         import viser
 
         self.db = db if isinstance(db, PoseDatabase) else PoseDatabase.load(Path(db))
         chosen = {"method": method, "effector": effector, "character": character}
         #: Replay mode: the clip solved once, played by every client on a clock of its own.
-        self.replay = self._replay_of(replay, chosen, effectors, full_body, crowd, clip_options)
+        asked = {"clip_options": clip_options, "motion_matching": motion_matching}
+        self.replay = self._replay_of(replay, chosen, effectors, full_body, crowd, asked)
         if self.replay is None:
             # Fail here, not per client (nor with a server started), on bad settings.
             Session(self.db, full_body=full_body, **chosen)
@@ -94,12 +98,17 @@ class Viewer:
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
 
-    def _replay_of(self, replay, chosen, effectors, full_body, crowd, clip_options) -> Replay | None:
+    def _replay_of(self, replay, chosen, effectors, full_body, crowd, asked) -> Replay | None:
         """The replay asked for (solved here, once, before any server starts), or None; a replay
         with what it cannot take (a crowd, another character) is refused in one line."""
         if replay is None:
             if effectors:
                 raise InvalidInputError("several effectors are for a replay; the live viewer drags one at a time")
+            if asked["motion_matching"]:
+                raise InvalidInputError(
+                    "--motion-matching plays the body below a headset and two controllers, which the viewer "
+                    "does in a replay: add --replay CLIP --effectors " + ",".join(THREE_POINT)
+                )
             return None
         if crowd is not None:
             raise InvalidInputError("a replay plays one clip: give a replay or a crowd, not both")
@@ -109,8 +118,9 @@ class Viewer:
             return replay
         effectors = effectors or ([chosen["effector"]] if chosen["effector"] else None)
         return Replay(
-            self.db, replay, method=chosen["method"], effectors=effectors, full_body=full_body, overrides=clip_options
-        )
+            self.db, replay, method=chosen["method"], effectors=effectors, full_body=full_body,
+            overrides=asked["clip_options"], motion_matching=asked["motion_matching"],
+        )  # fmt: skip
 
     @property
     def host(self) -> str:

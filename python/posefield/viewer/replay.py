@@ -11,7 +11,9 @@ called as `posefield.evaluate` calls it), so the figures the viewer shows are th
 back is that recorded solve: its body rotations and roots become rig poses (`solved_positions`),
 whose joints' world positions come from the core's forward kinematics for every frame at once.
 `Playback` is one client's clock over those frames (play, pause, a frame to look at, looping).
-Nothing here knows viser.
+With `motion_matching` (a three-point replay), the same solve records what the match stage played
+at every frame (`track_clip(..., keep_matches=True)`): `matches` holds one `MatchEntry` (or None)
+per frame. Nothing here knows viser.
 """
 
 from __future__ import annotations
@@ -63,6 +65,56 @@ ROOT_GIVEN_FIGURES = (
     Measured("MPJPE", "mpjpe_cm", "cm", "mean"),
     Measured("Velocity error (MPJVE)", "body_velocity_cm_s", "cm/s", "mean"),
 )
+
+
+@dataclass(frozen=True)
+class MatchEntry:
+    """What the match stage played at one frame: the library clip (its source file and its place
+    in the motion index), the index frame and the time there, whether the clip plants the left and
+    the right foot (locked where it landed), the heading it gave the body (`forward`: along the
+    floor, world) and that heading against the real body's (degrees about up)."""
+
+    name: str
+    clip: int
+    frame: float
+    time_s: float
+    planted: tuple[bool, bool]
+    forward: np.ndarray
+    heading_deg: float
+
+
+def match_entries(db: PoseDatabase, track: dict) -> list[MatchEntry | None]:
+    """Each frame's `MatchEntry` from a track kept with `keep_matches` (None where nothing
+    matched); the clip's name is its file among the database's sources."""
+    names = [s["path"] for s in db.header["sources"]]
+    out: list[MatchEntry | None] = []
+    for f, source in enumerate(np.asarray(track["match_source"])):
+        if source < 0:
+            out.append(None)
+            continue
+        out.append(
+            MatchEntry(
+                names[source] if source < len(names) else f"source {source}",
+                int(track["match_clip"][f]),
+                float(track["match_frame"][f]),
+                float(track["match_time_s"][f]),
+                (bool(track["match_planted"][f, 0]), bool(track["match_planted"][f, 1])),
+                np.asarray(track["match_forward"][f], dtype=float),
+                float(track["match_heading_deg"][f]),
+            )
+        )
+    return out
+
+
+def match_switches(matches: Sequence[MatchEntry | None], frame_time: float) -> int:
+    """How many times the match stage took a new match after its first: another clip, or a jump
+    within the one playing (a play moves on by `frame_time` seconds a frame)."""
+    switches, last = 0, None
+    for m in matches:
+        if m is not None and last is not None:
+            switches += m.clip != last.clip or abs(m.time_s - last.time_s - frame_time) > 1e-6
+        last = m
+    return switches
 
 
 def read_clip(clip: str | Path | Motion, overrides: dict | None = None) -> tuple[str, Motion]:
@@ -159,6 +211,7 @@ class Replay:
         effectors: Sequence[str] | None = None,
         full_body: bool = False,
         overrides: dict | None = None,
+        motion_matching: bool = False,
     ) -> None:
         check_methods([method])
         self.db, self.method = db, method
@@ -167,11 +220,20 @@ class Replay:
             raise InvalidInputError(f"{self.name}: the clip has no frames to replay")
         self.protocol, names, full, free, orientation = replay_modes(db, self.name, self.motion, effectors, full_body)
         self.effectors, self.full_body, self.free_root, self.orientation = list(names), full, free, orientation
+        if motion_matching and self.protocol != "three-point":
+            raise InvalidInputError(
+                "--motion-matching plays the body below a headset and two controllers: replay with "
+                "--effectors " + ",".join(THREE_POINT)
+            )
         modes = {"effectors": self.effectors, "full_body": full, "free_root": free}
+        modes |= {"motion_matching": True, "keep_matches": True} if motion_matching else {}
         #: The evaluation's per-frame record of the clip (`_core.track_clip`).
         self.track = track_clip(
             db, self.motion, method, label=self.name, keep_rotations=True, orientation=orientation, **modes
         )
+        self.motion_matching = motion_matching
+        #: With `motion_matching`: what the match stage played at each frame (None: nothing).
+        self.matches = match_entries(db, self.track) if motion_matching else []
         self.skeleton = self.motion.skeleton
         #: The real body and the solved one, (frames, joints, 3), world, rig units.
         self.real = self.motion.world_positions()
@@ -217,11 +279,31 @@ class Replay:
             how = f"{', '.join(self.effectors)}, full body: only the first frame's root given"
         else:
             how = f"{', '.join(self.effectors)}, the root given every frame"
+        if self.motion_matching:
+            how += "; motion matching on"
         return f"{self.name} ({self.frames} frames at {1 / self.frame_time:.0f} fps; {self.method}, {how})"
+
+    def match_at(self, frame: int) -> MatchEntry | None:
+        """What the match stage played at `frame` (None without motion matching or a match)."""
+        return self.matches[min(max(int(frame), 0), self.frames - 1)] if self.matches else None
+
+    def real_forward(self, frame: int) -> np.ndarray | None:
+        """The real body's heading at `frame` as the evaluation reads it (its root's), along the
+        floor, world: the match's forward turned back by its heading against the real one."""
+        m = self.match_at(frame)
+        if m is None:
+            return None
+        return turned_about(m.forward, up_vector(self.skeleton), -math.radians(m.heading_deg))
 
 
 def up_vector(skeleton) -> np.ndarray:
     return np.eye(3)["xyz".index(skeleton.up)]
+
+
+def turned_about(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """`v` turned by `angle` radians about the unit `axis` (right-handed: Rodrigues' formula)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return v * c + np.cross(axis, v) * s + axis * float(axis @ v) * (1.0 - c)
 
 
 def where_it_goes(replay: Replay) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:

@@ -1,5 +1,6 @@
 """One browser client of a replay: its clock (`Playback`), the solved body, the real one seen
-through and the trackers in its own scene, and a panel with the figures as the clip plays.
+through and the trackers in its own scene, and a panel with the figures as the clip plays; with
+motion matching, what the match stage plays (the clip, its time, the planted feet, the heading).
 
 Every GUI callback goes through `guarded`, as the reaching panel's do: a value the clock rejects
 is logged and the control put back; nothing a browser sends can take the server or the loop down.
@@ -17,8 +18,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from posefield.viewer.inputs import guarded_callback
-from posefield.viewer.replay import Playback, Replay, root_on_floor
-from posefield.viewer.scene import REAL_COLOUR, REAL_OPACITY, Body, Trackers, joint_colours
+from posefield.viewer.replay import Playback, Replay, match_switches, root_on_floor
+from posefield.viewer.scene import REAL_COLOUR, REAL_OPACITY, Body, MatchMarks, Trackers, joint_colours
 
 if TYPE_CHECKING:
     import viser
@@ -60,6 +61,7 @@ class ReplayView:
         effectors = [replay.skeleton.joint(e) for e in replay.effectors]
         self.solved = Body(scene, rig, replay.solved[0], "/replay/solved", joint_colours=joint_colours(rig, effectors))
         self.trackers = Trackers(scene, rig, replay.targets[0], replay.target_rotations[0], "/replay/trackers")
+        self.match = match_marks(scene, rig, replay) if replay.motion_matching else None
         self._build_gui(client.gui, attribution)
         self.playback.start()
 
@@ -77,6 +79,7 @@ class ReplayView:
         self.loop.on_update(self.guarded(lambda e: p.set_looping(self.loop.value is True)))
         self.follow = gui.add_checkbox("The view follows the body", initial_value=True)
         self.figures = gui.add_markdown(figures_text(r, 0))
+        self.matched = gui.add_markdown(match_text(r, 0)) if r.motion_matching else None
         gui.add_markdown(clip_text(r))
         if attribution:
             gui.add_markdown(attribution)
@@ -120,6 +123,8 @@ class ReplayView:
             self.real.draw(r.real[frame])
             self.solved.draw(r.solved[frame])
             self.trackers.draw(r.targets[frame], r.target_rotations[frame])
+            if self.match is not None:
+                self.match.draw(r.match_at(frame), r.real_forward(frame), r.solved[frame], r.real[frame])
         if self.follow.value is True:
             self._follow(frame)
         self.shown_frame = frame
@@ -128,6 +133,8 @@ class ReplayView:
         if now - self._status_at >= 1.0 / STATUS_HZ or not self.playback.playing:
             self._status_at = now
             self.figures.content = figures_text(r, frame)
+            if self.matched is not None:
+                self.matched.content = match_text(r, frame)
             self._sync_controls()
 
     def _follow(self, frame: int) -> None:
@@ -143,6 +150,30 @@ class ReplayView:
 
     def close(self) -> None:
         self.playback.stop()
+
+
+def match_marks(scene: Any, rig: Rig, replay: Replay) -> MatchMarks:
+    """The scene's marks of what the match stage plays (see `MatchMarks`)."""
+    skeleton = replay.skeleton
+    roles = skeleton.roles
+    feet = [skeleton.joint(roles[r]) if r in roles else skeleton.root for r in ("left_foot", "right_foot")]
+    marks = MatchMarks(scene, rig, replay.floor, (skeleton.root, feet), "/replay/match")
+    marks.draw(replay.match_at(0), replay.real_forward(0), replay.solved[0], replay.real[0])
+    return marks
+
+
+def match_text(replay: Replay, frame: int) -> str:
+    """What the match stage plays at `frame`, for the panel: the clip and where in it, the feet
+    it plants, the heading it gives against the real body's."""
+    m = replay.match_at(frame)
+    if m is None:
+        return "**Match**: nothing played at this frame (no match yet)"
+    foot = lambda planted: "planted (locked)" if planted else "lifted"  # noqa: E731
+    return (
+        f"**Match**: `{m.name}` at {m.time_s:.2f} s (the motion index's clip {m.clip}, frame {m.frame:.1f})  \n"
+        f"Feet: left {foot(m.planted[0])}, right {foot(m.planted[1])}  \n"
+        f"Heading (magenta arrow): {m.heading_deg:+.1f}° from the real body's (green)"
+    )
 
 
 def intro_text(replay: Replay) -> str:
@@ -164,8 +195,13 @@ def clip_text(replay: Replay) -> str:
         for m, _, so_far in whole
         if not math.isnan(so_far)
     )
+    matching = ""
+    if replay.motion_matching:
+        seconds = replay.frames * replay.frame_time
+        switches = match_switches(replay.matches, replay.frame_time)
+        matching = f"  \n**Motion matching**: {switches} new matches over the clip's {seconds:.1f} s"
     return (
-        f"{replay.describe()}  \n**Whole clip** (as `posefield eval` reports it): {figures}  \n"
+        f"{replay.describe()}  \n**Whole clip** (as `posefield eval` reports it): {figures}{matching}  \n"
         "*So far*: the frames up to this one, as the evaluation takes a clip's: the mean, or p95."
     )
 

@@ -1,6 +1,7 @@
 """Drawing the character in a viser scene: a solid figure of one cylinder per bone and a sphere per
 joint (instanced meshes), translucent ghosts of the candidate poses, the target marker, the ground;
-for a replay, the real body seen through and the trackers with their axes.
+for a replay, the real body seen through, the trackers with their axes and what the match stage
+plays (the heading arrows on the floor, the planted feet, the clip's name).
 
 Positions arrive in the rig's world space and units; viser gets metres (`metres_per_unit`), and the
 scene's up direction follows the rig's.
@@ -21,6 +22,10 @@ GHOST_COLOUR = (176, 120, 230)
 #: A replay's real body (the clip's own pose), drawn translucent.
 REAL_COLOUR = (40, 200, 90)
 REAL_OPACITY = 0.5
+#: A replay's match: the heading arrow it gives the body, a foot the clip plants, one it lifts.
+MATCH_COLOUR = (200, 60, 170)
+PLANTED_COLOUR = (225, 50, 50)
+LIFTED_COLOUR = (190, 190, 190)
 REACHED_COLOUR = (40, 190, 90)
 OUT_OF_REACH_COLOUR = (225, 50, 50)
 #: Most candidate poses drawn as ghosts (the heaviest ones).
@@ -294,6 +299,61 @@ class Trackers:
         self.spheres.batched_positions = at
         self.axes.batched_positions = at
         self.axes.batched_wxyzs = wxyz_of(rotations_xyzw).astype(np.float32)
+
+
+class MatchMarks:
+    """What a replay's match stage plays, drawn by the solved body: an arrow on the floor along
+    the heading it gives the body (magenta) beside one along the real body's (green), a disc on
+    the floor under each solved foot (red while the clip plants it, and so locks it; grey while it
+    lifts it) and a label naming the clip and the time in it."""
+
+    def __init__(self, scene: Any, rig: Rig, floor: float, joints: tuple[int, list[int]], prefix: str) -> None:
+        """`floor`: the floor's height along up (rig units); `joints`: the root and the left and
+        right foot joints (rig joints)."""
+        self.m, self.rig = rig.metres_per_unit, rig
+        self.up = np.eye(3)["xyz".index(rig.up)]
+        self.floor = floor
+        self.root, self.foot_joints = joints
+        length = 0.7 * rig.size
+        arrow = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, length]]])
+        shape = {"shaft_radius": 0.015 * rig.size, "head_radius": 0.045 * rig.size, "head_length": 0.12 * rig.size}
+        self.heading = scene.add_arrows(f"{prefix}/heading", arrow, MATCH_COLOUR, **shape)
+        self.real_heading = scene.add_arrows(f"{prefix}/real_heading", arrow, REAL_COLOUR, **shape)
+        cyl_v, cyl_f = cylinder_mesh()
+        r, thin = 0.06 * rig.size, 0.006 * rig.size
+        self.feet = scene.add_batched_meshes_simple(
+            f"{prefix}/feet", cyl_v, cyl_f, quat_wxyz_from_z(np.tile(self.up, (2, 1))), np.zeros((2, 3)),
+            batched_scales=np.tile((r, r, thin), (2, 1)), batched_colors=LIFTED_COLOUR, lod="off", cast_shadow=False,
+        )  # fmt: skip
+        self.label = scene.add_label(f"{prefix}/label", "", font_screen_scale=0.9, anchor="bottom-center")
+        self._shown: bool | None = None
+
+    def on_floor(self, p: np.ndarray) -> np.ndarray:
+        """A world point (rig units) dropped onto the floor, in metres (a little above it)."""
+        return (p - self.up * float(p @ self.up) + self.up * (self.floor + 0.5 / self.m / 100.0)) * self.m
+
+    def draw(self, match: Any, real_forward: Any, solved: np.ndarray, real: np.ndarray) -> None:
+        """The marks of `match` (a `MatchEntry`, or None: hidden) by the solved body's world
+        positions `solved` and the real body's `real` (joints, 3; rig units), the real heading
+        along `real_forward` (world)."""
+        shown = match is not None
+        if shown != self._shown:
+            self._shown = shown
+            for handle in (self.heading, self.real_heading, self.feet, self.label):
+                handle.visible = shown
+        if match is None:
+            return
+        root = self.root
+        self.heading.position = tuple(self.on_floor(solved[root]))
+        self.heading.wxyz = tuple(quat_wxyz_from_z(np.asarray(match.forward)[None])[0])
+        self.real_heading.position = tuple(self.on_floor(real[root]))
+        self.real_heading.wxyz = tuple(quat_wxyz_from_z(np.asarray(real_forward)[None])[0])
+        self.feet.batched_positions = np.array([self.on_floor(solved[j]) for j in self.foot_joints], dtype=np.float32)
+        colours = [PLANTED_COLOUR if planted else LIFTED_COLOUR for planted in match.planted]
+        self.feet.batched_colors = np.array(colours, dtype=np.uint8)
+        top = solved[self.rig.head] if self.rig.head is not None else solved[root]
+        self.label.position = tuple(top * self.m + self.up * 0.25 * self.rig.size)
+        self.label.text = f"{match.name.rsplit('/', 1)[-1]} · {match.time_s:.2f} s"
 
 
 def wxyz_of(xyzw: np.ndarray) -> np.ndarray:
