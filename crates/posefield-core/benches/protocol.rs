@@ -48,9 +48,7 @@ fn track(db: &Arc<posefield_core::PoseDatabase>, clip: &Path, method: Method) ->
     settings.rig.frame_time_s = motion.frame_time();
     settings.rig.floor_cm = eval::clip_floor(&motion) * motion.skeleton().cm_per_unit();
     let character = Character::new(motion.skeleton().clone()).expect("a character");
-    let character = character
-        .with_base_pose(&motion.pose(0))
-        .expect("its pose");
+    let character = character.with_base_pose(&motion.pose(0)).expect("its pose");
     let mut solver = Solver::with_character(db.clone(), Arc::new(character), settings).unwrap();
     let label = clip.display().to_string();
     let track = eval::track_clip(&mut solver, &motion, &label, Asks::default()).unwrap();

@@ -1,9 +1,11 @@
 //! Points bucketed in cubic cells, for "every point within r of here" queries: the paper's grid
 //! of effector positions. A dense array over the occupied cells' bounding box (a few thousand
 //! slots for a human reach volume) maps a cell to its points with one read instead of a hash
-//! lookup, and each cell's points lie together in memory.
+//! lookup, and each cell's points lie together in memory. A solver's retrieval walks them four
+//! at a time in single precision ([`CellGrid::nearest_within`]).
 
 use glam::{DVec3, IVec3};
+use wide::f32x4;
 
 use crate::format::CellKey;
 
@@ -33,6 +35,8 @@ pub struct CellGrid {
     /// Each cell's points' bounding box (lowest, highest corner): a query skips a cell whose box
     /// lies beyond its radius without reading the points.
     bounds: Vec<(DVec3, DVec3)>,
+    /// The points again, four at a time in single precision.
+    blocks: Blocks,
 }
 
 /// The cell of `p` for cells of edge `cell`.
@@ -111,6 +115,7 @@ impl CellGrid {
                 (lo, hi)
             })
             .collect();
+        self.blocks = Blocks::new(&self.points, &self.ids, &self.starts);
     }
 
     /// Cell edge.
@@ -145,6 +150,43 @@ impl CellGrid {
         });
     }
 
+    /// The `cap` points nearest `target` within `radius` (every one within it where there are
+    /// no more), into `out` (cleared first) with their distances; returns the distance of the
+    /// nearest one left out, or `radius` where none was (a kernel shrunk to it meets `radius` as
+    /// the count meets the cap). What a solver's step retrieves with: each cell's points four at
+    /// a time in single precision (within metres of the origin, distances to about 1e-5 of a
+    /// unit); the cap bounds the work after the walk, whatever the library.
+    pub fn nearest_within(
+        &self,
+        target: DVec3,
+        radius: f64,
+        cap: usize,
+        out: &mut Vec<Candidate>,
+    ) -> f64 {
+        out.clear();
+        if !(target.is_finite() && radius.is_finite() && radius >= 0.0) {
+            return radius;
+        }
+        let r2 = radius * radius;
+        let at = target.to_array().map(|c| f32x4::splat(c as f32));
+        let r2_lanes = f32x4::splat(r2 as f32);
+        self.cells_near(target, radius, |c| {
+            let (lo, hi) = self.bounds[c];
+            if (target - target.max(lo).min(hi)).length_squared() <= r2 {
+                self.blocks.within(c, at, r2_lanes, out);
+            }
+        });
+        // The distances are squared until here.
+        let mut cut = radius;
+        if out.len() > cap {
+            out.select_nth_unstable_by(cap, |a, b| a.distance.total_cmp(&b.distance));
+            cut = out[cap].distance.sqrt().min(radius);
+            out.truncate(cap);
+        }
+        out.iter_mut().for_each(|c| c.distance = c.distance.sqrt());
+        cut
+    }
+
     /// The `k` points nearest `target`, nearest first (every point looked at: for targets
     /// beyond the cells). `out` is cleared first.
     pub fn nearest_k(&self, target: DVec3, k: usize, out: &mut Vec<Candidate>) {
@@ -170,6 +212,7 @@ impl CellGrid {
         4 * (self.slots.len() + self.starts.len() + self.ids.len())
             + 24 * self.points.len()
             + 48 * self.bounds.len()
+            + 64 * self.blocks.xyz.len()
     }
 
     /// Calls `visit(cell index)` for each occupied cell overlapping the ball.
@@ -204,6 +247,67 @@ impl CellGrid {
     }
 }
 
+/// A grid's points four at a time in single precision, coordinate-major within a block (what a
+/// query walks with SIMD: one block's four squared distances in a few instructions), each cell's
+/// points in whole blocks, the last one padded with points at infinity.
+#[derive(Clone, Debug, Default)]
+struct Blocks {
+    /// Per block: its points' x, y and z.
+    xyz: Vec<[f32x4; 3]>,
+    /// Per block: its points' indices (the caller's numbering; `u32::MAX` for padding).
+    ids: Vec<[u32; 4]>,
+    /// Where each cell's blocks start, and the total at the end.
+    starts: Vec<u32>,
+}
+
+impl Blocks {
+    /// The blocks of `points` grouped by cell as `starts` says, numbered by `ids`.
+    fn new(points: &[DVec3], ids: &[u32], starts: &[u32]) -> Blocks {
+        let mut blocks = Blocks::default();
+        for w in starts.windows(2) {
+            blocks.starts.push(blocks.xyz.len() as u32);
+            let (points, ids) = (
+                &points[w[0] as usize..w[1] as usize],
+                &ids[w[0] as usize..w[1] as usize],
+            );
+            for (chunk, id) in points.chunks(4).zip(ids.chunks(4)) {
+                let lane = |k: usize, c: usize| chunk.get(k).map_or(f32::INFINITY, |p| p[c] as f32);
+                let axis = |c: usize| f32x4::from_array(std::array::from_fn(|k| lane(k, c)));
+                blocks.xyz.push([axis(0), axis(1), axis(2)]);
+                blocks.ids.push(std::array::from_fn(|k| {
+                    id.get(k).copied().unwrap_or(u32::MAX)
+                }));
+            }
+        }
+        blocks.starts.push(blocks.xyz.len() as u32);
+        blocks
+    }
+
+    /// Every point of cell `c` within squared distance `r2` of `target` into `out`, its squared
+    /// distance (single precision) as its distance.
+    #[inline]
+    fn within(&self, c: usize, target: [f32x4; 3], r2: f32x4, out: &mut Vec<Candidate>) {
+        let (start, end) = (self.starts[c] as usize, self.starts[c + 1] as usize);
+        for (xyz, ids) in self.xyz[start..end].iter().zip(&self.ids[start..end]) {
+            let (dx, dy, dz) = (xyz[0] - target[0], xyz[1] - target[1], xyz[2] - target[2]);
+            let d2 = dx * dx + dy * dy + dz * dz;
+            let mut inside = d2.simd_le(r2).to_bitmask();
+            if inside == 0 {
+                continue;
+            }
+            let d2 = d2.to_array();
+            while inside != 0 {
+                let k = inside.trailing_zeros() as usize;
+                inside &= inside - 1;
+                out.push(Candidate {
+                    pose: ids[k],
+                    distance: f64::from(d2[k]),
+                });
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -231,5 +335,38 @@ mod tests {
         grid.nearest_k(DVec3::splat(500.0), 3, &mut out);
         assert_eq!(out.len(), 3);
         assert!(out[0].distance <= out[2].distance);
+    }
+
+    #[test]
+    fn the_nearest_within_are_the_nearest_and_the_cut_the_first_left_out() {
+        let mut state = 5u64;
+        let mut r = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 60.0 - 30.0
+        };
+        let points: Vec<DVec3> = (0..700).map(|_| DVec3::new(r(), r(), r())).collect();
+        let grid = CellGrid::of_points(&points, 10.0);
+        let mut out = Vec::new();
+        for cap in [1, 10, 1000] {
+            for _ in 0..40 {
+                let q = DVec3::new(r(), r(), r());
+                let cut = grid.nearest_within(q, 12.0, cap, &mut out);
+                let mut brute: Vec<(f64, u32)> = (0..points.len() as u32)
+                    .map(|i| (points[i as usize].distance(q), i))
+                    .filter(|&(d, _)| d <= 12.0)
+                    .collect();
+                brute.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let mut found: Vec<(f64, u32)> = out.iter().map(|c| (c.distance, c.pose)).collect();
+                found.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let kept = brute.len().min(cap);
+                assert_eq!(found.len(), kept);
+                for (f, b) in found.iter().zip(&brute) {
+                    assert_eq!(f.1, b.1);
+                    assert!((f.0 - b.0).abs() < 1e-5, "{f:?} {b:?}");
+                }
+                let want = brute.get(cap).map_or(12.0, |b| b.0);
+                assert!((cut - want).abs() < 1e-5, "{cut} {want}");
+            }
+        }
     }
 }

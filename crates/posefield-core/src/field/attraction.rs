@@ -3,47 +3,35 @@
 //! rotation vectors), at a rate set by a time constant and capped per step.
 
 use glam::{DQuat, DVec3};
+use wide::f32x4;
 
 use super::importance::Weighted;
 use super::FieldData;
 use crate::math;
 
-/// The blended rotation of joint `j`.
-#[inline]
-pub fn blended(field: &FieldData, weights: &[Weighted], j: usize) -> DQuat {
-    let mut v = DVec3::ZERO;
+/// The blend of every joint of `field.moved` into `out[j]` (other entries left as they are):
+/// the candidates' whole chart rows summed at once, four lanes at a time in single precision
+/// (into `sums`), then each joint's sum mapped back.
+pub fn blend_into(
+    field: &FieldData,
+    weights: &[Weighted],
+    sums: &mut Vec<f32x4>,
+    out: &mut [DQuat],
+) {
+    sums.clear();
+    sums.resize(field.chart.width(), f32x4::ZERO);
     for w in weights {
-        v += field.chart.row(w.pose as usize)[j] * w.weight;
-    }
-    field.reference[j] * math::exp(v)
-}
-
-/// The blend of every joint of `field.moved` into `out[j]` (other entries left as they are).
-/// The candidates' whole chart rows are summed at once (contiguous: what vectorises), then each
-/// joint's sum mapped back; the same sums as [`blended`]'s, in the same order.
-pub fn blend_into(field: &FieldData, weights: &[Weighted], out: &mut [DQuat]) {
-    let width = field.reference.len();
-    let mut sums = [DVec3::ZERO; MAX_BLEND_JOINTS];
-    if width > MAX_BLEND_JOINTS {
-        for &j in &field.moved {
-            out[j] = blended(field, weights, j);
-        }
-        return;
-    }
-    for w in weights {
-        let row = field.chart.row(w.pose as usize);
-        for (sum, v) in sums[..width].iter_mut().zip(row) {
-            *sum += *v * w.weight;
+        let weight = f32x4::splat(w.weight as f32);
+        for (sum, v) in sums.iter_mut().zip(field.chart.row(w.pose as usize)) {
+            *sum = v.mul_add(weight, *sum);
         }
     }
+    let at = |i: usize| f64::from(sums[i / 4].as_array()[i % 4]);
     for &j in &field.moved {
-        out[j] = field.reference[j] * math::exp(sums[j]);
+        let v = DVec3::new(at(3 * j), at(3 * j + 1), at(3 * j + 2));
+        out[j] = field.reference[j] * math::exp(v);
     }
 }
-
-/// Body joints [`blend_into`] sums on the stack (a compact body has about 20; more fall back to
-/// a joint at a time).
-const MAX_BLEND_JOINTS: usize = 64;
 
 /// Moves each smoothed target of `field.moved` a fraction `rate` of the way to `blend` (the
 /// first of two cascaded low-pass stages: the pose's velocity then changes smoothly when the

@@ -1,7 +1,12 @@
 //! Candidate importance: near the target, near the current pose, and (near arm singularities)
 //! near the target above all.
+//!
+//! Walked for the machine: a candidate's features (its shape and its effectors' recent paths,
+//! single precision, one row of vectors: [`FieldData::features`]) are compared with the step's in
+//! one pass a row at a time, then the log weights four candidates at a time.
 
-use glam::{DQuat, DVec3};
+use glam::DQuat;
+use wide::f32x4;
 
 use super::FieldData;
 use crate::database::Candidate;
@@ -45,52 +50,53 @@ pub struct Weighted {
 /// it asks none), each with its weight.
 pub type OrientationGoals<'a> = &'a [Option<(DQuat, f64)>];
 
-/// Normalised importance of `candidates` given the current pose's shape-joint positions (and
-/// the targets' recent path and orientations, when given). `out` is cleared first; it stays
-/// empty only when `candidates` is.
+/// What the candidates are compared with: the current pose's features laid out as the field's
+/// rows ([`FieldData::features`]: its shape joints' positions, then the targets' recent paths,
+/// root space), whether it has a path, and the orientation goals.
+#[derive(Clone, Copy, Debug)]
+pub struct Query<'a> {
+    /// The features, one row.
+    pub features: &'a [f32x4],
+    /// The row holds the targets' recent paths (without, no path is compared).
+    pub history: bool,
+    /// The orientation goals (empty for none).
+    pub orientations: OrientationGoals<'a>,
+}
+
+/// A step's buffers for [`importance`]: each candidate's squared distances and log weight.
+#[derive(Clone, Debug, Default)]
+pub struct ImportanceScratch {
+    path: Vec<f32>,
+    shape: Vec<f32>,
+    distance: Vec<f32>,
+}
+
+/// Normalised importance of `candidates` given `query` (the current pose, the targets' recent
+/// path and orientations). `out` is cleared first; it stays empty only when `candidates` is.
 ///
 /// A candidate's log weight is its target kernel's, less its path's, orientation's and pose's
-/// distances, each scaled. The pose distance (over every shape joint) is most of the cost, and
-/// it only lowers a weight: it is computed only for the candidates whose weight without it (an
-/// upper bound) reaches the lowest of the `top_k + 1` best bounds' exact weights; the others
-/// could not make the top `k + 1` that the soft cut keeps, so the result is the same.
+/// distances, each scaled; the `top_k` largest are kept, less the next one's (a soft cut).
 pub fn importance(
     candidates: &[Candidate],
     field: &FieldData,
-    current_shape: &[DVec3],
-    history: Option<&[DVec3]>,
-    orientations: OrientationGoals,
+    query: &Query,
     params: &ImportanceParams,
+    scratch: &mut ImportanceScratch,
     out: &mut Vec<Weighted>,
 ) {
     out.clear();
     let Some(nearest) = candidates.iter().map(|c| c.distance).min_by(f64::total_cmp) else {
         return;
     };
-    let terms = Terms::new(field, current_shape, history, orientations, params);
-    // Each candidate's path distance (the scale's widening needs the best of them), then its
-    // bound in place; those beyond the kernel's support dropped.
-    out.extend(candidates.iter().map(|c| Weighted {
-        pose: c.pose,
-        weight: terms.path_d2(c.pose),
-    }));
-    let best_path = out.iter().map(|w| w.weight).fold(f64::INFINITY, f64::min);
-    let terms = terms.with_best_path(best_path);
-    for (w, c) in out.iter_mut().zip(candidates) {
-        let u = (c.distance - nearest) / params.radius;
-        w.weight = match u < 1.0 {
-            true => terms.bound(w.pose, (1.0 - u * u).powi(2), w.weight),
-            false => f64::NEG_INFINITY,
-        };
-    }
-    out.retain(|w| w.weight > f64::NEG_INFINITY);
-    exact_weights(out, &terms, params.top_k);
-    let best = out
-        .iter()
-        .map(|w| w.weight)
-        .fold(f64::NEG_INFINITY, f64::max);
-    for w in out.iter_mut() {
-        w.weight = crate::math::fast_exp(w.weight - best);
+    distances(candidates, field, query, scratch);
+    let best_path = scratch.path.iter().copied().fold(f32::INFINITY, f32::min);
+    let terms = Terms::new(field, query, params, f64::from(best_path));
+    log_weights(candidates, nearest, &terms, scratch, out);
+    if !query.orientations.is_empty() {
+        for w in out.iter_mut() {
+            let stored = field.orientations.row(w.pose as usize);
+            w.weight -= orientation_penalty(stored, query.orientations) * terms.orientation_scale;
+        }
     }
     soft_top_k(out, params.top_k);
     let total: f64 = out.iter().map(|w| w.weight).sum();
@@ -101,126 +107,119 @@ pub fn importance(
     }
 }
 
-/// The bounds of `out` made exact log weights (the pose distance subtracted) where they could
-/// make the top `k + 1`; the others dropped (see [`importance`]).
-fn exact_weights(out: &mut Vec<Weighted>, terms: &Terms, k: usize) {
-    let by_bound = |a: &Weighted, b: &Weighted| b.weight.total_cmp(&a.weight);
-    if out.len() > k + 1 {
-        out.select_nth_unstable_by(k, by_bound);
+/// Each candidate's squared path distance and mean squared shape distance (single precision)
+/// into `scratch`, a features row at a time, and its distance.
+fn distances(
+    candidates: &[Candidate],
+    field: &FieldData,
+    query: &Query,
+    scratch: &mut ImportanceScratch,
+) {
+    let (q, split) = (query.features, field.shape_lanes);
+    let (q_shape, q_path) = q.split_at(split.min(q.len()));
+    let per_joint = 1.0 / field.shape_joints.len().max(1) as f32;
+    let ImportanceScratch {
+        path,
+        shape,
+        distance,
+    } = scratch;
+    (path.clear(), shape.clear(), distance.clear());
+    for c in candidates {
+        let (stored_shape, stored_path) = field.features.row(c.pose as usize).split_at(split);
+        shape.push(squared_distance(stored_shape, q_shape) * per_joint);
+        path.push(match query.history {
+            true => squared_distance(stored_path, q_path),
+            false => 0.0,
+        });
+        distance.push(c.distance as f32);
     }
-    let first = (k + 1).min(out.len());
-    for w in &mut out[..first] {
-        w.weight -= terms.pose_term(w.pose);
-    }
-    let lowest = out[..first]
-        .iter()
-        .map(|w| w.weight)
-        .fold(f64::INFINITY, f64::min);
-    for w in &mut out[first..] {
-        w.weight = match w.weight >= lowest {
-            true => w.weight - terms.pose_term(w.pose),
-            false => f64::NEG_INFINITY,
-        };
-    }
-    out.retain(|w| w.weight > f64::NEG_INFINITY);
 }
 
-/// What a candidate's log weight is made of, for one step.
-struct Terms<'a> {
-    field: &'a FieldData,
-    shape: &'a [DVec3],
-    history: Option<&'a [DVec3]>,
-    orientations: OrientationGoals<'a>,
+/// `Σ (a - b)²` over two rows of vectors.
+#[inline]
+fn squared_distance(a: &[f32x4], b: &[f32x4]) -> f32 {
+    let mut sum = f32x4::ZERO;
+    for (a, b) in a.iter().zip(b) {
+        let d = *a - *b;
+        sum = d.mul_add(d, sum);
+    }
+    sum.reduce_add()
+}
+
+/// The candidates' log weights (the kernel's, less the scaled path and pose distances) into
+/// `out`, four at a time; those beyond the kernel's support left out.
+fn log_weights(
+    candidates: &[Candidate],
+    nearest: f64,
+    terms: &Terms,
+    scratch: &ImportanceScratch,
+    out: &mut Vec<Weighted>,
+) {
+    let lanes = |v: f64| f32x4::splat(v as f32);
+    let (nearest, inverse_radius) = (lanes(nearest), lanes(1.0 / terms.radius));
+    let (power, path_scale, pose_scale) = (
+        lanes(terms.target_power),
+        lanes(terms.history_scale),
+        lanes(terms.pose_scale),
+    );
+    let chunk = |v: &[f32], i: usize| {
+        f32x4::from_array(std::array::from_fn(|k| {
+            v.get(4 * i + k).copied().unwrap_or(0.0)
+        }))
+    };
+    let s = scratch;
+    for (i, four) in candidates.chunks(4).enumerate() {
+        let u = (chunk(&s.distance, i) - nearest) * inverse_radius;
+        let kernel = (f32x4::ONE - u * u).max(f32x4::splat(KERNEL_FLOOR));
+        // ln((1 - u²)²) = 2 ln(1 - u²)
+        let log_w = power * (kernel.ln() + kernel.ln())
+            - path_scale * chunk(&s.path, i)
+            - pose_scale * chunk(&s.shape, i);
+        let (u, log_w) = (u.to_array(), log_w.to_array());
+        for (k, c) in four.iter().enumerate() {
+            if u[k] < 1.0 {
+                out.push(Weighted {
+                    pose: c.pose,
+                    weight: f64::from(log_w[k]),
+                });
+            }
+        }
+    }
+}
+
+/// The kernel's least value (its logarithm stays finite: a candidate at the support's edge
+/// weighs `e^-80` of the nearest, as good as nothing, and never NaN).
+const KERNEL_FLOOR: f32 = 1e-35;
+
+/// The scales of a candidate's log-weight terms, for one step.
+struct Terms {
+    radius: f64,
     /// Exponent of the target kernel, scales of the pose, path and orientation distances.
     target_power: f64,
     pose_scale: f64,
     history_scale: f64,
     orientation_scale: f64,
-    /// The path scale's parts: its own, the widening and the points a path has.
-    history_sigma2: f64,
-    history_widen: f64,
-    points: f64,
 }
 
-impl<'a> Terms<'a> {
-    fn new(
-        field: &'a FieldData,
-        shape: &'a [DVec3],
-        history: Option<&'a [DVec3]>,
-        orientations: OrientationGoals<'a>,
-        params: &ImportanceParams,
-    ) -> Terms<'a> {
+impl Terms {
+    /// The scales of `params`, the path's widened after the best candidate's path distance.
+    fn new(field: &FieldData, query: &Query, params: &ImportanceParams, best_path: f64) -> Terms {
         let s = params.singularity.clamp(0.0, 1.0);
         let points = (field.lags_s.len() * field.effectors.len()).max(1) as f64;
+        let widen = match query.history {
+            true => params.history_widen,
+            false => 0.0,
+        };
+        let best = if widen > 0.0 { best_path } else { 0.0 };
+        let sigma2 = (params.history_sigma * params.history_sigma).max(widen * best / points);
         Terms {
-            field,
-            shape,
-            history,
-            orientations,
+            radius: params.radius,
             // Near a singularity the target kernel sharpens and pose closeness counts for less.
             target_power: 1.0 + 2.0 * s,
             pose_scale: (1.0 - 0.8 * s) / (2.0 * params.pose_sigma * params.pose_sigma),
-            history_scale: 0.0,
+            history_scale: 1.0 / (2.0 * sigma2 * points),
             orientation_scale: 1.0 / (2.0 * params.orientation_sigma * params.orientation_sigma),
-            history_sigma2: params.history_sigma * params.history_sigma,
-            history_widen: match history {
-                Some(_) => params.history_widen,
-                None => 0.0,
-            },
-            points,
         }
-    }
-
-    /// With the path scale widened after the best candidate's path distance.
-    fn with_best_path(self, best_path: f64) -> Terms<'a> {
-        let best = if self.history_widen > 0.0 {
-            best_path
-        } else {
-            0.0
-        };
-        let sigma2 = self
-            .history_sigma2
-            .max(self.history_widen * best / self.points);
-        Terms {
-            history_scale: 1.0 / (2.0 * sigma2 * self.points),
-            ..self
-        }
-    }
-
-    /// Squared distance of a stored pose's effector paths to the targets' (0 without one).
-    fn path_d2(&self, pose: u32) -> f64 {
-        let Some(path) = self.history else {
-            return 0.0;
-        };
-        let stored = self.field.history.row(pose as usize);
-        stored
-            .iter()
-            .zip(path)
-            .map(|(a, b)| a.distance_squared(*b))
-            .sum()
-    }
-
-    /// A candidate's log weight without its pose distance (an upper bound of it).
-    fn bound(&self, pose: u32, kernel: f64, path_d2: f64) -> f64 {
-        let mut log_w = self.target_power * crate::math::fast_ln(kernel.max(1e-300));
-        log_w -= self.history_scale * path_d2;
-        if !self.orientations.is_empty() {
-            let stored = self.field.orientations.row(pose as usize);
-            log_w -= orientation_penalty(stored, self.orientations) * self.orientation_scale;
-        }
-        log_w
-    }
-
-    /// What a candidate's pose distance takes off its log weight.
-    fn pose_term(&self, pose: u32) -> f64 {
-        let stored = self.field.shape.row(pose as usize);
-        let d2: f64 = stored
-            .iter()
-            .zip(self.shape)
-            .map(|(a, b)| a.distance_squared(*b))
-            .sum::<f64>()
-            / self.shape.len().max(1) as f64;
-        self.pose_scale * d2
     }
 }
 
@@ -234,16 +233,21 @@ fn orientation_penalty(stored: &[DQuat], goals: OrientationGoals) -> f64 {
         .sum()
 }
 
-/// Keeps the `k` largest weights, minus the (k+1)-th largest: continuous in the weights.
+/// The log weights of `weights` made weights: the `k` largest kept, less the (k+1)-th largest
+/// (continuous in the weights), relative to the largest.
 fn soft_top_k(weights: &mut Vec<Weighted>, k: usize) {
-    if k == 0 || weights.len() <= k {
-        return;
+    let best = weights
+        .iter()
+        .map(|w| w.weight)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut cut = 0.0;
+    if k > 0 && weights.len() > k {
+        weights.select_nth_unstable_by(k, |a, b| b.weight.total_cmp(&a.weight));
+        cut = crate::math::fast_exp(weights[k].weight - best);
+        weights.truncate(k);
     }
-    weights.select_nth_unstable_by(k, |a, b| b.weight.total_cmp(&a.weight));
-    let cut = weights[k].weight;
-    weights.truncate(k);
     for w in weights.iter_mut() {
-        w.weight -= cut;
+        w.weight = crate::math::fast_exp(w.weight - best) - cut;
     }
     weights.retain(|w| w.weight > 0.0);
 }
@@ -276,7 +280,7 @@ mod tests {
                 })
                 .collect::<Vec<_>>()
         };
-        let mut a = mk(&[0.9, 0.5, 0.3, 0.3 + 1e-9]);
+        let mut a = mk(&[0.9f64, 0.5, 0.3, 0.3 + 1e-9].map(f64::ln));
         soft_top_k(&mut a, 3);
         // The third and fourth nearly tie: the one kept has almost no weight left.
         let tail: f64 = a.iter().filter(|w| w.pose >= 2).map(|w| w.weight).sum();

@@ -13,7 +13,7 @@ pub mod importance;
 pub mod index;
 mod rows;
 
-pub use rows::PoseRows;
+pub use rows::{lanes, lanes_of, LaneRows, PoseRows};
 
 use glam::{DQuat, DVec3};
 
@@ -36,12 +36,18 @@ pub struct FieldData {
     pub stored: PoseRows<DQuat>,
     /// Chart centre of each joint: the neutral pose's rotation.
     pub reference: Vec<DQuat>,
-    /// Chart coordinates `log(reference⁻¹ q)` of every stored pose, `poses × body joints`.
-    pub chart: PoseRows<DVec3>,
+    /// Chart coordinates `log(reference⁻¹ q)` of every stored pose (`body joints` per pose, in
+    /// single precision: what the attraction blends, a row at a time).
+    pub chart: LaneRows,
     /// Body joints whose root-space positions measure how close two poses are.
     pub shape_joints: Vec<usize>,
-    /// Their positions in every stored pose, `poses × shape joints`.
-    pub shape: PoseRows<DVec3>,
+    /// What the importance compares of every stored pose, in single precision (root space, rig
+    /// units, within metres of the root: to about 1e-5 cm): its shape joints' positions, then
+    /// its effectors' recent paths (`effectors × lags`), each part in whole vectors
+    /// ([`lanes`]).
+    pub features: LaneRows,
+    /// How many of a features row's vectors hold its shape (the rest its paths).
+    pub shape_lanes: usize,
     /// Which of the database's effectors attract (indices into its effector list).
     pub effectors: Vec<usize>,
     /// Those effectors' positions in every stored pose, `poses × effectors`.
@@ -50,9 +56,6 @@ pub struct FieldData {
     /// derived from the stored poses when the field is made, so every effector of the database
     /// has one.
     pub orientations: PoseRows<DQuat>,
-    /// Those effectors' recent paths in every stored pose (root space,
-    /// `poses × effectors × lags`).
-    pub history: PoseRows<DVec3>,
     /// History lags, seconds.
     pub lags_s: Vec<f64>,
     /// Chart centre of the root's tilt: the neutral pose's.
@@ -97,7 +100,7 @@ impl FieldData {
         let model = body_frames(character, &stored);
         let at = |p: usize, j: usize| model[p * joints + j].translation;
         let reference = stored[db.neutral() * joints..(db.neutral() + 1) * joints].to_vec();
-        let chart = stored
+        let chart: Vec<DVec3> = stored
             .chunks(joints)
             .flat_map(|pose| (0..joints).map(|j| math::log(reference[j].conjugate() * pose[j])))
             .collect();
@@ -127,19 +130,22 @@ impl FieldData {
             .copied()
             .collect();
         let m = effectors.len();
+        let (s, h) = (shape_joints.len(), history.len() / db.len().max(1));
+        let features =
+            (0..db.len()).map(|p| vec![&shape[p * s..(p + 1) * s], &history[p * h..(p + 1) * h]]);
         FieldData {
             moved: (1..joints).collect(),
-            chart: PoseRows::new(chart, joints),
+            chart: LaneRows::new(chart.chunks(joints).map(|c| vec![c])),
             reference,
             stored: PoseRows::new(stored, joints),
-            shape: PoseRows::new(shape, shape_joints.len()),
+            features: LaneRows::new(features),
+            shape_lanes: lanes_of(s),
             shape_joints,
             effectors: effectors.to_vec(),
             grid: CellGrid::of_points(&first, db.cell_size_cm() * scale),
             index: EffectorIndex::new(&positions, m),
             positions: PoseRows::new(positions, m),
             orientations: PoseRows::new(orientations, m),
-            history: PoseRows::new(history, m * db.header().settings.history_s.len()),
             lags_s: db.header().settings.history_s.clone(),
             tilt_chart: tilts
                 .iter()

@@ -11,6 +11,8 @@ use crate::field::attraction::{blend_into, blended_root, pull, smooth, toward};
 use crate::pose::Transform;
 
 /// The field's pull of this step (the weighed candidates in `work.weights`).
+// A stage: kept out of line so that a profile tells the stages apart (one call a step).
+#[inline(never)]
 pub(super) fn attract(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) {
     let (rig, budget) = (step.rig, &step.budget);
     if !work.weights.is_empty() {
@@ -45,7 +47,7 @@ fn field_targets(step: &Step, state: &mut State, work: &mut Work) {
     let field = &step.rig.field;
     let blend = &mut work.blend;
     blend.resize(state.rotations.len(), DQuat::IDENTITY);
-    blend_into(field, &work.weights, blend);
+    blend_into(field, &work.weights, &mut work.sums, blend);
     if state.fresh || state.smoothed.len() != blend.len() {
         state.smoothed.clone_from(blend);
         return;

@@ -5,6 +5,7 @@
 //! `step.rs`, which imports the stages.
 
 use glam::{DQuat, DVec3};
+use wide::f32x4;
 
 use super::feet::{FootContext, Footing};
 use super::frame::StepFrame;
@@ -15,7 +16,7 @@ use super::settings::StepSettings;
 use super::speed::SpeedBudget;
 use super::within_limits::Projector;
 use crate::database::Candidate;
-use crate::field::importance::Weighted;
+use crate::field::importance::{ImportanceScratch, Weighted};
 use crate::pose::Transform;
 
 /// What one step did.
@@ -74,13 +75,18 @@ pub(super) struct Work {
     pub(super) weights: Vec<Weighted>,
     /// The body's shape-joint positions now (what the importance compares).
     pub(super) shape: Vec<DVec3>,
+    /// Them and the targets' recent paths as the field's feature rows lay them out.
+    pub(super) query: Vec<f32x4>,
+    /// The importance's per-candidate buffers.
+    pub(super) importance: ImportanceScratch,
     /// How far each IK joint may still turn this step.
     pub(super) travel: Vec<f64>,
     /// The step's stacked tasks and their targets (anchor space).
     pub(super) stack: (Vec<Task>, Vec<DVec3>),
     pub(super) tasks: TaskScratch,
-    /// The candidates' blend per joint.
+    /// The candidates' blend per joint, and its sums in the chart.
     pub(super) blend: Vec<DQuat>,
+    pub(super) sums: Vec<f32x4>,
     /// The body joints' root-space rotations (the limits' scratch).
     pub(super) model: Vec<DQuat>,
     /// The orientation goals in the root's space (what the importance reads).

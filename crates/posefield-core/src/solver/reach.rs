@@ -61,6 +61,8 @@ impl Reach {
 /// The IK under the speed budget: the soft limits first; when they cost more than
 /// `catch_up_cm` of accuracy (the target moves faster than smooth motion allows), the rest of
 /// the iterations run under the hard limit only: meeting the target matters more.
+// A stage: kept out of line so that a profile tells the stages apart (one call a step).
+#[inline(never)]
 pub(super) fn reach(
     step: &Step,
     state: &mut State,
