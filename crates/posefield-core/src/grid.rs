@@ -155,7 +155,9 @@ impl CellGrid {
     /// nearest one left out, or `radius` where none was (a kernel shrunk to it meets `radius` as
     /// the count meets the cap). What a solver's step retrieves with: each cell's points four at
     /// a time in single precision (within metres of the origin, distances to about 1e-5 of a
-    /// unit); the cap bounds the work after the walk, whatever the library.
+    /// unit). The cells are walked nearest first, and once more than `cap` points are found the
+    /// ball shrinks to the farthest one that still matters: a denser library fills the cap
+    /// sooner and the walk stops sooner, so its cost does not grow with the poses stored.
     pub fn nearest_within(
         &self,
         target: DVec3,
@@ -167,15 +169,35 @@ impl CellGrid {
         if !(target.is_finite() && radius.is_finite() && radius >= 0.0) {
             return radius;
         }
-        let r2 = radius * radius;
         let at = target.to_array().map(|c| f32x4::splat(c as f32));
-        let r2_lanes = f32x4::splat(r2 as f32);
-        self.cells_near(target, radius, |c| {
+        let mut r2 = radius * radius;
+        let box_d2 = |c: usize| {
             let (lo, hi) = self.bounds[c];
-            if (target - target.max(lo).min(hi)).length_squared() <= r2 {
-                self.blocks.within(c, at, r2_lanes, out);
+            (target - target.max(lo).min(hi)).length_squared()
+        };
+        let mut visit = |c: usize, r2: &mut f64| {
+            self.blocks.within(c, at, f32x4::splat(*r2 as f32), out);
+            // The (cap + 1)-th nearest so far bounds every point that can still matter.
+            if out.len() >= 2 * (cap + 1) {
+                *r2 = r2.min(keep_nearest(out, cap + 1));
             }
-        });
+        };
+        let mut walk = NearFirst::default();
+        self.cells_near(target, radius, |c| walk.add(c, box_d2(c), r2));
+        if walk.overflow {
+            self.cells_near(target, radius, |c| {
+                if box_d2(c) <= r2 {
+                    visit(c, &mut r2);
+                }
+            });
+        } else {
+            for &(d2, c) in walk.sorted() {
+                if d2 > r2 {
+                    break;
+                }
+                visit(c as usize, &mut r2);
+            }
+        }
         // The distances are squared until here.
         let mut cut = radius;
         if out.len() > cap {
@@ -244,6 +266,56 @@ impl CellGrid {
                 }
             }
         }
+    }
+}
+
+/// Keeps the `keep` nearest of `out` (squared distances) and returns the farthest kept one's.
+fn keep_nearest(out: &mut Vec<Candidate>, keep: usize) -> f64 {
+    out.select_nth_unstable_by(keep - 1, |a, b| a.distance.total_cmp(&b.distance));
+    out.truncate(keep);
+    out[keep - 1].distance
+}
+
+/// The cells a query's ball overlaps, by their boxes' squared distance, on the stack (a
+/// kernel's ball overlaps a few dozen cells; with more than [`NEAR_FIRST_CELLS`] the walk is
+/// the grid's order instead: the same points, the ball shrinking later).
+struct NearFirst {
+    cells: [(f64, u32); NEAR_FIRST_CELLS],
+    len: usize,
+    overflow: bool,
+}
+
+/// See [`NearFirst`].
+const NEAR_FIRST_CELLS: usize = 256;
+
+impl Default for NearFirst {
+    fn default() -> NearFirst {
+        NearFirst {
+            cells: [(0.0, 0); NEAR_FIRST_CELLS],
+            len: 0,
+            overflow: false,
+        }
+    }
+}
+
+impl NearFirst {
+    /// Cell `c` whose box lies `box_d2` (squared) from the query, if within `r2`.
+    fn add(&mut self, c: usize, box_d2: f64, r2: f64) {
+        if box_d2 > r2 {
+            return;
+        }
+        match self.cells.get_mut(self.len) {
+            Some(slot) => *slot = (box_d2, c as u32),
+            None => self.overflow = true,
+        }
+        self.len += 1;
+    }
+
+    /// The cells added, nearest first.
+    fn sorted(&mut self) -> &[(f64, u32)] {
+        let cells = &mut self.cells[..self.len.min(NEAR_FIRST_CELLS)];
+        cells.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        cells
     }
 }
 
@@ -344,8 +416,16 @@ mod tests {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
             (state >> 11) as f64 / (1u64 << 53) as f64 * 60.0 - 30.0
         };
-        let points: Vec<DVec3> = (0..700).map(|_| DVec3::new(r(), r(), r())).collect();
-        let grid = CellGrid::of_points(&points, 10.0);
+        let points: Vec<DVec3> = (0..20_000).map(|_| DVec3::new(r(), r(), r())).collect();
+        // Cells of 10 are walked nearest first; of 1, a ball overlaps more than the walk sorts
+        // on the stack (about 670 occupied cells).
+        for cell in [10.0, 1.0] {
+            let grid = CellGrid::of_points(&points, cell);
+            check_nearest_within(&grid, &points, &mut r);
+        }
+    }
+
+    fn check_nearest_within(grid: &CellGrid, points: &[DVec3], r: &mut impl FnMut() -> f64) {
         let mut out = Vec::new();
         for cap in [1, 10, 1000] {
             for _ in 0..40 {

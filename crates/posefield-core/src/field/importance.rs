@@ -123,7 +123,9 @@ fn distances(
         shape,
         distance,
     } = scratch;
-    (path.clear(), shape.clear(), distance.clear());
+    path.clear();
+    shape.clear();
+    distance.clear();
     for c in candidates {
         let (stored_shape, stored_path) = field.features.row(c.pose as usize).split_at(split);
         shape.push(squared_distance(stored_shape, q_shape) * per_joint);
