@@ -11,7 +11,8 @@ divided by the number of steps. Scenarios:
 - `protocol`: the evaluation protocol's apf steps (`benches/protocol.rs`: the eval report's
   clips, `posefield eval DB CLIPS --max-clips 60 --seed 1 --json F` gives one), on --database;
 - `apf_tracked`, `dls_tracked`, `dls_cold`: criterion's `benches/solver.rs` steps of those names;
-- `free_root`: criterion's `benches/free_root.rs` three-effector full-body step with a free root.
+- `free_root`, `matched`: criterion's `benches/free_root.rs` three-effector full-body step with a
+  free root, without and with the match stage.
 
 The benches are built with line tables (CARGO_PROFILE_BENCH_DEBUG=line-tables-only) so that
 inlined stages are still told apart: a stage's count is the inclusive count of its function, or
@@ -32,29 +33,29 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 STEP = "posefield_core::solver::step::step"
 
-#: Stage name -> the functions (or `file.rs:function` pairs, for inlined code) it counts.
+#: Stage name -> the functions it counts (inclusive: each with what it calls). The stages are
+#: kept out of line (`#[inline(never)]`, one call a step) so that a profile tells them apart.
 STAGES = {
     "retrieve": ["posefield_core::solver::retrieve::retrieve"],
     "weigh": ["posefield_core::solver::retrieve::weigh"],
+    "match": ["posefield_core::solver::matching::place", "posefield_core::solver::matching::set_legs"],
     "free root": [
         "posefield_core::solver::free_root::carry_anchor",
         "posefield_core::solver::free_root::follow_anchor",
-        "solver/free_root.rs:" + STEP,
     ],
-    "attract": ["posefield_core::solver::attract::attract", "solver/attract.rs:" + STEP],
-    "reach": ["posefield_core::solver::reach::reach", "solver/reach.rs:" + STEP],
-    "carry": ["posefield_core::solver::carry::carry", "solver/carry.rs:" + STEP],
+    "attract": ["posefield_core::solver::attract::attract"],
+    "reach": ["posefield_core::solver::reach::reach"],
+    "carry": ["posefield_core::solver::carry::carry"],
 }
 
 #: Parts of the stages above (overlapping them), by function.
 PARTS = {
-    "  importance": ["posefield_core::field::importance::importance"],
-    "  chain IK": ["posefield_core::solver::ik::chain::Chain::solve"],
-    "  stacked IK": ["posefield_core::solver::ik::tasks::solve"],
-    "  limits": [
-        "posefield_core::limits::body::BodyLimits::project",
-        "posefield_core::limits::body::BodyLimits::project_joints",
-    ],
+    "importance": ["posefield_core::field::importance::importance"],
+    "grid walk": ["posefield_core::grid::CellGrid::nearest_within", "posefield_core::grid::CellGrid::within"],
+    "blend": ["posefield_core::field::attraction::blend_into"],
+    "chain IK": ["posefield_core::solver::ik::chain::Chain::solve", "posefield_core::solver::reach::solve_single"],
+    "stacked IK": ["posefield_core::solver::ik::tasks::solve"],
+    "limits": ["posefield_core::limits::body::BodyLimits::project"],
 }
 
 SCENARIOS = {
@@ -63,6 +64,7 @@ SCENARIOS = {
     "dls_tracked": ("solver", "step_dls_tracked_9dof_arm"),
     "dls_cold": ("solver", "step_dls_cold_9dof_arm"),
     "free_root": ("free_root", "step_full_body_free_root"),
+    "matched": ("free_root", "step_full_body_matched_free_root"),
 }
 
 
@@ -117,57 +119,40 @@ def profile(command: list[str]) -> dict:
         valgrind = ["valgrind", "--tool=callgrind", "--collect-atstart=no", f"--toggle-collect={STEP}"]
         valgrind.append(f"--callgrind-out-file={out}")
         subprocess.run(valgrind + command, check=True, capture_output=True, text=True)
-        steps = calls_of(out.read_text(errors="replace"), STEP)
-        annotated = subprocess.run(
-            ["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)],
-            check=True,
-            capture_output=True,
-            text=True,
-        ).stdout
-    inclusive = inclusive_counts(annotated)
-    total = inclusive.get(STEP, 0)
-    row = {"steps": steps, "step": total / max(steps, 1)}
-    for stage, names in STAGES.items():
-        count = sum(inclusive.get(n, 0) for n in names)
-        row[stage] = count / max(steps, 1)
+        steps, inclusive = read_callgrind(out)
+    per_step = lambda names: sum(inclusive.get(n, 0) for n in names) / max(steps, 1)  # noqa: E731
+    row = {"steps": steps, "step": per_step([STEP])}
+    row.update({stage: per_step(names) for stage, names in STAGES.items()})
     row["rest"] = row["step"] - sum(row[s] for s in STAGES)
-    for part, names in PARTS.items():
-        row[part] = sum(inclusive.get(n, 0) for n in names) / max(steps, 1)
+    row.update({part: per_step(names) for part, names in PARTS.items()})
     return row
 
 
-def calls_of(text: str, function: str) -> int:
-    """How many times `function` was called (callgrind's calls= lines after a cfn naming it)."""
-    names = {}
-    calls, pending = 0, False
-    for line in text.splitlines():
-        m = re.match(r"c?fn=\((\d+)\)(?: (.*))?", line)
+def read_callgrind(path: Path) -> tuple[int, dict[str, int]]:
+    """How many times `STEP` was called, and each function's inclusive instructions (its own
+    cost lines, wherever inlined code put them, plus the calls it makes to other functions)."""
+    names: dict[str, str] = {}
+    own: dict[str, int] = {}
+    called: dict[str, int] = {}
+    steps, fn, cfn, after_calls = 0, "", "", False
+    for line in path.read_text(errors="replace").splitlines():
+        m = re.match(r"(c?fn)=\((\d+)\)(?: (.*))?$", line)
         if m:
-            number, name = m.groups()
-            if name:
-                names[number] = name
-            pending = line.startswith("cfn=") and names.get(number) == function
-            continue
-        if pending and line.startswith("calls="):
-            calls += int(line.split("=")[1].split()[0])
-            pending = False
-    return calls
-
-
-def inclusive_counts(annotated: str) -> dict[str, int]:
-    """`function` and `file.rs:function` (the file's tail from its `src/` on) -> inclusive Ir."""
-    counts: dict[str, int] = {}
-    for line in annotated.splitlines():
-        m = re.match(r"\s*([\d,]+) \([\s\d.]+%\)\s+(\S+?):(\S.*?)(?: \[.*\])?$", line)
-        if not m:
-            continue
-        ir, file, function = int(m.group(1).replace(",", "")), m.group(2), m.group(3).strip()
-        short = file.split("/src/", 1)[-1]
-        # A function's own file (not inlined into another): its whole inclusive count.
-        if "[" in line:
-            counts[function] = max(counts.get(function, 0), ir)
-        counts[f"{short}:{function}"] = counts.get(f"{short}:{function}", 0) + ir
-    return counts
+            kind, number, name = m.groups()
+            names[number] = name or names.get(number, number)
+            fn, cfn = (number, cfn) if kind == "fn" else (fn, number)
+        elif line.startswith("calls="):
+            after_calls = True
+            steps += int(line.split("=")[1].split()[0]) if names.get(cfn) == STEP and names.get(fn) != STEP else 0
+        elif line[:1].isdigit() or line[:1] in "+-*":
+            cost = int(line.split()[1]) if len(line.split()) > 1 else 0
+            if after_calls and cfn != fn:
+                called[fn] = called.get(fn, 0) + cost
+            elif not after_calls:
+                own[fn] = own.get(fn, 0) + cost
+            after_calls = False
+    inclusive = {names.get(n, n): own.get(n, 0) + called.get(n, 0) for n in set(own) | set(called)}
+    return steps, inclusive
 
 
 def table(rows: dict[str, dict]) -> str:
@@ -183,7 +168,8 @@ def table(rows: dict[str, dict]) -> str:
     lines.append("| **step** | " + " | ".join(f"**{r['step']:,.0f}**" for r in rows.values()) + " |")
     for part in PARTS:
         if any(r.get(part, 0) >= 0.5 for r in rows.values()):
-            lines.append(f"| {part.strip()} (of the above) | " + " | ".join(f"{r.get(part, 0):,.0f}" for r in rows.values()) + " |")
+            counts = " | ".join(f"{r.get(part, 0):,.0f}" for r in rows.values())
+            lines.append(f"| {part.strip()} (of the above) | {counts} |")
     return "\n".join(lines)
 
 

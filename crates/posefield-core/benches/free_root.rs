@@ -1,7 +1,8 @@
 //! Full-body steps with both hands and the head as effectors, the targets carried around the
 //! character (a slow circle): the root's ground point and heading given each step, against a
-//! free root (solved from the targets and the candidates). The bar: a free-root step
-//! costs at most twice the given-root one.
+//! free root (solved from the targets and the candidates), and a free root with the match stage
+//! (`motion_matching`: the legs, heading and stride from the library's clips). The bar:
+//! a free-root step costs at most twice the given-root one.
 //!
 //! cargo bench -p posefield-core --bench free_root
 
@@ -46,15 +47,20 @@ fn bench(c: &mut Criterion) {
         ..Default::default()
     };
     let db = Arc::new(database(false, build));
-    for free_root in [false, true] {
+    let variants = [
+        ("given_ground", false, false),
+        ("free", true, false),
+        ("matched_free", true, true),
+    ];
+    for (name, free_root, matching) in variants {
         let mut settings = SolverSettings::default();
         settings.rig.effectors = EFFECTORS.iter().map(|s| s.to_string()).collect();
         settings.rig.full_body = true;
+        settings.rig.motion_matching = matching;
         settings.step.free_root = free_root;
         let mut solver = Solver::new(db.clone(), settings).unwrap();
         let path = circle(&mut solver, 600);
         let mut n = 0;
-        let name = if free_root { "free" } else { "given_ground" };
         c.bench_function(&format!("step_full_body_{name}_root"), |b| {
             b.iter(|| {
                 n = (n + 1) % path.len();

@@ -14,6 +14,8 @@ use super::reach::{reach, stack_tasks, Reach, RootMode, FLOOR_MARGIN_CM};
 use super::state::State;
 
 /// Carries the body on its legs after the reach that gave `report`; returns the last reach's.
+// A stage: kept out of line so that a profile tells the stages apart (one call a step).
+#[inline(never)]
 pub(super) fn carry(
     step: &Step,
     state: &mut State,

@@ -152,6 +152,8 @@ pub fn with_hysteresis(turn: f64, last: f64) -> f64 {
 /// head moving along the floor upright is a body walking, where the candidates alone cannot
 /// tell a step from a reach (any root where some stored pose meets the targets fits them).
 /// Before retrieval, so the candidates are sought from the carried root.
+// A stage: kept out of line so that a profile tells the stages apart (one call a step).
+#[inline(never)]
 pub(super) fn carry_anchor(rig: &Rig, state: &mut State) {
     let dt = rig.settings.frame_time_s;
     // The recent targets, frame-major (`frames × effectors`), oldest first.
@@ -256,6 +258,8 @@ pub(super) fn anchor_fit(rig: &Rig, frame: &StepFrame, weights: &[Weighted]) -> 
 
 /// Moves the anchor part of the way toward the candidates' fit, within a body's turning and
 /// walking speed, and the step's anchor-space targets with it.
+// A stage: kept out of line so that a profile tells the stages apart (one call a step).
+#[inline(never)]
 pub(super) fn follow_anchor(
     rig: &Rig,
     state: &mut State,

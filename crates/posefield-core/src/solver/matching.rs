@@ -63,6 +63,8 @@ fn trackers_now(
 /// The match stage (see the module's doc): places the root (anchor and root in it) from the
 /// match and leaves the legs for [`set_legs`]. False where nothing matched (an empty index): the
 /// step goes on as without one.
+// A stage: kept out of line so that a profile tells the stages apart (one call a step).
+#[inline(never)]
 pub(super) fn place(
     rig: &Rig,
     m: &Matcher,
@@ -237,6 +239,8 @@ fn put_root(rig: &Rig, m: &Matcher, state: &mut State, body: &Body) {
 
 /// Sets the leg joints' rotations to the match's leg slots (after the attraction, which pulls
 /// the upper body only then).
+// A stage: kept out of line so that a profile tells the stages apart (one call a step).
+#[inline(never)]
 pub(super) fn set_legs(rig: &Rig, m: &Matcher, state: &mut State, frames: &mut [Transform]) {
     let Some(legs) = state.matching.legs else {
         return;
