@@ -6,12 +6,14 @@
 //! the update of joint `k` is `ω_k = w_k r_k × y` with `y = (J W Jᵀ + λ² I)⁻¹ e`. Joint weights
 //! `w` let a chain prefer some joints (a clavicle moves less than a shoulder).
 
+mod sized;
+
 use glam::{DMat3, DQuat, DVec3};
 
-use super::{IkParams, IkReport, OrientationGoal, ORIENTATION_TOLERANCE};
-use crate::math;
+use super::{IkParams, IkReport, OrientationGoal};
 use crate::pose::Transform;
 use crate::skeleton::Skeleton;
+use sized::ChainAt;
 
 /// Most joints a chain may have (a hand chain has 3; a spine-extended one about 6).
 pub const MAX_CHAIN: usize = 12;
@@ -77,12 +79,29 @@ impl Chain {
         parent.point(self.translations[self.joints.len()])
     }
 
+    /// The effector's root-space position ([`Chain::forward`]'s, without the joints' transforms).
+    #[inline]
+    pub fn effector_position(&self, base: &Transform, rotations: &[DQuat]) -> DVec3 {
+        let mut parent = *base;
+        for (k, &j) in self.joints.iter().enumerate() {
+            parent = parent.mul(&Transform::new(rotations[j], self.translations[k]));
+        }
+        parent.point(self.translations[self.joints.len()])
+    }
+
     /// Runs DLS iterations moving `rotations` (the whole pose's local rotations) until the
     /// effector is within tolerance of `goal` (root space: a position, or a position and an
     /// orientation) or the budget is spent. `travel[k]` bounds how far chain joint `k` may turn
     /// over the whole solve (radians; `f64::INFINITY` for no limit, missing entries unlimited;
     /// entry `joints.len()` is the effector's own, which turns only for an orientation);
     /// `gain(error)` scales each step (1 is plain DLS).
+    ///
+    /// Each iteration's root-space angular velocities: with orientation rows `s I` for every
+    /// joint (`s` the weighted orientation lever), the normal matrix is `[[A, B], [Bᵀ, c I]]`
+    /// with `B = -s [Σ w r]×`: its solve is the 3×3 Schur complement
+    /// `(A - B Bᵀ / c) y_p = e_p - B e_o / c`, then `y_o = (e_o - Bᵀ y_p) / c`, and joint `k`
+    /// turns by `w_k (r_k × y_p + s y_o)` (the effector's own by `s y_o`), clamped to
+    /// `max_step`, within its travel. The solve runs at the chain's own size ([`sized`]).
     pub fn solve(
         &self,
         base: &Transform,
@@ -93,155 +112,26 @@ impl Chain {
         gain: impl Fn(f64) -> f64,
     ) -> IkReport {
         let goal = goal.into();
-        let n = self.joints.len();
-        let moving = n + usize::from(goal.orientation.is_some());
-        let mut frames = [Transform::IDENTITY; MAX_CHAIN];
-        let mut report = IkReport::default();
-        let mut start = [DQuat::IDENTITY; MAX_CHAIN + 1];
-        for (k, q) in start.iter_mut().enumerate().take(moving) {
-            *q = rotations[self.moving_joint(k)];
-        }
         let target = if params.clamp_to_reach {
             self.within_reach(base, goal.position)
         } else {
             goal.position
         };
-        report.beyond_reach = target != goal.position;
-        loop {
-            let effector = self.forward(base, rotations, &mut frames[..n]);
-            let error = target - effector;
-            let hand = frames[n - 1].rotation * rotations[self.effector];
-            let turn = goal.orientation.map(|o| (o.error(hand), o.weight));
-            report.residual = error.length();
-            report.angle = turn.map_or(0.0, |(t, _)| t.length());
-            let met = report.residual <= params.tolerance && report.angle <= ORIENTATION_TOLERANCE;
-            if met || report.iterations >= params.max_iterations {
-                return report;
-            }
-            report.iterations += 1;
-            // A far target (out of reach, or a jump) is approached a bounded distance at a time.
-            let g = gain(report.residual).clamp(0.0, 1.0);
-            let step = math::clamp_length(error * g, params.max_error_step);
-            let turn = turn.map(|(t, w)| (params.clamp_turn(t * g), w));
-            let weights = self.free_weights(rotations, &start, travel);
-            let Some(omegas) = self.iteration(&frames[..n], effector, step, turn, params, &weights)
-            else {
-                return report;
+        let aim = (goal, target);
+        macro_rules! at_size {
+            ($($n:literal)+) => {
+                match self.joints.len() {
+                    $($n => match ChainAt::<$n>::of(self, travel) {
+                        Some(sized) => sized.solve(base, rotations, aim, params, gain),
+                        None => IkReport::default(),
+                    },)+
+                    _ => IkReport::default(),
+                }
             };
-            self.apply(
-                base,
-                &frames,
-                rotations,
-                &omegas[..moving],
-                &start,
-                travel,
-                params,
-            );
         }
-    }
-
-    /// Each chain joint's weight this iteration: its own, or 0 once it has turned as far as its
-    /// travel allows (the joints that can still move take the step instead of one that cannot).
-    fn free_weights(
-        &self,
-        rotations: &[DQuat],
-        start: &[DQuat],
-        travel: &[f64],
-    ) -> [f64; MAX_CHAIN] {
-        let mut weights = [0.0; MAX_CHAIN];
-        for (k, &j) in self.joints.iter().enumerate() {
-            let allowed = travel.get(k).copied().unwrap_or(f64::INFINITY);
-            let free = allowed == f64::INFINITY
-                || allowed - math::angle_between(start[k], rotations[j]) > TRAVEL_SPENT;
-            weights[k] = if free { self.weights[k] } else { 0.0 };
-        }
-        weights
-    }
-
-    /// Chain joint `k` from the base outward; `k == joints.len()` is the effector itself.
-    fn moving_joint(&self, k: usize) -> usize {
-        self.joints.get(k).copied().unwrap_or(self.effector)
-    }
-
-    /// One DLS iteration's root-space angular velocities (the chain's joints, then the
-    /// effector's), for a position `step` and optionally an orientation `turn` with its weight.
-    /// With orientation rows `s I` for every joint (`s` the weighted orientation lever), the
-    /// normal matrix is `[[A, B], [Bᵀ, c I]]` with `B = -s [Σ w r]×`: its solve is the 3×3 Schur
-    /// complement `(A - B Bᵀ / c) y_p = e_p - B e_o / c`, then `y_o = (e_o - Bᵀ y_p) / c`, and
-    /// joint `k` turns by `w_k (r_k × y_p + s y_o)`.
-    fn iteration(
-        &self,
-        frames: &[Transform],
-        effector: DVec3,
-        step: DVec3,
-        turn: Option<(DVec3, f64)>,
-        params: &IkParams,
-        weights: &[f64],
-    ) -> Option<[DVec3; MAX_CHAIN + 1]> {
-        let n = self.joints.len();
-        let lambda2 = params.damping * params.damping;
-        let mut a = DMat3::from_diagonal(DVec3::splat(lambda2));
-        let mut r = [DVec3::ZERO; MAX_CHAIN];
-        let mut lever_sum = DVec3::ZERO;
-        for k in 0..n {
-            r[k] = effector - frames[k].translation;
-            let (rk, w) = (r[k], weights[k]);
-            a += DMat3::from_diagonal(DVec3::splat(w * rk.length_squared())) - outer(rk, rk * w);
-            lever_sum += rk * w;
-        }
-        let mut omegas = [DVec3::ZERO; MAX_CHAIN + 1];
-        let (y, y_o, s) = match turn {
-            None => (a.inverse() * step, DVec3::ZERO, 0.0),
-            Some((turn, weight)) => {
-                let s = params.orientation_lever() * weight.sqrt();
-                // The effector's own joint has weight 1 and no lever.
-                let c = lambda2 + s * s * (weights[..n].iter().sum::<f64>() + 1.0);
-                let b = cross_matrix(lever_sum) * -s;
-                let e_o = turn * s;
-                let schur = a - b * b.transpose() * (1.0 / c);
-                let y = schur.inverse() * (step - b * e_o * (1.0 / c));
-                (y, (e_o - b.transpose() * y) * (1.0 / c), s)
-            }
-        };
-        if !(y.is_finite() && y_o.is_finite()) {
-            return None;
-        }
-        for k in 0..n {
-            omegas[k] = (r[k].cross(y) + y_o * s) * weights[k];
-        }
-        omegas[n] = y_o * s;
-        Some(omegas)
-    }
-
-    /// Turns each moving joint by its angular velocity (clamped to `max_step`), within its
-    /// travel over the whole solve.
-    #[allow(clippy::too_many_arguments)]
-    fn apply(
-        &self,
-        base: &Transform,
-        frames: &[Transform],
-        rotations: &mut [DQuat],
-        omegas: &[DVec3],
-        start: &[DQuat],
-        travel: &[f64],
-        params: &IkParams,
-    ) {
-        for (k, &omega) in omegas.iter().enumerate() {
-            let omega = params.clamp_turn(omega);
-            let parent_rotation = if k == 0 {
-                base.rotation
-            } else {
-                frames[k - 1].rotation
-            };
-            let j = self.moving_joint(k);
-            let local = parent_rotation.conjugate() * omega;
-            rotations[j] = (math::exp(local) * rotations[j]).normalize();
-            let allowed = travel.get(k).copied().unwrap_or(f64::INFINITY);
-            if allowed == f64::INFINITY {
-                continue;
-            }
-            rotations[j] = math::turn_at_most(start[k], rotations[j], allowed);
-        }
+        // `Chain::new` keeps every chain within 1..=MAX_CHAIN joints.
+        const _: () = assert!(MAX_CHAIN == 12);
+        at_size!(1 2 3 4 5 6 7 8 9 10 11 12)
     }
 }
 
@@ -313,6 +203,7 @@ pub fn cross_matrix(v: DVec3) -> DMat3 {
 mod tests {
     use super::*;
     use crate::io::bvh;
+    use crate::math;
 
     fn arm() -> (Skeleton, Vec<DQuat>, Chain) {
         let path = concat!(
