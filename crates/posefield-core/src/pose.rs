@@ -190,7 +190,8 @@ pub const MAX_PATH: usize = 64;
 /// Joint `j`'s transform when joint `root`'s is `root_transform`: the local transforms composed
 /// down the path from `root` to `j` only, the same products in the same order as forward
 /// kinematics of the whole skeleton (so the same bits), without the joints off the path. `None`
-/// when `j` is not `root` or below it, or lies more than [`MAX_PATH`] joints below it.
+/// when `j` is not `root` or below it, lies more than [`MAX_PATH`] joints below it, or the
+/// path holds a joint index beyond `u16::MAX`.
 #[inline]
 pub fn transform_below(
     parents: &[Option<usize>],
@@ -200,16 +201,18 @@ pub fn transform_below(
     root_transform: Transform,
     j: usize,
 ) -> Option<Transform> {
-    let mut path = [0usize; MAX_PATH];
+    // Joint indices as u16 keep the path a few cache lines (a larger skeleton takes `None`).
+    let mut path = [0u16; MAX_PATH];
     let mut depth = 0;
     let mut k = j;
     while k != root {
-        *path.get_mut(depth)? = k;
+        *path.get_mut(depth)? = u16::try_from(k).ok()?;
         depth += 1;
         k = (*parents.get(k)?)?;
     }
     let mut out = root_transform;
     for &k in path[..depth].iter().rev() {
+        let k = usize::from(k);
         out = out.mul(&Transform::new(*rotations.get(k)?, *translations.get(k)?));
     }
     Some(out)

@@ -16,13 +16,13 @@
 //! on its legs. `dls` only reaches; `nearest` takes the nearest stored pose. The look-at turns
 //! the chest before the reach and the neck and head after it.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use super::context::{Scratch, Solution, Step, Work};
 use super::frame::StepFrame;
-use super::ik::chain::ChainGoal;
+use super::ik::chain::{Chain, ChainGoal};
 use super::ik::tasks::RootFreedom;
-use super::ik::IkParams;
+use super::ik::{IkParams, IkReport};
 use super::input::StepInput;
 use super::rig::Rig;
 use super::settings::{Method, StepSettings};
@@ -95,10 +95,13 @@ pub fn step(
     if let (Some(point), Method::Dls) = (frame.look, settings.method) {
         look_at::with_chest(&step, state, frame, point);
     }
-    let mut solution = match settings.method {
-        Method::Nearest => nearest(&step, state, frame, work),
+    let (mut solution, reached_at) = match settings.method {
+        Method::Nearest => (nearest(&step, state, frame, work), None),
         Method::Dls => dls(&step, state, frame, work),
-        Method::Apf => apf(&step, state, frame, work, (matched, root_matched)),
+        Method::Apf => (
+            apf(&step, state, frame, work, (matched, root_matched)),
+            None,
+        ),
     };
     if let (true, Some(m), false) = (matched, &rig.matcher, settings.method == Method::Apf) {
         matching::set_legs(rig, m, state, &mut work.frames);
@@ -107,7 +110,9 @@ pub fn step(
         look_at::with_neck(&step, state, frame, point);
     }
     state.fresh = false;
-    measure(rig, state, frame, targets, &mut solution);
+    // Where the reach left the single effector, unless a later stage moved the body since.
+    let reached_at = reached_at.filter(|_| frame.look.is_none() && !matched);
+    measure(rig, state, frame, (targets, reached_at), &mut solution);
     if let Some(point) = aims.look_at {
         solution.look_at_error_deg = look_at::error_deg(rig, state, point)?;
     }
@@ -152,71 +157,97 @@ fn apf(
 }
 
 /// Classical damped least squares on the effector chains; the rest of the body stays at the
-/// neutral pose.
-fn dls(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> Solution {
+/// neutral pose. With one effector, also where its chain left it (anchor space).
+fn dls(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    work: &mut Work,
+) -> (Solution, Option<DVec3>) {
+    let (report, reached_at) = match &step.rig.single {
+        Some(single) => {
+            let (report, at) = dls_chain(step, state, frame, &single.arm, &mut work.kept);
+            (report, Some(at))
+        }
+        None => (dls_stacked(step, state, frame, work), None),
+    };
+    let solution = Solution {
+        iterations: report.iterations,
+        ..Default::default()
+    };
+    (solution, reached_at)
+}
+
+/// One effector: DLS on its chain (the arm: clavicle to hand) within the limits; the report,
+/// and the effector's position after it (anchor space: the chain's forward kinematics from its
+/// base, which the solve does not move).
+fn dls_chain(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    arm: &Chain,
+    kept: &mut Vec<DQuat>,
+) -> (IkReport, DVec3) {
+    let base = state.in_anchor(step.rig, arm.base);
+    let params = IkParams {
+        max_error_step: arm.error_step(),
+        ..step.ik_params()
+    };
+    let goal = ChainGoal {
+        position: frame.targets[0],
+        orientation: frame.goal(0),
+    };
+    // Nothing else moves in a dls step (after a reset, anything may have).
+    let moved = Moved {
+        joints: &arm.joints,
+        turning: &frame.turning,
+        others: state.fresh,
+    };
+    let iterations = params.max_iterations;
+    let report = step
+        .limits()
+        .solve(state, (iterations, moved), kept, |s, n| {
+            let params = params.with_iterations(n);
+            arm.solve(&base, &mut s.rotations, goal, &params, &[], |_| 1.0)
+        });
+    (report, arm.effector_position(&base, &state.rotations))
+}
+
+/// Several effectors: one stacked DLS solve of their chains' joints within the limits.
+fn dls_stacked(step: &Step, state: &mut State, frame: &StepFrame, work: &mut Work) -> IkReport {
     let rig = step.rig;
     let params = step.ik_params();
     // The chains' joints, with the effectors that turn for their orientations (set once a step,
     // see `StepFrame::settle_goals`).
-    let task_joints = match frame.turning.is_empty() {
+    let joints = match frame.turning.is_empty() {
         true => &rig.dls_joints,
         false => &frame.turning_joints,
     };
-    let joints = match &rig.single {
-        Some(single) => &single.arm.joints,
-        None => &task_joints.joints,
-    };
     // Nothing else moves in a dls step (after a reset, anything may have).
     let moved = Moved {
-        joints,
+        joints: &joints.joints,
         turning: &frame.turning,
         others: state.fresh,
     };
-    let limits = step.limits();
+    let Work {
+        stack: (tasks, _),
+        travel: unlimited,
+        tasks: tasks_scratch,
+        kept,
+        ..
+    } = work;
+    reach::effector_tasks(rig, frame, tasks);
+    unlimited.clear();
+    unlimited.resize(joints.joints.len(), f64::INFINITY);
+    let freedom = RootFreedom::default();
+    let targets = &frame.targets;
     let iterations = params.max_iterations;
-    let report = match &rig.single {
-        Some(single) => {
-            let arm = &single.arm;
-            let base = state.in_anchor(rig, arm.base);
-            let params = IkParams {
-                max_error_step: arm.error_step(),
-                ..params
-            };
-            let goal = ChainGoal {
-                position: frame.targets[0],
-                orientation: frame.goal(0),
-            };
-            limits.solve(state, (iterations, moved), &mut work.kept, |s, n| {
-                let params = params.with_iterations(n);
-                arm.solve(&base, &mut s.rotations, goal, &params, &[], |_| 1.0)
-            })
-        }
-        None => {
-            let Work {
-                stack: (tasks, _),
-                travel: unlimited,
-                tasks: tasks_scratch,
-                kept,
-                ..
-            } = work;
-            reach::effector_tasks(rig, frame, tasks);
-            let joints = task_joints;
-            unlimited.clear();
-            unlimited.resize(joints.joints.len(), f64::INFINITY);
-            let freedom = RootFreedom::default();
-            let targets = &frame.targets;
-            limits.solve(state, (iterations, moved), kept, |s, n| {
-                let params = params.with_iterations(n);
-                let problem =
-                    reach::problem(rig, tasks, targets, joints, unlimited, freedom, &params);
-                reach::solve_tasks(rig, s, problem, tasks_scratch)
-            })
-        }
-    };
-    Solution {
-        iterations: report.iterations,
-        ..Default::default()
-    }
+    step.limits()
+        .solve(state, (iterations, moved), kept, |s, n| {
+            let params = params.with_iterations(n);
+            let problem = reach::problem(rig, tasks, targets, joints, unlimited, freedom, &params);
+            reach::solve_tasks(rig, s, problem, tasks_scratch)
+        })
 }
 
 /// The stored pose whose effectors are nearest the targets; no IK.
@@ -257,19 +288,23 @@ pub(super) fn check(rig: &Rig, state: &State, input: &StepInput) -> Result<()> {
 }
 
 /// Residuals of every effector, and the summary: the largest, whether all were met, the
-/// largest orientation error.
+/// largest orientation error. `reached_at`: the first effector's position when known already
+/// (anchor space), else the body's forward kinematics find it.
 fn measure(
     rig: &Rig,
     state: &mut State,
     frame: &StepFrame,
-    targets: &[DVec3],
+    (targets, reached_at): (&[DVec3], Option<DVec3>),
     solution: &mut Solution,
 ) {
     let world_from_root = state.world_from_root();
     let cm = rig.cm();
     for (k, t) in targets.iter().enumerate() {
         let e = rig.effectors.joints[k];
-        let at = state.transform_of(rig, world_from_root, e).translation;
+        let at = match reached_at.filter(|_| k == 0) {
+            Some(at) => state.anchor.point(at),
+            None => state.transform_of(rig, world_from_root, e).translation,
+        };
         state.residuals_cm[k] = (at - *t).length() * cm;
     }
     solution.residual_cm = state.residuals_cm.iter().copied().fold(0.0, f64::max);
