@@ -266,7 +266,12 @@ pub fn turn_at_most(from: DQuat, to: DQuat, limit: f64) -> DQuat {
 /// keeps every figure bit for bit.)
 #[inline]
 pub fn clamp_length(v: DVec3, limit: f64) -> DVec3 {
-    let length = v.length();
+    let length2 = v.length_squared();
+    // Surely within the limit (by far more than the rounding of the squares): no root taken.
+    if length2 < limit * limit * (1.0 - 1e-12) {
+        return v;
+    }
+    let length = length2.sqrt();
     if length > limit {
         v * (limit / length)
     } else {

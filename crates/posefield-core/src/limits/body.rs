@@ -125,7 +125,7 @@ impl BodyLimits {
             .iter()
             .filter(|s| of(s.joint))
             .map(|s| {
-                let q = (s.a * s.above(rotations) * rotations[s.joint] * s.b).normalize();
+                let q = s.relative(s.above(rotations), rotations);
                 s.limit.excess(q)
             })
             .fold(0.0, f64::max)
@@ -143,7 +143,7 @@ impl LimitedSlot {
     #[inline]
     fn project(&self, rotations: &mut [DQuat]) -> bool {
         let above = self.above(rotations);
-        let q = (self.a * above * rotations[self.joint] * self.b).normalize();
+        let q = self.relative(above, rotations);
         if self.limit.surely_inside(q) {
             return false;
         }
@@ -158,10 +158,23 @@ impl LimitedSlot {
 
     /// The product of the local rotations of the joints between the parent slot's and this
     /// one's.
+    #[inline]
     fn above(&self, rotations: &[DQuat]) -> DQuat {
         self.between
             .iter()
             .fold(DQuat::IDENTITY, |q, &j| q * rotations[j])
+    }
+
+    /// The slot's relative rotation `Q = A · L · B` (`above` the product of the joints' between).
+    #[inline]
+    fn relative(&self, above: DQuat, rotations: &[DQuat]) -> DQuat {
+        // Most slots have no joint between: A times the identity is A, to the bit.
+        let a = if self.between.is_empty() {
+            self.a
+        } else {
+            self.a * above
+        };
+        (a * rotations[self.joint] * self.b).normalize()
     }
 }
 
