@@ -318,7 +318,7 @@ impl SlotLimit {
     fn swing_of(&self, direction: DVec3) -> (f64, f64) {
         let angle = direction.dot(self.centre).clamp(-1.0, 1.0).acos();
         let azimuth = direction.dot(self.e2).atan2(direction.dot(self.e1));
-        let t = (azimuth / std::f64::consts::TAU).rem_euclid(1.0) * SECTORS as f64 - 0.5;
+        let t = wrap(azimuth / std::f64::consts::TAU, 1.0) * SECTORS as f64 - 0.5;
         let k = t.floor();
         let f = t - k;
         let at = |i: f64| self.reach[(i as i64).rem_euclid(SECTORS as i64) as usize];
@@ -346,9 +346,25 @@ fn fast_azimuth(x: f64, y: f64) -> f64 {
     a.min(TAU - 1e-12)
 }
 
+/// `x.rem_euclid(period)` (`period > 0`), to the bit, without the remainder's division where
+/// `x` lies within a period of 0 (an angle's: every call here).
+#[inline]
+fn wrap(x: f64, period: f64) -> f64 {
+    if x.abs() < period {
+        // `x % period` is `x` itself there.
+        if x < 0.0 {
+            x + period
+        } else {
+            x
+        }
+    } else {
+        x.rem_euclid(period)
+    }
+}
+
 /// `angle - mid` wrapped into (-π, π].
 fn circular_offset(angle: f64, mid: f64) -> f64 {
-    let d = (angle - mid).rem_euclid(std::f64::consts::TAU);
+    let d = wrap(angle - mid, std::f64::consts::TAU);
     if d > std::f64::consts::PI {
         d - std::f64::consts::TAU
     } else {
@@ -525,6 +541,19 @@ mod tests {
         }
         // The quick test settles most of what is inside.
         assert!(quick * 10 > inside * 7, "{quick} of {inside}");
+    }
+
+    #[test]
+    fn wrap_is_rem_euclid_to_the_bit() {
+        let tau = std::f64::consts::TAU;
+        for x in [
+            -7.0, -6.3, -tau, -3.0, -1e-300, -0.0, 0.0, 0.5, 1.0, 3.0, tau, 6.3, 20.0,
+        ] {
+            for period in [1.0, tau] {
+                let (a, b) = (wrap(x, period), x.rem_euclid(period));
+                assert_eq!(a.to_bits(), b.to_bits(), "{x} mod {period}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]

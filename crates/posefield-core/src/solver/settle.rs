@@ -64,7 +64,6 @@ pub(super) fn remember(
 ) {
     let keep = rig.lags.iter().copied().max().unwrap_or(0) + 1;
     let n = targets.len().max(1);
-    let world_from_root = state.world_from_root();
     let past = &mut state.past_targets;
     if past.is_empty() {
         past.reserve_exact(keep * n);
@@ -78,7 +77,8 @@ pub(super) fn remember(
         // Only apf's importance reads the paths (the targets themselves are kept for all).
         return;
     }
-    let root_from_world = world_from_root.inverse();
+    let root_from_world = state.world_from_root().inverse();
+    let past = &state.past_targets;
     let newest = (past.len() / n).saturating_sub(1);
     for e in 0..targets.len() {
         for &lag in &rig.lags {

@@ -4,12 +4,13 @@
 
 use glam::DQuat;
 
-use super::settings::StepSettings;
+use super::settings::{Method, StepSettings};
 use crate::math::{angle_between, turn_at_most};
 
 /// How far joints may turn during one step, radians (the settings' speeds times the frame
 /// time). The first step after a reset has no previous frame to stay smooth with: nothing is
-/// limited and the field goes all the way.
+/// limited and the field goes all the way. The field's rates are apf's (1 for the methods
+/// without a field).
 #[derive(Clone, Copy, Debug)]
 pub struct SpeedBudget {
     /// Fraction of the way to the blended candidates the field covers this step.
@@ -47,13 +48,16 @@ impl SpeedBudget {
             };
         }
         let per_step = |deg_s: f64| (deg_s * dt).to_radians();
+        // Only apf's field reads its rates (three exponentials a step): the others take 1.
+        let field = settings.method == Method::Apf;
+        let rate = |time_constant_s: f64| match time_constant_s {
+            s if s > 0.0 && field => 1.0 - (-dt / s).exp(),
+            _ => 1.0,
+        };
         SpeedBudget {
-            rate: 1.0 - (-dt / settings.field_time_constant_s).exp(),
-            smoothing: match settings.field_smoothing_s {
-                s if s > 0.0 => 1.0 - (-dt / s).exp(),
-                _ => 1.0,
-            },
-            root_rate: 1.0 - (-dt / settings.root_time_constant_s).exp(),
+            rate: rate(settings.field_time_constant_s),
+            smoothing: rate(settings.field_smoothing_s),
+            root_rate: rate(settings.root_time_constant_s),
             field: per_step(settings.max_field_speed_deg_s),
             chain_field: per_step(settings.max_chain_field_speed_deg_s),
             spine: per_step(settings.max_spine_ik_speed_deg_s),
