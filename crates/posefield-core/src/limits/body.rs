@@ -125,7 +125,7 @@ impl BodyLimits {
             .iter()
             .filter(|s| of(s.joint))
             .map(|s| {
-                let q = s.relative(s.above(rotations), rotations);
+                let q = s.relative(s.above(rotations), rotations).normalize();
                 s.limit.excess(q)
             })
             .fold(0.0, f64::max)
@@ -144,10 +144,11 @@ impl LimitedSlot {
     fn project(&self, rotations: &mut [DQuat]) -> bool {
         let above = self.above(rotations);
         let q = self.relative(above, rotations);
+        // The quick test needs no normalisation; the exact one does.
         if self.limit.surely_inside(q) {
             return false;
         }
-        let Some(q) = self.limit.project(q) else {
+        let Some(q) = self.limit.project(q.normalize()) else {
             return false;
         };
         // The joint's local rotation that gives the slot `q`: `L = above · local`.
@@ -165,7 +166,8 @@ impl LimitedSlot {
             .fold(DQuat::IDENTITY, |q, &j| q * rotations[j])
     }
 
-    /// The slot's relative rotation `Q = A · L · B` (`above` the product of the joints' between).
+    /// The slot's relative rotation `Q = A · L · B` (`above` the product of the joints' between),
+    /// not normalised.
     #[inline]
     fn relative(&self, above: DQuat, rotations: &[DQuat]) -> DQuat {
         // Most slots have no joint between: A times the identity is A, to the bit.
@@ -174,7 +176,7 @@ impl LimitedSlot {
         } else {
             self.a * above
         };
-        (a * rotations[self.joint] * self.b).normalize()
+        a * rotations[self.joint] * self.b
     }
 }
 

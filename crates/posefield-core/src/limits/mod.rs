@@ -249,12 +249,15 @@ impl SlotLimit {
     /// True when relative rotation `q` lies surely inside (false: it may lie outside), without
     /// a trigonometric call: its bone within the region's inner cone, its twist (the
     /// swing-twist decomposition's, `(w, y)` of `q` normalised) within the interval. What every
-    /// step asks of every slot, mostly of a pose well inside.
+    /// step asks of every slot, mostly of a pose well inside. `q` need not be normalised (a
+    /// product of unit quaternions will do): the test is homogeneous in it, its bone direction
+    /// `q·y·q*` measured against `|q|²`.
     #[inline]
     pub fn surely_inside(&self, q: DQuat) -> bool {
         let direction = q * DVec3::Y;
+        let n2 = q.length_squared();
         let cos = direction.dot(self.centre);
-        if cos < self.inner_cos {
+        if cos < self.inner_cos * n2 {
             // Beyond the inner cone: inside all the same below the boundary's lower end between
             // the two sector middles about the azimuth (found to 1e-5 rad without atan2; both
             // neighbours too where it lies that close to a middle).
@@ -266,7 +269,7 @@ impl SlotLimit {
             if !(1e-3..=1.0 - 1e-3).contains(&f) {
                 bound = bound.max(at(k - 1.0)).max(at(k + 2.0));
             }
-            if cos < bound {
+            if cos < bound * n2 {
                 return false;
             }
         }
@@ -537,6 +540,12 @@ mod tests {
             if limit.surely_inside(q) {
                 quick += 1;
                 assert_eq!(limit.excess(q), 0.0, "{q}");
+            }
+            // Homogeneous: a quaternion off unit length is judged as its normalised self.
+            for scale in [0.97, 1.03] {
+                if limit.surely_inside(q * scale) {
+                    assert_eq!(limit.excess(q), 0.0, "{q} × {scale}");
+                }
             }
         }
         // The quick test settles most of what is inside.
