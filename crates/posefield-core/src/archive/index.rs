@@ -163,10 +163,14 @@ fn check_header(header: &IndexHeader) -> Result<(), String> {
         && finite(&p.weights)
         && finite(&p.bias)
         && finite(&p.scale);
+    let heading_ok = header.heading.as_ref().is_none_or(|h| h.is_consistent());
     if !(header.rate_hz.is_finite() && header.rate_hz > 0.0 && weights_ok && predictor_ok) {
         return Err(
             "the motion index's header is inconsistent (rate, weights or predictor)".into(),
         );
+    }
+    if !heading_ok {
+        return Err("the motion index's heading model is inconsistent".into());
     }
     Ok(())
 }

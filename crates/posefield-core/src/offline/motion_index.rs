@@ -13,8 +13,9 @@ use crate::motion::Motion;
 use crate::pose::{Space, Transform};
 use crate::roles::{LimbPart, Side};
 use crate::tracking::{
-    entries, Calibration, ClipTrack, FeatureKind, FeatureLayout, IndexHeader, MatchWeights,
-    MotionIndex, Predictor, TrackerSpace, Trackers, LEFT_FOOT, LEG_SLOTS, OUTPUTS, RIGHT_FOOT,
+    default_heading_layout, entries, Calibration, ClipTrack, FeatureKind, FeatureLayout,
+    HeadingModel, IndexHeader, MatchWeights, MotionIndex, Predictor, TrackerSpace, Trackers,
+    HEADING_RIDGE, LEFT_FOOT, LEG_SLOTS, OUTPUTS, RIGHT_FOOT,
 };
 
 /// A foot stands planted where its ankle or toe is this close to the floor (cm at the library's
@@ -178,6 +179,7 @@ fn kind_weight(kind: FeatureKind) -> f64 {
         FeatureKind::Hands => 2.0,
         FeatureKind::HeadRise | FeatureKind::HeadPlace => 1.0,
         FeatureKind::HeadForward | FeatureKind::HeadUp | FeatureKind::HandVelocity => 0.5,
+        FeatureKind::HeadWay => 1.0,
     }
 }
 
@@ -192,7 +194,8 @@ const OUTPUT_WEIGHTS: [f64; OUTPUTS] = [3.0, 3.0, 3.0, 4.5, 4.5];
 const RIDGE: f64 = 1e-2;
 
 /// The motion index of `clips` at `rate_hz`: their features, the weights that make a match's
-/// distance fair between them, and a ridge predictor of the body from them.
+/// distance fair between them, a ridge predictor of the body from them, and one of the body's
+/// heading on its own window ([`HeadingModel`]).
 pub fn fit_index(rate_hz: f64, clips: Vec<ClipTrack>) -> MotionIndex {
     let layout = default_layout();
     let (features, outputs) = entries(&clips, &layout, rate_hz);
@@ -203,12 +206,14 @@ pub fn fit_index(rate_hz: f64, clips: Vec<ClipTrack>) -> MotionIndex {
         .flat_map(|x| (0..d).map(|k| f64::from((x[k] - weights.mean[k]) * weights.scale[k])))
         .collect();
     let predictor = ridge(&normalized, &outputs, d);
+    let heading = HeadingModel::fit(&clips, default_heading_layout(), rate_hz, HEADING_RIDGE);
     MotionIndex {
         header: IndexHeader {
             rate_hz,
             layout,
             weights,
             predictor,
+            heading: Some(heading),
         },
         clips,
     }

@@ -35,14 +35,21 @@ pub enum FeatureKind {
     Hands,
     /// Both hands' velocities (6): the swing that keeps a gait's phase.
     HandVelocity,
+    /// The way the head moves along the floor (2: sideways, forward): its velocity over the
+    /// larger of its speed and [`WAY_SPEED_CM_S`], a direction where it walks, small where it
+    /// stands (a walk's heading is its way, whatever its speed).
+    HeadWay,
 }
+
+/// Below this speed (cm/s) the head's way shrinks with its speed.
+pub const WAY_SPEED_CM_S: f64 = 40.0;
 
 impl FeatureKind {
     /// How many numbers the feature is.
     pub fn width(self) -> usize {
         match self {
             FeatureKind::HeadHeight | FeatureKind::HeadRise | FeatureKind::HeadTurn => 1,
-            FeatureKind::HeadVelocity | FeatureKind::HeadPlace => 2,
+            FeatureKind::HeadVelocity | FeatureKind::HeadPlace | FeatureKind::HeadWay => 2,
             FeatureKind::HeadForward | FeatureKind::HeadUp => 3,
             FeatureKind::Hands | FeatureKind::HandVelocity => 6,
         }
@@ -141,6 +148,12 @@ impl Features {
             FeatureKind::HeadVelocity => {
                 let v = self.direction(velocity(|t| t.head.0));
                 put(&[v.x, v.z]);
+            }
+            FeatureKind::HeadWay => {
+                let v = self.direction(velocity(|t| t.head.0));
+                let (x, z) = (v.x, v.z);
+                let speed = x.hypot(z).max(WAY_SPEED_CM_S);
+                put(&[x / speed, z / speed]);
             }
             FeatureKind::HeadRise => put(&[velocity(|t| t.head.0).y]),
             FeatureKind::HeadPlace => {

@@ -13,7 +13,7 @@
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
-use super::{FeatureLayout, Trackers};
+use super::{FeatureLayout, HeadingModel, Trackers};
 use crate::character::Slot;
 use crate::packing::{unpack_rotation, PACKED_BYTES};
 use crate::roles::{LimbPart, Side};
@@ -123,6 +123,9 @@ pub struct IndexHeader {
     pub weights: MatchWeights,
     /// The predictor of the body's outputs (empty: none).
     pub predictor: Predictor,
+    /// The learned predictor of the body's heading (None in databases built before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<HeadingModel>,
 }
 
 /// A database's motion index.

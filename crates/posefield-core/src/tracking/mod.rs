@@ -11,6 +11,7 @@
 
 mod entries;
 mod features;
+mod heading;
 mod history;
 mod index;
 mod search;
@@ -23,6 +24,10 @@ use crate::rig::UpAxis;
 
 pub use entries::{body_outputs, body_yaw, entries, OUTPUTS};
 pub use features::{wrapped, FeatureKind, FeatureLayout, Features};
+pub use heading::{
+    default_heading_layout, heading_layout, HeadingModel, HEADING_KINDS, HEADING_RIDGE,
+    HEADING_WINDOW_S,
+};
 pub use history::TrackerHistory;
 pub use index::{
     ClipTrack, IndexHeader, MatchWeights, MotionIndex, Predictor, LEFT_FOOT, LEG_SLOTS, RIGHT_FOOT,
