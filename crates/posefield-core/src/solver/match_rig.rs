@@ -21,6 +21,21 @@ pub struct Matcher {
     pub(super) legs: [Option<usize>; 8],
 }
 
+/// The head's, the right hand's and the left hand's places among `effectors` (joints of
+/// `character`'s body); None unless all three are effectors.
+pub(super) fn tracker_places(character: &Character, effectors: &[usize]) -> Option<[usize; 3]> {
+    let body = character.body();
+    let place = |slot| {
+        let j = body.slot(slot)?;
+        effectors.iter().position(|&e| e == j)
+    };
+    Some([
+        place(Slot::Head)?,
+        place(Slot::Limb(LimbPart::Hand, Side::Right))?,
+        place(Slot::Limb(LimbPart::Hand, Side::Left))?,
+    ])
+}
+
 impl Matcher {
     /// The matcher of a rig's parts (its settings, database, character and effector joints),
     /// None unless motion matching is on, the database has a motion index, the body is full and
@@ -36,15 +51,7 @@ impl Matcher {
         }
         let index = db.match_index()?;
         let body = character.body();
-        let place = |slot| {
-            let j = body.slot(slot)?;
-            effectors.iter().position(|&e| e == j)
-        };
-        let trackers = [
-            place(Slot::Head)?,
-            place(Slot::Limb(LimbPart::Hand, Side::Right))?,
-            place(Slot::Limb(LimbPart::Hand, Side::Left))?,
-        ];
+        let trackers = tracker_places(character, effectors)?;
         let floor = settings.floor_cm / character.skeleton().cm_per_unit();
         let space = TrackerSpace::of(character, db.body_size_cm(), floor);
         Some(Matcher {

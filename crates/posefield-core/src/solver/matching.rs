@@ -21,8 +21,8 @@ use super::state::State;
 use crate::character::heading::reference_forward;
 use crate::pose::Transform;
 use crate::tracking::{
-    body_at, head_at, wrapped, yaw_of, yaw_rotation, Calibration, Entry, Features, TrackerHistory,
-    Trackers, LEFT_FOOT, LEG_SLOTS, RIGHT_FOOT,
+    body_at, body_yaw, head_at, wrapped, yaw_of, yaw_rotation, Calibration, Entry, Features,
+    TrackerHistory, Trackers, LEFT_FOOT, LEG_SLOTS, RIGHT_FOOT,
 };
 
 /// Whether the match places the root (its place, height and heading below the head); else the
@@ -39,11 +39,11 @@ const BLEND_HALF_LIFE_S: f64 = 0.1;
 /// Time constant of the play's alignment's pull toward the head's, seconds.
 const ALIGN_TIME_S: f64 = 0.25;
 
-/// The trackers of this step in the tracker space (the head's rotation its goal, else its joint's
-/// now).
-fn trackers_now(
+/// The trackers of this step, world space, at effector places `places` (head, right hand, left
+/// hand): the head's rotation its goal, else its joint's now.
+pub(super) fn trackers_now(
     rig: &Rig,
-    m: &Matcher,
+    places: [usize; 3],
     state: &State,
     targets: &[DVec3],
     goals: &[Option<(DQuat, f64)>],
@@ -56,7 +56,7 @@ fn trackers_now(
         }
     };
     let at = |k: usize| Transform::new(rotation(k), targets[k]);
-    let [h, r, l] = m.trackers;
+    let [h, r, l] = places;
     (at(h), [at(r), at(l)])
 }
 
@@ -71,7 +71,7 @@ pub(super) fn place(
     goals: &[Option<(DQuat, f64)>],
 ) -> bool {
     let dt = rig.settings.frame_time_s;
-    let (head, hands) = trackers_now(rig, m, state, targets, goals);
+    let (head, hands) = trackers_now(rig, m.trackers, state, targets, goals);
     let mut ms = std::mem::take(&mut state.matching);
     let calibration = *ms.calibration.get_or_insert_with(|| {
         let heading = Calibration::heading(&rig.character, state.world_from_root().rotation);
@@ -106,7 +106,8 @@ pub(super) fn place(
         ms.since_search_s = 0.0;
         search(m, &mut ms, &frame);
     }
-    let body = play(m, &mut ms, &trackers, &frame, dt);
+    let learned = state.heading.body_yaw.filter(|_| rig.heading.is_some());
+    let body = play(m, &mut ms, &trackers, (&frame, learned), dt);
     if let (Some(body), true) = (&body, ROOT_FROM_MATCH) {
         put_root(rig, m, state, body);
     }
@@ -162,12 +163,13 @@ fn search(m: &Matcher, ms: &mut MatchState, frame: &Features) {
 }
 
 /// The body the play gives this step (with what is left of a switch's difference), its
-/// alignment pulled toward the head's.
+/// alignment pulled toward the head's (the clip's head yaw onto the user's) or, given the
+/// learned heading (`learned`, tracker space), toward the one turning the clip's body to it.
 fn play(
     m: &Matcher,
     ms: &mut MatchState,
     trackers: &Trackers,
-    frame: &Features,
+    (frame, learned): (&Features, Option<f64>),
     dt: f64,
 ) -> Option<Body> {
     let (entry, at) = ms.playing?;
@@ -182,7 +184,10 @@ fn play(
         ..entry
     }));
     let fresh = ms.align.yaw.is_nan();
-    let target = wrapped(frame.yaw - clip_yaw);
+    let target = match learned {
+        Some(y) => wrapped(y - body_yaw(body_frame).unwrap_or(clip_yaw)),
+        None => wrapped(frame.yaw - clip_yaw),
+    };
     // The turn is smoothed, the shift follows: the clip's head stays over the user's, the body
     // keeping its place below it whatever the turn.
     let yaw = match fresh {

@@ -36,6 +36,7 @@ mod feet;
 mod frame;
 mod free_root;
 mod gaze;
+mod heading;
 pub mod ik;
 mod input;
 mod legs;

@@ -10,6 +10,7 @@ use glam::{DQuat, DVec3};
 
 use super::feet::{Footing, Leg};
 use super::gaze::Gaze;
+use super::heading::HeadingRig;
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
 use super::ik::IkParams;
@@ -83,6 +84,9 @@ pub struct Rig {
     pub(super) head_is_effector: bool,
     /// The match stage's parts (a three-point body over a database with a motion index).
     pub(super) matcher: Option<Matcher>,
+    /// The learned heading's parts (a three-point body over a database with a heading model,
+    /// `learned_heading` on).
+    pub(super) heading: Option<HeadingRig>,
 }
 
 impl Rig {
@@ -152,6 +156,7 @@ impl Rig {
         let head = skeleton.roles().head;
         let rig = Rig {
             matcher: Matcher::of(settings, &db, &character, &effectors.joints),
+            heading: HeadingRig::of(settings, &db, &character, &effectors.joints),
             gaze: Gaze::of(&character, &neutral, settings)?,
             arm_reach: effectors
                 .joints

@@ -8,6 +8,7 @@ use glam::{DQuat, DVec3};
 
 use super::checks::{checked_transform, wrong_length};
 use super::feet::Foot;
+use super::heading::HeadingState;
 use super::match_state::MatchState;
 use super::rig::Rig;
 use crate::error::{Error, Result};
@@ -47,6 +48,8 @@ pub struct State {
     pub(super) residuals_cm: Vec<f64>,
     /// The match stage's play (see `matching.rs`).
     pub(super) matching: MatchState,
+    /// The learned heading (see `heading.rs`).
+    pub(super) heading: HeadingState,
 }
 
 impl State {
@@ -66,6 +69,7 @@ impl State {
             turn_sign: 0.0,
             residuals_cm: vec![0.0; rig.effectors.joints.len()],
             matching: Default::default(),
+            heading: Default::default(),
         }
     }
 
@@ -123,6 +127,7 @@ impl State {
         self.last_ground = None;
         self.turn_sign = 0.0;
         self.matching.clear();
+        self.heading.clear();
     }
 
     /// The body's local rotations (the root, joint 0, at identity): the pose in the root's

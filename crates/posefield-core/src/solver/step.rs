@@ -29,7 +29,7 @@ use super::settings::{Method, StepSettings};
 use super::speed::SpeedBudget;
 use super::state::State;
 use super::within_limits::Moved;
-use super::{attract, carry, free_root, look_at, matching, reach, retrieve, settle};
+use super::{attract, carry, free_root, heading, look_at, matching, reach, retrieve, settle};
 use crate::error::Result;
 use crate::pose::Transform;
 
@@ -72,6 +72,9 @@ pub fn step(
         .resize(rig.skeleton().len(), Transform::IDENTITY);
     let placed = settle::place_root(rig, settings, state, input.root());
     settle::remember(rig, settings, state, targets, &mut frame.history);
+    if let (Some(h), true) = (&rig.heading, placed.free_anchor) {
+        heading::observe(rig, h, state, targets, &aims.orientations);
+    }
     let matched = match (&rig.matcher, placed.free_anchor) {
         (Some(m), true) => matching::place(rig, m, state, targets, &aims.orientations),
         _ => false,
@@ -130,6 +133,7 @@ fn apf(
     retrieve::weigh(step, state, frame, work, radius);
     if frame.free_anchor && !root_matched {
         free_root::follow_anchor(step.rig, state, frame, &work.weights);
+        heading::turn_anchor(step.rig, state, frame);
     }
     attract::attract(step, state, frame, work);
     if let (true, Some(m)) = (matched, &step.rig.matcher) {
