@@ -24,7 +24,12 @@ from posefield.evaluate import evaluate
 CMU = LIBRARY.parent / "cmu-cc"
 SUBJECTS = ("001", "003", "005")
 THREE = ["head", "right_hand", "left_hand"]
-VARIANTS = {"stepping": {}, "matching": {"motion_matching": True}}
+VARIANTS = {
+    "stepping": {"learned_heading": False},
+    "matching": {"motion_matching": True, "learned_heading": False},
+    "step+head": {"learned_heading": True},
+    "match+head": {"motion_matching": True, "learned_heading": True},
+}
 COLUMNS = (
     ("MPJPE", lambda m: m["three_point"]["mpjpe_cm"]),
     ("U-PE", lambda m: m["three_point"]["upper_pe_cm"]),
@@ -89,7 +94,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="write every fold's figures here")
     parser.add_argument("--databases", type=Path, help="keep the folds' databases here (and reuse them)")
-    parser.add_argument("--variants", default=",".join(VARIANTS), help="of stepping, matching (default both)")
+    parser.add_argument("--variants", default=",".join(VARIANTS), help="of stepping, matching, step+head, match+head (learned heading on; default all)")
     parser.add_argument("--subjects", default=",".join(SUBJECTS), help="folds to run (default all)")
     args = parser.parse_args()
     variants = args.variants.split(",")

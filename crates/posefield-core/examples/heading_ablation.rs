@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 use posefield_core::archive;
 use posefield_core::tracking::{
     body_yaw, heading_layout, wrapped, ClipTrack, FeatureKind, FeatureLayout, Features,
-    HeadingModel, TrackerHistory, HEADING_KINDS,
+    HeadingModel, TrackerHistory, HEADING_EXTRA_KINDS, HEADING_KINDS,
 };
 
 /// Per-frame errors (degrees) of the model on `clips`: raw, smoothed with time constant `tau`.
@@ -25,17 +25,21 @@ fn errors(model: &HeadingModel, clips: &[ClipTrack], rate: f64, tau: f64) -> [Ve
         for (f, t) in clip.trackers.iter().enumerate() {
             let now = f as f64 / rate;
             history.push(now, *t);
-            let frame = Features::at(t, yaw);
+            let frame = Features::level(t, yaw);
             yaw = frame.yaw;
             let (pred, sure) = model.body_yaw(&frame, &history, now, &mut raw);
             let s = match smooth {
                 None => pred,
-                Some(s) => s + wrapped(pred - s) * alpha * sure.min(1.0),
+                Some(s) => s + wrapped(pred - s) * alpha * if conf() { sure.min(1.0) } else { 1.0 },
             };
             smooth = Some(wrapped(s));
             let truth = body_yaw(clip.roots[f].1).unwrap_or(frame.yaw);
             let deg = |a: f64| wrapped(a - truth).abs() * 180.0 / PI;
-            out[0].push(deg(frame.yaw));
+            out[0].push(deg(if level() {
+                body_yaw(t.head.1).unwrap_or(frame.yaw)
+            } else {
+                frame.yaw
+            }));
             out[1].push(deg(pred));
             out[2].push(deg(s));
         }
@@ -102,8 +106,16 @@ fn ridge() -> f64 {
     env("RIDGE", posefield_core::tracking::HEADING_RIDGE)
 }
 
+fn conf() -> bool {
+    env("CONF", 0.0) > 0.0
+}
+
+fn level() -> bool {
+    env("LEVEL", 0.0) > 0.0
+}
+
 fn tau() -> f64 {
-    env("TAU", 0.2)
+    env("TAU", 0.1)
 }
 
 fn main() {
@@ -111,36 +123,33 @@ fn main() {
     let db = archive::load(std::path::Path::new(&args[0])).expect("a database");
     let groups = &args[1..];
     use FeatureKind::*;
-    let all = HEADING_KINDS.to_vec();
-    let without = |k: FeatureKind| all.iter().copied().filter(|&x| x != k).collect::<Vec<_>>();
+    let base = HEADING_KINDS.to_vec();
     for w in [0.5, 1.0, 1.5, 2.0] {
         run(
-            &format!("all, window {w}"),
+            &format!("base, window {w}"),
             &db,
             groups,
-            heading_layout(w, &all),
+            heading_layout(w, &base),
         );
     }
     for k in HEADING_KINDS {
+        let fewer: Vec<_> = base.iter().copied().filter(|&x| x != k).collect();
         run(
             &format!("1 s without {k:?}"),
             &db,
             groups,
-            heading_layout(1.0, &without(k)),
+            heading_layout(1.0, &fewer),
         );
     }
-    let more = [all.clone(), vec![HandVelocity, HeadRise]].concat();
-    run(
-        "1 s + hand velocity, rise",
-        &db,
-        groups,
-        heading_layout(1.0, &more),
-    );
-    let brief = [HeadVelocity, HeadTurn, Hands];
-    run(
-        "1 s brief (vel, turn, hands)",
-        &db,
-        groups,
-        heading_layout(1.0, &brief),
-    );
+    for k in HEADING_EXTRA_KINDS {
+        let more = [base.clone(), vec![k]].concat();
+        run(
+            &format!("1 s with {k:?}"),
+            &db,
+            groups,
+            heading_layout(1.0, &more),
+        );
+    }
+    let all = [base.clone(), HEADING_EXTRA_KINDS.to_vec(), vec![HeadRise]].concat();
+    run("1 s all kinds", &db, groups, heading_layout(1.0, &all));
 }

@@ -19,9 +19,10 @@ use crate::tracking::{
     body_yaw, wrapped, Calibration, Features, HeadingModel, TrackerHistory, TrackerSpace,
 };
 
-/// Time constant of the heading's pull toward the prediction, seconds (the prediction is
-/// trusted as much as it is sure: the length of its cosine and sine).
-const HEADING_TIME_S: f64 = 0.2;
+/// Time constant of the heading's pull toward the prediction, seconds: the per-frame
+/// prediction's p95 error pooled leave-one-subject-out 59.6 degrees at 0.1 s, 74.1 at 0.2 s
+/// with the pull weighed by how sure it is (a lag costs more than the jitter it saves).
+const HEADING_TIME_S: f64 = 0.1;
 
 /// What a rig's learned heading reads.
 #[derive(Debug)]
@@ -112,10 +113,10 @@ pub(super) fn observe(
     {
         hs.history.push(hs.now_s, trackers);
     }
-    let frame = Features::at(&trackers, hs.yaw);
+    let frame = Features::level(&trackers, hs.yaw);
     hs.yaw = frame.yaw;
-    let (predicted, sure) = h.model.body_yaw(&frame, &hs.history, hs.now_s, &mut hs.raw);
-    let pull = (1.0 - (-dt / HEADING_TIME_S).exp()) * sure.min(1.0);
+    let (predicted, _) = h.model.body_yaw(&frame, &hs.history, hs.now_s, &mut hs.raw);
+    let pull = 1.0 - (-dt / HEADING_TIME_S).exp();
     hs.body_yaw = Some(match hs.body_yaw {
         None => predicted,
         Some(y) => wrapped(y + wrapped(predicted - y) * pull),

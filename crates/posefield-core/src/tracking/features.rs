@@ -106,6 +106,18 @@ impl Features {
         }
     }
 
+    /// The frame of the trackers `now`, its yaw the head's level one: square to the head's left
+    /// axis, as a body's heading is read (a head bent to the floor still faces the body's way;
+    /// its forward axis points down). A head whose left axis stands along up keeps `last_yaw`.
+    pub fn level(now: &Trackers, last_yaw: f64) -> Features {
+        let yaw = super::body_yaw(now.head.1).unwrap_or(last_yaw);
+        Features {
+            ground: DVec3::new(now.head.0.x, 0.0, now.head.0.z),
+            yaw,
+            frame_from_tracker: yaw_rotation(-yaw),
+        }
+    }
+
     /// A tracker-space direction in the head's frame.
     pub fn direction(&self, v: DVec3) -> DVec3 {
         self.frame_from_tracker * v

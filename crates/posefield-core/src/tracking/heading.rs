@@ -11,12 +11,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::entries::{entries, OUTPUTS};
+use super::entries::body_yaw;
 use super::features::wrapped;
 use super::{ClipTrack, FeatureKind, FeatureLayout, Features, TrackerHistory};
-
-/// The heading's outputs among an entry's ([`OUTPUTS`]): its cosine, then its sine.
-const COS: usize = 3;
 
 /// The ridge penalty, relative to the features' unit variance.
 pub const HEADING_RIDGE: f64 = 1e-2;
@@ -63,16 +60,27 @@ pub fn heading_layout(window_s: f64, kinds: &[FeatureKind]) -> FeatureLayout {
     FeatureLayout { features }
 }
 
-/// The kinds [`default_heading_layout`] reads.
-pub const HEADING_KINDS: [FeatureKind; 8] = [
-    FeatureKind::HeadWay,
+/// The kinds [`default_heading_layout`] reads: the head's velocity along the floor, how far
+/// its yaw turned, both hands relative to it. Chosen leave-one-subject-out (the shared CMU
+/// subjects 1, 3, 5 out of a library of the Bandai training split and the other two;
+/// `examples/heading_ablation.rs`): the predicted heading's error pooled, median / p95, 10.3 /
+/// 58.8 degrees, against 10.9-11.3 / 62.9-73.0 with any of the head's way, place, height, tilt
+/// or the hands' velocity added or one of these left out, and 11.5 / 69.8 for the head's level
+/// yaw alone (its forward axis' yaw: 13.3 / 76.4); windows of 0.5 to 2 s within 2 degrees.
+pub const HEADING_KINDS: [FeatureKind; 3] = [
     FeatureKind::HeadVelocity,
     FeatureKind::HeadTurn,
+    FeatureKind::Hands,
+];
+
+/// Kinds the ablation also tries.
+pub const HEADING_EXTRA_KINDS: [FeatureKind; 6] = [
+    FeatureKind::HeadWay,
     FeatureKind::HeadPlace,
     FeatureKind::HeadHeight,
-    FeatureKind::Hands,
     FeatureKind::HeadForward,
     FeatureKind::HeadUp,
+    FeatureKind::HandVelocity,
 ];
 
 /// The layout a build fits its heading model with.
@@ -83,26 +91,26 @@ pub fn default_heading_layout() -> FeatureLayout {
 impl HeadingModel {
     /// The model of `clips` (tracks at `rate_hz`) on `layout`, ridge penalty `ridge`.
     pub fn fit(clips: &[ClipTrack], layout: FeatureLayout, rate_hz: f64, ridge: f64) -> Self {
-        let (features, outputs) = entries(clips, &layout, rate_hz);
+        let (features, outputs) = level_entries(clips, &layout, rate_hz);
         let d = layout.width();
         let n = features.len() / d.max(1);
         let (mean, scale) = spread(&features, d);
         let mut gram = nalgebra::DMatrix::<f64>::zeros(d, d);
         let mut cross = nalgebra::DMatrix::<f64>::zeros(d, 2);
         let mut ybar = [0.0f64; 2];
-        for y in outputs.chunks_exact(OUTPUTS) {
+        for y in outputs.chunks_exact(2) {
             for o in 0..2 {
-                ybar[o] += f64::from(y[COS + o]) / n.max(1) as f64;
+                ybar[o] += f64::from(y[o]) / n.max(1) as f64;
             }
         }
         let mut row = nalgebra::DVector::<f64>::zeros(d);
-        for (x, y) in features.chunks_exact(d).zip(outputs.chunks_exact(OUTPUTS)) {
+        for (x, y) in features.chunks_exact(d).zip(outputs.chunks_exact(2)) {
             for k in 0..d {
                 row[k] = f64::from((x[k] - mean[k]) * scale[k]);
             }
             gram.ger(1.0, &row, &row, 1.0);
             for o in 0..2 {
-                let dy = f64::from(y[COS + o]) - ybar[o];
+                let dy = f64::from(y[o]) - ybar[o];
                 for k in 0..d {
                     cross[(k, o)] += row[k] * dy;
                 }
@@ -156,7 +164,7 @@ impl HeadingModel {
     }
 
     /// The body's predicted yaw (radians, tracker space) and how sure (the prediction's length)
-    /// for the head's `frame` and the trackers' `history` at `now_s`, `raw` the scratch of the
+    /// for the head's level `frame` ([`Features::level`]) and the trackers' `history` at `now_s`, `raw` the scratch of the
     /// layout's width.
     pub fn body_yaw(
         &self,
@@ -170,6 +178,36 @@ impl HeadingModel {
         let [c, s] = self.predict(raw);
         (wrapped(frame.yaw + s.atan2(c)), c.hypot(s))
     }
+}
+
+/// Every index frame of `clips`: its features on `layout`, seen from the head's level frame
+/// ([`Features::level`]), and the body's heading relative to that frame's yaw (cosine, sine).
+fn level_entries(
+    clips: &[ClipTrack],
+    layout: &FeatureLayout,
+    rate_hz: f64,
+) -> (Vec<f32>, Vec<f32>) {
+    let d = layout.width();
+    let frames: usize = clips.iter().map(ClipTrack::len).sum();
+    let (mut features, mut outputs) = (vec![0.0; frames * d], Vec::with_capacity(frames * 2));
+    let window = (layout.window_s() * rate_hz).ceil() as usize + 2;
+    let mut at = 0;
+    for clip in clips {
+        let mut history = TrackerHistory::new(window);
+        let mut yaw = 0.0;
+        for (f, trackers) in clip.trackers.iter().enumerate() {
+            let now = f as f64 / rate_hz;
+            history.push(now, *trackers);
+            let frame = Features::level(trackers, yaw);
+            yaw = frame.yaw;
+            frame.write(layout, &history, now, &mut features[at * d..(at + 1) * d]);
+            let body = body_yaw(clip.roots[f].1).unwrap_or(frame.yaw);
+            let offset = wrapped(body - frame.yaw);
+            outputs.extend([offset.cos() as f32, offset.sin() as f32]);
+            at += 1;
+        }
+    }
+    (features, outputs)
 }
 
 /// Per feature number its mean and inverse spread over `features` (`d` a row).

@@ -25,8 +25,8 @@ use crate::rig::UpAxis;
 pub use entries::{body_outputs, body_yaw, entries, OUTPUTS};
 pub use features::{wrapped, FeatureKind, FeatureLayout, Features};
 pub use heading::{
-    default_heading_layout, heading_layout, HeadingModel, HEADING_KINDS, HEADING_RIDGE,
-    HEADING_WINDOW_S,
+    default_heading_layout, heading_layout, HeadingModel, HEADING_EXTRA_KINDS, HEADING_KINDS,
+    HEADING_RIDGE, HEADING_WINDOW_S,
 };
 pub use history::TrackerHistory;
 pub use index::{
