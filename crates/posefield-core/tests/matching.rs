@@ -185,3 +185,58 @@ fn the_match_view_names_a_clip_and_a_frame_only_with_the_match_on() {
         "no free root, no match"
     );
 }
+
+/// The learned heading: a three-point build fits it and the file keeps it; a database built
+/// before it (its index's header without one) loads, and a solver asking for it runs there as
+/// without it. On a library clip, the learned heading follows the body's.
+#[test]
+fn the_heading_model_survives_the_file_and_an_old_database_loads_without_it() {
+    let Some(clips) = walks() else { return };
+    let db = build(&clips, 30.0);
+    let index = db.motion_index().unwrap().clone();
+    let model = index.header.heading.clone().expect("a heading model");
+    assert!(model.is_consistent() && model.layout.width() > 0);
+    let back = archive::from_bytes(&archive::to_bytes(&db).unwrap(), "db").unwrap();
+    assert_eq!(back.motion_index().unwrap().header.heading, Some(model));
+    let mut old = index;
+    old.header.heading = None;
+    let old = db.with_motion_index(Some(old));
+    let bytes = archive::to_bytes(&old).unwrap();
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(1 << 20)]).to_string();
+    assert!(
+        !text.contains("\"heading\""),
+        "no heading key in an old header"
+    );
+    let old = Arc::new(archive::from_bytes(&bytes, "old").unwrap());
+    assert!(old.motion_index().unwrap().header.heading.is_none());
+    let (motion, _) = read_clip(&clips[3], &Default::default()).unwrap();
+    let motion = motion.slice(0, motion.num_frames().min(120)).unwrap();
+    let mut settings = three_point(&old).settings().clone();
+    settings.rig.motion_matching = false;
+    settings.rig.learned_heading = true;
+    let mut plain = Solver::new(Arc::clone(&old), settings.clone()).unwrap();
+    let a = track_clip(&mut plain, &motion, "clip", Asks::default()).unwrap();
+    settings.rig.learned_heading = false;
+    let mut off = Solver::new(old, settings).unwrap();
+    let b = track_clip(&mut off, &motion, "clip", Asks::default()).unwrap();
+    assert_eq!(a.body.lower_cm, b.body.lower_cm, "no model: as with it off");
+}
+
+/// On a library clip (its own walk in the library), the stepping body with the learned heading
+/// faces the clip's body within a few degrees at the median.
+#[test]
+fn the_learned_heading_follows_a_library_walk() {
+    let Some(clips) = walks() else { return };
+    let db = Arc::new(build(&clips, 30.0));
+    let (motion, _) = read_clip(&clips[3], &Default::default()).unwrap();
+    let motion = motion.slice(0, motion.num_frames().min(240)).unwrap();
+    let mut settings = three_point(&db).settings().clone();
+    settings.rig.motion_matching = false;
+    settings.rig.learned_heading = true;
+    let mut solver = Solver::new(db, settings).unwrap();
+    let track = track_clip(&mut solver, &motion, "clip", Asks::default()).unwrap();
+    let mut heading = track.heading_error_deg.clone();
+    heading.sort_by(f64::total_cmp);
+    let median = heading[heading.len() / 2];
+    assert!(median < 10.0, "heading error median {median:.1} degrees");
+}

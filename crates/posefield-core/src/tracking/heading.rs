@@ -63,10 +63,12 @@ pub fn heading_layout(window_s: f64, kinds: &[FeatureKind]) -> FeatureLayout {
 /// The kinds [`default_heading_layout`] reads: the head's velocity along the floor, how far
 /// its yaw turned, both hands relative to it. Chosen leave-one-subject-out (the shared CMU
 /// subjects 1, 3, 5 out of a library of the Bandai training split and the other two;
-/// `examples/heading_ablation.rs`): the predicted heading's error pooled, median / p95, 10.3 /
-/// 58.8 degrees, against 10.9-11.3 / 62.9-73.0 with any of the head's way, place, height, tilt
-/// or the hands' velocity added or one of these left out, and 11.5 / 69.8 for the head's level
-/// yaw alone (its forward axis' yaw: 13.3 / 76.4); windows of 0.5 to 2 s within 2 degrees.
+/// `examples/heading_ablation.rs`): the per-frame heading's error pooled, median / p95, 10.3 /
+/// 58.8 degrees raw, 9.8 / 59.6 smoothed, against 11.5 / 69.8 for the head's level yaw alone
+/// (13.3 / 76.4 for its forward axis' yaw) and 11.0 / 66.1 with every kind (the head's way,
+/// place, height, rise, tilt, the hands' velocity too); adding or dropping one kind moves it
+/// within 1 degree but for the hands (without them 66.9) and the head's forward axis (with it
+/// 64.1); windows of 0.5 to 2 s within 2 degrees.
 pub const HEADING_KINDS: [FeatureKind; 3] = [
     FeatureKind::HeadVelocity,
     FeatureKind::HeadTurn,
@@ -224,4 +226,60 @@ fn spread(features: &[f32], d: usize) -> (Vec<f32>, Vec<f32>) {
     let scale =
         (0..d).map(|k| (1.0 / (square[k] - mean[k] * mean[k]).max(0.0).sqrt().max(1e-3)) as f32);
     (mean.iter().map(|&m| m as f32).collect(), scale.collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{DQuat, DVec3};
+
+    use super::*;
+    use crate::tracking::{yaw_rotation, Trackers};
+
+    /// A walk heading `body` (radians) at 120 cm/s for 3 s at 30 Hz, the head turned `offset`
+    /// away from it, the hands at the body's sides.
+    fn walk(body: f64, offset: f64) -> ClipTrack {
+        let (q, head) = (yaw_rotation(body), yaw_rotation(body + offset));
+        let mut clip = ClipTrack::default();
+        for f in 0..90 {
+            let at = q * DVec3::new(0.0, 0.0, 120.0 * f as f64 / 30.0);
+            let hand = |side: f64| (at + q * DVec3::new(side * 22.0, 95.0, 5.0), DQuat::IDENTITY);
+            clip.trackers.push(Trackers {
+                head: (at + DVec3::Y * 165.0, head),
+                hands: [hand(-1.0), hand(1.0)],
+            });
+            clip.roots.push((at + DVec3::Y * 95.0, q));
+        }
+        clip
+    }
+
+    #[test]
+    fn the_model_recovers_a_known_heading_offset() {
+        let clips: Vec<ClipTrack> = (-4..=4)
+            .flat_map(|k| [0.3, 2.0].map(|b| walk(b, 0.15 * k as f64)))
+            .collect();
+        let model = HeadingModel::fit(&clips, default_heading_layout(), 30.0, HEADING_RIDGE);
+        assert!(model.is_consistent());
+        // An offset and a heading it was not fitted on.
+        let (body, offset) = (-1.1, 0.4);
+        let test = walk(body, offset);
+        let mut history = TrackerHistory::new(64);
+        let mut raw = Vec::new();
+        for (f, t) in test.trackers.iter().enumerate() {
+            history.push(f as f64 / 30.0, *t);
+        }
+        let frame = Features::level(&test.trackers[89], 0.0);
+        assert!((frame.yaw - (body + offset)).abs() < 1e-9, "{}", frame.yaw);
+        let (yaw, sure) = model.body_yaw(&frame, &history, 89.0 / 30.0, &mut raw);
+        let error = wrapped(yaw - body).abs().to_degrees();
+        assert!(error < 3.0, "predicted {yaw}, true {body}: {error} degrees");
+        assert!(sure > 0.8, "{sure}");
+    }
+
+    #[test]
+    fn the_layout_reads_each_kind_over_its_window() {
+        let layout = heading_layout(1.0, &HEADING_KINDS);
+        assert_eq!(layout.features.len(), 6 + 5 + 6);
+        assert!((layout.window_s() - (1.0 + 1.0 / 15.0)).abs() < 1e-12);
+        assert_eq!(layout.width(), 6 * 2 + 5 + 6 * 6);
+    }
 }
