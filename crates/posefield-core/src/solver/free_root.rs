@@ -22,12 +22,14 @@ use std::f64::consts::PI;
 use glam::{DQuat, DVec3};
 
 use super::frame::StepFrame;
+use super::heading;
 use super::rig::Rig;
 use super::root::root_in_ground;
 use super::state::State;
 use crate::field::importance::Weighted;
 use crate::math;
 use crate::pose::Transform;
+use crate::tracking::wrapped;
 
 /// Weight of the root's own ground point in the heading fit, relative to all the effectors'.
 const ROOT_PRIOR: f64 = 0.25;
@@ -284,6 +286,23 @@ pub(super) fn follow_anchor(
         *t = back.point(*t);
     }
     state.track_ground(state.anchor.translation, dt);
+}
+
+/// Turns the free anchor (about its own point, along with the step's anchor-space targets) so
+/// that the body faces the learned heading.
+pub(super) fn turn_anchor(rig: &Rig, state: &mut State, frame: &mut StepFrame) {
+    let Some(h) = &rig.heading else { return };
+    let (Some(wanted), Some(now)) = (state.heading.body_yaw, heading::current_yaw(rig, h, state))
+    else {
+        return;
+    };
+    let turn = wrapped(wanted - now);
+    let moved = Transform::new(DQuat::from_axis_angle(rig.up(), turn), DVec3::ZERO);
+    state.anchor = state.anchor.mul(&moved);
+    let back = moved.inverse();
+    for t in &mut frame.targets {
+        *t = back.point(*t);
+    }
 }
 
 #[cfg(test)]

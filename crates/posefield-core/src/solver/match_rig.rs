@@ -1,4 +1,5 @@
-//! What a rig's match stage reads (see `matching.rs`), built once with the rig: the motion
+//! What a rig's match stage reads (see `matching.rs`), built once with the rig, and what its
+//! learned heading reads (`heading.rs`): the motion
 //! index as the runtime searches it, the tracker space of the rig's world, where the trackers
 //! are among the effectors and which joints play the leg slots.
 
@@ -8,7 +9,7 @@ use super::settings::RigSettings;
 use crate::character::{Character, Slot};
 use crate::database::PoseDatabase;
 use crate::roles::{LimbPart, Side};
-use crate::tracking::{MatchIndex, TrackerSpace, LEG_SLOTS};
+use crate::tracking::{HeadingModel, MatchIndex, TrackerSpace, LEG_SLOTS};
 
 /// What a rig's match stage reads: the index, the tracker space, where its trackers are among
 /// the effectors and which body joints play the leg slots.
@@ -70,5 +71,39 @@ impl Matcher {
     /// Rig units per centimetre at the library's body size.
     pub(super) fn space_units_per_cm(&self) -> f64 {
         self.space.units_per_cm()
+    }
+}
+
+/// What a rig's learned heading reads.
+#[derive(Debug)]
+pub struct HeadingRig {
+    pub(super) model: HeadingModel,
+    pub(super) rate_hz: f64,
+    pub(super) space: TrackerSpace,
+    /// The head's, the right hand's and the left hand's effector places.
+    pub(super) trackers: [usize; 3],
+}
+
+impl HeadingRig {
+    /// None unless `learned_heading` is on, the body is full, the database's motion index has a
+    /// heading model and the head and both hands are effectors.
+    pub(super) fn of(
+        settings: &RigSettings,
+        db: &PoseDatabase,
+        character: &Character,
+        effectors: &[usize],
+    ) -> Option<HeadingRig> {
+        if !(settings.full_body && settings.learned_heading) {
+            return None;
+        }
+        let header = &db.motion_index()?.header;
+        let model = header.heading.clone()?;
+        let floor = settings.floor_cm / character.skeleton().cm_per_unit();
+        Some(HeadingRig {
+            model,
+            rate_hz: header.rate_hz,
+            space: TrackerSpace::of(character, db.body_size_cm(), floor),
+            trackers: tracker_places(character, effectors)?,
+        })
     }
 }

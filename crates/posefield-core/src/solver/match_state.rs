@@ -222,3 +222,26 @@ impl MatchFeet {
         }))
     }
 }
+
+/// A character's learned heading: its trackers' past and the heading it gives.
+#[derive(Clone, Debug, Default)]
+pub struct HeadingState {
+    pub(super) history: TrackerHistory,
+    pub(super) calibration: Option<Calibration>,
+    pub(super) now_s: f64,
+    pub(super) yaw: f64,
+    pub(super) raw: Vec<f32>,
+    /// The body's heading (radians about up in the tracker space), smoothed; None before the
+    /// first step.
+    pub(super) body_yaw: Option<f64>,
+}
+
+impl HeadingState {
+    /// As if no step had been taken.
+    pub(super) fn clear(&mut self) {
+        self.history.clear();
+        self.calibration = None;
+        self.body_yaw = None;
+        self.now_s = 0.0;
+    }
+}

@@ -10,11 +10,10 @@ use glam::{DQuat, DVec3};
 
 use super::feet::{Footing, Leg};
 use super::gaze::Gaze;
-use super::heading::HeadingRig;
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
 use super::ik::IkParams;
-use super::match_rig::Matcher;
+use super::match_rig::{HeadingRig, Matcher};
 use super::root;
 use super::settings::{RigSettings, StepSettings};
 use super::setup::{self, ApfJoints, ArmReach, Effectors, SingleChain};

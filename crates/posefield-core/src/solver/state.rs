@@ -8,8 +8,7 @@ use glam::{DQuat, DVec3};
 
 use super::checks::{checked_transform, wrong_length};
 use super::feet::Foot;
-use super::heading::HeadingState;
-use super::match_state::MatchState;
+use super::match_state::{HeadingState, MatchState};
 use super::rig::Rig;
 use crate::error::{Error, Result};
 use crate::pose::{transform_below, transforms_into, Pose, Space, Transform};

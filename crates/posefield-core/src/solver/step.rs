@@ -133,7 +133,7 @@ fn apf(
     retrieve::weigh(step, state, frame, work, radius);
     if frame.free_anchor && !root_matched {
         free_root::follow_anchor(step.rig, state, frame, &work.weights);
-        heading::turn_anchor(step.rig, state, frame);
+        free_root::turn_anchor(step.rig, state, frame);
     }
     attract::attract(step, state, frame, work);
     if let (true, Some(m)) = (matched, &step.rig.matcher) {
