@@ -2,8 +2,7 @@
 //! path is read into the features of the database's heading model (`tracking/heading.rs`), the
 //! model predicts which way the body faces relative to the head, and that heading, smoothed, is
 //! the root's: the stepping path turns its anchor to it (`free_root::turn_anchor`), and the match
-//! stage aligns its clip to
-//! it (instead of the clip's head to the user's).
+//! stage aligns its clip's body to it (instead of the clip's head to the user's).
 
 use glam::{DQuat, DVec3};
 
