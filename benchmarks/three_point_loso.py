@@ -3,7 +3,8 @@
 For each of the shared CMU subjects (1, 3, 5) a database of the head and both hands is built
 from the Bandai training split and the other subjects' takes; the left-out subject's takes are
 then solved by the three-point protocol (`posefield eval --protocol three-point`), with the
-stepping legs (`motion_matching` off, the default) and with the match stage on. Prints each
+stepping legs (`motion_matching` off, the default) and with the match stage on, each with the
+learned heading (`learned_heading`, the default) off and on (`+head`). Prints each
 fold's figures, the pooled ones (every fold's clips together, pooled as the protocol pools) and
 the Bandai validation clips' (the split's own held-out clips, on the fold of subject 5).
 
@@ -94,7 +95,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="write every fold's figures here")
     parser.add_argument("--databases", type=Path, help="keep the folds' databases here (and reuse them)")
-    parser.add_argument("--variants", default=",".join(VARIANTS), help="of stepping, matching, step+head, match+head (learned heading on; default all)")
+    named = ", ".join(VARIANTS)
+    parser.add_argument("--variants", default=",".join(VARIANTS), help=f"of {named} (+head: learned heading on)")
     parser.add_argument("--subjects", default=",".join(SUBJECTS), help="folds to run (default all)")
     args = parser.parse_args()
     variants = args.variants.split(",")
