@@ -184,6 +184,7 @@ def changed(name: str) -> dict:
         "effector_weights": [2.0],
         "full_body": True,
         "motion_matching": True,
+        "learned_heading": False,
         "clavicle_weight": 0.5,
         "spine_ik_weight": 0.5,
         "floor_cm": 3.0,

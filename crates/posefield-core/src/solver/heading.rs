@@ -17,7 +17,9 @@ use crate::tracking::{body_yaw, wrapped, Calibration, Features, TrackerHistory};
 /// with the pull weighed by how sure it is (a lag costs more than the jitter it saves).
 const HEADING_TIME_S: f64 = 0.1;
 
-/// Reads this step's trackers and updates the predicted heading.
+/// Reads this step's trackers and updates the predicted heading; none where the head has no
+/// orientation goal this step (the headset's rotation is what the heading is read from: the
+/// solved head's own would only follow the body it is to turn).
 pub(super) fn observe(
     rig: &Rig,
     h: &HeadingRig,
@@ -25,6 +27,10 @@ pub(super) fn observe(
     targets: &[DVec3],
     goals: &[Option<(DQuat, f64)>],
 ) {
+    if goals.get(h.trackers[0]).copied().flatten().is_none() {
+        state.heading.clear();
+        return;
+    }
     let dt = rig.settings.frame_time_s;
     let (head, hands) = trackers_now(rig, h.trackers, state, targets, goals);
     let mut hs = std::mem::take(&mut state.heading);

@@ -60,23 +60,21 @@ pub fn heading_layout(window_s: f64, kinds: &[FeatureKind]) -> FeatureLayout {
     FeatureLayout { features }
 }
 
-/// The kinds [`default_heading_layout`] reads: the head's velocity along the floor, how far
-/// its yaw turned, both hands relative to it. Chosen leave-one-subject-out (the shared CMU
-/// subjects 1, 3, 5 out of a library of the Bandai training split and the other two;
-/// `examples/heading_ablation.rs`): the per-frame heading's error pooled, median / p95, 10.3 /
-/// 58.8 degrees raw, 9.8 / 59.6 smoothed, against 11.5 / 69.8 for the head's level yaw alone
-/// (13.3 / 76.4 for its forward axis' yaw) and 11.0 / 66.1 with every kind (the head's way,
-/// place, height, rise, tilt, the hands' velocity too); adding or dropping one kind moves it
-/// within 1 degree but for the hands (without them 66.9) and the head's forward axis (with it
-/// 64.1); windows of 0.5 to 2 s within 2 degrees.
-pub const HEADING_KINDS: [FeatureKind; 3] = [
-    FeatureKind::HeadVelocity,
-    FeatureKind::HeadTurn,
-    FeatureKind::Hands,
-];
+/// The kinds [`default_heading_layout`] reads: the head's velocity along the floor and both
+/// hands relative to it. Chosen leave-one-subject-out (the shared CMU subjects 1, 3, 5 out of a
+/// library of the Bandai training split and the other two; `examples/heading_ablation.rs`): the
+/// per-frame heading's error pooled, median / p95, 10.0 / 58.8 degrees raw, 9.8 / 58.5 smoothed,
+/// against 11.5 / 69.8 for the head's level yaw alone (13.3 / 76.4 for its forward axis' yaw)
+/// and 11.0 / 66.1 with every kind (the head's way, turn, place, height, rise, tilt, the hands'
+/// velocity too); adding one kind moves it within 1 degree but for the head's forward axis (with
+/// it 64.1) and without the hands it is 66.9; windows of 0.5 to 2 s within 2 degrees. The head's
+/// turn (its yaw a while ago, in radians) ties with it and is left out: a turn faster than the
+/// library's extrapolates (a body turned in place lagged 22 degrees a second after the turn).
+pub const HEADING_KINDS: [FeatureKind; 2] = [FeatureKind::HeadVelocity, FeatureKind::Hands];
 
 /// Kinds the ablation also tries.
-pub const HEADING_EXTRA_KINDS: [FeatureKind; 6] = [
+pub const HEADING_EXTRA_KINDS: [FeatureKind; 7] = [
+    FeatureKind::HeadTurn,
     FeatureKind::HeadWay,
     FeatureKind::HeadPlace,
     FeatureKind::HeadHeight,
@@ -278,8 +276,8 @@ mod tests {
     #[test]
     fn the_layout_reads_each_kind_over_its_window() {
         let layout = heading_layout(1.0, &HEADING_KINDS);
-        assert_eq!(layout.features.len(), 6 + 5 + 6);
+        assert_eq!(layout.features.len(), 6 + 6);
         assert!((layout.window_s() - (1.0 + 1.0 / 15.0)).abs() < 1e-12);
-        assert_eq!(layout.width(), 6 * 2 + 5 + 6 * 6);
+        assert_eq!(layout.width(), 6 * 2 + 6 * 6);
     }
 }
