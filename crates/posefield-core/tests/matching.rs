@@ -186,6 +186,13 @@ fn the_match_view_names_a_clip_and_a_frame_only_with_the_match_on() {
     );
 }
 
+/// The trackers' orientations given, as a headset and controllers give them (the learned
+/// heading reads the head's).
+const HEADSET: Asks = Asks {
+    orientation: true,
+    look_at: false,
+};
+
 /// The learned heading: a three-point build fits it and the file keeps it; a database built
 /// before it (its index's header without one) loads, and a solver asking for it runs there as
 /// without it. On a library clip, the learned heading follows the body's.
@@ -215,10 +222,10 @@ fn the_heading_model_survives_the_file_and_an_old_database_loads_without_it() {
     settings.rig.motion_matching = false;
     settings.rig.learned_heading = true;
     let mut plain = Solver::new(Arc::clone(&old), settings.clone()).unwrap();
-    let a = track_clip(&mut plain, &motion, "clip", Asks::default()).unwrap();
+    let a = track_clip(&mut plain, &motion, "clip", HEADSET).unwrap();
     settings.rig.learned_heading = false;
     let mut off = Solver::new(old, settings).unwrap();
-    let b = track_clip(&mut off, &motion, "clip", Asks::default()).unwrap();
+    let b = track_clip(&mut off, &motion, "clip", HEADSET).unwrap();
     assert_eq!(a.body.lower_cm, b.body.lower_cm, "no model: as with it off");
 }
 
@@ -234,7 +241,7 @@ fn the_learned_heading_follows_a_library_walk() {
     settings.rig.motion_matching = false;
     settings.rig.learned_heading = true;
     let mut solver = Solver::new(db, settings).unwrap();
-    let track = track_clip(&mut solver, &motion, "clip", Asks::default()).unwrap();
+    let track = track_clip(&mut solver, &motion, "clip", HEADSET).unwrap();
     let mut heading = track.heading_error_deg.clone();
     heading.sort_by(f64::total_cmp);
     let median = heading[heading.len() / 2];

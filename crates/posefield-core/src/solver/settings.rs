@@ -69,7 +69,7 @@ define_settings! {
         full_body: bool = false, "";
         /// Full body with the head and both hands as effectors and a free root: the legs (and where the clip's feet stand) come from the database's motion index, the library clip whose trackers' recent path fits best played on. Off by default: on people outside the library it loses to the stepping legs (see the README).
         motion_matching: bool = false, "";
-        /// Full body with the head and both hands as effectors, a free root and the head's orientation given (a headset's): the root faces the database's learned heading (a ridge regression of the body's heading relative to the head's on the trackers' last second, fitted at build time; databases built before it have none and keep the old heading), smoothed, in the stepping path and as the match's alignment. On by default: leaving one CMU subject out it cuts the stepping body's pooled MPJPE from 17.3 to 15.9 cm (see the README).
+        /// Full body with the head and both hands as effectors, a free root and the head's orientation given (a headset's): the root faces the database's learned heading (a ridge regression of the body's heading relative to the head's on the trackers' last second, fitted at build time; databases built before it have none and keep the old heading), smoothed, in the stepping path and as the match's alignment. On by default: leaving one CMU subject out it cuts the stepping body's pooled MPJPE from 17.3 to 16.0 cm (see the README).
         learned_heading: bool = true, "";
         /// Full body: height of the floor along the up axis.
         floor_cm: f64 = 0.0, "cm", Finite;
