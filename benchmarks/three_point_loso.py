@@ -3,7 +3,8 @@
 For each of the shared CMU subjects (1, 3, 5) a database of the head and both hands is built
 from the Bandai training split and the other subjects' takes; the left-out subject's takes are
 then solved by the three-point protocol (`posefield eval --protocol three-point`), with the
-stepping legs (`motion_matching` off, the default) and with the match stage on. Prints each
+stepping legs (`motion_matching` off, the default) and with the match stage on, each with the
+learned heading (`learned_heading`, the default) off and on (`+head`). Prints each
 fold's figures, the pooled ones (every fold's clips together, pooled as the protocol pools) and
 the Bandai validation clips' (the split's own held-out clips, on the fold of subject 5).
 
@@ -24,7 +25,12 @@ from posefield.evaluate import evaluate
 CMU = LIBRARY.parent / "cmu-cc"
 SUBJECTS = ("001", "003", "005")
 THREE = ["head", "right_hand", "left_hand"]
-VARIANTS = {"stepping": {}, "matching": {"motion_matching": True}}
+VARIANTS = {
+    "stepping": {"learned_heading": False},
+    "matching": {"motion_matching": True, "learned_heading": False},
+    "step+head": {"learned_heading": True},
+    "match+head": {"motion_matching": True, "learned_heading": True},
+}
 COLUMNS = (
     ("MPJPE", lambda m: m["three_point"]["mpjpe_cm"]),
     ("U-PE", lambda m: m["three_point"]["upper_pe_cm"]),
@@ -89,7 +95,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="write every fold's figures here")
     parser.add_argument("--databases", type=Path, help="keep the folds' databases here (and reuse them)")
-    parser.add_argument("--variants", default=",".join(VARIANTS), help="of stepping, matching (default both)")
+    named = ", ".join(VARIANTS)
+    parser.add_argument("--variants", default=",".join(VARIANTS), help=f"of {named} (+head: learned heading on)")
     parser.add_argument("--subjects", default=",".join(SUBJECTS), help="folds to run (default all)")
     args = parser.parse_args()
     variants = args.variants.split(",")

@@ -13,7 +13,7 @@ use super::gaze::Gaze;
 use super::ik::chain::Chain;
 use super::ik::tasks::TaskJoints;
 use super::ik::IkParams;
-use super::match_rig::Matcher;
+use super::match_rig::{HeadingRig, Matcher};
 use super::root;
 use super::settings::{RigSettings, StepSettings};
 use super::setup::{self, ApfJoints, ArmReach, Effectors, SingleChain};
@@ -83,6 +83,9 @@ pub struct Rig {
     pub(super) head_is_effector: bool,
     /// The match stage's parts (a three-point body over a database with a motion index).
     pub(super) matcher: Option<Matcher>,
+    /// The learned heading's parts (a three-point body over a database with a heading model,
+    /// `learned_heading` on).
+    pub(super) heading: Option<HeadingRig>,
 }
 
 impl Rig {
@@ -152,6 +155,7 @@ impl Rig {
         let head = skeleton.roles().head;
         let rig = Rig {
             matcher: Matcher::of(settings, &db, &character, &effectors.joints),
+            heading: HeadingRig::of(settings, &db, &character, &effectors.joints),
             gaze: Gaze::of(&character, &neutral, settings)?,
             arm_reach: effectors
                 .joints

@@ -8,7 +8,7 @@ use glam::{DQuat, DVec3};
 
 use super::checks::{checked_transform, wrong_length};
 use super::feet::Foot;
-use super::match_state::MatchState;
+use super::match_state::{HeadingState, MatchState};
 use super::rig::Rig;
 use crate::error::{Error, Result};
 use crate::pose::{transform_below, transforms_into, Pose, Space, Transform};
@@ -47,6 +47,8 @@ pub struct State {
     pub(super) residuals_cm: Vec<f64>,
     /// The match stage's play (see `matching.rs`).
     pub(super) matching: MatchState,
+    /// The learned heading (see `heading.rs`).
+    pub(super) heading: HeadingState,
 }
 
 impl State {
@@ -66,6 +68,7 @@ impl State {
             turn_sign: 0.0,
             residuals_cm: vec![0.0; rig.effectors.joints.len()],
             matching: Default::default(),
+            heading: Default::default(),
         }
     }
 
@@ -123,6 +126,7 @@ impl State {
         self.last_ground = None;
         self.turn_sign = 0.0;
         self.matching.clear();
+        self.heading.clear();
     }
 
     /// The body's local rotations (the root, joint 0, at identity): the pose in the root's

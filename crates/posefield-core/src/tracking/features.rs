@@ -35,14 +35,21 @@ pub enum FeatureKind {
     Hands,
     /// Both hands' velocities (6): the swing that keeps a gait's phase.
     HandVelocity,
+    /// The way the head moves along the floor (2: sideways, forward): its velocity over the
+    /// larger of its speed and [`WAY_SPEED_CM_S`], a direction where it walks, small where it
+    /// stands (a walk's heading is its way, whatever its speed).
+    HeadWay,
 }
+
+/// Below this speed (cm/s) the head's way shrinks with its speed.
+pub const WAY_SPEED_CM_S: f64 = 40.0;
 
 impl FeatureKind {
     /// How many numbers the feature is.
     pub fn width(self) -> usize {
         match self {
             FeatureKind::HeadHeight | FeatureKind::HeadRise | FeatureKind::HeadTurn => 1,
-            FeatureKind::HeadVelocity | FeatureKind::HeadPlace => 2,
+            FeatureKind::HeadVelocity | FeatureKind::HeadPlace | FeatureKind::HeadWay => 2,
             FeatureKind::HeadForward | FeatureKind::HeadUp => 3,
             FeatureKind::Hands | FeatureKind::HandVelocity => 6,
         }
@@ -99,6 +106,18 @@ impl Features {
         }
     }
 
+    /// The frame of the trackers `now`, its yaw the head's level one: square to the head's left
+    /// axis, as a body's heading is read (a head bent to the floor still faces the body's way;
+    /// its forward axis points down). A head whose left axis stands along up keeps `last_yaw`.
+    pub fn level(now: &Trackers, last_yaw: f64) -> Features {
+        let yaw = super::body_yaw(now.head.1).unwrap_or(last_yaw);
+        Features {
+            ground: DVec3::new(now.head.0.x, 0.0, now.head.0.z),
+            yaw,
+            frame_from_tracker: yaw_rotation(-yaw),
+        }
+    }
+
     /// A tracker-space direction in the head's frame.
     pub fn direction(&self, v: DVec3) -> DVec3 {
         self.frame_from_tracker * v
@@ -141,6 +160,12 @@ impl Features {
             FeatureKind::HeadVelocity => {
                 let v = self.direction(velocity(|t| t.head.0));
                 put(&[v.x, v.z]);
+            }
+            FeatureKind::HeadWay => {
+                let v = self.direction(velocity(|t| t.head.0));
+                let (x, z) = (v.x, v.z);
+                let speed = x.hypot(z).max(WAY_SPEED_CM_S);
+                put(&[x / speed, z / speed]);
             }
             FeatureKind::HeadRise => put(&[velocity(|t| t.head.0).y]),
             FeatureKind::HeadPlace => {
