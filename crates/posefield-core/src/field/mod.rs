@@ -44,7 +44,7 @@ pub struct FieldData {
     /// What the importance compares of every stored pose, in single precision (root space, rig
     /// units, within metres of the root: to about 1e-5 cm): its shape joints' positions, then
     /// its effectors' recent paths (`effectors × lags`), each part in whole vectors
-    /// ([`lanes`]).
+    /// (`lanes`).
     pub features: LaneRows,
     /// How many of a features row's vectors hold its shape (the rest its paths).
     pub shape_lanes: usize,

@@ -36,7 +36,7 @@ pub enum FeatureKind {
     /// Both hands' velocities (6): the swing that keeps a gait's phase.
     HandVelocity,
     /// The way the head moves along the floor (2: sideways, forward): its velocity over the
-    /// larger of its speed and [`WAY_SPEED_CM_S`], a direction where it walks, small where it
+    /// larger of its speed and `WAY_SPEED_CM_S`, a direction where it walks, small where it
     /// stands (a walk's heading is its way, whatever its speed).
     HeadWay,
 }

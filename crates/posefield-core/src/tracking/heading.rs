@@ -42,7 +42,7 @@ pub struct HeadingModel {
 
 /// The heading model's features over the past `window_s` seconds: the head's way and velocity
 /// along the floor, how far its yaw turned and where it went, its height, and both hands
-/// relative to it, each at [`LAGS`] times from now back to the window's end; the head's tilt
+/// relative to it, each at `LAGS` times from now back to the window's end; the head's tilt
 /// now.
 pub fn heading_layout(window_s: f64, kinds: &[FeatureKind]) -> FeatureLayout {
     let lags = (0..LAGS).map(|k| window_s * k as f64 / (LAGS - 1) as f64);

@@ -101,7 +101,7 @@ impl Chain {
     /// with `B = -s [Σ w r]×`: its solve is the 3×3 Schur complement
     /// `(A - B Bᵀ / c) y_p = e_p - B e_o / c`, then `y_o = (e_o - Bᵀ y_p) / c`, and joint `k`
     /// turns by `w_k (r_k × y_p + s y_o)` (the effector's own by `s y_o`), clamped to
-    /// `max_step`, within its travel. The solve runs at the chain's own size ([`sized`]).
+    /// `max_step`, within its travel. The solve runs at the chain's own size (`sized`).
     pub fn solve(
         &self,
         base: &Transform,
