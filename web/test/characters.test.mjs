@@ -50,7 +50,9 @@ test('BVH text, GLB bytes and a joint table each give a character a solver anima
   assert.ok(inMetres.report.reached, JSON.stringify(inMetres.report));
   const largest = inCm.transforms.reduce((m, v, i) => (i % 7 < 3 ? Math.max(m, Math.abs(v - 100 * inMetres.transforms[i])) : m), 0);
   t.diagnostic(`the joint table in metres and the database's rig in cm differ by ${largest.toExponential(2)} cm at most`);
-  assert.ok(largest < 1e-6, `${largest} cm`);
+  // The field's candidate rows are single precision (where 0.01 cm allows it): a rig in metres
+  // and one in cm round them differently, by about 1e-5 cm.
+  assert.ok(largest < 1e-4, `${largest} cm`);
   [fromBVH, fromGLB, own, table, db].forEach((o) => o.free());
   assert.equal(pf.liveHandles(), 0);
 });
