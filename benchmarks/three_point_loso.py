@@ -21,9 +21,11 @@ from splits import LIBRARY, training_clips, validation_clips, write_report
 
 from posefield import build_database
 from posefield.evaluate import evaluate
+from posefield.figures import MISS_CM
 
 CMU = LIBRARY.parent / "cmu-cc"
 SUBJECTS = ("001", "003", "005")
+SHOWN = 8
 THREE = ["head", "right_hand", "left_hand"]
 VARIANTS = {
     "stepping": {"learned_heading": False},
@@ -63,12 +65,17 @@ def fold_database(left_out: str, folder: Path) -> Path:
 
 
 def run(db: Path, clips: list[Path], variants: list[str]) -> dict[str, dict]:
-    """Each variant's apf summary on `clips`."""
+    """Each variant's apf summary on `clips`, with the takes whose trackers were missed by more
+    than `MISS_CM` on some frame (`takes_missed`: take -> its largest miss, cm)."""
     out = {}
     for name in variants:
         settings = VARIANTS[name]
         report = evaluate(db, clips, methods=["apf"], protocol="three-point", settings={"apf": settings})
         out[name] = report["methods"]["apf"]
+        detail = [(Path(c["file"]).stem, c["methods"]["apf"], c["frames"]) for c in report["clips_detail"]]
+        worst = {take: d["effector_error_max_cm"] for take, d, _ in detail}
+        out[name]["takes_missed"] = {take: cm for take, cm in worst.items() if cm > MISS_CM}
+        out[name]["frames_missed"] = [sum(d["frames_missed_2cm"] for _, d, _ in detail), sum(f for *_, f in detail)]
     return out
 
 
@@ -89,6 +96,15 @@ def print_table(title: str, rows: dict[str, dict]) -> None:
     print(f"{'':10}" + "".join(f"{c:>10}" for c, _ in COLUMNS))
     for name, summary in rows.items():
         print(f"{name:10}" + "".join(f"{f(summary):10.2f}" for _, f in COLUMNS))
+    for name, summary in rows.items():
+        missed = sorted(summary["takes_missed"].items(), key=lambda kv: -kv[1])
+        worst = ", ".join(f"{take} {cm:.1f}" for take, cm in missed[:SHOWN])
+        more = f", {len(missed) - SHOWN} more" if len(missed) > SHOWN else ""
+        frames, total = summary["frames_missed"]
+        print(
+            f"{name:10} trackers missed by more than {MISS_CM:g} cm on {frames} of {total} frames, "
+            f"{len(missed)} takes: {worst or '-'}{more}"
+        )
 
 
 def main() -> None:

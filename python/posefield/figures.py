@@ -22,6 +22,10 @@ ACCEL_SKIP = _core.ACCEL_SKIP_FRAMES
 # A joint farther than this outside its learned limits (degrees) violates them: rounding aside.
 LIMIT_VIOLATION_DEG = _core.LIMIT_VIOLATION_DEG
 
+#: A tracker farther than this from its target (cm) is missed: the three-point body's bound,
+#: every frame of every take (each clip's `frames_missed_2cm`).
+MISS_CM = 2.0
+
 #: The per-frame figures a run adds when it asks for orientations or a look-at.
 ASKED = ("orientation_error_deg", "look_at_error_deg")
 
@@ -173,12 +177,21 @@ def reference_summary(tracks: list[dict[str, np.ndarray]]) -> dict[str, Any]:
     return motion_summary(tracks, "reference_")
 
 
+def frames_missed(errors: np.ndarray) -> int:
+    """Frames where some effector is more than `MISS_CM` from its target (`errors`: per frame,
+    one column per effector, or one effector's)."""
+    over = np.asarray(errors) > MISS_CM
+    return int((over if over.ndim == 1 else over.any(axis=1)).sum())
+
+
 def clip_detail(path: str, frames: int, per_method: dict[str, dict[str, np.ndarray]]) -> dict[str, Any]:
     """One clip's main figures per method (`clips_detail` in the report)."""
     methods = {}
     for name, t in per_method.items():
         figures = {
             "effector_error_p95_cm": float(np.percentile(t["effector_error_cm"], 95)),
+            "effector_error_max_cm": float(np.max(t["effector_error_cm"], initial=0.0)),
+            "frames_missed_2cm": frames_missed(t["effector_error_cm"]),
             "mpjpe_cm": float(t["mpjpe_cm"].mean()),
             "mpjpe_upper_cm": float(t["mpjpe_upper_cm"].mean()),
             "pops_excess_per_1000": per_1000(t["pops"][1:] & ~t["reference_pops"][1:]),

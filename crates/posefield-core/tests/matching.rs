@@ -10,7 +10,7 @@ use std::sync::Arc;
 use posefield_core::eval::{track_clip, Asks};
 use posefield_core::io::library::{find_clips, read_clip, ClipFile};
 use posefield_core::offline::BuildSettings;
-use posefield_core::solver::{Solver, SolverSettings};
+use posefield_core::solver::{RootInput, Solver, SolverSettings};
 use posefield_core::{archive, PoseDatabase};
 
 const THREE: [&str; 3] = ["head", "right_hand", "left_hand"];
@@ -246,4 +246,90 @@ fn the_learned_heading_follows_a_library_walk() {
     heading.sort_by(f64::total_cmp);
     let median = heading[heading.len() / 2];
     assert!(median < 10.0, "heading error median {median:.1} degrees");
+}
+
+/// A head that jumps (up 30 cm and down in 0.4 s, rising at up to 240 cm/s) carries the
+/// stepping body's root with it: every tracker is met on every frame (regression: the root rose
+/// no faster than 150 cm/s, and on CMU 001_01's jumps the headset was left up to 16 cm behind).
+#[test]
+fn a_jumping_head_carries_the_body_with_it() {
+    let Some(clips) = walks() else { return };
+    let db = Arc::new(build(&clips, 30.0));
+    let (motion, _) = read_clip(&clips[3], &Default::default()).unwrap();
+    let mut settings = three_point(&db).settings().clone();
+    settings.rig.motion_matching = false;
+    settings.rig.frame_time_s = motion.frame_time();
+    settings.rig.floor_cm =
+        posefield_core::eval::clip_floor(&motion) * motion.skeleton().cm_per_unit();
+    let mut solver = Solver::new(db, settings).unwrap();
+    let skeleton = motion.skeleton();
+    let (joints, root, up) = (
+        skeleton.len(),
+        skeleton.roles().root,
+        skeleton.up().vector(),
+    );
+    let effectors = solver.effector_joints();
+    let world = motion.transforms(posefield_core::Space::World);
+    let rate = 1.0 / motion.frame_time();
+    let (from, to) = ((1.0 * rate) as usize, (1.4 * rate) as usize);
+    let mut worst: f64 = 0.0;
+    for f in 0..(2.0 * rate) as usize {
+        let frame = &world[f * joints..(f + 1) * joints];
+        let t = (f.clamp(from, to) - from) as f64 / (to - from) as f64;
+        let lift = up * 30.0 / skeleton.cm_per_unit() * (std::f64::consts::PI * t).sin();
+        let targets: Vec<_> = effectors
+            .iter()
+            .map(|&e| frame[e].translation + lift)
+            .collect();
+        let input = match f {
+            0 => RootInput::Ground(solver.ground_under(frame[root])),
+            _ => RootInput::Keep,
+        };
+        let solution = solver.step_many(&targets, input).unwrap();
+        if f >= from {
+            worst = worst.max(solution.residual_cm);
+        }
+    }
+    assert!(worst < 1.0, "a tracker missed by {worst:.2} cm");
+}
+
+/// On the library's own people (a held-out Bandai wave), with the leave-one-out library of the
+/// three-point benchmark (the training split and CMU subjects 1 and 3): every tracker within
+/// 3 cm on every frame (regression: where the legs lowered the root, the upper body's second
+/// reach swung the body by its tilt and missed the waving hand by 24 cm for a frame; the 2.4 cm
+/// left is that lowering, the leg at full stretch).
+#[test]
+fn a_held_out_wave_is_met_on_every_frame() {
+    let (Some(library), Some(cmu)) = (common::library_clips(), common::shared_motion("cmu-cc"))
+    else {
+        return;
+    };
+    let held_out = |c: &ClipFile| {
+        c.label.contains("dataset-2_")
+            && (c.label.ends_with("_009.bvh") || c.label.ends_with("_010.bvh"))
+    };
+    let wave = library
+        .iter()
+        .find(|c| c.label.contains("wave-right-hand_normal_010"))
+        .unwrap()
+        .clone();
+    let mut clips: Vec<ClipFile> = library.into_iter().filter(|c| !held_out(c)).collect();
+    let others = find_clips(&[cmu]).unwrap();
+    clips.extend(others.into_iter().filter(|c| !c.label.contains("005_")));
+    let db = Arc::new(build(&clips, 30.0));
+    let (motion, _) = read_clip(&wave, &Default::default()).unwrap();
+    let mut settings = three_point(&db).settings().clone();
+    settings.rig.motion_matching = false;
+    settings.rig.frame_time_s = motion.frame_time();
+    settings.rig.floor_cm =
+        posefield_core::eval::clip_floor(&motion) * motion.skeleton().cm_per_unit();
+    let mut solver = Solver::new(db, settings).unwrap();
+    let track = track_clip(&mut solver, &motion, "wave", HEADSET).unwrap();
+    let worst = track
+        .solved
+        .effector_error_cm
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
+    assert!(worst < 3.0, "a tracker missed by {worst:.2} cm");
 }

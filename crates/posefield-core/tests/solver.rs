@@ -139,6 +139,49 @@ fn tracks_reachable_targets_to_tolerance() {
     }
 }
 
+/// A tracker that jumps (lost and found again: faster than any body moves) is met in the step it
+/// lands, not trailed for frames under the joint speed limit; a fast target that did not jump
+/// keeps the limit (regression: a controller found again 69 cm away, CMU 003_02, was missed by
+/// up to 71 cm for 8 frames).
+#[test]
+fn a_tracker_that_jumps_is_met_in_the_step_it_lands() {
+    let db = arm_db();
+    let mut settings = SolverSettings::of(Method::Apf);
+    settings.rig.frame_time_s = 1.0 / 120.0;
+    let limit = (settings.step.max_joint_speed_deg_s * settings.rig.frame_time_s).to_radians();
+    let mut solver = Solver::new(db, settings).unwrap();
+    let (start, root) = (solver.effector_position(), solver.root());
+    let stored = solver.stored_effector_positions().to_vec();
+    let far = stored
+        .iter()
+        .map(|p| root.point(*p))
+        .max_by(|a, b| (*a - start).length().total_cmp(&(*b - start).length()))
+        .unwrap();
+    // Beyond 2000 cm/s (16.7 cm a step at 120 Hz): a jump.
+    assert!((far - start).length() > 25.0, "{}", (far - start).length());
+    let turned = |solver: &mut Solver, target: DVec3| {
+        solver.reset(None).unwrap();
+        for _ in 0..5 {
+            solver.step(start, None).unwrap();
+        }
+        let before = solver.root_space_rotations().to_vec();
+        let solution = solver.step(target, None).unwrap();
+        let after = solver.root_space_rotations();
+        let most = before
+            .iter()
+            .zip(after)
+            .map(|(a, b)| math::angle_between(*a, *b))
+            .fold(0.0, f64::max);
+        (solution, most)
+    };
+    let (jumped, _) = turned(&mut solver, far);
+    assert!(jumped.residual_cm < 0.5, "{jumped:?}");
+    // 10 cm a step (1200 cm/s) is fast, not a jump: no joint turns faster than the limit.
+    let near = start + (far - start).normalize() * 10.0;
+    let (_, most) = turned(&mut solver, near);
+    assert!(most <= limit * (1.0 + 1e-9), "{most} > {limit}");
+}
+
 #[test]
 fn out_of_reach_gets_close_and_settles_without_flailing() {
     let db = arm_db();

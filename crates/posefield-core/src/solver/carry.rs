@@ -4,6 +4,7 @@
 //! footings, and nothing of the body stays below the floor.
 
 use super::context::{Step, Work};
+use super::feet::Footing;
 use super::frame::StepFrame;
 use super::ik::tasks::Task;
 use super::ik::IkReport;
@@ -34,8 +35,7 @@ pub(super) fn carry(
     place_legs(step, state, frame, work, &footings);
     let raised = keep_knees_above_floor(step, state, frame, work, &footings) + lifted;
     if lowered > 0.0 || raised > 0.0 {
-        report = reach(step, state, frame, work, tilt_only);
-        place_legs(step, state, frame, work, &footings);
+        report = reach_again(step, state, frame, work, &footings);
     }
     if push_above_floor(step, state, work) {
         report = reach(step, state, frame, work, tilt_only);
@@ -55,6 +55,51 @@ pub(super) fn carry(
     }
     work.footings = footings;
     report
+}
+
+/// A second reach that leaves the body this many times farther from its targets than before it
+/// is undone.
+const WORSE_AT_MOST: f64 = 2.0;
+
+/// The upper body reaches again with the root's height settled (`tilt_only`), and the legs are
+/// placed again; where that reach ends much farther from the targets than the body was before it
+/// (the arms' travel this step spent, the root's tilt alone swinging the body: on the library's
+/// own people, a wave missed by 24 cm for a frame), the body as it was is kept.
+fn reach_again(
+    step: &Step,
+    state: &mut State,
+    frame: &StepFrame,
+    work: &mut Work,
+    footings: &[Footing],
+) -> IkReport {
+    let before = largest_miss(step, state, frame, work);
+    work.held.clone_from(&state.rotations);
+    let root = state.root_in_anchor;
+    let again = reach(step, state, frame, work, Reach::Stacked(RootMode::Tilt));
+    place_legs(step, state, frame, work, footings);
+    if largest_miss(step, state, frame, work) <= WORSE_AT_MOST * before {
+        return again;
+    }
+    state.rotations.clone_from(&work.held);
+    state.root_in_anchor = root;
+    IkReport {
+        residual: before,
+        ..again
+    }
+}
+
+/// The largest distance of an effector from its target now (anchor space, rig units); the
+/// anchor-space transforms left in `work.frames`.
+fn largest_miss(step: &Step, state: &State, frame: &StepFrame, work: &mut Work) -> f64 {
+    let rig = step.rig;
+    state.forward(rig, state.root_in_anchor, &mut work.frames);
+    let frames = &work.frames;
+    rig.effectors
+        .joints
+        .iter()
+        .zip(&frame.targets)
+        .map(|(&e, t)| (frames[e].translation - *t).length())
+        .fold(0.0, f64::max)
 }
 
 /// The root no lower than the library's deepest crouch goes (a body does not sit on its heels

@@ -57,11 +57,6 @@ impl<'a> Step<'a> {
     pub(super) fn ik_params(&self) -> IkParams {
         self.rig.ik_params(self.settings)
     }
-
-    /// Seconds between steps.
-    pub(super) fn dt(&self) -> f64 {
-        self.rig.settings.frame_time_s
-    }
 }
 
 /// What a stage fills and reads within one step (never read before it is written, so a thread
@@ -95,8 +90,13 @@ pub(super) struct Work {
     pub(super) footings: Vec<Footing>,
     pub(super) feet: Vec<FootContext>,
     pub(super) steps: Vec<bool>,
-    /// A body kept to go back to (the limits' yield).
+    /// A body kept to go back to (the limits' yield; the carry's second reach).
     pub(super) kept: Vec<DQuat>,
+    pub(super) held: Vec<DQuat>,
+    /// A free root whose heading is the step's own (not a match's) may turn about up while the
+    /// reach catches up; it did this step (see `free_root::keep_turn`).
+    pub(super) may_turn: bool,
+    pub(super) root_turned: bool,
 }
 
 /// A step's scratch: its frame (the inputs in every space its stages read) and its work. Only

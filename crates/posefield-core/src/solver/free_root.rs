@@ -309,6 +309,29 @@ pub(super) fn turn_anchor(rig: &Rig, state: &mut State, frame: &mut StepFrame) {
     }
 }
 
+/// Where the reach turned a free root about up (catching up with a spin its heading trails),
+/// the turn moves into the anchor, so that the feet step round with the body, and into the
+/// learned heading, so that the next step starts from it rather than turning back: the world
+/// pose stays as the reach left it.
+pub(super) fn keep_turn(rig: &Rig, state: &mut State, frame: &StepFrame) {
+    let up = rig.up();
+    let change = state.root_in_anchor.rotation * frame.previous_root.rotation.conjugate();
+    let (axis, angle) = change.to_axis_angle();
+    let turn = wrapped(angle * axis.dot(up));
+    if turn.abs() < 1e-9 {
+        return;
+    }
+    let moved = Transform::new(DQuat::from_axis_angle(up, turn), DVec3::ZERO);
+    state.anchor = state.anchor.mul(&moved);
+    state.root_in_anchor = moved.inverse().mul(&state.root_in_anchor);
+    if let Some(h) = &rig.heading {
+        if let (Some(_), Some(now)) = (state.heading.body_yaw, heading::current_yaw(rig, h, state))
+        {
+            state.heading.body_yaw = Some(now);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

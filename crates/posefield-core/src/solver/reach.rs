@@ -17,8 +17,15 @@ use super::state::State;
 use super::within_limits::Moved;
 use crate::math::angle_between;
 
-/// Full body: the root's height changes no faster than this, cm/s (a quick crouch or rise).
-const ROOT_SPEED_CM_S: f64 = 150.0;
+/// A full body with its root solved, catching up (the soft limits cost more than
+/// `catch_up_cm`), runs at least this many more iterations, however many the soft solve took: a
+/// soft solve that stalls against its limits would otherwise leave one, and a headset or a
+/// controller moving fast is trailed for frames. (An arm alone keeps what is left: out of reach
+/// it would only strain against the hard limit every step.)
+const CATCH_UP_ITERATIONS: usize = 10;
+
+/// A free root catching up turns about up by this share of the step its tilt takes.
+const HEADING_SHARE: f64 = 0.5;
 
 /// Full body: effector targets stay at least this far above the floor, cm.
 pub(super) const FLOOR_MARGIN_CM: f64 = 1.0;
@@ -60,7 +67,8 @@ impl Reach {
 
 /// The IK under the speed budget: the soft limits first; when they cost more than
 /// `catch_up_cm` of accuracy (the target moves faster than smooth motion allows), the rest of
-/// the iterations run under the hard limit only: meeting the target matters more.
+/// the iterations (a full body's at least [`CATCH_UP_ITERATIONS`]; after a jump, all again) run
+/// under the hard limit only, a free root turning too: meeting the target matters more.
 // A stage: kept out of line so that a profile tells the stages apart (one call a step).
 #[inline(never)]
 pub(super) fn reach(
@@ -75,7 +83,18 @@ pub(super) fn reach(
     if report.residual <= step.settings.catch_up_cm / step.rig.cm() {
         return report;
     }
-    let rest = max_iterations.saturating_sub(report.iterations).max(1);
+    // What is left of the work budget; after a jump (no hard limit this step) all of it again:
+    // meeting the target at once is the point.
+    let free = how == Reach::Stacked(RootMode::Free);
+    let body = matches!(how, Reach::Stacked(RootMode::Free | RootMode::Tilt));
+    let least = if body { CATCH_UP_ITERATIONS } else { 1 };
+    let rest = match step.budget.jumped {
+        false => max_iterations.saturating_sub(report.iterations).max(least),
+        true => max_iterations,
+    };
+    // A free body catching up may turn about up too (a spin the heading trails); the turn is
+    // kept (`free_root::keep_turn`).
+    work.root_turned |= free && work.may_turn;
     report.then(solve_limited(step, state, frame, work, how, true, rest))
 }
 
@@ -95,8 +114,10 @@ fn solve_limited(
         stack,
         tasks,
         kept,
+        may_turn,
         ..
     } = work;
+    let may_turn = *may_turn;
     let limits = step.limits();
     let joints = match (how, &step.rig.single) {
         (Reach::Single, Some(single)) => &single.reach.joints,
@@ -113,7 +134,8 @@ fn solve_limited(
         match how {
             Reach::Single => solve_single(step, state, frame, travel, n),
             Reach::Stacked(root) => {
-                solve_stacked(step, state, frame, (stack, travel, tasks), root, n)
+                let turn = hard && root == RootMode::Free && may_turn;
+                solve_stacked(step, state, frame, (stack, travel, tasks), (root, turn), n)
             }
         }
     })
@@ -195,13 +217,13 @@ fn solve_single(
 type StackedScratch<'a> = (&'a (Vec<Task>, Vec<DVec3>), &'a [f64], &'a mut TaskScratch);
 
 /// Several effectors (and planted feet, and the root in full-body mode): one stacked solve of
-/// the step's tasks ([`stack_tasks`]).
+/// the step's tasks ([`stack_tasks`]), the root turning about up too where `turn`.
 fn solve_stacked(
     step: &Step,
     state: &mut State,
     frame: &StepFrame,
     (stack, travel, scratch): StackedScratch,
-    root: RootMode,
+    (root, turn): (RootMode, bool),
     iterations: usize,
 ) -> IkReport {
     let rig = step.rig;
@@ -218,7 +240,7 @@ fn solve_stacked(
                 0.0
             },
             tilt: step.settings.root_tilt_weight,
-            heading: false,
+            heading: if turn { HEADING_SHARE } else { 0.0 },
         },
     };
     // With orientation goals, the joints with the effectors that turn (set once a step).
@@ -276,20 +298,20 @@ pub(super) fn solve_tasks(
     tasks::solve(&mut body, problem, scratch)
 }
 
-/// Full body: the root moves no faster than a body does (its height, and its tilt within the
-/// hard joint speed limit), whatever the IK asked of it this step.
+/// Full body: the root moves no faster than a body does, or than the targets rise and sink
+/// (its height: [`SpeedBudget::root_cm`]; its tilt and turn within the hard joint speed limit),
+/// whatever the IK asked of it this step.
 fn limit_root_speed(step: &Step, state: &mut State, frame: &StepFrame) {
     if state.fresh {
         return;
     }
-    let dt = step.dt();
     let (from, to) = (frame.previous_root, state.root_in_anchor);
     let moved = to.translation - from.translation;
-    let most = ROOT_SPEED_CM_S * dt / step.rig.cm();
+    let most = step.budget.root_cm / step.rig.cm();
     if moved.length() > most {
         state.root_in_anchor.translation = from.translation + moved * (most / moved.length());
     }
-    let turn = (step.settings.max_joint_speed_deg_s * dt).to_radians();
+    let turn = step.budget.hard;
     state.root_in_anchor.rotation = crate::math::turn_at_most(from.rotation, to.rotation, turn);
 }
 

@@ -145,7 +145,7 @@ define_settings! {
         max_ik_speed_deg_s: f64 = 540.0, "deg/s", Positive;
         /// apf: when that speed limit leaves an effector farther than this from its target, the limit is lifted for the rest of the step.
         catch_up_cm: f64 = 0.25, "cm", Positive;
-        /// apf: the hard limit, even when catching up: no joint the IK moves turns faster (the evaluation protocol's pop speed).
+        /// apf: the hard limit, even when catching up: no joint the IK moves turns faster (the evaluation protocol's pop speed), but in a step where a target jumped (moved faster than 20 m/s: a tracker lost and found again), which is met at once.
         max_joint_speed_deg_s: f64 = 600.0, "deg/s", Positive;
         /// Orientation closeness scale of the importance: a candidate whose effector is turned this far from a step's orientation goal weighs e^-1/2 of one that matches it.
         orientation_sigma_deg: f64 = 20.0, "deg", Positive;

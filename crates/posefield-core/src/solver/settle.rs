@@ -7,6 +7,7 @@ use glam::DVec3;
 use super::rig::Rig;
 use super::root::RootInput;
 use super::settings::{Method, StepSettings};
+use super::speed::TargetMotion;
 use super::state::State;
 use crate::pose::Transform;
 
@@ -86,4 +87,27 @@ pub(super) fn remember(
             history.push(root_from_world.point(p));
         }
     }
+}
+
+/// How the targets moved since the last step (cm; nothing before there was one). Where the
+/// root is the match's (`root_matched`), its clip's own rise and fall carry the body: the
+/// targets' rise is not counted (the root keeps a body's speed between clips).
+pub(super) fn target_motion(rig: &Rig, state: &State, root_matched: bool) -> TargetMotion {
+    let n = rig.effectors.joints.len().max(1);
+    let past = &state.past_targets;
+    if past.len() < 2 * n {
+        return TargetMotion::default();
+    }
+    let newest = past.len() - n;
+    let up = rig.up();
+    let mut moved = TargetMotion::default();
+    for e in 0..n {
+        let d = past[newest + e] - past[newest - n + e];
+        moved.fastest_cm = moved.fastest_cm.max(d.length() * rig.cm());
+        moved.rise_cm = moved.rise_cm.max(d.dot(up).abs() * rig.cm());
+    }
+    if root_matched {
+        moved.rise_cm = 0.0;
+    }
+    moved
 }

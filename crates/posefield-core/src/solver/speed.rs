@@ -7,6 +7,27 @@ use glam::DQuat;
 use super::settings::{Method, StepSettings};
 use crate::math::{angle_between, turn_at_most};
 
+/// Full body: the root's height changes no faster than this, cm/s (a quick crouch or rise)...
+const ROOT_SPEED_CM_S: f64 = 150.0;
+/// ... or than the fastest-rising or -sinking target, times this: a head that jumps, drops or
+/// ducks faster carries the root with it (a body can; a headset left behind is the worst thing
+/// it can do).
+const ROOT_FOLLOWS: f64 = 1.25;
+/// A target that moved faster than this since the last step, cm/s, has jumped (a tracker lost
+/// and found again, a teleport): no body moves so fast, so for that step the hard speed limit is
+/// lifted and the body meets it at once rather than trailing it for several frames.
+pub(super) const JUMP_CM_S: f64 = 2000.0;
+
+/// How the targets moved since the last step (cm): the farthest any moved, and the farthest
+/// along up.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TargetMotion {
+    /// The largest move of a target.
+    pub fastest_cm: f64,
+    /// The largest move of a target along up (either way).
+    pub rise_cm: f64,
+}
+
 /// How far joints may turn during one step, radians (the settings' speeds times the frame
 /// time). The first step after a reset has no previous frame to stay smooth with: nothing is
 /// limited and the field goes all the way. The field's rates are apf's (1 for the methods
@@ -30,11 +51,16 @@ pub struct SpeedBudget {
     pub soft: f64,
     /// The hard limit, which holds even while catching up.
     pub hard: f64,
+    /// Full body: how far the root may move this step, cm (its height: see `ROOT_SPEED_CM_S`).
+    pub root_cm: f64,
+    /// A target jumped this step (see [`JUMP_CM_S`]): the hard limit is lifted.
+    pub jumped: bool,
 }
 
 impl SpeedBudget {
-    /// The budget of a step `dt` seconds long (`fresh`: the first after a reset).
-    pub fn new(settings: &StepSettings, dt: f64, fresh: bool) -> SpeedBudget {
+    /// The budget of a step `dt` seconds long (`fresh`: the first after a reset) whose targets
+    /// moved by `moved` since the last.
+    pub fn new(settings: &StepSettings, dt: f64, fresh: bool, moved: TargetMotion) -> SpeedBudget {
         if fresh {
             return SpeedBudget {
                 rate: 1.0,
@@ -45,8 +71,11 @@ impl SpeedBudget {
                 spine: f64::INFINITY,
                 soft: f64::INFINITY,
                 hard: f64::INFINITY,
+                root_cm: f64::INFINITY,
+                jumped: false,
             };
         }
+        let jumped = moved.fastest_cm > JUMP_CM_S * dt;
         let per_step = |deg_s: f64| (deg_s * dt).to_radians();
         // Only apf's field reads its rates (three exponentials a step): the others take 1.
         let field = settings.method == Method::Apf;
@@ -63,7 +92,15 @@ impl SpeedBudget {
             spine: per_step(settings.max_spine_ik_speed_deg_s),
             soft: per_step(settings.max_ik_speed_deg_s),
             // A hair under: a joint held at the limit must not read as faster than it in rounding.
-            hard: per_step(settings.max_joint_speed_deg_s) * (1.0 - 1e-6),
+            hard: match jumped {
+                true => f64::INFINITY,
+                false => per_step(settings.max_joint_speed_deg_s) * (1.0 - 1e-6),
+            },
+            root_cm: match jumped {
+                true => f64::INFINITY,
+                false => (ROOT_SPEED_CM_S * dt).max(ROOT_FOLLOWS * moved.rise_cm),
+            },
+            jumped,
         }
     }
 

@@ -93,7 +93,12 @@ pub fn step(
     let step = Step {
         rig,
         settings,
-        budget: SpeedBudget::new(settings, rig.settings.frame_time_s, state.fresh),
+        budget: SpeedBudget::new(
+            settings,
+            rig.settings.frame_time_s,
+            state.fresh,
+            settle::target_motion(rig, state, root_matched),
+        ),
     };
     if let (Some(point), Method::Dls) = (frame.look, settings.method) {
         look_at::with_chest(&step, state, frame, point);
@@ -131,6 +136,8 @@ fn apf(
     work: &mut Work,
     (matched, root_matched): (bool, bool),
 ) -> Solution {
+    work.root_turned = false;
+    work.may_turn = frame.free_anchor && !root_matched;
     let radius = step
         .rig
         .kernel_radius(step.settings, frame.root_targets.len());
@@ -152,6 +159,9 @@ fn apf(
     // The reach ended within the joint limits (see `Projector::solve`).
     if frame.solve_root && !step.rig.legs.is_empty() {
         report = carry::carry(step, state, frame, work, report);
+    }
+    if work.root_turned {
+        free_root::keep_turn(step.rig, state, frame);
     }
     Solution {
         iterations: report.iterations,

@@ -51,8 +51,9 @@ pub struct RootFreedom {
     pub height: f64,
     /// Weight of tilting the root (0: the tilt is fixed).
     pub tilt: f64,
-    /// Also turn about the up axis (heading), with the tilt's weight.
-    pub heading: bool,
+    /// Also turn about the up axis (heading): this share of the tilt's step (0: the heading
+    /// is fixed).
+    pub heading: f64,
 }
 
 /// The joints moved for a set of tasks, with their weights.
@@ -463,9 +464,7 @@ impl Stacked<'_> {
         if freedom.tilt > 0.0 {
             let origin = frames[body.skeleton.roles().root].translation;
             let mut omega = self.omega_at(frames, ys, origin, &|_| true) * freedom.tilt;
-            if !freedom.heading {
-                omega -= up * omega.dot(up);
-            }
+            omega -= up * (omega.dot(up) * (1.0 - freedom.heading));
             new_root.rotation =
                 (math::exp(self.p.params.clamp_turn(omega)) * new_root.rotation).normalize();
         }
