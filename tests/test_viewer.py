@@ -370,7 +370,11 @@ def test_crowd_mode_steps_every_character_and_sends_the_frames(db):
 
     with Viewer(db, port=0, crowd=12, threads=2) as viewer, WireClient(f"ws://127.0.0.1:{viewer.port}") as client:
         crowd = viewer.crowd
-        assert crowd is not None and len(crowd.crowd) == 12 and crowd.crowd.batch.threads == 2
+        assert crowd is not None
+        # Read while the loop steps the batch (regression: the batch, borrowed by its step, raised
+        # "Already mutably borrowed").
+        for _ in range(200):
+            assert len(crowd.crowd) == 12 and crowd.crowd.threads == 2
         before, steps, received = crowd.positions(), crowd.steps, client.bytes
         time.sleep(2.0)
         moved = np.linalg.norm(crowd.positions() - before, axis=-1).max(axis=1) * db.skeleton.cm_per_unit
@@ -378,7 +382,7 @@ def test_crowd_mode_steps_every_character_and_sends_the_frames(db):
         assert np.all(moved > 1.0), moved  # every character reached after its own target
         assert client.bytes - received > 12 * 20 * 24 * 40  # the bones of every drawn frame went out
         assert viewer.sessions() == {}  # one crowd for everyone: no per-client solver
-        residuals = crowd.crowd.batch.residuals_cm
+        residuals = crowd.residuals_cm()
         assert residuals.shape == (12, 1) and np.median(residuals) < 0.5
 
 

@@ -51,6 +51,8 @@ class Crowd:
     ) -> None:
         chosen = {} if effector is None else {"effector": effector}
         self.batch = SolverBatch(db, count, method, character, threads, frame_time_s=frame_time_s, **chosen)
+        # Kept here: another thread reading the batch while it steps would find it borrowed.
+        self.count, self.threads = count, self.batch.threads
         probe = Solver(db, character=character, **chosen)
         self.cm_per_unit = probe.character.cm_per_unit
         self.left, self.up, self.forward = frame_axes(probe)
@@ -69,7 +71,7 @@ class Crowd:
         self.steps = 0
 
     def __len__(self) -> int:
-        return len(self.batch)
+        return self.count
 
     def _grid(self, count: int, spacing: float) -> np.ndarray:
         """World offsets of the characters' places: rows across the character's left, the rows

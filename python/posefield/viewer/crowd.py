@@ -90,6 +90,11 @@ class CrowdView(PacedLoop):
         with self._lock:
             return self.crowd.positions()
 
+    def residuals_cm(self) -> np.ndarray:
+        """Every character's effector residuals after the last step, cm."""
+        with self._lock:
+            return np.asarray(self.crowd.batch.residuals_cm)
+
     def reset(self) -> None:
         with self._lock:
             self.crowd.reset()
@@ -114,7 +119,7 @@ class CrowdView(PacedLoop):
 
     def _status_text(self, rate: float, reached: float = 1.0) -> str:
         n = len(self.crowd)
-        threads = self.crowd.batch.threads
+        threads = self.crowd.threads
         return (
             f"**posefield crowd**: {n} characters, each reaching for its own target  \n"
             f"{rate:.0f} steps/s on {threads} thread{'s' if threads > 1 else ''}; "
