@@ -33,6 +33,16 @@ fn three_point(db: &Arc<PoseDatabase>) -> Solver {
     Solver::new(Arc::clone(db), settings).unwrap()
 }
 
+/// The three-point stepping body (the match off) on `db`, at `motion`'s frame time and floor.
+fn stepping_on(db: Arc<PoseDatabase>, motion: &posefield_core::Motion) -> Solver {
+    let mut settings = three_point(&db).settings().clone();
+    settings.rig.motion_matching = false;
+    settings.rig.frame_time_s = motion.frame_time();
+    settings.rig.floor_cm =
+        posefield_core::eval::clip_floor(motion) * motion.skeleton().cm_per_unit();
+    Solver::new(db, settings).unwrap()
+}
+
 /// The walks and turns of dataset-2 (every seventh clip): a library with gaits to match.
 fn walks() -> Option<Vec<ClipFile>> {
     let clips = find_clips(&[common::shared_motion("bandai-namco/dataset-2")?]).unwrap();
@@ -256,12 +266,7 @@ fn a_jumping_head_carries_the_body_with_it() {
     let Some(clips) = walks() else { return };
     let db = Arc::new(build(&clips, 30.0));
     let (motion, _) = read_clip(&clips[3], &Default::default()).unwrap();
-    let mut settings = three_point(&db).settings().clone();
-    settings.rig.motion_matching = false;
-    settings.rig.frame_time_s = motion.frame_time();
-    settings.rig.floor_cm =
-        posefield_core::eval::clip_floor(&motion) * motion.skeleton().cm_per_unit();
-    let mut solver = Solver::new(db, settings).unwrap();
+    let mut solver = stepping_on(db, &motion);
     let skeleton = motion.skeleton();
     let (joints, root, up) = (
         skeleton.len(),
@@ -304,26 +309,20 @@ fn a_held_out_wave_is_met_on_every_frame() {
     else {
         return;
     };
-    let held_out = |c: &ClipFile| {
-        c.label.contains("dataset-2_")
-            && (c.label.ends_with("_009.bvh") || c.label.ends_with("_010.bvh"))
-    };
     let wave = library
         .iter()
         .find(|c| c.label.contains("wave-right-hand_normal_010"))
         .unwrap()
         .clone();
-    let mut clips: Vec<ClipFile> = library.into_iter().filter(|c| !held_out(c)).collect();
+    let mut clips: Vec<ClipFile> = library
+        .into_iter()
+        .filter(|c| !common::held_out(&c.label))
+        .collect();
     let others = find_clips(&[cmu]).unwrap();
     clips.extend(others.into_iter().filter(|c| !c.label.contains("005_")));
     let db = Arc::new(build(&clips, 30.0));
     let (motion, _) = read_clip(&wave, &Default::default()).unwrap();
-    let mut settings = three_point(&db).settings().clone();
-    settings.rig.motion_matching = false;
-    settings.rig.frame_time_s = motion.frame_time();
-    settings.rig.floor_cm =
-        posefield_core::eval::clip_floor(&motion) * motion.skeleton().cm_per_unit();
-    let mut solver = Solver::new(db, settings).unwrap();
+    let mut solver = stepping_on(db, &motion);
     let track = track_clip(&mut solver, &motion, "wave", HEADSET).unwrap();
     let worst = track
         .solved

@@ -14,11 +14,14 @@ pub fn training_database() -> PoseDatabase {
     database(false, BuildSettings::default())
 }
 
+/// Whether a library clip (by its label) is one of the split's held-out validation clips:
+/// dataset-2 clip ids 009 and 010.
+pub fn held_out(label: &str) -> bool {
+    label.contains("dataset-2_") && (label.ends_with("_009.bvh") || label.ends_with("_010.bvh"))
+}
+
 /// A database of the shared library (all of it, or the training split) built with `settings`.
 pub fn database(whole_library: bool, settings: BuildSettings) -> PoseDatabase {
-    let held_out = |label: &str| {
-        label.contains("dataset-2_") && (label.ends_with("_009.bvh") || label.ends_with("_010.bvh"))
-    };
     let clips: Vec<ClipFile> = library_clips()
         .expect("../shared/motion/bandai-namco is needed for this benchmark")
         .into_iter()
