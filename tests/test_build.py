@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import DATA, library_clips, needs_library, run_cli, training_clips
+from conftest import CMU, DATA, library_clips, needs_library, run_cli, training_clips
 from posefield.build import build_database
 
 TINY = """HIERARCHY
@@ -132,6 +132,28 @@ def test_clips_of_several_rigs_build_into_one_database(tmp_path):
     assert [r["clips"] for r in rigs] == [3, 1], rigs  # the main rig first: the default character
     db = posefield.PoseDatabase.load(tmp_path / "x.pfdb")
     assert db.skeleton.names[1] == "Hips"  # Bandai-Namco's rig, the library's main one
+
+
+def stored_frames(db: posefield.PoseDatabase) -> list[tuple[str, int]]:
+    """Each stored pose as (its clip's file name, its frame)."""
+    names = [Path(s["path"]).name for s in db.header["sources"]]
+    return [(names[clip], int(frame)) for clip, frame in np.asarray(db.origins)]
+
+
+@needs_library
+@pytest.mark.skipif(not CMU.exists(), reason="../shared/motion/cmu-cc not found")
+def test_another_rig_adds_poses_and_takes_none_away(subset, subset_db, tmp_path):
+    """A regression: mixed with CMU takes (another rig, other bodies), the Bandai clips kept a
+    seventh fewer poses of their own (the cells' k-means shared between both) and the neutral pose
+    moved; one hand on the Bandai validation clips was 3.7% worse for it."""
+    alone = posefield.PoseDatabase.load(subset_db)
+    mixed_path = tmp_path / "mixed.pfdb"
+    build_database([*subset, *sorted(CMU.glob("005_0*.bvh"))], mixed_path, progress=False)
+    mixed = posefield.PoseDatabase.load(mixed_path)
+    own, all_mixed = stored_frames(alone), stored_frames(mixed)
+    assert sorted(f for f in all_mixed if not f[0].startswith("005_")) == sorted(own)
+    assert len(all_mixed) > len(own)
+    assert stored_frames(mixed)[mixed.neutral] == own[alone.neutral]
 
 
 @needs_library

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import posefield
-from conftest import DATA, library_clips, needs_library, run_cli
+from conftest import CMU, DATA, library_clips, needs_library, run_cli
 from posefield.build import build_database
 from posefield.synthetic import make_library, mirror, mirror_partners, retime
 
@@ -75,6 +75,19 @@ def test_dask_build_is_byte_identical(subset, local_bytes, tmp_path):
     report = build_database(subset, out, n_workers=2, engine="dask", progress=False)
     assert out.read_bytes() == local_bytes
     assert report["workers"] == 2 and report["clips"] == len(subset) and report["bytes"] == len(local_bytes)
+
+
+@needs_library
+@pytest.mark.skipif(not CMU.exists(), reason="../shared/motion/cmu-cc not found")
+def test_a_library_of_two_rigs_builds_the_same_bytes(subset, tmp_path):
+    """Cells sample and cluster each rig apart: the shuffle's merges and the reduce on the
+    workers keep the rigs apart as the local build does."""
+    clips = [*subset[:12], *sorted(CMU.glob("005_0[12].bvh"))]
+    local, dask_file = tmp_path / "local.pfdb", tmp_path / "dask.pfdb"
+    build_database(clips, local, progress=False)
+    report = build_database(clips, dask_file, n_workers=2, engine="dask", progress=False)
+    assert len(report["rigs"]) == 2
+    assert dask_file.read_bytes() == local.read_bytes()
 
 
 @needs_library

@@ -68,11 +68,11 @@ define_settings! {
         effectors: Vec<String> = vec!["right_hand".into()], "";
         /// Edge of a grid cell.
         cell_size_cm: f64 = 10.0, "cm", Positive;
-        /// Representative poses kept per cell (k of k-means, at most).
+        /// Representative poses kept per cell and rig (k of k-means, at most): a library of several rigs keeps each rig's own.
         poses_per_cell: usize = 32, "";
         /// Use every stride-th frame of each clip.
         stride: usize = 1, "";
-        /// Poses per cell fed to k-means at most (a bounded, order-independent sample: bounds the build's memory).
+        /// Poses per cell and rig fed to k-means at most (a bounded, order-independent sample: bounds the build's memory).
         samples_per_cell: usize = 512, "";
         /// Seed of the k-means initialisation.
         seed: u64 = 0, "";
@@ -155,7 +155,8 @@ pub struct Header {
     pub settings: BuildSettings,
     /// The library clips, sorted, with content hashes.
     pub sources: Vec<SourceClip>,
-    /// Index of the neutral pose: the stored pose nearest the mean of all stored poses.
+    /// Index of the neutral pose: of the main rig's stored poses (the default character's), the
+    /// one nearest their mean (all stored poses' in a library of one rig).
     pub neutral: usize,
     /// Library frames that went into the build.
     pub frames: u64,

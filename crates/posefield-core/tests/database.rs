@@ -264,3 +264,40 @@ proptest! {
         prop_assert!(angle < 0.06, "{q}: {angle}°");
     }
 }
+
+/// A library of two rigs (Bandai clips, then CMU takes): the main rig's characters keep the
+/// database's neutral pose, one of the main rig's; a character of the other rig starts from and
+/// stands as a pose of its own rig (regression: every character started from the main rig's,
+/// and the CMU people were 2.6% worse for it with the three points, the Bandai people 7% with the
+/// mix's all-poses neutral).
+#[test]
+fn each_rig_of_a_mix_has_its_own_neutral_pose() {
+    use posefield_core::character::Character;
+    use posefield_core::solver::{Solver, SolverSettings};
+    use std::sync::Arc;
+    let (Some(library), Some(cmu)) = (common::library_clips(), common::shared_motion("cmu-cc"))
+    else {
+        panic!("../shared/motion is needed");
+    };
+    let mut clips: Vec<_> = library.into_iter().step_by(15).collect();
+    let takes = find_clips(&[cmu]).unwrap();
+    let mixed_in: Vec<_> = takes
+        .into_iter()
+        .filter(|c| c.label.contains("005_0"))
+        .collect();
+    clips.extend(mixed_in.iter().cloned());
+    let db = Arc::new(common::build(&clips, BuildSettings::default()));
+    let clip_of = |p: usize| &db.header().sources[db.arrays().origins[p][0] as usize].path;
+    assert!(clip_of(db.neutral()).contains("bandai-namco"));
+    let neutral_of = |motion: &posefield_core::Motion| {
+        let character = Arc::new(Character::new(motion.skeleton().clone()).unwrap());
+        let solver =
+            Solver::with_character(Arc::clone(&db), character, SolverSettings::default()).unwrap();
+        solver.field().neutral
+    };
+    let (bandai, _) = read_clip(&clips[0], &Default::default()).unwrap();
+    assert_eq!(neutral_of(&bandai), db.neutral());
+    let (take, _) = read_clip(&mixed_in[0], &Default::default()).unwrap();
+    let own = neutral_of(&take);
+    assert!(clip_of(own).contains("005_0"), "{}", clip_of(own));
+}

@@ -34,6 +34,10 @@ pub struct FieldData {
     pub moved: Vec<usize>,
     /// Every stored pose's body local rotations, `poses × body joints`.
     pub stored: PoseRows<DQuat>,
+    /// The character's neutral pose (a stored pose's index): the database's, or for a character of
+    /// another rig the library holds, of that rig's poses the one nearest their mean; where a body
+    /// starts, how it stands, the chart's centre.
+    pub neutral: usize,
     /// Chart centre of each joint: the neutral pose's rotation.
     pub reference: Vec<DQuat>,
     /// Chart coordinates `log(reference⁻¹ q)` of every stored pose (`body joints` per pose, in
@@ -99,7 +103,8 @@ impl FieldData {
         let stored = retargeted(db, character);
         let model = body_frames(character, &stored);
         let at = |p: usize, j: usize| model[p * joints + j].translation;
-        let reference = stored[db.neutral() * joints..(db.neutral() + 1) * joints].to_vec();
+        let neutral = neutral_of(db, character, |p| &model[p * joints..(p + 1) * joints]);
+        let reference = stored[neutral * joints..(neutral + 1) * joints].to_vec();
         let chart: Vec<DVec3> = stored
             .chunks(joints)
             .flat_map(|pose| (0..joints).map(|j| math::log(reference[j].conjugate() * pose[j])))
@@ -123,7 +128,7 @@ impl FieldData {
             shape.extend(shape_joints.iter().map(|&j| at(p, j)));
         }
         let (tilts, root_heights) = roots_of(db, character, scale);
-        let tilt_reference = tilts[db.neutral()];
+        let tilt_reference = tilts[neutral];
         let first: Vec<DVec3> = positions
             .iter()
             .step_by(effectors.len().max(1))
@@ -136,6 +141,7 @@ impl FieldData {
         FieldData {
             moved: (1..joints).collect(),
             chart: LaneRows::new(chart.chunks(joints).map(|c| vec![c])),
+            neutral,
             reference,
             stored: PoseRows::new(stored, joints),
             features: LaneRows::new(features),
@@ -208,4 +214,45 @@ fn roots_of(db: &PoseDatabase, character: &Character, scale: f64) -> (Vec<DQuat>
         .collect();
     let heights = db.arrays().root_heights.iter().map(|h| h * scale).collect();
     (tilts, heights)
+}
+
+/// The neutral pose of `character` on `db` (a stored pose's index): the database's, but for a
+/// character of a rig the library holds beside its main one, of that rig's stored poses the one
+/// nearest their mean shape (`frames` gives a stored pose's body joints in the character frame).
+/// A library of mixed bodies then lets each rig's people start and stand as their own clips
+/// show, rather than as the main rig's.
+fn neutral_of<'a>(
+    db: &PoseDatabase,
+    character: &Character,
+    frames: impl Fn(usize) -> &'a [Transform],
+) -> usize {
+    let header = db.header();
+    let rig = character.skeleton().rig_id();
+    if rig == header.skeleton.rig_id() {
+        return db.neutral();
+    }
+    let own: Vec<usize> = (0..db.len())
+        .filter(|&p| {
+            let clip = db.arrays().origins[p][0] as usize;
+            header.sources.get(clip).is_some_and(|s| s.rig == rig)
+        })
+        .collect();
+    let Some(&first) = own.first() else {
+        return db.neutral();
+    };
+    let shape = |p: usize| frames(p).iter().map(|t| t.translation);
+    let mut mean = vec![DVec3::ZERO; frames(first).len()];
+    for &p in &own {
+        mean.iter_mut().zip(shape(p)).for_each(|(m, x)| *m += x);
+    }
+    mean.iter_mut().for_each(|m| *m /= own.len() as f64);
+    let distance = |p: usize| {
+        shape(p)
+            .zip(&mean)
+            .map(|(x, m)| x.distance_squared(*m))
+            .sum::<f64>()
+    };
+    own.into_iter()
+        .min_by(|&a, &b| distance(a).total_cmp(&distance(b)))
+        .unwrap_or(db.neutral())
 }

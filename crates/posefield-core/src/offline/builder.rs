@@ -170,9 +170,7 @@ impl Builder {
         let rig = self.clip_rig(motion, &source.path)?;
         let hash = hash_bytes(&source.blake3);
         let reservoir = &self.reservoir;
-        let accept = move |cell: CellKey, priority: u64, clip: u32, frame: u32| {
-            reservoir.would_accept(cell, priority, clip, frame)
-        };
+        let accept = move |cell: CellKey, group: u64, key| reservoir.would_accept(cell, group, key);
         let spec = SampleSpec {
             accept: Some(&accept),
             ..self.spec(self.detail, None)
@@ -384,21 +382,33 @@ fn no_frames() -> Error {
     Error::invalid("the library holds no frames to build a pose database from")
 }
 
-/// The reduce step for one cell: k-means over its bottom-k samples (in key order, as
-/// [`CellReservoir::into_cells`](super::CellReservoir::into_cells) or
-/// [`bottom_k`](super::bottom_k) give them), the representatives larger clusters first.
+/// The reduce step for one cell: per rig group, k-means over its bottom-k samples (in key
+/// order, as [`CellReservoir::into_cells`](super::CellReservoir::into_cells) or
+/// [`bottom_k`](super::bottom_k) give them), the representatives larger clusters first, the
+/// groups in their order. Each rig keeps the representatives a library of its clips alone would
+/// give the cell: a mix of rigs (other bodies, other proportions) adds poses to a library's and
+/// never replaces them.
 pub fn reduce_cell(
     settings: &BuildSettings,
     cell: CellKey,
-    samples: Vec<PoseSample>,
+    mut samples: Vec<PoseSample>,
 ) -> Vec<PoseSample> {
-    representatives(
-        cell,
-        samples,
-        settings.poses_per_cell,
-        settings.kmeans_iterations,
-        settings.seed,
-    )
+    // Stable: each group keeps its samples' key order.
+    samples.sort_by_key(|s| s.group);
+    let mut out = Vec::new();
+    while !samples.is_empty() {
+        let group = samples[0].group;
+        let end = samples.partition_point(|s| s.group == group);
+        let rest = samples.split_off(end);
+        out.extend(representatives(
+            cell,
+            std::mem::replace(&mut samples, rest),
+            settings.poses_per_cell,
+            settings.kmeans_iterations,
+            settings.seed,
+        ));
+    }
+    out
 }
 
 /// What the build's map stage reduced: each cell's representatives, each clip's track.
@@ -510,6 +520,8 @@ pub fn assemble(
 ) -> Result<PoseDatabase> {
     let mut arrays = PoseArrays::default();
     let mut features: Vec<Vec<f32>> = Vec::new();
+    let main_rig = super::plan::rig_group(&skeleton);
+    let mut of_main = Vec::new();
     arrays.cell_starts.push(0);
     for (key, samples) in cells {
         if samples.is_empty() {
@@ -518,6 +530,7 @@ pub fn assemble(
         arrays.cell_keys.push(key);
         for s in samples {
             push_sample(&mut arrays, &s);
+            of_main.push(s.group == main_rig);
             features.push(s.feature);
         }
         arrays.cell_starts.push(arrays.origins.len() as u32);
@@ -541,7 +554,7 @@ pub fn assemble(
         effectors: plan.effectors.iter().map(|s| s.name()).collect(),
         settings,
         sources,
-        neutral: nearest_to_mean(&features, 3 * feature_slots().count()),
+        neutral: nearest_to_mean(&features, 3 * feature_slots().count(), &of_main),
         frames,
         library: Vec::new(),
         motion_index: None,
@@ -593,15 +606,24 @@ fn rig_summary(main: &Skeleton, sources: &[SourceClip]) -> Vec<RigSummary> {
 
 /// Index of the pose whose body shape (the first `dim` feature values: the feature slots'
 /// positions, without the effector path) is nearest the mean shape.
-fn nearest_to_mean(features: &[Vec<f32>], dim: usize) -> usize {
+/// The neutral pose: of the poses `of_main` marks (the default character's rig's; all where it
+/// has none), the one nearest their mean. Another rig's poses do not move it: a library mixed
+/// with another rig's clips keeps the neutral pose it had alone (its bodies start from it, stand
+/// as it does, and the field blends about it; a character of the other rig has its own, derived
+/// when it is retargeted: `field::neutral_of`).
+fn nearest_to_mean(features: &[Vec<f32>], dim: usize, of_main: &[bool]) -> usize {
     let dim = dim.min(features[0].len());
+    let any_main = of_main.iter().any(|&m| m);
+    let kept: Vec<usize> = (0..features.len())
+        .filter(|&p| of_main.get(p).copied().unwrap_or(true) || !any_main)
+        .collect();
     let mut mean = vec![0.0f64; dim];
-    for f in features {
-        for (m, &x) in mean.iter_mut().zip(f) {
+    for &p in &kept {
+        for (m, &x) in mean.iter_mut().zip(&features[p]) {
             *m += x as f64;
         }
     }
-    mean.iter_mut().for_each(|m| *m /= features.len() as f64);
+    mean.iter_mut().for_each(|m| *m /= kept.len().max(1) as f64);
     let d = |f: &Vec<f32>| {
         f[..dim]
             .iter()
@@ -609,7 +631,45 @@ fn nearest_to_mean(features: &[Vec<f32>], dim: usize) -> usize {
             .map(|(&x, m)| (x as f64 - m).powi(2))
             .sum::<f64>()
     };
-    (0..features.len())
+    kept.into_iter()
         .min_by(|&a, &b| d(&features[a]).total_cmp(&d(&features[b])))
         .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(group: u64, i: u32) -> PoseSample {
+        let x = (i % 17) as f32 * 0.3 + group as f32;
+        PoseSample {
+            priority: u64::from(i),
+            clip: group as u32,
+            frame: i,
+            group,
+            cell: [0; 3],
+            root_height: 0.0,
+            root_tilt: [0.0, 0.0, 0.0, 1.0],
+            rotations: vec![],
+            effectors: vec![],
+            history: vec![],
+            feature: vec![x, (i % 5) as f32, -x],
+        }
+    }
+
+    #[test]
+    fn a_cell_keeps_each_rigs_representatives_as_alone() {
+        let settings = BuildSettings {
+            poses_per_cell: 4,
+            ..BuildSettings::default()
+        };
+        let main: Vec<PoseSample> = (0..60).map(|i| sample(9, i)).collect();
+        let other: Vec<PoseSample> = (0..200).map(|i| sample(2, i)).collect();
+        let alone = reduce_cell(&settings, [0; 3], main.clone());
+        let mixed = reduce_cell(&settings, [0; 3], [main, other].concat());
+        assert_eq!(alone.len(), 4);
+        assert_eq!(mixed.len(), 8);
+        assert!(mixed[..4].iter().all(|s| s.group == 2));
+        assert_eq!(mixed[4..], alone[..]);
+    }
 }

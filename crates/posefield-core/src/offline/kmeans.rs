@@ -166,6 +166,7 @@ mod tests {
             priority: i as u64,
             clip: 0,
             frame: i as u32,
+            group: 0,
             cell: [0, 0, 0],
             root_height: 0.0,
             root_tilt: [0.0, 0.0, 0.0, 1.0],

@@ -52,6 +52,8 @@ pub struct ClipRig {
     pub feet: Vec<usize>,
     /// Centimetres at the build's body size per rig unit of this clip.
     pub scale: f64,
+    /// The rig's group in a cell: its fingerprint ([`Skeleton::rig_id`]) as a number.
+    pub group: u64,
 }
 
 impl ClipRig {
@@ -86,6 +88,13 @@ impl ClipRig {
             feature,
             feet,
             scale,
+            group: rig_group(skeleton),
         })
     }
+}
+
+/// A rig's fingerprint ([`Skeleton::rig_id`], hexadecimal) as a number: the group its clips'
+/// samples fall in within a cell (every clip of one rig in one group, in every build path).
+pub fn rig_group(skeleton: &Skeleton) -> u64 {
+    u64::from_str_radix(&skeleton.rig_id(), 16).unwrap_or(0)
 }

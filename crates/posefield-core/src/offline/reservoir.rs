@@ -1,19 +1,22 @@
-//! The shuffle step: per cell, the `capacity` poses with the smallest sampling keys (a bottom-k
-//! sample, order-independent; see ARCHITECTURE.md for why that makes every build path agree).
+//! The shuffle step: per cell and rig, the `capacity` poses with the smallest sampling keys (a
+//! bottom-k sample, order-independent; see ARCHITECTURE.md for why that makes every build path
+//! agree). A rig's sample of a cell is the one a library of that rig alone would give: another
+//! rig's clips add to a cell, never take a library's frames out of it.
 
 use std::collections::BTreeMap;
 
 use half::f16;
 
-use super::sample::PoseSample;
+use super::sample::{Order, PoseSample};
 use crate::format::CellKey;
 
 /// Per-cell bounded samples.
 #[derive(Clone, Debug, Default)]
 pub struct CellReservoir {
     capacity: usize,
-    /// Per cell, the smallest samples so far by sampling key: never more than `capacity`.
-    cells: BTreeMap<CellKey, Cell>,
+    /// Per cell and rig group, the smallest samples so far by sampling key: never more than
+    /// `capacity` each.
+    cells: BTreeMap<(CellKey, u64), Cell>,
 }
 
 /// One cell's samples. Keys are kept sorted beside the slot that holds each sample's feature;
@@ -108,10 +111,10 @@ impl Cell {
         }
     }
 
-    fn into_samples(mut self, cell: CellKey) -> Vec<PoseSample> {
+    fn into_samples(mut self, (cell, group): (CellKey, u64)) -> Vec<PoseSample> {
         let keys = std::mem::take(&mut self.keys);
         keys.into_iter()
-            .map(|(key, slot)| self.take_sample(key, slot, cell))
+            .map(|(key, slot)| self.take_sample(key, slot, (cell, group)))
             .collect()
     }
 
@@ -119,7 +122,7 @@ impl Cell {
         &mut self,
         (priority, clip, frame): Order,
         slot: u32,
-        cell: CellKey,
+        (cell, group): (CellKey, u64),
     ) -> PoseSample {
         let rest = self.rests.remove(&slot).map_or(
             Rest {
@@ -143,6 +146,7 @@ impl Cell {
             priority,
             clip,
             frame,
+            group,
             cell,
             root_height: rest.root_height,
             root_tilt: rest.root_tilt,
@@ -161,25 +165,27 @@ fn grow_exact<T>(v: &mut Vec<T>, more: usize) {
     }
 }
 
-/// The sampling key: priority, ties broken by clip and frame.
-type Order = (u64, u32, u32);
-
 fn order(s: &PoseSample) -> Order {
     (s.priority, s.clip, s.frame)
 }
 
-fn keep_smallest(samples: &mut Vec<PoseSample>, capacity: usize) {
-    samples.sort_unstable_by_key(order);
-    samples.dedup_by_key(|s| order(s));
-    samples.truncate(capacity);
-}
-
-/// One cell's bottom-k: the `capacity` samples with the smallest (priority, clip, frame), in that
-/// order, duplicates dropped. What [`CellReservoir::into_cells`] gives for a cell, whatever way
-/// its samples were split and merged: `bottom_k(a ++ bottom_k(b ++ c))` equals `bottom_k(a ++ b
-/// ++ c)`. The merge of a distributed build's shuffle.
+/// One cell's bottom-k: per rig group (in the groups' order), the `capacity` samples with the
+/// smallest (priority, clip, frame), in that order, duplicates dropped. What
+/// [`CellReservoir::into_cells`] gives for a cell, whatever way its samples were split and
+/// merged: `bottom_k(a ++ bottom_k(b ++ c))` equals `bottom_k(a ++ b ++ c)`. The merge of a
+/// distributed build's shuffle.
 pub fn bottom_k(mut samples: Vec<PoseSample>, capacity: usize) -> Vec<PoseSample> {
-    keep_smallest(&mut samples, capacity.max(1));
+    samples.sort_unstable_by_key(|s| (s.group, order(s)));
+    samples.dedup_by_key(|s| (s.group, order(s)));
+    let mut kept = 0;
+    let mut last = None;
+    samples.retain(|s| {
+        if last != Some(s.group) {
+            (last, kept) = (Some(s.group), 0);
+        }
+        kept += 1;
+        kept <= capacity.max(1)
+    });
     samples
 }
 
@@ -197,7 +203,7 @@ impl CellReservoir {
     /// never more than `capacity` held, so that memory is set by the cells, not the library.
     pub fn add(&mut self, samples: impl IntoIterator<Item = PoseSample>) {
         for s in samples {
-            let cell = self.cells.entry(s.cell).or_default();
+            let cell = self.cells.entry((s.cell, s.group)).or_default();
             let key = order(&s);
             if cell.len() >= self.capacity && cell.largest().is_some_and(|last| key >= last) {
                 continue;
@@ -209,27 +215,29 @@ impl CellReservoir {
         }
     }
 
-    /// Whether a sample of `cell` with this key would be kept now (a sample turned away now is
-    /// turned away for good: a cell's largest key only decreases).
-    pub fn would_accept(&self, cell: CellKey, priority: u64, clip: u32, frame: u32) -> bool {
-        self.cells.get(&cell).is_none_or(|held| {
-            held.len() < self.capacity
-                || held
-                    .largest()
-                    .is_some_and(|last| (priority, clip, frame) < last)
+    /// Whether a sample of `cell` and rig `group` with this key would be kept now (a sample
+    /// turned away now is turned away for good: a cell's largest key only decreases).
+    pub fn would_accept(&self, cell: CellKey, group: u64, key: Order) -> bool {
+        self.cells.get(&(cell, group)).is_none_or(|held| {
+            held.len() < self.capacity || held.largest().is_some_and(|last| key < last)
         })
     }
 
     /// Adds everything another reservoir holds.
     pub fn merge(&mut self, other: CellReservoir) {
-        for (cell, samples) in other.cells {
-            self.add(samples.into_samples(cell));
+        for (at, samples) in other.cells {
+            self.add(samples.into_samples(at));
         }
     }
 
     /// Number of cells with at least one pose.
     pub fn cells(&self) -> usize {
-        self.cells.len()
+        let mut keys = self.cells.keys().map(|(cell, _)| cell).peekable();
+        let mut n = 0;
+        while let Some(cell) = keys.next() {
+            n += usize::from(keys.peek() != Some(&cell));
+        }
+        n
     }
 
     /// Poses currently held (at most the capacity per cell).
@@ -247,12 +255,19 @@ impl CellReservoir {
         self.drain().collect()
     }
 
-    /// The same cells one at a time (in key order), each converted only when it is reached: a
-    /// reduce that consumes them as they come never holds a second copy of the reservoir.
+    /// The same cells one at a time (in key order; a cell's rig groups one after the other, in
+    /// theirs), each converted only when it is reached: a reduce that consumes them as they come
+    /// never holds a second copy of the reservoir.
     pub fn drain(self) -> impl Iterator<Item = (CellKey, Vec<PoseSample>)> + Send {
-        self.cells
-            .into_iter()
-            .map(|(cell, samples)| (cell, samples.into_samples(cell)))
+        let mut groups = self.cells.into_iter().peekable();
+        std::iter::from_fn(move || {
+            let (at, first) = groups.next()?;
+            let mut samples = first.into_samples(at);
+            while let Some((next, cell)) = groups.next_if(|((c, _), _)| *c == at.0) {
+                samples.extend(cell.into_samples(next));
+            }
+            Some((at.0, samples))
+        })
     }
 }
 
@@ -265,6 +280,7 @@ mod tests {
             priority,
             clip: (priority % 7) as u32,
             frame: priority as u32,
+            group: 0,
             cell: [cell, 0, 0],
             root_height: 0.0,
             root_tilt: [0.0, 0.0, 0.0, 1.0],
@@ -332,6 +348,31 @@ mod tests {
         expected.insert(0, odd);
         expected.truncate(7);
         assert_eq!(kept, &expected);
+    }
+
+    #[test]
+    fn each_rig_keeps_the_sample_it_would_have_alone() {
+        let of = |group: u64, i: u64| PoseSample {
+            group,
+            ..sample(super::super::sample::splitmix64(i), 0)
+        };
+        let main: Vec<PoseSample> = (0..300u64).map(|i| of(7, i)).collect();
+        let other: Vec<PoseSample> = (300..1200u64).map(|i| of(3, i)).collect();
+        let mut alone = CellReservoir::new(20);
+        alone.add(main.iter().cloned());
+        let mut mixed = CellReservoir::new(20);
+        mixed.add(other.iter().chain(&main).cloned());
+        let kept = &mixed.clone().into_cells()[&[0, 0, 0]];
+        assert_eq!(kept.len(), 40);
+        assert_eq!(mixed.cells(), 1);
+        // The groups in order, each its own bottom-k: the main rig's as without the other.
+        assert_eq!(kept[20..], alone.into_cells()[&[0, 0, 0]][..]);
+        assert!(kept[..20].iter().all(|s| s.group == 3));
+        let all: Vec<PoseSample> = main.iter().chain(&other).cloned().collect();
+        let (a, b) = all.split_at(500);
+        let mut merged = bottom_k(b.to_vec(), 20);
+        merged.extend(bottom_k(a.to_vec(), 20));
+        assert_eq!(&bottom_k(merged, 20), kept);
     }
 
     #[test]

@@ -21,6 +21,10 @@ pub struct PoseSample {
     pub clip: u32,
     /// Frame in the clip.
     pub frame: u32,
+    /// Its clip's rig ([`ClipRig::group`](super::ClipRig)): a cell samples and clusters each
+    /// rig's frames apart, so that another rig's poses join a library's rather than crowd them
+    /// out of the cell.
+    pub group: u64,
     /// Cell of the first effector.
     pub cell: CellKey,
     /// Height of the root above the clip's floor, cm at the build's body size.
@@ -80,7 +84,7 @@ pub struct SampleSpec<'a> {
     pub frames: Option<&'a [u32]>,
     /// Skips, before any allocation, the frames a reservoir would turn away (by cell and key):
     /// a streaming build of a large library then churns through few allocations.
-    pub accept: Option<&'a (dyn Fn(CellKey, u64, u32, u32) -> bool + Sync)>,
+    pub accept: Option<&'a (dyn Fn(CellKey, u64, Order) -> bool + Sync)>,
 }
 
 /// The map step: samples of the frames `spec` picks from `motion` (a clip of `rig`).
@@ -109,13 +113,18 @@ pub fn clip_samples(
         let cell = cell_of(first, spec.cell_size_cm);
         if spec
             .accept
-            .is_some_and(|accept| !accept(cell, priority, clip, f as u32))
+            .is_some_and(|accept| !accept(cell, rig.group, (priority, clip, f as u32)))
         {
             continue;
         }
         let mut sample = clip_frames.sample(f, spec.detail);
-        (sample.priority, sample.clip, sample.frame, sample.cell) =
-            (priority, clip, f as u32, cell);
+        (
+            sample.priority,
+            sample.clip,
+            sample.frame,
+            sample.group,
+            sample.cell,
+        ) = (priority, clip, f as u32, rig.group, cell);
         samples.push(sample);
     }
     samples
@@ -195,6 +204,7 @@ impl<'a> ClipFrames<'a> {
             priority: 0,
             clip: 0,
             frame: 0,
+            group: 0,
             cell: [0; 3],
             root_height: 0.0,
             root_tilt: [0.0, 0.0, 0.0, 1.0],
@@ -278,6 +288,14 @@ pub(super) fn floor_height(world: &[DVec3], joints: usize, feet: &[usize], up: D
     lows[lows.len() / 20]
 }
 
+/// What [`PoseSample::encode`] writes first.
+const MAGIC: &[u8; 4] = b"PFS3";
+/// Bytes of a record before its numbers: priority, clip, frame, group, cell.
+const RECORD_HEAD: usize = 8 + 4 + 4 + 8 + 12;
+
+/// A sample's reservoir key: its priority, ties broken by clip and frame.
+pub type Order = (u64, u32, u32);
+
 impl PoseSample {
     /// Little-endian bytes, for shipping samples between processes (distributed builds).
     pub fn encode(samples: &[PoseSample], out: &mut Vec<u8>) {
@@ -289,7 +307,7 @@ impl PoseSample {
                 s.feature.len(),
             ]
         });
-        out.extend_from_slice(b"PFS2");
+        out.extend_from_slice(MAGIC);
         for n in dims.into_iter().chain([samples.len()]) {
             out.extend_from_slice(&(n as u64).to_le_bytes());
         }
@@ -297,6 +315,7 @@ impl PoseSample {
             out.extend_from_slice(&s.priority.to_le_bytes());
             out.extend_from_slice(&s.clip.to_le_bytes());
             out.extend_from_slice(&s.frame.to_le_bytes());
+            out.extend_from_slice(&s.group.to_le_bytes());
             for c in s.cell {
                 out.extend_from_slice(&c.to_le_bytes());
             }
@@ -316,7 +335,7 @@ impl PoseSample {
     pub fn decode(bytes: &[u8]) -> Result<Vec<PoseSample>> {
         let bad = || Error::invalid("pose sample bytes are truncated or not from posefield");
         let mut r = Reader { bytes, pos: 0 };
-        if r.take(4).ok_or_else(bad)? != b"PFS2" {
+        if r.take(4).ok_or_else(bad)? != MAGIC {
             return Err(bad());
         }
         let mut dims = [0usize; 5];
@@ -330,7 +349,7 @@ impl PoseSample {
             .ok_or_else(bad)?;
         let record = floats
             .checked_mul(4)
-            .and_then(|x| x.checked_add(28))
+            .and_then(|x| x.checked_add(RECORD_HEAD))
             .ok_or_else(bad)?;
         if n.checked_mul(record)
             .is_none_or(|total| total != bytes.len() - r.pos)
@@ -347,6 +366,7 @@ impl PoseSample {
             let priority = r.u64().ok_or_else(bad)?;
             let clip = r.u32().ok_or_else(bad)?;
             let frame = r.u32().ok_or_else(bad)?;
+            let group = r.u64().ok_or_else(bad)?;
             let cell = [
                 r.i32().ok_or_else(bad)?,
                 r.i32().ok_or_else(bad)?,
@@ -363,6 +383,7 @@ impl PoseSample {
                 priority,
                 clip,
                 frame,
+                group,
                 cell,
                 root_height: v[0],
                 root_tilt: four(&v[1..5]),

@@ -175,7 +175,7 @@ pub(super) fn carry_anchor(rig: &Rig, state: &mut State) {
     let (before, now) = (at(n - 2), at(n - 1));
     let gate = match k {
         Some(k) => {
-            let neutral = rig.field.positions.row(rig.db.neutral())[k];
+            let neutral = rig.field.positions.row(rig.field.neutral)[k];
             let tall = rig.standing.point(neutral).dot(up);
             let height = (now - state.anchor.translation).dot(up);
             ((height / tall.max(1e-9) - CARRY_FROM) / (CARRY_FULL - CARRY_FROM)).clamp(0.0, 1.0)

@@ -147,10 +147,10 @@ impl Rig {
         let ik = IkSetup::new(skeleton, &effectors, settings)?;
         let mut translations = skeleton.offsets().to_vec();
         translations[0] = DVec3::ZERO;
-        let neutral = field.stored.row(db.neutral()).to_vec();
+        let neutral = field.stored.row(field.neutral).to_vec();
         let up = skeleton.up().vector();
         let standing =
-            root::root_in_ground(field.tilt_reference, field.root_heights[db.neutral()], up);
+            root::root_in_ground(field.tilt_reference, field.root_heights[field.neutral], up);
         let (default_anchor, default_root_in_anchor) = default_root(standing, skeleton, settings);
         let head = skeleton.roles().head;
         let rig = Rig {
