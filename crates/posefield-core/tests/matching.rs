@@ -7,6 +7,7 @@ mod common;
 
 use std::sync::Arc;
 
+use posefield_core::character::Character;
 use posefield_core::eval::{track_clip, Asks};
 use posefield_core::io::library::{find_clips, read_clip, ClipFile};
 use posefield_core::offline::BuildSettings;
@@ -298,37 +299,75 @@ fn a_jumping_head_carries_the_body_with_it() {
     assert!(worst < 1.0, "a tracker missed by {worst:.2} cm");
 }
 
-/// On the library's own people (a held-out Bandai wave), with the leave-one-out library of the
-/// three-point benchmark (the training split and CMU subjects 1 and 3): every tracker within
-/// 3 cm on every frame (regression: where the legs lowered the root, the upper body's second
-/// reach swung the body by its tilt and missed the waving hand by 24 cm for a frame; the 2.4 cm
-/// left is that lowering, the leg at full stretch).
-#[test]
-fn a_held_out_wave_is_met_on_every_frame() {
-    let (Some(library), Some(cmu)) = (common::library_clips(), common::shared_motion("cmu-cc"))
-    else {
-        return;
+/// The leave-one-out library of the three-point benchmark without CMU subject 5 (the training
+/// split and CMU subjects 1 and 3), built once for the tests that use it.
+fn fold_library() -> Arc<PoseDatabase> {
+    static FOLD: std::sync::OnceLock<Arc<PoseDatabase>> = std::sync::OnceLock::new();
+    let build_it = || {
+        let (Some(library), Some(cmu)) = (common::library_clips(), common::shared_motion("cmu-cc"))
+        else {
+            panic!("../shared/motion is needed");
+        };
+        let mut clips: Vec<ClipFile> = library
+            .into_iter()
+            .filter(|c| !common::held_out(&c.label))
+            .collect();
+        let others = find_clips(&[cmu]).unwrap();
+        clips.extend(others.into_iter().filter(|c| !c.label.contains("005_")));
+        Arc::new(build(&clips, 30.0))
     };
-    let wave = library
-        .iter()
-        .find(|c| c.label.contains("wave-right-hand_normal_010"))
+    Arc::clone(FOLD.get_or_init(build_it))
+}
+
+/// The worst tracker miss (cm) of the stepping three-point body on `clip` (a shared file).
+fn worst_miss(db: Arc<PoseDatabase>, clip: &ClipFile) -> f64 {
+    let (motion, _) = read_clip(clip, &Default::default()).unwrap();
+    // On the clip's own rig, its trackers in the order the evaluation protocol gives them.
+    let mut settings = stepping_on(Arc::clone(&db), &motion).settings();
+    settings.rig.effectors = ["right_hand", "left_hand", "head"]
+        .map(String::from)
+        .to_vec();
+    let character = Character::new(motion.skeleton().clone())
         .unwrap()
-        .clone();
-    let mut clips: Vec<ClipFile> = library
-        .into_iter()
-        .filter(|c| !common::held_out(&c.label))
-        .collect();
-    let others = find_clips(&[cmu]).unwrap();
-    clips.extend(others.into_iter().filter(|c| !c.label.contains("005_")));
-    let db = Arc::new(build(&clips, 30.0));
-    let (motion, _) = read_clip(&wave, &Default::default()).unwrap();
-    let mut solver = stepping_on(db, &motion);
-    let track = track_clip(&mut solver, &motion, "wave", HEADSET).unwrap();
-    let worst = track
+        .with_base_pose(&motion.pose(0))
+        .unwrap();
+    let mut solver = Solver::with_character(db, Arc::new(character), settings).unwrap();
+    let track = track_clip(&mut solver, &motion, "clip", HEADSET).unwrap();
+    track
         .solved
         .effector_error_cm
         .iter()
         .copied()
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+}
+
+/// On the library's own people (a held-out Bandai wave), with the leave-one-out library of the
+/// three-point benchmark: every tracker within 3 cm on every frame (regression: where the legs
+/// lowered the root, the upper body's second reach swung the body by its tilt and missed the
+/// waving hand by 24 cm for a frame; the 2.4 cm left is that lowering, the leg at full stretch).
+#[test]
+fn a_held_out_wave_is_met_on_every_frame() {
+    let wave = common::library_clips()
+        .unwrap()
+        .into_iter()
+        .find(|c| c.label.contains("wave-right-hand_normal_010"))
+        .unwrap();
+    let worst = worst_miss(fold_library(), &wave);
     assert!(worst < 3.0, "a tracker missed by {worst:.2} cm");
+}
+
+/// A pirouette of a dancer the library never saw (CMU 005_11: the body spins at 550-700°/s):
+/// the learned heading takes half the head's turn at once (regression: its smoothing trailed the
+/// spin by 60-90° and a hand was missed by 105 cm; 51 cm is left, the spin faster than the
+/// anchor turns).
+#[test]
+fn a_pirouette_is_followed() {
+    let cmu = common::shared_motion("cmu-cc").expect("../shared/motion/cmu-cc is needed");
+    let take = find_clips(&[cmu])
+        .unwrap()
+        .into_iter()
+        .find(|c| c.label.contains("005_11"))
+        .unwrap();
+    let worst = worst_miss(fold_library(), &take);
+    assert!(worst < 60.0, "a tracker missed by {worst:.2} cm");
 }

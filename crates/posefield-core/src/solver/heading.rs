@@ -17,6 +17,16 @@ use crate::tracking::{body_yaw, wrapped, Calibration, Features, TrackerHistory};
 /// with the pull weighed by how sure it is (a lag costs more than the jitter it saves).
 const HEADING_TIME_S: f64 = 0.1;
 
+/// Share of the head's turn since the last step that the smoothed heading takes at once, before
+/// its pull toward the prediction: a body spinning with its head is followed without the
+/// smoothing's lag (a first-order pull lags a turn by its rate times the time constant: 60° in a
+/// 600°/s pirouette), a head looking round turns the body a little and the pull brings it back.
+/// Leave-one-CMU-subject-out (`benchmarks/three_point_loso.py`, subjects 1 / 3 / 5), 0 -> 0.5:
+/// the trackers' worst miss 7.5 / 1.0 / 104.6 -> 6.0 / 0.7 / 51.2 cm, MPJPE 18.42 / 9.75 / 15.98
+/// -> 18.47 / 9.93 / 15.76, heading p95 43.4 / 22.8 / 65.8 -> 45.9 / 22.8 / 64.6 degrees; 1.0 was
+/// worse than 0.5 on each fold's worst miss but subject 3's.
+const HEAD_TURN_SHARE: f64 = 0.5;
+
 /// Reads this step's trackers and updates the predicted heading; none where the head has no
 /// orientation goal this step (the headset's rotation is what the heading is read from: the
 /// solved head's own would only follow the body it is to turn).
@@ -56,12 +66,16 @@ pub(super) fn observe(
         hs.history.push(hs.now_s, trackers);
     }
     let frame = Features::level(&trackers, hs.yaw);
+    let head_turn = wrapped(frame.yaw - hs.yaw);
     hs.yaw = frame.yaw;
     let (predicted, _) = h.model.body_yaw(&frame, &hs.history, hs.now_s, &mut hs.raw);
     let pull = 1.0 - (-dt / HEADING_TIME_S).exp();
     hs.body_yaw = Some(match hs.body_yaw {
         None => predicted,
-        Some(y) => wrapped(y + wrapped(predicted - y) * pull),
+        Some(y) => {
+            let y = y + head_turn * HEAD_TURN_SHARE;
+            wrapped(y + wrapped(predicted - y) * pull)
+        }
     });
     state.heading = hs;
 }
