@@ -319,6 +319,16 @@ fn fold_library() -> Arc<PoseDatabase> {
     Arc::clone(FOLD.get_or_init(build_it))
 }
 
+/// The clip of `../shared/motion/<folder>` whose label holds `part`.
+fn shared_clip(folder: &str, part: &str) -> ClipFile {
+    let library = common::shared_motion(folder).expect("../shared/motion is needed");
+    find_clips(&[library])
+        .unwrap()
+        .into_iter()
+        .find(|c| c.label.contains(part))
+        .unwrap()
+}
+
 /// The worst tracker miss (cm) of the stepping three-point body on `clip` (a shared file).
 fn worst_miss(db: Arc<PoseDatabase>, clip: &ClipFile) -> f64 {
     let (motion, _) = read_clip(clip, &Default::default()).unwrap();
@@ -347,12 +357,10 @@ fn worst_miss(db: Arc<PoseDatabase>, clip: &ClipFile) -> f64 {
 /// waving hand by 24 cm for a frame; the 2.4 cm left is that lowering, the leg at full stretch).
 #[test]
 fn a_held_out_wave_is_met_on_every_frame() {
-    let wave = common::library_clips()
-        .unwrap()
-        .into_iter()
-        .find(|c| c.label.contains("wave-right-hand_normal_010"))
-        .unwrap();
-    let worst = worst_miss(fold_library(), &wave);
+    let worst = worst_miss(
+        fold_library(),
+        &shared_clip("bandai-namco", "wave-right-hand_normal_010"),
+    );
     assert!(worst < 3.0, "a tracker missed by {worst:.2} cm");
 }
 
@@ -362,12 +370,6 @@ fn a_held_out_wave_is_met_on_every_frame() {
 /// anchor turns).
 #[test]
 fn a_pirouette_is_followed() {
-    let cmu = common::shared_motion("cmu-cc").expect("../shared/motion/cmu-cc is needed");
-    let take = find_clips(&[cmu])
-        .unwrap()
-        .into_iter()
-        .find(|c| c.label.contains("005_11"))
-        .unwrap();
-    let worst = worst_miss(fold_library(), &take);
+    let worst = worst_miss(fold_library(), &shared_clip("cmu-cc", "005_11"));
     assert!(worst < 60.0, "a tracker missed by {worst:.2} cm");
 }
