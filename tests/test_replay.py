@@ -337,6 +337,24 @@ def test_a_solver_says_what_its_match_plays(three):
 
 
 @needs_library
+def test_a_frame_asked_for_while_the_loop_syncs_is_shown(three, matched_walk):
+    """A regression (a flaky test before): the playback loop put the frame slider back to the
+    clock's frame between viser storing a client's value and the callback reading it, and the
+    view stayed at the old frame. Here that interleaving, by hand."""
+    from posefield.viewer.wire import WireClient
+
+    with Viewer(three, port=0, replay=matched_walk) as viewer, WireClient(f"ws://127.0.0.1:{viewer.port}"):
+        (view,) = viewer.wait_for_views(1)
+        view._set_playing(False)
+        shown = view.playback.frame
+        view.slider._impl.value = 120.0  # what viser does with the client's value, first
+        view._sync_controls()  # the loop's sync, in between
+        view._on_slider(None)  # then the callback
+        wait_until(lambda: view.shown_frame == 120)
+        assert shown != 120 and view.slider.value == 120.0
+
+
+@needs_library
 def test_a_matched_replay_draws_what_the_match_plays(three, matched_walk):
     """The scene's marks and the panel follow the frame: the clip's name and time, the feet, the
     heading arrows (drawn on the floor, along the match's and the real body's headings)."""

@@ -44,6 +44,7 @@ class ReplayView:
         self.frames_drawn = 0
         self.rejected = 0
         self.shown_frame = 0
+        self._slider_written = 0.0  # the frame slider's value as the view last set it
         self._floor_path = root_on_floor(replay)
         self._followed = self._floor_path[0]
         self._camera_at_connect = client.camera.update_timestamp
@@ -91,15 +92,20 @@ class ReplayView:
             self.rejected += 1
 
         syncing = lambda: getattr(self._syncing, "on", False)  # noqa: E731
-        return guarded_callback(fn, self.client.client_id, self._callback_lock, syncing, self._sync_controls, rejected)
+        restore = lambda: self._sync_controls(restore=True)  # noqa: E731
+        return guarded_callback(fn, self.client.client_id, self._callback_lock, syncing, restore, rejected)
 
-    def _sync_controls(self) -> None:
-        """Puts the controls where the clock is (playing or not, the frame, looping)."""
+    def _sync_controls(self, restore: bool = False) -> None:
+        """Puts the controls where the clock is (playing or not, the frame, looping). The frame
+        slider only where no client moved it since the view last set it (its callback, about to
+        run, shows the frame asked for: overwritten here, the view stayed at the old frame), or
+        to `restore` it after a rejected value."""
         self._syncing.on = True
         try:
             p = self.playback
             self.play.label = "Pause" if p.playing else "Play"
-            self.slider.value = float(p.frame)
+            if restore or self.slider.value == self._slider_written:
+                self.slider.value = self._slider_written = float(p.frame)
             self.loop.value = p.looping
         except Exception:
             log.exception("client %s: could not restore the GUI", self.client.client_id)
@@ -112,7 +118,9 @@ class ReplayView:
 
     def _on_slider(self, event: Any) -> None:
         """Looking at a moment: the slider's frame is shown (playing on from it, if playing)."""
-        self.playback.set_frame(self.slider.value)
+        asked = self.slider.value
+        self.playback.set_frame(asked)
+        self._slider_written = asked
 
     # ---- drawing (from the playback's loop thread) ----------------------------------------
 
